@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Installs the Debian/Ubuntu packages snell needs, where missing.
+#   libembree-dev   Intel Embree (3.13 on Debian 12, 4.x on Debian 13 / Ubuntu 24.04)
+#   libclang-dev    for bindgen, which reads Embree's headers
+#   pkg-config      to find Embree 4's .pc file where there is one
+#   assimp-testmodels, debootstrap   only for the test suite (pass --test)
+set -euo pipefail
+
+packages=(libembree-dev libclang-dev pkg-config)
+if [[ "${1:-}" == "--test" ]]; then
+    packages+=(assimp-testmodels debootstrap)
+fi
+
+missing=()
+for p in "${packages[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]} == 0)); then
+    exit 0
+fi
+
+sudo=()
+if [[ $(id -u) -ne 0 ]]; then
+    command -v sudo >/dev/null || { echo "snell: need root (or sudo) to install: ${missing[*]}" >&2; exit 1; }
+    sudo=(sudo)
+fi
+echo "snell: installing ${missing[*]}" >&2
+"${sudo[@]}" apt-get update -qq
+DEBIAN_FRONTEND=noninteractive "${sudo[@]}" apt-get install -y -qq "${missing[@]}" >/dev/null
+
+command -v cargo >/dev/null || {
+    echo "snell: no Rust toolchain found; install one with rustup (https://rustup.rs), then run this again" >&2
+    exit 1
+}

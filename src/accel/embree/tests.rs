@@ -1,0 +1,125 @@
+//! Unit tests of the Embree backend against our conventions.
+
+use std::sync::Arc;
+
+use super::*;
+use crate::scene::{Sphere, TriangleMesh};
+
+fn one_triangle() -> Vec<Shape> {
+    let mesh = TriangleMesh::new(
+        vec![Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 1.0, 0.0)],
+        vec![[0, 1, 2]],
+    );
+    vec![Shape::Triangles(Arc::new(mesh))]
+}
+
+#[test]
+fn triangle_hit_matches_our_conventions() {
+    let accel = EmbreeAccel::build(&one_triangle(), &AccelOptions::default()).unwrap();
+    let hit = accel.intersect(&Ray::new(Vec3::new(0.25, 0.5, 1.0), Vec3::new(0.0, 0.0, -1.0))).unwrap();
+    assert_eq!(hit.t, 1.0);
+    assert!((hit.u - 0.25).abs() < 1e-6 && (hit.v - 0.5).abs() < 1e-6, "u={} v={}", hit.u, hit.v);
+    assert_eq!(hit.ng, Vec3::Z, "(p1 − p0) × (p2 − p0) is +z");
+    assert_eq!((hit.geom_id, hit.prim_id), (0, 0));
+    // From behind: no culling.
+    let back = accel.intersect(&Ray::new(Vec3::new(0.25, 0.25, -2.0), Vec3::Z)).unwrap();
+    assert_eq!(back.t, 2.0);
+    assert_eq!(back.ng, Vec3::Z);
+}
+
+#[test]
+fn sphere_from_inside_hits_far_side() {
+    let spheres = vec![Shape::Spheres(Arc::new(vec![Sphere { center: Vec3::ZERO, radius: 2.0 }]))];
+    let accel = EmbreeAccel::build(&spheres, &AccelOptions::default()).unwrap();
+    let hit = accel.intersect(&Ray::new(Vec3::ZERO, Vec3::X)).unwrap();
+    assert!((hit.t - 2.0).abs() < 1e-5, "t = {}", hit.t);
+    assert!((hit.ng - Vec3::X).length() < 1e-5);
+    let outside = accel.intersect(&Ray::new(Vec3::new(-5.0, 0.0, 0.0), Vec3::X)).unwrap();
+    assert!((outside.t - 3.0).abs() < 1e-5, "t = {}", outside.t);
+}
+
+#[test]
+fn invalid_rays_miss_without_reaching_embree() {
+    let accel = EmbreeAccel::build(&one_triangle(), &AccelOptions::default()).unwrap();
+    for ray in [
+        Ray::new(Vec3::new(f32::NAN, 0.0, 1.0), -Vec3::Z),
+        Ray::new(Vec3::new(0.2, 0.2, 1.0), Vec3::new(0.0, f32::INFINITY, -1.0)),
+        Ray::new(Vec3::new(0.2, 0.2, 1.0), Vec3::ZERO),
+        Ray::with_range(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z, 2.0, 1.0),
+    ] {
+        assert_eq!(accel.intersect(&ray), None);
+        assert!(!accel.occluded(&ray));
+    }
+}
+
+#[test]
+fn occlusion_respects_range() {
+    let accel = EmbreeAccel::build(&one_triangle(), &AccelOptions::default()).unwrap();
+    let o = Vec3::new(0.25, 0.25, 1.0);
+    assert!(accel.occluded(&Ray::with_range(o, -Vec3::Z, 0.0, 2.0)));
+    assert!(!accel.occluded(&Ray::with_range(o, -Vec3::Z, 0.0, 0.5)));
+    assert!(!accel.occluded(&Ray::with_range(o, -Vec3::Z, 1.5, 3.0)));
+    // A surface exactly at the end of a shadow ray does not occlude it.
+    assert!(!accel.occluded(&Ray::with_range(o, -Vec3::Z, 0.0, 1.0)));
+}
+
+#[test]
+fn degenerate_triangles_are_never_hit() {
+    let mesh = TriangleMesh::new(
+        vec![
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::new(f32::NAN, 0.0, 0.0),
+            Vec3::new(2.0, 0.0, 0.0),
+        ],
+        // NaN vertex, out-of-range index, zero area (collinear), then a good one.
+        vec![[3, 1, 2], [0, 1, 99], [0, 1, 4], [0, 1, 2]],
+    );
+    let accel = EmbreeAccel::build(&[Shape::Triangles(Arc::new(mesh))], &AccelOptions::default()).unwrap();
+    assert_eq!(accel.info().primitives, 1);
+    let hit = accel.intersect(&Ray::new(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z)).unwrap();
+    assert_eq!(hit.prim_id, 3);
+    assert_eq!(accel.intersect(&Ray::new(Vec3::new(1.5, 0.0, 1.0), -Vec3::Z)), None);
+}
+
+#[test]
+fn packets_agree_with_single_rays() {
+    let accel = EmbreeAccel::build(&one_triangle(), &AccelOptions::default()).unwrap();
+    let rays: Vec<Ray> = (0..37)
+        .map(|i| {
+            let x = (i % 7) as f32 / 6.0;
+            let y = (i / 7) as f32 / 5.0;
+            if i == 5 { Ray::new(Vec3::NAN, Vec3::Z) } else { Ray::new(Vec3::new(x, y, 1.0), -Vec3::Z) }
+        })
+        .collect();
+    let single: Vec<_> = rays.iter().map(|r| accel.intersect(r)).collect();
+    for w in [4, 8, 16] {
+        let mut hits = vec![None; rays.len()];
+        match w {
+            4 => rays.chunks(4).zip(hits.chunks_mut(4)).for_each(|(r, h)| accel.intersect4(r, h)),
+            8 => rays.chunks(8).zip(hits.chunks_mut(8)).for_each(|(r, h)| accel.intersect8(r, h)),
+            _ => rays.chunks(16).zip(hits.chunks_mut(16)).for_each(|(r, h)| accel.intersect16(r, h)),
+        }
+        assert_eq!(hits, single, "packet width {w}");
+    }
+}
+
+#[test]
+fn errors_become_rust_errors() {
+    let device = Device::new("verbose=0").unwrap();
+    assert!(device.check("fresh device").is_ok());
+    // SAFETY: an unknown geometry type is an invalid argument; Embree reports it
+    // through the device's callback and returns null.
+    let geom = unsafe { sys::rtcNewGeometry(device.raw, 9999) };
+    assert!(geom.is_null());
+    match device.check("probe") {
+        Err(Error::Embree { code, message }) => {
+            assert_ne!(code, sys::RTC_ERROR_NONE);
+            assert!(message.starts_with("probe: ") && message.len() > "probe: ".len(), "{message}");
+            eprintln!("recorded: {message}");
+        }
+        other => panic!("expected an Embree error, got {other:?}"),
+    }
+    assert!(device.check("after").is_ok(), "an error is reported once");
+}

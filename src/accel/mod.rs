@@ -1,0 +1,233 @@
+//! Ray queries: one trait, two backends.
+//!
+//! [`Accel`] answers closest-hit and occlusion queries over a scene's shapes.
+//! Intel Embree (feature `embree`) and our own BVH ([`bvh`]) implement it and
+//! must give the same answers: the agreement tests in `tests/` compare them.
+
+pub mod bvh;
+#[cfg(feature = "embree")]
+#[allow(unsafe_code)]
+pub mod embree;
+pub mod workload;
+
+use std::fmt;
+use std::str::FromStr;
+
+use glam::Vec3;
+
+use crate::geom::Ray;
+use crate::scene::Shape;
+use crate::{Error, Result};
+
+/// A ray's closest intersection.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Ray parameter of the hit, in units of the ray's direction.
+    pub t: f32,
+    /// Barycentric coordinate of vertex 1: the hit is `(1 − u − v)·p0 + u·p1 + v·p2`.
+    /// Zero for spheres.
+    pub u: f32,
+    /// Barycentric coordinate of vertex 2. Zero for spheres.
+    pub v: f32,
+    /// Unit geometric normal: `normalize((p1 − p0) × (p2 − p0))` for triangles, outward for spheres.
+    pub ng: Vec3,
+    /// Index of the shape in the scene's shape list.
+    pub geom_id: u32,
+    /// Index of the triangle or sphere within its shape.
+    pub prim_id: u32,
+}
+
+/// Closest-hit and occlusion queries over a fixed set of shapes.
+///
+/// Both queries consider hits with `t_min ≤ t ≤ t_max` (a hit exactly at an end
+/// is not promised either way) and cull no faces: refracted rays leave through
+/// back faces. Invalid rays (see [`Ray::is_valid`]) miss.
+pub trait Accel: Send + Sync {
+    /// The closest hit along `ray`, if any.
+    fn intersect(&self, ray: &Ray) -> Option<Hit>;
+
+    /// True when anything lies along `ray` within its range (any hit, not the closest).
+    fn occluded(&self, ray: &Ray) -> bool;
+
+    /// [`Accel::intersect`] for many rays; coherent rays (camera rays of a tile) may be faster here.
+    fn intersect_batch(&self, rays: &[Ray], hits: &mut [Option<Hit>]) {
+        assert_eq!(rays.len(), hits.len(), "one hit slot per ray");
+        for (ray, hit) in rays.iter().zip(hits) {
+            *hit = self.intersect(ray);
+        }
+    }
+
+    /// [`Accel::occluded`] for many rays.
+    fn occluded_batch(&self, rays: &[Ray], occluded: &mut [bool]) {
+        assert_eq!(rays.len(), occluded.len(), "one answer slot per ray");
+        for (ray, out) in rays.iter().zip(occluded) {
+            *out = self.occluded(ray);
+        }
+    }
+
+    /// What was built, and what it costs.
+    fn info(&self) -> AccelInfo;
+}
+
+/// A description of a built accelerator.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AccelInfo {
+    /// Backend name, e.g. "bvh" or "embree".
+    pub backend: Backend,
+    /// Primitives the structure holds (valid triangles and spheres).
+    pub primitives: usize,
+    /// Bytes of memory held by the structure (including its own copies of the primitives).
+    pub memory_bytes: usize,
+    /// Wall-clock build time in seconds.
+    pub build_seconds: f64,
+}
+
+/// The intersection backends.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Backend {
+    /// Intel Embree, through FFI.
+    Embree,
+    /// snell's own bounding volume hierarchy.
+    Bvh,
+}
+
+impl Backend {
+    /// Backends compiled into this build.
+    #[must_use]
+    pub fn available() -> &'static [Backend] {
+        if cfg!(feature = "embree") { &[Backend::Embree, Backend::Bvh] } else { &[Backend::Bvh] }
+    }
+
+    /// The default backend: Embree when built in, else the BVH.
+    #[must_use]
+    pub fn default_for_build() -> Backend {
+        Self::available()[0]
+    }
+
+    /// The backend's name as the CLI and scene files spell it.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Embree => "embree",
+            Backend::Bvh => "bvh",
+        }
+    }
+}
+
+impl fmt::Display for Backend {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Backend {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "embree" => Ok(Backend::Embree),
+            "bvh" => Ok(Backend::Bvh),
+            other => Err(Error::Invalid(format!("unknown backend '{other}' (expected 'embree' or 'bvh')"))),
+        }
+    }
+}
+
+/// Embree's build quality (the BVH builder ignores it).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum BuildQuality {
+    /// Fastest build, slowest traversal (Morton).
+    Low,
+    /// Binned SAH: Embree's default.
+    #[default]
+    Medium,
+    /// Spatial splits: slowest build, fastest traversal.
+    High,
+}
+
+impl FromStr for BuildQuality {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "low" => Ok(BuildQuality::Low),
+            "medium" => Ok(BuildQuality::Medium),
+            "high" => Ok(BuildQuality::High),
+            other => Err(Error::Invalid(format!("unknown build quality '{other}' (expected low, medium or high)"))),
+        }
+    }
+}
+
+/// How to build an accelerator.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AccelOptions {
+    /// Which backend.
+    pub backend: Backend,
+    /// Embree's build quality.
+    pub quality: BuildQuality,
+    /// Embree's `RTC_SCENE_FLAG_ROBUST`: slower, but no hits lost on edges and vertices.
+    pub robust: bool,
+    /// Embree's packet width for [`Accel::intersect_batch`]: 1 (single rays), 4, 8 or
+    /// 16; `None` takes the widest the library runs natively.
+    pub packet_width: Option<usize>,
+    /// Our BVH's build parameters.
+    pub bvh: bvh::BvhOptions,
+}
+
+impl Default for AccelOptions {
+    fn default() -> Self {
+        AccelOptions {
+            backend: Backend::default_for_build(),
+            quality: BuildQuality::Medium,
+            robust: true,
+            packet_width: None,
+            bvh: bvh::BvhOptions::default(),
+        }
+    }
+}
+
+/// Builds the chosen backend over `shapes`.
+///
+/// # Errors
+/// [`Error::BackendUnavailable`] when Embree is asked for in a build without it;
+/// [`Error::Embree`] when Embree fails.
+pub fn build(shapes: &[Shape], options: &AccelOptions) -> Result<Box<dyn Accel>> {
+    match options.backend {
+        Backend::Bvh => Ok(Box::new(bvh::Bvh::build(shapes, &options.bvh))),
+        #[cfg(feature = "embree")]
+        Backend::Embree => Ok(Box::new(embree::EmbreeAccel::build(shapes, options)?)),
+        #[cfg(not(feature = "embree"))]
+        Backend::Embree => Err(Error::BackendUnavailable("embree".into())),
+    }
+}
+
+/// The end of an occlusion query's range: `t_max` shortened by a few ulps, so that
+/// a surface lying exactly at the end (the light's own geometry, or the target
+/// point of a shadow ray) does not count. Embree promises nothing at exactly
+/// `tfar`, so both backends query `[t_min, shadow_t_max(t_max)]`.
+#[inline]
+#[must_use]
+pub fn shadow_t_max(t_max: f32) -> f32 {
+    if t_max.is_finite() { t_max * (1.0 - 4.0 * f32::EPSILON) } else { t_max }
+}
+
+/// The unit normal of a triangle, `normalize((p1 − p0) × (p2 − p0))`.
+#[inline]
+#[must_use]
+pub fn triangle_normal(p0: Vec3, p1: Vec3, p2: Vec3) -> Vec3 {
+    (p1 - p0).cross(p2 - p0).normalize_or_zero()
+}
+
+/// A rayon pool of `threads` threads (0: one per core) for tracing rays. Each thread
+/// sets flush-to-zero/denormals-are-zero first, as Embree asks of its callers; the BVH
+/// runs on the same threads, so both backends see the same float environment.
+///
+/// # Errors
+/// [`Error::Invalid`] when the pool cannot be created.
+pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .start_handler(|_| {
+            #[cfg(feature = "embree")]
+            embree::set_flush_denormals();
+        })
+        .build()
+        .map_err(|e| Error::Invalid(format!("cannot start {threads} render threads: {e}")))
+}

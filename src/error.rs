@@ -1,0 +1,49 @@
+//! The library's one error type.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in snell, with its context.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A file could not be read or parsed.
+    #[error("{}: {message}", path.display())]
+    Load {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, and where in the file.
+        message: String,
+    },
+    /// An I/O error on a file.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// Embree reported an error.
+    #[error("Embree error {code}: {message}")]
+    Embree {
+        /// Embree's `RTCError` code.
+        code: u32,
+        /// Embree's message, or the name of the code.
+        message: String,
+    },
+    /// A backend that this build does not have was asked for.
+    #[error("backend '{0}' is not available in this build (built without the `embree` feature?)")]
+    BackendUnavailable(String),
+    /// An invalid argument or setting.
+    #[error("{0}")]
+    Invalid(String),
+}
+
+/// `Result` with [`Error`].
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    /// A [`Error::Load`] for `path` with `message`.
+    pub fn load(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
+        Error::Load { path: path.into(), message: message.into() }
+    }
+}

@@ -1,0 +1,6 @@
+//! Integration tests: one binary, one module per topic.
+
+mod util;
+
+mod agreement;
+mod watertight;

@@ -1,0 +1,53 @@
+//! Shared helpers: the asset folder, cached meshes, seeded rays.
+
+use std::path::PathBuf;
+use std::sync::{Arc, OnceLock};
+
+use snell::accel::{self, Accel, AccelOptions, Backend};
+use snell::scene::{Shape, TriangleMesh, gltf};
+
+/// The third-party asset folder (`SNELL_ASSETS`, default `../shared/assets`).
+///
+/// Under CI (`CI` set) a missing folder fails the test; elsewhere the test is skipped
+/// with a visible notice, and `None` is returned.
+pub fn assets(test: &str) -> Option<PathBuf> {
+    let dir = std::env::var_os("SNELL_ASSETS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/assets"));
+    if dir.is_dir() {
+        return Some(dir);
+    }
+    assert!(std::env::var_os("CI").is_none(), "{test}: asset folder {} is missing (set SNELL_ASSETS)", dir.display());
+    eprintln!("NOTICE: {test} skipped: asset folder {} not found (set SNELL_ASSETS)", dir.display());
+    None
+}
+
+/// The 871k-triangle Stanford dragon, loaded once per test binary.
+pub fn dragon(test: &str) -> Option<Arc<TriangleMesh>> {
+    static DRAGON: OnceLock<Arc<TriangleMesh>> = OnceLock::new();
+    let dir = assets(test)?;
+    Some(
+        DRAGON
+            .get_or_init(|| {
+                let path = dir.join("meshes/stanford_dragon_vrip.glb");
+                Arc::new(gltf::load_triangles(&path).unwrap_or_else(|e| panic!("{e}")))
+            })
+            .clone(),
+    )
+}
+
+/// Both backends (or only the BVH in a build without Embree) over `shapes`.
+pub fn backends(shapes: &[Shape], robust: bool) -> Vec<Box<dyn Accel>> {
+    Backend::available()
+        .iter()
+        .map(|&backend| {
+            let options = AccelOptions { backend, robust, ..Default::default() };
+            accel::build(shapes, &options).unwrap_or_else(|e| panic!("{backend}: {e}"))
+        })
+        .collect()
+}
+
+/// Runs `f` on a render thread pool (FTZ/DAZ set, as for rendering).
+pub fn on_render_threads<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    accel::thread_pool(0).expect("thread pool").install(f)
+}
