@@ -3,4 +3,7 @@
 mod util;
 
 mod agreement;
+mod bad_input;
+mod loaders;
+mod render;
 mod watertight;

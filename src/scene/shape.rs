@@ -115,4 +115,13 @@ impl Shape {
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
+
+    /// Bounds of the valid primitives.
+    #[must_use]
+    pub fn bounds(&self) -> Aabb {
+        match self {
+            Shape::Triangles(m) => m.bounds(),
+            Shape::Spheres(s) => s.iter().filter(|s| s.is_valid()).fold(Aabb::EMPTY, |b, s| b.union(s.bounds())),
+        }
+    }
 }

@@ -1,0 +1,228 @@
+//! Material parameters as the loaders produce them. `shading` gives them behaviour.
+//!
+//! A material is one of the Whitted models ([`Model`]) plus what every surface may
+//! have: emission, a normal map or bump map, and whether it is double-sided.
+
+use std::path::PathBuf;
+
+use glam::{Vec2, Vec3};
+
+/// Linear RGB (Rec. 709 primaries), as radiance or reflectance.
+pub type Rgb = Vec3;
+
+/// A surface's material.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    /// Name from the file (for messages and statistics).
+    pub name: String,
+    /// The scattering model.
+    pub model: Model,
+    /// Emitted radiance (W·sr⁻¹·m⁻²), seen by camera and secondary rays.
+    pub emission: Rgb,
+    /// Tangent-space normal map (glTF `normalTexture`, OBJ `norm`).
+    pub normal_map: Option<NormalMap>,
+    /// Height map perturbing the shading normal (OBJ `bump`/`map_Bump`).
+    pub bump: Option<Bump>,
+    /// glTF `doubleSided`: informational for a ray tracer that culls nothing.
+    pub double_sided: bool,
+}
+
+impl Default for Material {
+    /// A grey Lambertian surface (ρ = 0.8).
+    fn default() -> Self {
+        Material {
+            name: "default".into(),
+            model: Model::Phong(Phong::default()),
+            emission: Rgb::ZERO,
+            normal_map: None,
+            bump: None,
+            double_sided: true,
+        }
+    }
+}
+
+/// The Whitted models.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Model {
+    /// Lambertian diffuse (ρ/π) plus a Blinn-Phong highlight and, optionally, a perfect
+    /// mirror term weighted by `mirror` (Whitted's kₛ on the reflected ray).
+    Phong(Phong),
+    /// A perfect mirror: radiance kₛ·Lᵢ(r), r = d − 2(d·n)n (metals).
+    Mirror {
+        /// kₛ, per channel.
+        reflectance: Rgb,
+    },
+    /// A dielectric interface (glass, water): Fresnel-weighted reflection and refraction.
+    Dielectric(Dielectric),
+}
+
+/// Diffuse + Blinn-Phong parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Phong {
+    /// Diffuse albedo ρ (Lambert: ρ/π).
+    pub diffuse: Rgb,
+    /// Texture multiplying `diffuse` (glTF baseColorTexture, OBJ `map_Kd`).
+    pub diffuse_texture: Option<TextureRef>,
+    /// Specular colour kₛ of the highlight.
+    pub specular: Rgb,
+    /// Texture multiplying `specular` (OBJ `map_Ks`).
+    pub specular_texture: Option<TextureRef>,
+    /// Blinn-Phong exponent (OBJ `Ns`).
+    pub shininess: f32,
+    /// Weight of a traced mirror reflection (OBJ illum 3, glTF metallic surfaces).
+    pub mirror: Rgb,
+}
+
+impl Default for Phong {
+    fn default() -> Self {
+        Phong {
+            diffuse: Rgb::splat(0.8),
+            diffuse_texture: None,
+            specular: Rgb::ZERO,
+            specular_texture: None,
+            shininess: 32.0,
+            mirror: Rgb::ZERO,
+        }
+    }
+}
+
+/// A dielectric: index of refraction, tint and absorption.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Dielectric {
+    /// Index of refraction of the inside relative to vacuum, possibly wavelength-dependent.
+    pub ior: Ior,
+    /// Multiplies transmitted radiance at each crossing (glTF base colour of transmissive
+    /// materials, OBJ `Tf`); white for clear glass.
+    pub transmission_tint: Rgb,
+    /// Multiplies reflected radiance; white for clear glass.
+    pub reflection_tint: Rgb,
+    /// Beer–Lambert absorption inside the volume.
+    pub attenuation: Option<Attenuation>,
+    /// A thin sheet (glTF `thickness` 0): rays pass straight through, refracted twice.
+    pub thin_walled: bool,
+}
+
+impl Default for Dielectric {
+    /// Clear glass, n = 1.5.
+    fn default() -> Self {
+        Dielectric {
+            ior: Ior::Constant(1.5),
+            transmission_tint: Rgb::ONE,
+            reflection_tint: Rgb::ONE,
+            attenuation: None,
+            thin_walled: false,
+        }
+    }
+}
+
+/// Beer–Lambert attenuation as glTF's `KHR_materials_volume` gives it: light that
+/// travels `distance` inside keeps `color` of its radiance; σ = −ln(color)/distance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Attenuation {
+    /// Remaining fraction per channel after `distance`.
+    pub color: Rgb,
+    /// Distance (scene units) at which `color` remains.
+    pub distance: f32,
+}
+
+/// Index of refraction n(λ), λ in nanometres.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Ior {
+    /// The same n at every wavelength. glTF's `ior = 0` (infinite) is `f32::INFINITY`.
+    Constant(f32),
+    /// Cauchy: n = A + B/λ² + C/λ⁴, λ in micrometres.
+    Cauchy {
+        /// A.
+        a: f32,
+        /// B (µm²).
+        b: f32,
+        /// C (µm⁴).
+        c: f32,
+    },
+    /// Sellmeier: n² = 1 + Σ Bᵢλ²/(λ² − Cᵢ), λ in micrometres.
+    Sellmeier {
+        /// B₁..B₃.
+        b: [f32; 3],
+        /// C₁..C₃ (µm²).
+        c: [f32; 3],
+    },
+    /// glTF `KHR_materials_dispersion`: n_d at 587.6 nm and Abbe number V_d.
+    Abbe {
+        /// n at the helium d line.
+        n_d: f32,
+        /// Abbe number (20/`dispersion`).
+        v_d: f32,
+    },
+}
+
+impl Ior {
+    /// True when n varies with wavelength (the scene then needs spectral rendering).
+    #[must_use]
+    pub fn is_dispersive(&self) -> bool {
+        !matches!(self, Ior::Constant(_))
+    }
+}
+
+/// A reference to an image texture, with how to sample it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TextureRef {
+    /// The image file (already resolved and confined to the asset's folder).
+    pub path: PathBuf,
+    /// Which UV set (glTF TEXCOORD_n).
+    pub uv_set: u32,
+    /// True for colour data stored sRGB-encoded; false for linear data (normals, heights).
+    pub srgb: bool,
+    /// Wrap mode in u and v.
+    pub wrap: [Wrap; 2],
+    /// Magnification filter is nearest (else bilinear).
+    pub nearest: bool,
+    /// `KHR_texture_transform` (or OBJ `-o`/`-s`): uv' = offset + R(rotation)·(scale ⊙ uv).
+    pub transform: UvTransform,
+}
+
+/// Texture wrap modes (glTF samplers).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Wrap {
+    /// Tile.
+    #[default]
+    Repeat,
+    /// Clamp to the edge texel.
+    ClampToEdge,
+    /// Tile, mirroring every other copy.
+    MirroredRepeat,
+}
+
+/// An affine UV transform.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UvTransform {
+    /// Added last.
+    pub offset: Vec2,
+    /// Rotation in radians, counter-clockwise.
+    pub rotation: f32,
+    /// Applied first.
+    pub scale: Vec2,
+}
+
+impl Default for UvTransform {
+    fn default() -> Self {
+        UvTransform { offset: Vec2::ZERO, rotation: 0.0, scale: Vec2::ONE }
+    }
+}
+
+/// A tangent-space normal map: green is +Y (glTF), scaled in x and y by `scale`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NormalMap {
+    /// The map (linear data).
+    pub texture: TextureRef,
+    /// glTF `normalTexture.scale`.
+    pub scale: f32,
+}
+
+/// A bump (height) map.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Bump {
+    /// The height map (linear data).
+    pub texture: TextureRef,
+    /// Height multiplier (OBJ `-bm`).
+    pub scale: f32,
+}

@@ -1,0 +1,91 @@
+//! Render settings: from the scene file, overridden by the command line.
+
+use crate::accel::{Backend, BuildQuality};
+
+/// How to render.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderSettings {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Samples per pixel: n×n stratified sub-pixel samples, so a square (1, 4, 9, 16…);
+    /// other values are rounded up to the next square.
+    pub spp: u32,
+    /// Deepest recursion of reflected and refracted rays (0: camera rays only).
+    pub max_depth: u32,
+    /// Intersection backend (`None`: the build's default).
+    pub accel: Option<Backend>,
+    /// Embree build quality.
+    pub quality: BuildQuality,
+    /// Fresnel equations for dielectrics.
+    pub fresnel: FresnelModel,
+    /// How secondary rays avoid re-hitting their own surface.
+    pub acne: AcneMethod,
+    /// Spectral or RGB transport.
+    pub spectral: SpectralMode,
+    /// Branches whose throughput falls below this (max over channels) are not traced.
+    pub throughput_cutoff: f32,
+    /// Shadow rays pass dielectrics, weighted by their Fresnel transmittance (no
+    /// refraction of the shadow ray); off by default: dielectrics cast shadows (Whitted).
+    pub transmissive_shadows: bool,
+    /// Render threads (0: one per core).
+    pub threads: usize,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings {
+            width: 640,
+            height: 480,
+            spp: 4,
+            max_depth: 8,
+            accel: None,
+            quality: BuildQuality::Medium,
+            fresnel: FresnelModel::Exact,
+            acne: AcneMethod::Robust,
+            spectral: SpectralMode::Auto,
+            throughput_cutoff: 1e-3,
+            transmissive_shadows: false,
+            threads: 0,
+        }
+    }
+}
+
+/// Fresnel reflectance of dielectrics.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum FresnelModel {
+    /// The exact unpolarized dielectric equations.
+    #[default]
+    Exact,
+    /// Schlick's approximation F = f + (1 − f)(1 − cosθ)⁵.
+    Schlick,
+}
+
+/// Shadow-acne avoidance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AcneMethod {
+    /// Scale-invariant offset of the origin along the geometric normal, in integer ulp
+    /// space (Wächter & Binder, Ray Tracing Gems ch. 6).
+    Robust,
+    /// The lecture's bias: accept hits only at t > ε.
+    Epsilon(f32),
+}
+
+impl Default for AcneMethod {
+    fn default() -> Self {
+        AcneMethod::Robust
+    }
+}
+
+/// RGB or spectral transport.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SpectralMode {
+    /// Spectral only when a material is dispersive.
+    #[default]
+    Auto,
+    /// Always RGB.
+    Rgb,
+    /// Always spectral, with this many wavelengths per sample.
+    Wavelengths(u32),
+}
