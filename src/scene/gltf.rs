@@ -1,93 +1,290 @@
-//! glTF 2.0 geometry: every triangle primitive of the default scene, in world space.
+//! glTF 2.0 models (`.gltf` with external or embedded buffers, `.glb`): every
+//! triangle primitive of the default scene (else scene 0) in world space, with its
+//! material, and the scene's cameras and `KHR_lights_punctual` lights.
 //!
-//! This stage reads positions and indices only; materials, cameras and lights come
-//! with the scene loader.
+//! # Geometry
+//! One [`Shape`](super::Shape) per primitive and node, in world space: node matrices
+//! and TRS hierarchies are applied to positions, the inverse transpose to normals, the
+//! linear part to tangents, and the winding flips under a mirroring transform (negative
+//! determinant). Triangle strips and fans become triangle lists; points and lines are
+//! skipped with a warning. A mesh under several nodes is copied once per node (no
+//! instancing yet). Normals are kept only when the file has them; UV sets only when a
+//! texture reads them; tangents only for normal maps, generated with MikkTSpace when
+//! the file has none. Triangles with NaN/infinite vertices or zero area are dropped
+//! and counted in one warning. Cycles in the node graph are an error; a node with two
+//! parents is used once, with a warning.
+//!
+//! # Lights and units
+//! Point, spot and directional lights shine down their node's −Z. glTF gives point
+//! and spot intensity in candela and directional in lux; snell maps them one to one:
+//! 1 cd ↦ 1 W/sr and 1 lx ↦ 1 W/m² in render units (as other renderers do), times
+//! `color`. `range` is kept; spot cones are the glTF half-angles.
+//!
+//! # Cameras
+//! Perspective cameras keep `yfov` as [`Fov::Vertical`](super::Fov) and `aspectRatio`
+//! as [`Camera::aspect`](super::Camera); orthographic ones `xmag`/`ymag` as half
+//! extents. The camera's node transform, less any scale, is its pose (looking down −Z).
+//! Every camera node is listed in node order; the first one is the scene's camera
+//! unless a scene file picks another.
+//!
+//! # Materials
+//! `base` is `baseColorFactor` (its texture multiplies the factor where a texture is
+//! kept), m = metallic, r = roughness, α = r²:
+//!
+//! | glTF | snell |
+//! |---|---|
+//! | `KHR_materials_transmission` factor > 0 | [`Model::Dielectric`](super::Model): tint = base, n from `KHR_materials_ior` (default 1.5; 0 ↦ ∞) |
+//! | … with `KHR_materials_dispersion` d > 0 | [`Ior::Abbe`](super::material::Ior) { n_d: ior, v_d: 20/d } |
+//! | … with `KHR_materials_volume` thickness > 0 | solid; attenuationColor/Distance ↦ [`Attenuation`](super::material::Attenuation) |
+//! | … without volume, or thickness 0 | thin-walled |
+//! | m ≥ 0.5 and r < 0.3 | [`Model::Mirror`](super::Model), reflectance = base |
+//! | m ≥ 0.5, r ≥ 0.3 | Phong: diffuse = base·(1−m), specular = 0.04·(1−m) + base·m (base texture on both), exponent 2/α² − 2 |
+//! | m < 0.5 | Phong: diffuse = base·(1−m) (base texture), specular as above, exponent 2/α² − 2; r < 0.3 adds a 0.04 mirror term |
+//! | emissiveFactor × `KHR_materials_emissive_strength` | emission (radiance), emissiveTexture multiplies it |
+//! | normalTexture (+ scale) | normal map (linear), tangents from the file or MikkTSpace |
+//! | doubleSided | `double_sided` |
+//! | no material | [`Material::default`](super::Material) (grey Lambertian) |
+//!
+//! Exponents are clamped to [1, 10⁴]. Not mapped: metallicRoughnessTexture,
+//! occlusionTexture, transmissionTexture, roughness of transmissive and mirror
+//! surfaces, base color textures of mirrors and dielectrics, alpha modes.
+//! Textures keep their sampler (wrap modes, nearest magnification), UV set and
+//! `KHR_texture_transform` (offset, rotation, scale, texCoord override). Images are
+//! referenced, not decoded: a file (confined to the model's folder) or embedded bytes.
 
+use std::collections::HashMap;
 use std::path::Path;
 
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec2, Vec3, Vec4};
+use gltf::mesh::{Mode, Semantic};
+use serde::Deserialize;
 
-use super::TriangleMesh;
+use super::diag::Warnings;
+use super::gltf_doc::{self, Doc, extension};
+use super::gltf_material::{Materials, Needs};
+use super::load::{Model, NamedCamera};
+use super::meshdata::{Dropped, MeshData};
+use super::{Camera, Fov, Light, Projection, Scene, TriangleMesh, tangents};
 use crate::{Error, Result};
 
-/// Deepest node hierarchy followed; deeper (or cyclic) graphs are an error.
+/// Deepest node hierarchy followed; deeper graphs are an error.
 const MAX_NODE_DEPTH: usize = 256;
 
 /// Loads all triangles of the default scene (or the first scene) of a `.gltf`/`.glb`
-/// file into one world-space mesh, applying node transforms.
+/// file into one world-space mesh, applying node transforms. Positions and indices
+/// only; invalid triangles are kept (the accelerators skip them). Warnings go to
+/// standard error.
 ///
 /// # Errors
 /// [`Error::Load`] naming the file, and the mesh or accessor, when the file cannot be
 /// read, is not glTF, or has out-of-range indices or missing buffers.
 pub fn load_triangles(path: &Path) -> Result<TriangleMesh> {
-    let gltf = gltf::Gltf::open(path).map_err(|e| Error::load(path, format!("not a readable glTF file: {e}")))?;
-    let base = path.parent().unwrap_or(Path::new("."));
-    let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
-        .map_err(|e| Error::load(path, format!("buffer: {e}")))?;
-    let scene = gltf
-        .document
-        .default_scene()
-        .or_else(|| gltf.document.scenes().next())
-        .ok_or_else(|| Error::load(path, "no scene"))?;
+    let mut warnings = Warnings::default();
+    let doc = gltf_doc::open(path, &mut warnings)?;
     let mut mesh = TriangleMesh::default();
-    for node in scene.nodes() {
-        add_node(path, &node, Mat4::IDENTITY, &buffers, &mut mesh, 0)?;
+    walk(&doc, &mut warnings, &mut |node, world, warnings| {
+        let Some(m) = node.mesh() else { return Ok(()) };
+        for prim in m.primitives() {
+            let Some(mut data) = primitive(&doc, &m, &prim, None, warnings)? else { continue };
+            data.transform(world);
+            let offset = u32::try_from(mesh.positions.len())
+                .ok()
+                .filter(|o| o.checked_add(data.positions.len() as u32).is_some())
+                .ok_or_else(|| Error::load(path, "more than 2³² vertices in all"))?;
+            mesh.positions.extend(data.positions);
+            mesh.indices.extend(data.indices.into_iter().map(|t| t.map(|i| i + offset)));
+        }
+        Ok(())
+    })?;
+    for w in warnings.into_lines() {
+        eprintln!("warning: {w}");
     }
     Ok(mesh)
 }
 
-fn add_node(
-    path: &Path,
-    node: &gltf::Node,
-    parent: Mat4,
-    buffers: &[gltf::buffer::Data],
-    out: &mut TriangleMesh,
-    depth: usize,
-) -> Result<()> {
-    if depth > MAX_NODE_DEPTH {
-        return Err(Error::load(
-            path,
-            format!("node {}: hierarchy deeper than {MAX_NODE_DEPTH} (a cycle?)", node.index()),
-        ));
-    }
-    let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
-    if let Some(m) = node.mesh() {
-        for prim in m.primitives() {
-            add_primitive(path, m.index(), &prim, world, buffers, out)?;
+/// Loads a glTF model: shapes, surfaces, materials, lights and all cameras.
+pub(crate) fn load_model(path: &Path, warnings: &mut Warnings) -> Result<Model> {
+    let doc = gltf_doc::open(path, warnings)?;
+    let mut materials = Materials::new(&doc);
+    let mut scene = Scene { source: Some(path.to_path_buf()), ..Scene::default() };
+    let mut cameras = Vec::new();
+    let mut dropped = Dropped::default();
+    let lights = punctual_lights(&doc)?;
+    let mut uses = vec![0usize; doc.document.meshes().len()];
+    for node in doc.document.nodes() {
+        if let Some(m) = node.mesh() {
+            uses[m.index()] += 1;
         }
     }
-    for child in node.children() {
-        add_node(path, &child, world, buffers, out, depth + 1)?;
+    let mut cache: HashMap<(usize, usize), Option<MeshData>> = HashMap::new();
+    let mut skinned = false;
+    walk(&doc, warnings, &mut |node, world, warnings| {
+        if let Some(m) = node.mesh() {
+            skinned |= node.skin().is_some() || m.primitives().any(|p| p.morph_targets().len() > 0);
+            for prim in m.primitives() {
+                let (material, needs) = materials.get(prim.material().index(), warnings)?;
+                let key = (m.index(), prim.index());
+                let data = match cache.get(&key) {
+                    Some(d) => d.clone(),
+                    None => {
+                        let d = primitive(&doc, &m, &prim, Some(&needs), warnings)?;
+                        if uses[m.index()] > 1 {
+                            cache.insert(key, d.clone());
+                        }
+                        d
+                    }
+                };
+                let Some(mut data) = data else { continue };
+                data.transform(world);
+                data.clean(&mut dropped);
+                if data.indices.is_empty() {
+                    continue;
+                }
+                let (shape, surface) = data.into_shape(material);
+                scene.shapes.push(shape);
+                scene.surfaces.push(surface);
+            }
+        }
+        if let Some(c) = node.camera() {
+            match camera(&c, world) {
+                Some(camera) => cameras.push(NamedCamera {
+                    index: c.index(),
+                    name: c.name().or(node.name()).map(str::to_owned),
+                    camera,
+                }),
+                None => {
+                    warnings.add(&doc.path, format!("camera {} (node {}): invalid, ignored", c.index(), node.index()))
+                }
+            }
+        }
+        let light_ref = doc.json_item("nodes", node.index()).and_then(|n| extension(n, "KHR_lights_punctual"));
+        if let Some(l) = light_ref.and_then(|l| l.get("light")) {
+            let def = l.as_u64().and_then(|i| lights.get(i as usize)).ok_or_else(|| {
+                Error::load(
+                    &doc.path,
+                    format!("node {}: light {l} does not exist ({} lights)", node.index(), lights.len()),
+                )
+            })?;
+            match def.to_light(world) {
+                Some(light) => scene.lights.push(light),
+                None => warnings.add(&doc.path, format!("node {}: light '{}' ignored", node.index(), def.kind)),
+            }
+        }
+        Ok(())
+    })?;
+    if skinned {
+        warnings.add(path, "skins and morph targets are not applied (the bind pose is rendered)");
+    }
+    if let Some(d) = dropped.describe() {
+        warnings.add(path, d);
+    }
+    scene.materials = materials.out;
+    Ok(Model { scene, cameras })
+}
+
+/// Visits every node of the scene to render with its world transform, depth first.
+fn walk(
+    doc: &Doc,
+    warnings: &mut Warnings,
+    visit: &mut dyn FnMut(&gltf::Node, Mat4, &mut Warnings) -> Result<()>,
+) -> Result<()> {
+    let n = doc.document.nodes().len();
+    let mut state = Walk { doc, visited: vec![false; n], on_path: vec![false; n] };
+    let roots: Vec<gltf::Node> = match doc.document.default_scene().or_else(|| doc.document.scenes().next()) {
+        Some(s) => s.nodes().collect(),
+        None => {
+            let mut child = vec![false; n];
+            for node in doc.document.nodes() {
+                for c in node.children() {
+                    child[c.index()] = true;
+                }
+            }
+            if n > 0 {
+                warnings.add(&doc.path, "no scene defined; rendering all root nodes");
+            }
+            doc.document.nodes().filter(|node| !child[node.index()]).collect()
+        }
+    };
+    for root in roots {
+        state.node(&root, Mat4::IDENTITY, 0, warnings, visit)?;
     }
     Ok(())
 }
 
-fn add_primitive(
-    path: &Path,
-    mesh_index: usize,
-    prim: &gltf::Primitive,
-    world: Mat4,
-    buffers: &[gltf::buffer::Data],
-    out: &mut TriangleMesh,
-) -> Result<()> {
-    use gltf::mesh::Mode;
-    let place = || format!("mesh {mesh_index} primitive {}", prim.index());
-    let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
-    let positions: Vec<Vec3> = reader
-        .read_positions()
-        .ok_or_else(|| Error::load(path, format!("{}: no POSITION data", place())))?
-        .map(|p| world.transform_point3(Vec3::from(p)))
-        .collect();
-    let n = positions.len() as u32;
-    let indices: Vec<u32> = match reader.read_indices() {
-        Some(i) => i.into_u32().collect(),
-        None => (0..n).collect(),
-    };
-    if let Some(bad) = indices.iter().find(|&&i| i >= n) {
-        return Err(Error::load(path, format!("{}: index {bad} out of range ({n} vertices)", place())));
+struct Walk<'d> {
+    doc: &'d Doc,
+    visited: Vec<bool>,
+    on_path: Vec<bool>,
+}
+
+impl Walk<'_> {
+    fn node(
+        &mut self,
+        node: &gltf::Node,
+        parent: Mat4,
+        depth: usize,
+        warnings: &mut Warnings,
+        visit: &mut dyn FnMut(&gltf::Node, Mat4, &mut Warnings) -> Result<()>,
+    ) -> Result<()> {
+        let i = node.index();
+        let path = &self.doc.path;
+        if self.on_path[i] {
+            return Err(Error::load(path, format!("node {i}: recursive node graph (node {i} is its own ancestor)")));
+        }
+        if self.visited[i] {
+            warnings.add(path, format!("node {i} has more than one parent (invalid glTF); used once"));
+            return Ok(());
+        }
+        if depth >= MAX_NODE_DEPTH {
+            return Err(Error::load(path, format!("node {i}: node hierarchy deeper than {MAX_NODE_DEPTH}")));
+        }
+        let local = Mat4::from_cols_array_2d(&node.transform().matrix());
+        if !local.is_finite() {
+            return Err(Error::load(path, format!("node {i}: transform is not finite")));
+        }
+        self.visited[i] = true;
+        self.on_path[i] = true;
+        let world = parent * local;
+        visit(node, world, warnings)?;
+        for child in node.children() {
+            self.node(&child, world, depth + 1, warnings, visit)?;
+        }
+        self.on_path[i] = false;
+        Ok(())
     }
-    let tris: Vec<[u32; 3]> = match prim.mode() {
-        Mode::Triangles => indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
+}
+
+/// One primitive's data in its mesh's space: positions and triangles, and when
+/// `needs` is given, normals, the UV sets and tangents the material needs.
+/// `None` (with a warning) for primitives without a surface.
+fn primitive(
+    doc: &Doc,
+    mesh: &gltf::Mesh,
+    prim: &gltf::Primitive,
+    needs: Option<&Needs>,
+    warnings: &mut Warnings,
+) -> Result<Option<MeshData>> {
+    let place = format!("mesh {} primitive {}", mesh.index(), prim.index());
+    let mode = prim.mode();
+    if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+        warnings.add(&doc.path, format!("{place}: {mode:?} primitive skipped (no surface)"));
+        return Ok(None);
+    }
+    let Some(pos) = prim.get(&Semantic::Positions) else {
+        warnings.add(&doc.path, format!("{place}: no POSITION attribute; skipped"));
+        return Ok(None);
+    };
+    let positions: Vec<Vec3> = doc.read_floats::<3>(&pos, "POSITION")?.into_iter().map(Vec3::from).collect();
+    let n = positions.len();
+    let n32 = u32::try_from(n).map_err(|_| Error::load(&doc.path, format!("{place}: more than 2³² vertices")))?;
+    let indices = match prim.indices() {
+        Some(acc) => doc.read_indices(&acc)?,
+        None => (0..n32).collect(),
+    };
+    if let Some(bad) = indices.iter().find(|&&i| i >= n32) {
+        return Err(Error::load(&doc.path, format!("{place}: index {bad} out of range ({n} vertices)")));
+    }
+    let tris: Vec<[u32; 3]> = match mode {
         Mode::TriangleStrip => (2..indices.len())
             .map(|k| {
                 let (a, b, c) = (indices[k - 2], indices[k - 1], indices[k]);
@@ -95,13 +292,154 @@ fn add_primitive(
             })
             .collect(),
         Mode::TriangleFan => (2..indices.len()).map(|k| [indices[0], indices[k - 1], indices[k]]).collect(),
-        _ => return Ok(()), // points and lines carry no surface
+        _ => {
+            if indices.len() % 3 != 0 {
+                warnings.add(&doc.path, format!("{place}: {} indices, not a multiple of 3", indices.len()));
+            }
+            indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect()
+        }
     };
-    let offset = u32::try_from(out.positions.len())
-        .ok()
-        .filter(|o| o.checked_add(n).is_some())
-        .ok_or_else(|| Error::load(path, format!("{}: more than 2³² vertices in all", place())))?;
-    out.positions.extend(positions);
-    out.indices.extend(tris.into_iter().map(|t| t.map(|i| i + offset)));
-    Ok(())
+    let mut data = MeshData { positions, indices: tris, ..MeshData::default() };
+    let Some(needs) = needs else { return Ok(Some(data)) };
+    let attribute = |semantic: Semantic, name: &str| -> Result<Option<gltf::Accessor>> {
+        let Some(acc) = prim.get(&semantic) else { return Ok(None) };
+        if acc.count() != n {
+            return Err(Error::load(
+                &doc.path,
+                format!("{place}: {name} has {} elements, POSITION has {n}", acc.count()),
+            ));
+        }
+        Ok(Some(acc))
+    };
+    if let Some(acc) = attribute(Semantic::Normals, "NORMAL")? {
+        data.normals = Some(doc.read_floats::<3>(&acc, "NORMAL")?.into_iter().map(Vec3::from).collect());
+    }
+    for &set in &needs.uv_sets {
+        let name = format!("TEXCOORD_{set}");
+        let uvs = match attribute(Semantic::TexCoords(set), &name)? {
+            Some(acc) => doc.read_floats::<2>(&acc, &name)?.into_iter().map(Vec2::from).collect(),
+            None => {
+                warnings.add(&doc.path, format!("{place}: the material reads {name}, which is missing; zeros used"));
+                vec![Vec2::ZERO; n]
+            }
+        };
+        let set = set as usize;
+        if data.uvs.len() <= set {
+            data.uvs.resize(set + 1, Vec::new());
+        }
+        data.uvs[set] = uvs;
+    }
+    if let Some(set) = needs.normal_map_set {
+        if let Some(acc) = attribute(Semantic::Tangents, "TANGENT")? {
+            data.tangents = Some(doc.read_floats::<4>(&acc, "TANGENT")?.into_iter().map(Vec4::from).collect());
+        } else if !tangents::generate(&mut data, set as usize) {
+            warnings.add(&doc.path, format!("{place}: cannot generate tangents; normal map ignored"));
+        }
+    }
+    Ok(Some(data))
+}
+
+/// The camera of a node with world transform `world` (scale removed), or `None` when
+/// its parameters or pose are unusable.
+fn camera(c: &gltf::Camera, world: Mat4) -> Option<Camera> {
+    let (_, rotation, translation) = world.to_scale_rotation_translation();
+    let to_world = Mat4::from_rotation_translation(rotation.normalize(), translation);
+    if !to_world.is_finite() {
+        return None;
+    }
+    let (projection, aspect) = match c.projection() {
+        gltf::camera::Projection::Perspective(p) => {
+            let y = p.yfov();
+            if !(y > 0.0 && y < std::f32::consts::PI) {
+                return None;
+            }
+            (Projection::Perspective { fov: Fov::Vertical(y) }, p.aspect_ratio().filter(|a| a.is_finite() && *a > 0.0))
+        }
+        gltf::camera::Projection::Orthographic(o) => {
+            let (x, y) = (o.xmag().abs(), o.ymag().abs());
+            if !(x > 0.0 && x.is_finite() && y > 0.0 && y.is_finite()) {
+                return None;
+            }
+            (Projection::Orthographic { half_width: x, half_height: Some(y) }, Some(x / y))
+        }
+    };
+    Some(Camera { to_world, projection, aspect })
+}
+
+fn default_intensity() -> f32 {
+    1.0
+}
+fn default_color() -> [f32; 3] {
+    [1.0; 3]
+}
+fn default_outer() -> f32 {
+    std::f32::consts::FRAC_PI_4
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "camelCase")]
+struct Spot {
+    #[serde(default)]
+    inner_cone_angle: f32,
+    #[serde(default = "default_outer")]
+    outer_cone_angle: f32,
+}
+
+/// A `KHR_lights_punctual` light definition.
+#[derive(Deserialize)]
+struct LightDef {
+    #[serde(rename = "type")]
+    kind: String,
+    #[serde(default = "default_color")]
+    color: [f32; 3],
+    #[serde(default = "default_intensity")]
+    intensity: f32,
+    range: Option<f32>,
+    spot: Option<Spot>,
+}
+
+impl LightDef {
+    /// The light placed by `world` (shining down −Z), or `None` for unknown types or
+    /// unusable values.
+    fn to_light(&self, world: Mat4) -> Option<Light> {
+        let position = world.transform_point3(Vec3::ZERO);
+        let direction = world.transform_vector3(-Vec3::Z).normalize_or_zero();
+        let power = Vec3::from(self.color) * self.intensity;
+        let range = self.range.filter(|r| r.is_finite() && *r > 0.0);
+        if !position.is_finite() || direction == Vec3::ZERO || !power.is_finite() {
+            return None;
+        }
+        match self.kind.as_str() {
+            "point" => Some(Light::Point { position, intensity: power, range }),
+            "spot" => {
+                let s = self.spot.as_ref().map_or((0.0, default_outer()), |s| (s.inner_cone_angle, s.outer_cone_angle));
+                let outer = s.1.clamp(0.0, std::f32::consts::FRAC_PI_2);
+                Some(Light::Spot {
+                    position,
+                    direction,
+                    intensity: power,
+                    inner_cone: s.0.clamp(0.0, outer),
+                    outer_cone: outer,
+                    range,
+                })
+            }
+            "directional" => Some(Light::Directional { direction, irradiance: power }),
+            _ => None,
+        }
+    }
+}
+
+/// The document's `KHR_lights_punctual` light definitions.
+fn punctual_lights(doc: &Doc) -> Result<Vec<LightDef>> {
+    let Some(list) = extension(&doc.json, "KHR_lights_punctual").and_then(|e| e.get("lights")) else {
+        return Ok(Vec::new());
+    };
+    let list = list.as_array().ok_or_else(|| Error::load(&doc.path, "KHR_lights_punctual: lights is not an array"))?;
+    list.iter()
+        .enumerate()
+        .map(|(i, l)| {
+            serde_json::from_value(l.clone())
+                .map_err(|e| Error::load(&doc.path, format!("KHR_lights_punctual light {i}: {e}")))
+        })
+        .collect()
 }

@@ -1,14 +1,106 @@
 //! Loading a scene from a file: TOML scene files, glTF and OBJ models.
+//!
+//! [`load`] picks the loader by the file's extension (`.toml`, `.gltf`, `.glb`,
+//! `.obj`, any case) and checks that the content matches it. A bare model gets what it
+//! lacks from [`add_defaults`](super::defaults::add_defaults): a camera framing it, and
+//! lights. Warnings (a missing texture, dropped triangles, an ignored extension...) are
+//! printed to standard error as `warning: file: message` by [`load`], or returned by
+//! [`load_with_warnings`].
 
 use std::path::Path;
 
-use super::Scene;
+use super::diag::Warnings;
+use super::{Camera, Scene, defaults, gltf, obj, scene_file};
 use crate::{Error, Result};
 
+/// A model file's content before a scene file places it.
+#[derive(Debug)]
+pub(crate) struct Model {
+    /// Shapes, surfaces, materials and lights (the camera is left `None`).
+    pub scene: Scene,
+    /// Every camera the model defines, in the order they were found.
+    pub cameras: Vec<NamedCamera>,
+}
+
+/// A camera from a model, with how a scene file can pick it.
+#[derive(Clone, Debug)]
+pub(crate) struct NamedCamera {
+    /// Index in the model's camera list (glTF `cameras`).
+    pub index: usize,
+    /// The camera's name, else its node's.
+    pub name: Option<String>,
+    /// The camera, in world space.
+    pub camera: Camera,
+}
+
+/// The kinds of file [`load`] reads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Kind {
+    /// A TOML scene file.
+    SceneFile,
+    /// glTF 2.0 (JSON or binary).
+    Gltf,
+    /// Wavefront OBJ (+ MTL).
+    Obj,
+}
+
+/// The kind of `path`, by its extension.
+pub(crate) fn kind(path: &Path) -> Result<Kind> {
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    match ext.as_deref() {
+        Some("toml") => Ok(Kind::SceneFile),
+        Some("gltf" | "glb") => Ok(Kind::Gltf),
+        Some("obj") => Ok(Kind::Obj),
+        Some(other) => {
+            Err(Error::load(path, format!("unknown file type '.{other}' (expected .toml, .gltf, .glb or .obj)")))
+        }
+        None => Err(Error::load(path, "no file extension (expected .toml, .gltf, .glb or .obj)")),
+    }
+}
+
+/// Loads a model file (glTF or OBJ) as it is: no defaults added.
+pub(crate) fn load_model(path: &Path, warnings: &mut Warnings) -> Result<Model> {
+    match kind(path)? {
+        Kind::Gltf => gltf::load_model(path, warnings),
+        Kind::Obj => obj::load_model(path, warnings),
+        Kind::SceneFile => Err(Error::load(path, "a scene file cannot be used as a model")),
+    }
+}
+
 /// Loads `path` as a scene: a `.toml` scene file, or a `.gltf`/`.glb`/`.obj` model.
+/// Warnings are printed to standard error.
 ///
 /// # Errors
 /// [`Error::Load`] naming the file and the place in it.
 pub fn load(path: &Path) -> Result<Scene> {
-    Err(Error::load(path, "scene loading is not implemented yet"))
+    let (scene, warnings) = load_with_warnings(path)?;
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(scene)
+}
+
+/// As [`load`], returning the warnings (one line each, naming the file) instead of
+/// printing them.
+///
+/// # Errors
+/// [`Error::Load`] naming the file and the place in it.
+pub fn load_with_warnings(path: &Path) -> Result<(Scene, Vec<String>)> {
+    let mut warnings = Warnings::default();
+    let scene = match kind(path)? {
+        Kind::SceneFile => scene_file::load(path, &mut warnings)?,
+        Kind::Gltf | Kind::Obj => {
+            let model = load_model(path, &mut warnings)?;
+            let mut scene = model.scene;
+            if scene.shapes.is_empty() {
+                let why = warnings.about(path);
+                let why = if why.is_empty() { String::new() } else { format!(" ({})", why.join("; ")) };
+                return Err(Error::load(path, format!("nothing to render: no triangles in the model{why}")));
+            }
+            scene.camera = model.cameras.into_iter().next().map(|c| c.camera);
+            defaults::add_defaults(&mut scene);
+            scene
+        }
+    };
+    Ok((scene, warnings.into_lines()))
 }

@@ -4,6 +4,7 @@
 //! have: emission, a normal map or bump map, and whether it is double-sided.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
 
@@ -19,6 +20,8 @@ pub struct Material {
     pub model: Model,
     /// Emitted radiance (W·sr⁻¹·m⁻²), seen by camera and secondary rays.
     pub emission: Rgb,
+    /// Texture multiplying `emission` (glTF `emissiveTexture`, sRGB).
+    pub emission_texture: Option<TextureRef>,
     /// Tangent-space normal map (glTF `normalTexture`, OBJ `norm`).
     pub normal_map: Option<NormalMap>,
     /// Height map perturbing the shading normal (OBJ `bump`/`map_Bump`).
@@ -34,6 +37,7 @@ impl Default for Material {
             name: "default".into(),
             model: Model::Phong(Phong::default()),
             emission: Rgb::ZERO,
+            emission_texture: None,
             normal_map: None,
             bump: None,
             double_sided: true,
@@ -164,10 +168,18 @@ impl Ior {
 }
 
 /// A reference to an image texture, with how to sample it.
+///
+/// Texture coordinates follow glTF's convention: (0, 0) is the top-left corner of the
+/// image, v grows downwards (the OBJ loader flips `vt` to match).
 #[derive(Clone, Debug, PartialEq)]
 pub struct TextureRef {
-    /// The image file (already resolved and confined to the asset's folder).
+    /// The image file (already resolved and confined to the asset's folder). For an
+    /// embedded image, a name for messages: the model file and the image, e.g.
+    /// `Box.glb#images[0]`.
     pub path: PathBuf,
+    /// The encoded image itself when the model file embeds it (a GLB buffer view or a
+    /// `data:` URI); `None` for an image file at `path`.
+    pub embedded: Option<EmbeddedImage>,
     /// Which UV set (glTF TEXCOORD_n).
     pub uv_set: u32,
     /// True for colour data stored sRGB-encoded; false for linear data (normals, heights).
@@ -178,6 +190,24 @@ pub struct TextureRef {
     pub nearest: bool,
     /// `KHR_texture_transform` (or OBJ `-o`/`-s`): uv' = offset + R(rotation)·(scale ⊙ uv).
     pub transform: UvTransform,
+}
+
+/// Encoded image bytes stored inside a model file, shared by every texture using them.
+#[derive(Clone, PartialEq)]
+pub struct EmbeddedImage {
+    /// The encoded file (PNG, JPEG, ...), as it would be on disk.
+    pub bytes: Arc<[u8]>,
+    /// The MIME type the model gives (`image/png`, `image/jpeg`), if any.
+    pub mime_type: Option<String>,
+}
+
+impl std::fmt::Debug for EmbeddedImage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("EmbeddedImage")
+            .field("bytes", &format_args!("[{} bytes]", self.bytes.len()))
+            .field("mime_type", &self.mime_type)
+            .finish()
+    }
 }
 
 /// Texture wrap modes (glTF samplers).

@@ -2,19 +2,31 @@
 //! OBJ+MTL and TOML scene files. Everything after this stage reads a [`Scene`].
 
 pub mod camera;
+pub mod defaults;
+mod diag;
 pub mod generate;
 pub mod gltf;
+mod gltf_doc;
+mod gltf_material;
 pub mod light;
 mod load;
 pub mod material;
+mod meshdata;
+mod mtl;
+pub mod obj;
+mod scene_defs;
+pub mod scene_file;
+mod scene_values;
 pub mod settings;
 mod shape;
+mod tangents;
+mod uri;
 
 use std::path::PathBuf;
 
 pub use camera::{Camera, Fov, Projection};
 pub use light::Light;
-pub use load::load;
+pub use load::{load, load_with_warnings};
 pub use material::{Material, Model, Rgb};
 pub use settings::RenderSettings;
 pub use shape::{Shape, Sphere, TriangleMesh};

@@ -63,19 +63,14 @@ pub enum FresnelModel {
 }
 
 /// Shadow-acne avoidance.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub enum AcneMethod {
     /// Scale-invariant offset of the origin along the geometric normal, in integer ulp
     /// space (Wächter & Binder, Ray Tracing Gems ch. 6).
+    #[default]
     Robust,
     /// The lecture's bias: accept hits only at t > ε.
     Epsilon(f32),
-}
-
-impl Default for AcneMethod {
-    fn default() -> Self {
-        AcneMethod::Robust
-    }
 }
 
 /// RGB or spectral transport.

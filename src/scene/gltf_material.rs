@@ -1,0 +1,384 @@
+//! glTF materials and textures to snell's Whitted models (the mapping is tabled in
+//! the [`gltf`](super::gltf) module's documentation).
+//!
+//! Materials are converted when a primitive first uses them; unused ones are not
+//! carried. Texture images are only referenced, never decoded here: an external image
+//! that is missing or outside the model's folder is a warning and the texture is
+//! dropped, so the untextured factor shows.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use glam::{Vec2, Vec3};
+use serde::Deserialize;
+use serde_json::Value;
+
+use super::diag::Warnings;
+use super::gltf_doc::Doc;
+use super::material::{
+    Attenuation, Dielectric, EmbeddedImage, Ior, Material, Model, NormalMap, Phong, TextureRef, UvTransform, Wrap,
+};
+use super::uri::{UriTarget, gltf_uri};
+use crate::{Error, Result};
+
+/// Metallic at or above this is a metal.
+pub(crate) const METAL_THRESHOLD: f32 = 0.5;
+/// Metals smoother than this are perfect mirrors.
+pub(crate) const MIRROR_ROUGHNESS: f32 = 0.3;
+/// Specular reflectance of dielectrics at normal incidence (n = 1.5).
+const DIELECTRIC_F0: f32 = 0.04;
+
+fn one() -> f32 {
+    1.0
+}
+fn ones3() -> [f32; 3] {
+    [1.0; 3]
+}
+fn ones4() -> [f32; 4] {
+    [1.0; 4]
+}
+fn ones2() -> [f32; 2] {
+    [1.0; 2]
+}
+fn default_ior() -> f32 {
+    1.5
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "camelCase")]
+struct TexInfo {
+    index: usize,
+    #[serde(default)]
+    tex_coord: u32,
+    #[serde(default = "one")]
+    scale: f32,
+    #[serde(default)]
+    extensions: Option<Value>,
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "camelCase")]
+struct TexTransform {
+    #[serde(default)]
+    offset: [f32; 2],
+    #[serde(default)]
+    rotation: f32,
+    #[serde(default = "ones2")]
+    scale: [f32; 2],
+    tex_coord: Option<u32>,
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "camelCase")]
+struct Pbr {
+    #[serde(default = "ones4")]
+    base_color_factor: [f32; 4],
+    base_color_texture: Option<TexInfo>,
+    #[serde(default = "one")]
+    metallic_factor: f32,
+    #[serde(default = "one")]
+    roughness_factor: f32,
+}
+
+impl Default for Pbr {
+    fn default() -> Self {
+        Pbr { base_color_factor: [1.0; 4], base_color_texture: None, metallic_factor: 1.0, roughness_factor: 1.0 }
+    }
+}
+
+#[derive(Deserialize, Default)]
+#[serde(rename_all = "camelCase")]
+struct Transmission {
+    #[serde(default)]
+    transmission_factor: f32,
+}
+
+#[derive(Deserialize)]
+struct IorExt {
+    #[serde(default = "default_ior")]
+    ior: f32,
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "camelCase")]
+struct Volume {
+    #[serde(default)]
+    thickness_factor: f32,
+    attenuation_distance: Option<f32>,
+    #[serde(default = "ones3")]
+    attenuation_color: [f32; 3],
+}
+
+#[derive(Deserialize)]
+struct Dispersion {
+    #[serde(default)]
+    dispersion: f32,
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "camelCase")]
+struct EmissiveStrength {
+    #[serde(default = "one")]
+    emissive_strength: f32,
+}
+
+#[derive(Deserialize, Default)]
+struct Extensions {
+    #[serde(rename = "KHR_materials_transmission")]
+    transmission: Option<Transmission>,
+    #[serde(rename = "KHR_materials_ior")]
+    ior: Option<IorExt>,
+    #[serde(rename = "KHR_materials_volume")]
+    volume: Option<Volume>,
+    #[serde(rename = "KHR_materials_dispersion")]
+    dispersion: Option<Dispersion>,
+    #[serde(rename = "KHR_materials_emissive_strength")]
+    emissive_strength: Option<EmissiveStrength>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(rename_all = "camelCase")]
+struct MaterialJson {
+    name: Option<String>,
+    #[serde(default)]
+    pbr_metallic_roughness: Pbr,
+    normal_texture: Option<TexInfo>,
+    emissive_texture: Option<TexInfo>,
+    #[serde(default)]
+    emissive_factor: [f32; 3],
+    #[serde(default)]
+    double_sided: bool,
+    #[serde(default)]
+    extensions: Extensions,
+}
+
+/// What a material asks of the primitives that use it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct Needs {
+    /// UV sets its textures read.
+    pub uv_sets: Vec<u32>,
+    /// The UV set of its normal map (tangents are then needed).
+    pub normal_map_set: Option<u32>,
+}
+
+/// An image resolved to a file (or a name for an embedded one) and its bytes if embedded.
+type ResolvedImage = (PathBuf, Option<EmbeddedImage>);
+
+/// Converts the materials a document's primitives use, once each.
+pub(crate) struct Materials<'a> {
+    doc: &'a Doc,
+    /// glTF material index → (scene material index, needs).
+    converted: Vec<Option<(u32, Needs)>>,
+    default: Option<u32>,
+    /// Resolved images: `None` not yet looked at, `Some(None)` unusable.
+    images: Vec<Option<Option<ResolvedImage>>>,
+    /// The converted materials, in scene order.
+    pub out: Vec<Material>,
+}
+
+/// Blinn-Phong exponent for a roughness: 2/α² − 2 with α = roughness², in [1, 10⁴].
+pub(crate) fn shininess(roughness: f32) -> f32 {
+    let a = (roughness * roughness).max(1e-3);
+    (2.0 / (a * a) - 2.0).clamp(1.0, 1e4)
+}
+
+impl<'a> Materials<'a> {
+    /// An empty converter for `doc`.
+    pub(crate) fn new(doc: &'a Doc) -> Self {
+        Materials {
+            doc,
+            converted: vec![None; doc.document.materials().len()],
+            default: None,
+            images: vec![None; doc.document.images().len()],
+            out: Vec::new(),
+        }
+    }
+
+    /// The scene material for glTF material `index` (`None`: the primitive has none,
+    /// and gets [`Material::default`]), converting it on first use.
+    pub(crate) fn get(&mut self, index: Option<usize>, warnings: &mut Warnings) -> Result<(u32, Needs)> {
+        let Some(i) = index else {
+            let d = *self.default.get_or_insert_with(|| {
+                self.out.push(Material::default());
+                (self.out.len() - 1) as u32
+            });
+            return Ok((d, Needs::default()));
+        };
+        if let Some(done) = self.converted.get(i).cloned().flatten() {
+            return Ok(done);
+        }
+        let (material, needs) = self.convert(i, warnings)?;
+        self.out.push(material);
+        let entry = ((self.out.len() - 1) as u32, needs);
+        if let Some(slot) = self.converted.get_mut(i) {
+            *slot = Some(entry.clone());
+        }
+        Ok(entry)
+    }
+
+    fn convert(&mut self, i: usize, warnings: &mut Warnings) -> Result<(Material, Needs)> {
+        let raw = self.doc.json_item("materials", i).cloned().unwrap_or(Value::Null);
+        let m: MaterialJson =
+            serde_json::from_value(raw).map_err(|e| Error::load(&self.doc.path, format!("material {i}: {e}")))?;
+        let name = m.name.clone().unwrap_or_else(|| format!("material {i}"));
+        let mut needs = Needs::default();
+        let pbr = &m.pbr_metallic_roughness;
+        let base = Vec3::from_slice(&pbr.base_color_factor[..3]);
+        let (metallic, roughness) = (pbr.metallic_factor.clamp(0.0, 1.0), pbr.roughness_factor.clamp(0.0, 1.0));
+        let ext = &m.extensions;
+        let transmission = ext.transmission.as_ref().map_or(0.0, |t| t.transmission_factor);
+        let model = if transmission > 0.0 {
+            let n = ext.ior.as_ref().map_or(1.5, |x| x.ior);
+            let n = if n == 0.0 { f32::INFINITY } else { n };
+            let ior = match ext.dispersion.as_ref().map_or(0.0, |d| d.dispersion) {
+                d if d > 0.0 && n.is_finite() => Ior::Abbe { n_d: n, v_d: 20.0 / d },
+                _ => Ior::Constant(n),
+            };
+            let volume = ext.volume.as_ref().filter(|v| v.thickness_factor > 0.0);
+            let attenuation = volume.and_then(|v| {
+                let d = v.attenuation_distance.filter(|d| d.is_finite() && *d > 0.0)?;
+                Some(Attenuation { color: Vec3::from(v.attenuation_color), distance: d })
+            });
+            Model::Dielectric(Dielectric {
+                ior,
+                transmission_tint: base,
+                reflection_tint: Vec3::ONE,
+                attenuation,
+                thin_walled: volume.is_none(),
+            })
+        } else if metallic >= METAL_THRESHOLD && roughness < MIRROR_ROUGHNESS {
+            Model::Mirror { reflectance: base }
+        } else {
+            let texture = pbr.base_color_texture.as_ref().and_then(|t| self.texture(t, true, &mut needs, warnings));
+            let metal = metallic >= METAL_THRESHOLD;
+            Model::Phong(Phong {
+                diffuse: base * (1.0 - metallic),
+                diffuse_texture: texture.clone(),
+                specular: Vec3::splat(DIELECTRIC_F0 * (1.0 - metallic)) + base * metallic,
+                specular_texture: if metal { texture } else { None },
+                shininess: shininess(roughness),
+                mirror: if !metal && roughness < MIRROR_ROUGHNESS { Vec3::splat(DIELECTRIC_F0) } else { Vec3::ZERO },
+            })
+        };
+        let strength = ext.emissive_strength.as_ref().map_or(1.0, |e| e.emissive_strength);
+        let emission = Vec3::from(m.emissive_factor) * strength;
+        let emission_texture = if emission == Vec3::ZERO {
+            None
+        } else {
+            m.emissive_texture.as_ref().and_then(|t| self.texture(t, true, &mut needs, warnings))
+        };
+        let normal_map = m.normal_texture.as_ref().and_then(|t| {
+            let texture = self.texture(t, false, &mut needs, warnings)?;
+            needs.normal_map_set = Some(texture.uv_set);
+            Some(NormalMap { texture, scale: t.scale })
+        });
+        needs.uv_sets.sort_unstable();
+        needs.uv_sets.dedup();
+        let material =
+            Material { name, model, emission, emission_texture, normal_map, bump: None, double_sided: m.double_sided };
+        Ok((material, needs))
+    }
+
+    /// A texture reference for `info`, or `None` (with a warning) when its image is
+    /// unusable. Records the UV set in `needs`.
+    fn texture(
+        &mut self,
+        info: &TexInfo,
+        srgb: bool,
+        needs: &mut Needs,
+        warnings: &mut Warnings,
+    ) -> Option<TextureRef> {
+        let doc = self.doc;
+        let texture = doc.document.textures().nth(info.index)?;
+        let image = texture.source();
+        let (path, embedded) = self.image(image.index(), warnings)?;
+        let sampler = texture.sampler();
+        let wrap = |w: gltf::texture::WrappingMode| match w {
+            gltf::texture::WrappingMode::ClampToEdge => Wrap::ClampToEdge,
+            gltf::texture::WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+            gltf::texture::WrappingMode::Repeat => Wrap::Repeat,
+        };
+        let nearest = sampler.mag_filter() == Some(gltf::texture::MagFilter::Nearest);
+        let transform = info.extensions.as_ref().and_then(|e| e.get("KHR_texture_transform")).and_then(|t| {
+            match serde_json::from_value::<TexTransform>(t.clone()) {
+                Ok(t) => Some(t),
+                Err(e) => {
+                    warnings.add(&doc.path, format!("texture {}: KHR_texture_transform ignored: {e}", info.index));
+                    None
+                }
+            }
+        });
+        let uv_set = transform.as_ref().and_then(|t| t.tex_coord).unwrap_or(info.tex_coord);
+        let transform = transform.map_or_else(UvTransform::default, |t| UvTransform {
+            offset: Vec2::from(t.offset),
+            rotation: t.rotation,
+            scale: Vec2::from(t.scale),
+        });
+        needs.uv_sets.push(uv_set);
+        Some(TextureRef {
+            path,
+            embedded,
+            uv_set,
+            srgb,
+            wrap: [wrap(sampler.wrap_s()), wrap(sampler.wrap_t())],
+            nearest,
+            transform,
+        })
+    }
+
+    /// Resolves image `i` once: a file in the model's folder, or embedded bytes.
+    fn image(&mut self, i: usize, warnings: &mut Warnings) -> Option<ResolvedImage> {
+        if let Some(Some(done)) = self.images.get(i) {
+            return done.clone();
+        }
+        let doc = self.doc;
+        let image = doc.document.images().nth(i)?;
+        let label = PathBuf::from(format!("{}#images[{i}]", doc.path.display()));
+        let resolved = match image.source() {
+            gltf::image::Source::View { view, mime_type } => match doc.view_bytes(&view) {
+                Ok(bytes) => Some((
+                    label,
+                    Some(EmbeddedImage { bytes: Arc::from(bytes), mime_type: Some(mime_type.to_owned()) }),
+                )),
+                Err(e) => {
+                    warnings.add(&doc.path, format!("image {i}: {e}; texture dropped"));
+                    None
+                }
+            },
+            gltf::image::Source::Uri { uri, mime_type } => match gltf_uri(&doc.dir, uri) {
+                Ok(UriTarget::Data(bytes, mime)) => Some((
+                    label,
+                    Some(EmbeddedImage {
+                        bytes: Arc::from(bytes),
+                        mime_type: mime.or_else(|| mime_type.map(str::to_owned)),
+                    }),
+                )),
+                Ok(UriTarget::File(path)) if path.is_file() => Some((path, None)),
+                Ok(UriTarget::File(_)) => {
+                    warnings.add(&doc.path, format!("image {i}: '{uri}' not found; texture dropped (untextured)"));
+                    None
+                }
+                Err(e) => {
+                    warnings.add(&doc.path, format!("image {i}: {e}; texture dropped (untextured)"));
+                    None
+                }
+            },
+        };
+        if let Some(slot) = self.images.get_mut(i) {
+            *slot = Some(resolved.clone());
+        }
+        resolved
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shininess_from_roughness() {
+        assert_eq!(shininess(1.0), 1.0);
+        assert_eq!(shininess(0.5), 30.0);
+        assert_eq!(shininess(0.0), 1e4);
+    }
+}

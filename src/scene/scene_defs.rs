@@ -1,0 +1,510 @@
+//! The TOML scene file's tables as serde types, and the `type = "..."` dispatch.
+//!
+//! Tables with a `type` key (`[material.NAME]`, `[[light]]`, `[[object]]`) are not
+//! serde-tagged enums: those buffer their content and lose the position of unknown
+//! keys. Instead the `type` key is taken out of the parsed table ([`DeTable`]) and the
+//! rest is deserialized into that type's struct, so every error keeps its span.
+
+use std::fmt;
+use std::ops::Range;
+
+use glam::Vec3;
+use serde::Deserialize;
+use serde::de::{self, IgnoredAny, MapAccess, SeqAccess, Visitor, value::MapAccessDeserializer};
+use toml::Spanned;
+use toml::de::{DeTable, DeValue, ValueDeserializer};
+
+/// A colour or scale: one number for all three channels, or `[r, g, b]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Triple(pub Vec3);
+
+impl<'de> Deserialize<'de> for Triple {
+    fn deserialize<D: de::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Triple;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a number or an array of 3 numbers")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Triple, E> {
+                Ok(Triple(Vec3::splat(v as f32)))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Triple, E> {
+                Ok(Triple(Vec3::splat(v as f32)))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Triple, E> {
+                Ok(Triple(Vec3::splat(v as f32)))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<Triple, A::Error> {
+                let a = <[f32; 3]>::deserialize(de::value::SeqAccessDeserializer::new(seq))?;
+                Ok(Triple(Vec3::from(a)))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// `[camera]`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct CameraDef {
+    pub eye: Option<[f32; 3]>,
+    pub target: Option<[f32; 3]>,
+    pub up: Option<[f32; 3]>,
+    /// Horizontal field of view, degrees.
+    pub fov: Option<f32>,
+    /// Vertical field of view, degrees.
+    pub fov_y: Option<f32>,
+    /// Orthographic: half the view's width.
+    pub half_width: Option<f32>,
+    /// Orthographic: half the view's height.
+    pub half_height: Option<f32>,
+    /// Use a camera of an included model, by index or name.
+    pub gltf: Option<Spanned<CameraPick>>,
+}
+
+/// A model's camera, by index or by name.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum CameraPick {
+    Index(usize),
+    Name(String),
+}
+
+impl<'de> Deserialize<'de> for CameraPick {
+    fn deserialize<D: de::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl Visitor<'_> for V {
+            type Value = CameraPick;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a camera index or name")
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<CameraPick, E> {
+                usize::try_from(v).map(CameraPick::Index).map_err(|_| E::custom("a camera index is 0 or more"))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<CameraPick, E> {
+                Ok(CameraPick::Index(v as usize))
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<CameraPick, E> {
+                Ok(CameraPick::Name(v.to_owned()))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// `[render]`: every field of [`RenderSettings`](super::RenderSettings).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RenderDef {
+    pub width: Option<Spanned<u32>>,
+    pub height: Option<Spanned<u32>>,
+    pub spp: Option<Spanned<u32>>,
+    pub max_depth: Option<u32>,
+    pub accel: Option<AccelDef>,
+    pub quality: Option<QualityDef>,
+    pub fresnel: Option<FresnelDef>,
+    pub acne: Option<Spanned<AcneDef>>,
+    pub spectral: Option<Spanned<SpectralDef>>,
+    pub throughput_cutoff: Option<Spanned<f32>>,
+    pub transmissive_shadows: Option<bool>,
+    pub threads: Option<usize>,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "lowercase")]
+pub(crate) enum AccelDef {
+    Embree,
+    Bvh,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "lowercase")]
+pub(crate) enum QualityDef {
+    Low,
+    Medium,
+    High,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "lowercase")]
+pub(crate) enum FresnelDef {
+    Exact,
+    Schlick,
+}
+
+/// `acne = "robust"` or `acne = { epsilon = 1e-5 }`.
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "lowercase", deny_unknown_fields)]
+pub(crate) enum AcneDef {
+    Robust,
+    Epsilon(f32),
+}
+
+/// `spectral = "auto" | "rgb" | N`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum SpectralDef {
+    Auto,
+    Rgb,
+    Wavelengths(i64),
+}
+
+impl<'de> Deserialize<'de> for SpectralDef {
+    fn deserialize<D: de::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl Visitor<'_> for V {
+            type Value = SpectralDef;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("\"auto\", \"rgb\" or a number of wavelengths")
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<SpectralDef, E> {
+                Ok(SpectralDef::Wavelengths(v))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<SpectralDef, E> {
+                Ok(SpectralDef::Wavelengths(i64::try_from(v).unwrap_or(i64::MAX)))
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<SpectralDef, E> {
+                match v {
+                    "auto" => Ok(SpectralDef::Auto),
+                    "rgb" => Ok(SpectralDef::Rgb),
+                    _ => Err(E::invalid_value(de::Unexpected::Str(v), &self)),
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// `transform = { translate, rotate, scale }` or `transform = { matrix }`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct TransformDef {
+    pub translate: Option<[f32; 3]>,
+    pub rotate: Option<RotateDef>,
+    pub scale: Option<Triple>,
+    /// Four rows, as written.
+    pub matrix: Option<[[f32; 4]; 4]>,
+}
+
+/// `rotate = [x, y, z]` (degrees about X, then Y, then Z) or `{ axis, angle }`.
+pub(crate) enum RotateDef {
+    Euler([f32; 3]),
+    AxisAngle(AxisAngle),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct AxisAngle {
+    pub axis: [f32; 3],
+    /// Degrees.
+    pub angle: f32,
+}
+
+impl<'de> Deserialize<'de> for RotateDef {
+    fn deserialize<D: de::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = RotateDef;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("[x, y, z] in degrees or { axis = [x, y, z], angle = degrees }")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<RotateDef, A::Error> {
+                <[f32; 3]>::deserialize(de::value::SeqAccessDeserializer::new(seq)).map(RotateDef::Euler)
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<RotateDef, A::Error> {
+                AxisAngle::deserialize(MapAccessDeserializer::new(map)).map(RotateDef::AxisAngle)
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// `ior = 1.5`, `"bk7"`, `{ cauchy = {...} }`, `{ sellmeier = {...} }`, `{ abbe = {...} }`.
+pub(crate) enum IorDef {
+    Number(f32),
+    Preset(String),
+    Table(IorTable),
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "lowercase", deny_unknown_fields)]
+pub(crate) enum IorTable {
+    Cauchy {
+        a: f32,
+        b: f32,
+        #[serde(default)]
+        c: f32,
+    },
+    Sellmeier {
+        b: [f32; 3],
+        c: [f32; 3],
+    },
+    Abbe {
+        n_d: f32,
+        v_d: f32,
+    },
+}
+
+impl<'de> Deserialize<'de> for IorDef {
+    fn deserialize<D: de::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = IorDef;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a number, a preset name, or { cauchy | sellmeier | abbe = { ... } }")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<IorDef, E> {
+                Ok(IorDef::Number(v as f32))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<IorDef, E> {
+                Ok(IorDef::Number(v as f32))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<IorDef, E> {
+                Ok(IorDef::Number(v as f32))
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<IorDef, E> {
+                Ok(IorDef::Preset(v.to_owned()))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<IorDef, A::Error> {
+                IorTable::deserialize(MapAccessDeserializer::new(map)).map(IorDef::Table)
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// `[material.NAME] type = "phong"`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct PhongDef {
+    pub diffuse: Option<Triple>,
+    pub specular: Option<Triple>,
+    pub shininess: Option<Spanned<f32>>,
+    pub mirror: Option<Triple>,
+    pub emission: Option<Triple>,
+    pub texture: Option<Spanned<IgnoredAny>>,
+}
+
+/// `[material.NAME] type = "mirror"`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct MirrorDef {
+    pub reflectance: Option<Triple>,
+    pub emission: Option<Triple>,
+    pub texture: Option<Spanned<IgnoredAny>>,
+}
+
+/// `[material.NAME] type = "dielectric"`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct DielectricDef {
+    pub ior: Option<Spanned<IorDef>>,
+    pub tint: Option<Triple>,
+    pub reflection_tint: Option<Triple>,
+    pub attenuation: Option<AttenuationDef>,
+    #[serde(default)]
+    pub thin_walled: bool,
+    pub emission: Option<Triple>,
+    pub texture: Option<Spanned<IgnoredAny>>,
+}
+
+/// Beer–Lambert: `color` remains after `distance`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct AttenuationDef {
+    pub color: Triple,
+    pub distance: Spanned<f32>,
+}
+
+/// `[[light]] type = "point"`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct PointDef {
+    pub position: [f32; 3],
+    /// W/sr.
+    pub intensity: f32,
+    pub color: Option<Triple>,
+    pub range: Option<f32>,
+}
+
+/// `[[light]] type = "spot"`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct SpotDef {
+    pub position: [f32; 3],
+    pub direction: Option<[f32; 3]>,
+    pub target: Option<[f32; 3]>,
+    /// W/sr on the axis.
+    pub intensity: f32,
+    pub color: Option<Triple>,
+    /// Degrees (half-angle).
+    pub inner_cone: Option<f32>,
+    /// Degrees (half-angle).
+    pub outer_cone: Option<f32>,
+    pub range: Option<f32>,
+}
+
+/// `[[light]] type = "directional"`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct DirectionalDef {
+    pub direction: [f32; 3],
+    /// W/m².
+    pub irradiance: f32,
+    pub color: Option<Triple>,
+}
+
+/// `[[object]] type = "mesh"` and `[[include]]`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct MeshDef {
+    pub file: Spanned<String>,
+    pub material: Option<Spanned<String>>,
+    pub transform: Option<Spanned<TransformDef>>,
+}
+
+/// `[[include]]`: a model with its lights and cameras.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct IncludeDef {
+    pub file: Spanned<String>,
+    pub material: Option<Spanned<String>>,
+    pub transform: Option<Spanned<TransformDef>>,
+    /// Take the model's lights (default true).
+    pub lights: Option<bool>,
+    /// Offer the model's cameras (default true).
+    pub cameras: Option<bool>,
+}
+
+/// `[[object]] type = "sphere"`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct SphereDef {
+    pub center: [f32; 3],
+    pub radius: Spanned<f32>,
+    pub material: Option<Spanned<String>>,
+}
+
+/// A plane's extent: one side length, or `[width, height]`.
+pub(crate) type SizeDef = Spanned<SizeValue>;
+
+/// See [`SizeDef`].
+#[derive(Clone, Copy)]
+pub(crate) struct SizeValue(pub [f32; 2]);
+
+impl<'de> Deserialize<'de> for SizeValue {
+    fn deserialize<D: de::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = SizeValue;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a side length or [width, height]")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<SizeValue, E> {
+                Ok(SizeValue([v as f32; 2]))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<SizeValue, E> {
+                Ok(SizeValue([v as f32; 2]))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<SizeValue, E> {
+                Ok(SizeValue([v as f32; 2]))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<SizeValue, A::Error> {
+                <[f32; 2]>::deserialize(de::value::SeqAccessDeserializer::new(seq)).map(SizeValue)
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// `[[object]] type = "plane"`: a square or rectangle through `point`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct PlaneDef {
+    pub point: Option<[f32; 3]>,
+    pub normal: Option<Spanned<[f32; 3]>>,
+    pub size: SizeDef,
+    pub material: Option<Spanned<String>>,
+}
+
+/// `[[object]] type = "quad"`: four corners, counter-clockwise seen from the front.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct QuadDef {
+    pub vertices: Spanned<[[f32; 3]; 4]>,
+    pub material: Option<Spanned<String>>,
+}
+
+/// `[[object]] type = "checkerboard"`: a plane of alternating tiles.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct CheckerDef {
+    pub point: Option<[f32; 3]>,
+    pub normal: Option<Spanned<[f32; 3]>>,
+    pub size: SizeDef,
+    /// Tiles along each side.
+    pub tiles: Option<Spanned<u32>>,
+    pub materials: [Spanned<String>; 2],
+}
+
+/// The parts of the scene file deserialized in one go.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct TopDef {
+    pub camera: Option<Spanned<CameraDef>>,
+    pub render: Option<RenderDef>,
+    #[serde(default)]
+    pub include: Vec<Spanned<IncludeDef>>,
+    // Taken out before, handled with `tagged`: listed so that messages name them.
+    #[allow(dead_code)]
+    pub material: Option<IgnoredAny>,
+    #[allow(dead_code)]
+    pub light: Option<IgnoredAny>,
+    #[allow(dead_code)]
+    pub object: Option<IgnoredAny>,
+}
+
+/// A table with its `type` taken out: the type's name and span, and what remains.
+pub(crate) struct Tagged<'i> {
+    pub kind: String,
+    pub span: Range<usize>,
+    rest: DeTable<'i>,
+}
+
+/// Errors before a span is known (mapped to `file:line:col` by the caller).
+pub(crate) type DefError = (Option<Range<usize>>, String);
+
+impl<'i> Tagged<'i> {
+    /// Splits `value` (a table) into its `type` and the rest; `what` names the table
+    /// in messages, `kinds` lists the allowed types.
+    pub(crate) fn split(value: Spanned<DeValue<'i>>, what: &str, kinds: &[&str]) -> Result<Self, DefError> {
+        let span = value.span();
+        let DeValue::Table(mut table) = value.into_inner() else {
+            return Err((Some(span), format!("{what} must be a table")));
+        };
+        let list = kinds.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ");
+        let Some(kind) = table.remove("type") else {
+            return Err((Some(span), format!("{what}: missing field `type` (one of {list})")));
+        };
+        let kind_span = kind.span();
+        let Some(name) = kind.get_ref().as_str().map(str::to_owned) else {
+            return Err((Some(kind_span), format!("{what}: `type` must be a string (one of {list})")));
+        };
+        if !kinds.contains(&name.as_str()) {
+            return Err((Some(kind_span), format!("unknown {what} type `{name}`, expected one of {list}")));
+        }
+        Ok(Tagged { kind: name, span, rest: table })
+    }
+
+    /// Deserializes the rest of the table as `T`.
+    pub(crate) fn parse<T: Deserialize<'i>>(self) -> Result<T, toml::de::Error> {
+        T::deserialize(ValueDeserializer::from(Spanned::new(self.span, DeValue::Table(self.rest))))
+    }
+}
+
+/// Deserializes a whole table (one without `type`) as `T`.
+pub(crate) fn parse_table<'i, T: Deserialize<'i>>(
+    span: Range<usize>,
+    table: DeTable<'i>,
+) -> Result<T, toml::de::Error> {
+    T::deserialize(ValueDeserializer::from(Spanned::new(span, DeValue::Table(table))))
+}

@@ -1,0 +1,399 @@
+//! TOML scene files: camera, lights, render settings, materials and objects.
+//!
+//! ```toml
+//! [camera]                       # or: gltf = 0 / gltf = "Name" (a camera of an [[include]])
+//! eye = [0, 2, 6]
+//! target = [0, 0.5, 0]
+//! up = [0, 1, 0]                 # default
+//! fov = 40                       # horizontal, degrees (default 40); or fov_y; or half_width (+ half_height) for orthographic
+//!
+//! [render]                       # every field of RenderSettings, all optional
+//! width = 640
+//! height = 480
+//! spp = 16
+//! max_depth = 8
+//! accel = "bvh"                  # or "embree"
+//! quality = "high"               # low | medium | high
+//! fresnel = "schlick"            # or "exact"
+//! acne = { epsilon = 1e-4 }      # or "robust"
+//! spectral = "auto"              # "rgb", or a number of wavelengths
+//! throughput_cutoff = 1e-3
+//! transmissive_shadows = false
+//! threads = 0
+//!
+//! [material.glass]
+//! type = "dielectric"            # phong | mirror | dielectric
+//! ior = "bk7"                    # a number, a preset (bk7, fused_silica, water, diamond),
+//!                                # { cauchy = { a, b, c } }, { sellmeier = { b = [..], c = [..] } }, { abbe = { n_d, v_d } }
+//!
+//! [[light]]
+//! type = "point"                 # point (position, intensity W/sr, color, range) | spot (+ direction or
+//! position = [2, 4, 3]           # target, inner_cone, outer_cone in degrees) | directional (direction,
+//! intensity = 20                 # irradiance W/m², color)
+//!
+//! [[object]]
+//! type = "sphere"                # mesh (file, transform, material) | sphere (center, radius) |
+//! center = [0, 1, 0]             # plane (point, normal, size) | quad (vertices: 4 corners) |
+//! radius = 1                     # checkerboard (point, normal, size, tiles, materials = [a, b])
+//! material = "glass"
+//!
+//! [[include]]                    # a model with its lights and cameras (lights/cameras = false to drop them)
+//! file = "${SNELL_ASSETS}/gltf/Box/glTF-Binary/Box.glb"
+//! transform = { translate = [0, 1, 0], rotate = { axis = [0, 1, 0], angle = 30 }, scale = 2 }
+//! ```
+//!
+//! Colours and scales are one number or `[r, g, b]`. `rotate = [x, y, z]` turns about
+//! X, then Y, then Z (degrees); a transform is T·R·S, or `matrix` (four rows as
+//! written, last row `[0, 0, 0, 1]`). An object's `material` overrides all of a
+//! model's materials; objects without one are grey Lambertian. Mirrors default to
+//! reflectance 0.9, Phong to diffuse 0.8 and exponent 32, dielectrics to n = 1.5.
+//!
+//! Paths are relative to the scene file. A path may start with `${SNELL_ASSETS}`: the
+//! `SNELL_ASSETS` environment variable if set, else the nearest `shared/assets` folder
+//! above the scene file (for a scene in the repository, `../shared/assets` beside it).
+//!
+//! Every unknown key is an error naming it and its place, as
+//! `file.toml:line:column: message`.
+
+use std::collections::HashMap;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use glam::{Mat3, Mat4, Vec3};
+use toml::Spanned;
+use toml::de::{DeTable, DeValue};
+
+use super::defaults::add_defaults;
+use super::diag::{Warnings, error_at, line_col};
+use super::load::{Model, NamedCamera, load_model};
+use super::material::Material;
+use super::meshdata::MeshData;
+use super::scene_defs::*;
+use super::{Light, Scene, Shape, Sphere, Surface, TriangleMesh};
+use crate::{Error, Result};
+
+const OBJECT_TYPES: &[&str] = &["mesh", "sphere", "plane", "quad", "checkerboard"];
+
+/// A scene being built from a scene file.
+pub(super) struct Builder<'a> {
+    pub(super) path: &'a Path,
+    pub(super) dir: PathBuf,
+    pub(super) text: &'a str,
+    pub(super) scene: Scene,
+    pub(super) names: HashMap<String, u32>,
+    pub(super) default_material: Option<u32>,
+    pub(super) cameras: Vec<NamedCamera>,
+}
+
+/// Loads a TOML scene file.
+pub(crate) fn load(path: &Path, warnings: &mut Warnings) -> Result<Scene> {
+    let bytes = std::fs::read(path).map_err(|e| Error::load(path, format!("cannot read: {e}")))?;
+    let text = std::str::from_utf8(&bytes).map_err(|e| {
+        let line = bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count() + 1;
+        error_at(path, line, None, "not UTF-8 text (is this a TOML scene file?)")
+    })?;
+    let dir = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+    let mut b = Builder {
+        path,
+        dir,
+        text,
+        scene: Scene { source: Some(path.to_path_buf()), ..Scene::default() },
+        names: HashMap::new(),
+        default_material: None,
+        cameras: Vec::new(),
+    };
+    let root = DeTable::parse(text).map_err(|e| b.toml_error(e))?;
+    let root_span = root.span();
+    let mut root = root.into_inner();
+    let materials = root.remove("material");
+    let lights = root.remove("light");
+    let objects = root.remove("object");
+    let top: TopDef = parse_table(root_span, root).map_err(|e| b.toml_error(e))?;
+    if let Some(m) = materials {
+        b.materials(m)?;
+    }
+    if let Some(r) = &top.render {
+        b.settings(r)?;
+    }
+    for inc in &top.include {
+        b.include(inc, warnings)?;
+    }
+    for item in b.array(objects, "object")? {
+        b.object(item, warnings)?;
+    }
+    for item in b.array(lights, "light")? {
+        b.light(item)?;
+    }
+    b.scene.camera = match &top.camera {
+        Some(c) => Some(b.camera(c)?),
+        None => b.cameras.first().map(|c| c.camera.clone()),
+    };
+    if b.scene.shapes.is_empty() {
+        return Err(Error::load(path, "nothing to render: no [[object]] or [[include]] with triangles or spheres"));
+    }
+    add_defaults(&mut b.scene);
+    Ok(b.scene)
+}
+
+impl Builder<'_> {
+    pub(super) fn err(&self, span: Range<usize>, message: impl Into<String>) -> Error {
+        let (line, col) = line_col(self.text, span.start);
+        error_at(self.path, line, Some(col), message)
+    }
+
+    pub(super) fn toml_error(&self, e: toml::de::Error) -> Error {
+        let message = e.message().trim().to_owned();
+        match e.span() {
+            Some(span) => self.err(span, message),
+            None => Error::load(self.path, message),
+        }
+    }
+
+    pub(super) fn def_error(&self, (span, message): DefError) -> Error {
+        match span {
+            Some(s) => self.err(s, message),
+            None => Error::load(self.path, message),
+        }
+    }
+
+    /// The items of `[[name]]`.
+    fn array<'i>(&self, value: Option<Spanned<DeValue<'i>>>, name: &str) -> Result<Vec<Spanned<DeValue<'i>>>> {
+        let Some(value) = value else { return Ok(Vec::new()) };
+        let span = value.span();
+        match value.into_inner() {
+            DeValue::Array(items) => Ok(items.to_vec()),
+            _ => Err(self.err(span, format!("`{name}` must be an array of tables: write [[{name}]]"))),
+        }
+    }
+
+    /// Resolves a path from the file: `${SNELL_ASSETS}` first, then relative to the
+    /// scene file's folder.
+    fn resolve(&self, p: &Spanned<String>) -> Result<PathBuf> {
+        let s = p.get_ref().as_str();
+        let resolved = if let Some(rest) = s.strip_prefix("${SNELL_ASSETS}") {
+            let assets = assets_dir(&self.dir).ok_or_else(|| {
+                self.err(p.span(), "${SNELL_ASSETS}: not set, and no shared/assets folder above the scene file")
+            })?;
+            assets.join(rest.trim_start_matches(['/', '\\']))
+        } else if s.contains("${") {
+            return Err(self.err(p.span(), format!("unknown variable in '{s}' (only ${{SNELL_ASSETS}} is known)")));
+        } else {
+            self.dir.join(s)
+        };
+        Ok(resolved)
+    }
+
+    fn material_index(&mut self, name: Option<&Spanned<String>>) -> Result<u32> {
+        match name {
+            Some(n) => self.names.get(n.get_ref()).copied().ok_or_else(|| {
+                let mut known: Vec<&str> = self.names.keys().map(String::as_str).collect();
+                known.sort_unstable();
+                let known = if known.is_empty() { "none".to_string() } else { known.join(", ") };
+                self.err(n.span(), format!("unknown material `{}` (defined: {known})", n.get_ref()))
+            }),
+            None => Ok(*self.default_material.get_or_insert_with(|| {
+                self.scene.materials.push(Material::default());
+                (self.scene.materials.len() - 1) as u32
+            })),
+        }
+    }
+
+    /// Adds a model's shapes and materials (placed by `m`, materials overridden by
+    /// `material`), and with `extras` its lights and cameras.
+    fn add_model(&mut self, mut model: Model, m: Mat4, material: Option<u32>, extras: (bool, bool)) {
+        place(&mut model, m);
+        let offset = self.scene.materials.len() as u32;
+        for (shape, mut surface) in model.scene.shapes.into_iter().zip(model.scene.surfaces) {
+            match material {
+                Some(i) => {
+                    surface = Surface { material: i, normals: surface.normals, uvs: Vec::new(), tangents: None };
+                }
+                None => surface.material += offset,
+            }
+            self.scene.shapes.push(shape);
+            self.scene.surfaces.push(surface);
+        }
+        if material.is_none() {
+            self.scene.materials.extend(model.scene.materials);
+        }
+        if extras.0 {
+            self.scene.lights.extend(model.scene.lights);
+        }
+        if extras.1 {
+            self.cameras.extend(model.cameras);
+        }
+    }
+
+    fn load_file(&self, file: &Spanned<String>, warnings: &mut Warnings) -> Result<Model> {
+        let path = self.resolve(file)?;
+        load_model(&path, warnings).map_err(|e| self.err(file.span(), e.to_string()))
+    }
+
+    fn include(&mut self, inc: &Spanned<IncludeDef>, warnings: &mut Warnings) -> Result<()> {
+        let d = inc.get_ref();
+        let model = self.load_file(&d.file, warnings)?;
+        let m = self.transform(d.transform.as_ref())?;
+        let material = d.material.as_ref().map(|n| self.material_index(Some(n))).transpose()?;
+        self.add_model(model, m, material, (d.lights.unwrap_or(true), d.cameras.unwrap_or(true)));
+        Ok(())
+    }
+
+    fn object(&mut self, item: Spanned<DeValue<'_>>, warnings: &mut Warnings) -> Result<()> {
+        let tagged = Tagged::split(item, "object", OBJECT_TYPES).map_err(|e| self.def_error(e))?;
+        match tagged.kind.as_str() {
+            "mesh" => {
+                let d: MeshDef = tagged.parse().map_err(|e| self.toml_error(e))?;
+                let model = self.load_file(&d.file, warnings)?;
+                let m = self.transform(d.transform.as_ref())?;
+                let material = d.material.as_ref().map(|n| self.material_index(Some(n))).transpose()?;
+                self.add_model(model, m, material, (false, false));
+            }
+            "sphere" => {
+                let d: SphereDef = tagged.parse().map_err(|e| self.toml_error(e))?;
+                let sphere = Sphere { center: Vec3::from(d.center), radius: *d.radius.get_ref() };
+                if !sphere.is_valid() {
+                    return Err(
+                        self.err(d.radius.span(), "sphere: the radius must be positive (and the center finite)")
+                    );
+                }
+                let material = self.material_index(d.material.as_ref())?;
+                self.push(Shape::Spheres(Arc::new(vec![sphere])), material);
+            }
+            "plane" => {
+                let d: PlaneDef = tagged.parse().map_err(|e| self.toml_error(e))?;
+                let (corner, u, v) = self.rectangle(d.point, d.normal.as_ref(), &d.size)?;
+                let material = self.material_index(d.material.as_ref())?;
+                self.push_quads(&[[corner, corner + u, corner + u + v, corner + v]], material);
+            }
+            "quad" => {
+                let d: QuadDef = tagged.parse().map_err(|e| self.toml_error(e))?;
+                let q = d.vertices.get_ref().map(Vec3::from);
+                if !q.iter().all(|p| p.is_finite()) {
+                    return Err(self.err(d.vertices.span(), "quad: vertices must be finite"));
+                }
+                let material = self.material_index(d.material.as_ref())?;
+                self.push_quads(&[q], material);
+            }
+            _ => {
+                let d: CheckerDef = tagged.parse().map_err(|e| self.toml_error(e))?;
+                let (corner, u, v) = self.rectangle(d.point, d.normal.as_ref(), &d.size)?;
+                let n = d.tiles.as_ref().map_or(8, |t| *t.get_ref());
+                if !(1..=1024).contains(&n) {
+                    let span = d.tiles.as_ref().map_or(0..0, Spanned::span);
+                    return Err(self.err(span, "checkerboard: tiles must be 1 to 1024"));
+                }
+                let materials =
+                    [self.material_index(Some(&d.materials[0]))?, self.material_index(Some(&d.materials[1]))?];
+                let (du, dv) = (u / n as f32, v / n as f32);
+                for (parity, &material) in materials.iter().enumerate() {
+                    let quads: Vec<[Vec3; 4]> = (0..n)
+                        .flat_map(|i| (0..n).map(move |j| (i, j)))
+                        .filter(|(i, j)| ((i + j) % 2) as usize == parity)
+                        .map(|(i, j)| {
+                            let p = corner + du * i as f32 + dv * j as f32;
+                            [p, p + du, p + du + dv, p + dv]
+                        })
+                        .collect();
+                    self.push_quads(&quads, material);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// A rectangle through `point` facing `normal`: its corner and edge vectors,
+    /// counter-clockwise seen from the normal's side.
+    fn rectangle(
+        &self,
+        point: Option<[f32; 3]>,
+        normal: Option<&Spanned<[f32; 3]>>,
+        size: &SizeDef,
+    ) -> Result<(Vec3, Vec3, Vec3)> {
+        let p = Vec3::from(point.unwrap_or_default());
+        let n = normal.map_or(Vec3::Y, |n| Vec3::from(*n.get_ref())).normalize_or_zero();
+        if n == Vec3::ZERO || !n.is_finite() || !p.is_finite() {
+            let span = normal.map_or(size.span(), Spanned::span);
+            return Err(self.err(span, "the normal must be a non-zero vector and the point finite"));
+        }
+        let [w, h] = size.get_ref().0;
+        if !(w.is_finite() && h.is_finite() && w > 0.0 && h > 0.0) {
+            return Err(self.err(size.span(), "size must be positive"));
+        }
+        let helper = if n.y.abs() > 0.9 { Vec3::Z } else { Vec3::Y };
+        let u = helper.cross(n).normalize();
+        let v = n.cross(u);
+        Ok((p - 0.5 * w * u - 0.5 * h * v, w * u, h * v))
+    }
+
+    fn push(&mut self, shape: Shape, material: u32) {
+        self.scene.shapes.push(shape);
+        self.scene.surfaces.push(Surface { material, ..Surface::default() });
+    }
+
+    fn push_quads(&mut self, quads: &[[Vec3; 4]], material: u32) {
+        if quads.is_empty() {
+            return;
+        }
+        let positions: Vec<Vec3> = quads.iter().flatten().copied().collect();
+        let indices =
+            (0..quads.len() as u32).flat_map(|q| [[4 * q, 4 * q + 1, 4 * q + 2], [4 * q, 4 * q + 2, 4 * q + 3]]);
+        self.push(Shape::Triangles(Arc::new(TriangleMesh::new(positions, indices.collect()))), material);
+    }
+}
+
+/// `SNELL_ASSETS`, else the nearest `shared/assets` folder above `dir`.
+pub(crate) fn assets_dir(dir: &Path) -> Option<PathBuf> {
+    if let Some(v) = std::env::var_os("SNELL_ASSETS").filter(|v| !v.is_empty()) {
+        return Some(PathBuf::from(v));
+    }
+    let dir = std::path::absolute(dir).ok()?;
+    dir.ancestors().map(|a| a.join("shared/assets")).find(|p| p.is_dir())
+}
+
+/// Moves a model by `m`: shapes (with their normals and tangents), lights, cameras.
+fn place(model: &mut Model, m: Mat4) {
+    if m == Mat4::IDENTITY {
+        return;
+    }
+    let scene = &mut model.scene;
+    for (shape, surface) in scene.shapes.iter_mut().zip(scene.surfaces.iter_mut()) {
+        *shape = match std::mem::replace(shape, Shape::Spheres(Arc::new(Vec::new()))) {
+            Shape::Triangles(mesh) => {
+                let mesh = Arc::try_unwrap(mesh).unwrap_or_else(|a| (*a).clone());
+                let mut data = MeshData {
+                    positions: mesh.positions,
+                    indices: mesh.indices,
+                    normals: surface.normals.take(),
+                    uvs: Vec::new(),
+                    tangents: surface.tangents.take(),
+                };
+                data.transform(m);
+                surface.normals = data.normals;
+                surface.tangents = data.tangents;
+                Shape::Triangles(Arc::new(TriangleMesh::new(data.positions, data.indices)))
+            }
+            Shape::Spheres(s) => {
+                let scale = Mat3::from_mat4(m).determinant().abs().cbrt();
+                let moved = s.iter().map(|s| Sphere { center: m.transform_point3(s.center), radius: s.radius * scale });
+                Shape::Spheres(Arc::new(moved.collect()))
+            }
+        };
+    }
+    for light in &mut scene.lights {
+        match light {
+            Light::Point { position, .. } => *position = m.transform_point3(*position),
+            Light::Spot { position, direction, .. } => {
+                *position = m.transform_point3(*position);
+                *direction = m.transform_vector3(*direction).normalize_or(*direction);
+            }
+            Light::Directional { direction, .. } => {
+                *direction = m.transform_vector3(*direction).normalize_or(*direction)
+            }
+        }
+    }
+    for c in &mut model.cameras {
+        let (_, r, t) = (m * c.camera.to_world).to_scale_rotation_translation();
+        c.camera.to_world = Mat4::from_rotation_translation(r.normalize(), t);
+    }
+}

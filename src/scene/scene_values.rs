@@ -1,0 +1,376 @@
+//! The values of a scene file: materials, dispersion, render settings, transforms,
+//! lights and the camera, checked and converted (see [`scene_file`](super::scene_file)).
+
+use std::f32::consts::PI;
+use std::ops::Range;
+
+use glam::{Mat3, Mat4, Quat, Vec3};
+use toml::Spanned;
+use toml::de::DeValue;
+
+use super::defaults::DEFAULT_FOV_X_DEGREES;
+use super::material::{Attenuation, Dielectric, Ior, Material, Model as Shading, Phong};
+use super::scene_defs::*;
+use super::scene_file::Builder;
+use super::settings::{AcneMethod, FresnelModel, SpectralMode};
+use super::{Camera, Fov, Light, Projection};
+use crate::Result;
+use crate::accel::{Backend, BuildQuality};
+
+/// Named dispersion presets (Sellmeier, except water: a Cauchy fit to n_F and n_C at
+/// 20 °C).
+pub(crate) const IOR_PRESETS: &[(&str, Ior)] = &[
+    (
+        "bk7",
+        Ior::Sellmeier { b: [1.039_612, 0.231_792_34, 1.010_469_5], c: [0.006_000_699, 0.020_017_914, 103.560_65] },
+    ),
+    (
+        "fused_silica",
+        Ior::Sellmeier { b: [0.696_166_3, 0.407_942_6, 0.897_479_4], c: [0.004_679_148, 0.013_512_063, 97.934] },
+    ),
+    ("water", Ior::Cauchy { a: 1.3239, b: 0.003_141, c: 0.0 }),
+    ("diamond", Ior::Sellmeier { b: [0.3306, 4.3356, 0.0], c: [0.030_625, 0.011_236, 0.0] }),
+];
+
+const MATERIAL_TYPES: &[&str] = &["phong", "mirror", "dielectric"];
+const LIGHT_TYPES: &[&str] = &["point", "spot", "directional"];
+impl Builder<'_> {
+    pub(super) fn color(&self, t: Option<Triple>, default: Vec3, span: Range<usize>, what: &str) -> Result<Vec3> {
+        let v = t.map_or(default, |t| t.0);
+        if !v.is_finite() || v.min_element() < 0.0 {
+            return Err(self.err(span, format!("{what} must be finite and not negative")));
+        }
+        Ok(v)
+    }
+
+    pub(super) fn materials(&mut self, value: Spanned<DeValue<'_>>) -> Result<()> {
+        let span = value.span();
+        let DeValue::Table(table) = value.into_inner() else {
+            return Err(self.err(span, "`material` must be a table of named materials: write [material.NAME]"));
+        };
+        for (name, def) in table.iter() {
+            let tagged = Tagged::split(def.clone(), &format!("material `{}`", name.get_ref()), MATERIAL_TYPES)
+                .map_err(|e| self.def_error(e))?;
+            let span = tagged.span.clone();
+            let what = |field: &str| format!("material `{}`: {field}", name.get_ref());
+            let no_texture =
+                |t: &Option<Spanned<serde::de::IgnoredAny>>| match t {
+                    Some(t) => Err(self
+                        .err(t.span(), format!("{}: textures in scene files are not supported yet", what("texture")))),
+                    None => Ok(()),
+                };
+            let (model, emission) = match tagged.kind.as_str() {
+                "phong" => {
+                    let d: PhongDef = tagged.parse().map_err(|e| self.toml_error(e))?;
+                    no_texture(&d.texture)?;
+                    let shininess = d.shininess.as_ref().map_or(32.0, |s| *s.get_ref());
+                    if !(shininess.is_finite() && shininess > 0.0) {
+                        let s = d.shininess.as_ref().map_or(span.clone(), Spanned::span);
+                        return Err(self.err(s, what("shininess must be positive")));
+                    }
+                    let model = Shading::Phong(Phong {
+                        diffuse: self.color(d.diffuse, Vec3::splat(0.8), span.clone(), &what("diffuse"))?,
+                        specular: self.color(d.specular, Vec3::ZERO, span.clone(), &what("specular"))?,
+                        mirror: self.color(d.mirror, Vec3::ZERO, span.clone(), &what("mirror"))?,
+                        shininess,
+                        ..Phong::default()
+                    });
+                    (model, d.emission)
+                }
+                "mirror" => {
+                    let d: MirrorDef = tagged.parse().map_err(|e| self.toml_error(e))?;
+                    no_texture(&d.texture)?;
+                    let reflectance =
+                        self.color(d.reflectance, Vec3::splat(0.9), span.clone(), &what("reflectance"))?;
+                    (Shading::Mirror { reflectance }, d.emission)
+                }
+                _ => {
+                    let d: DielectricDef = tagged.parse().map_err(|e| self.toml_error(e))?;
+                    no_texture(&d.texture)?;
+                    let ior = match &d.ior {
+                        Some(i) => self.ior(i, &what("ior"))?,
+                        None => Ior::Constant(1.5),
+                    };
+                    let attenuation = match &d.attenuation {
+                        Some(a) => {
+                            let distance = *a.distance.get_ref();
+                            if !(distance.is_finite() && distance > 0.0) {
+                                return Err(self.err(a.distance.span(), what("attenuation distance must be positive")));
+                            }
+                            let color =
+                                self.color(Some(a.color), Vec3::ONE, span.clone(), &what("attenuation color"))?;
+                            Some(Attenuation { color, distance })
+                        }
+                        None => None,
+                    };
+                    let model = Shading::Dielectric(Dielectric {
+                        ior,
+                        transmission_tint: self.color(d.tint, Vec3::ONE, span.clone(), &what("tint"))?,
+                        reflection_tint: self.color(
+                            d.reflection_tint,
+                            Vec3::ONE,
+                            span.clone(),
+                            &what("reflection_tint"),
+                        )?,
+                        attenuation,
+                        thin_walled: d.thin_walled,
+                    });
+                    (model, d.emission)
+                }
+            };
+            let emission = self.color(emission, Vec3::ZERO, span, &what("emission"))?;
+            let material = Material { name: name.get_ref().to_string(), model, emission, ..Material::default() };
+            self.scene.materials.push(material);
+            self.names.insert(name.get_ref().to_string(), (self.scene.materials.len() - 1) as u32);
+        }
+        Ok(())
+    }
+
+    pub(super) fn ior(&self, def: &Spanned<IorDef>, what: &str) -> Result<Ior> {
+        let bad = |m: &str| self.err(def.span(), format!("{what}: {m}"));
+        let ior = match def.get_ref() {
+            IorDef::Number(n) => Ior::Constant(*n),
+            IorDef::Preset(name) => match IOR_PRESETS.iter().find(|(n, _)| n == name) {
+                Some((_, ior)) => *ior,
+                None => {
+                    let names: Vec<&str> = IOR_PRESETS.iter().map(|(n, _)| *n).collect();
+                    return Err(bad(&format!("unknown preset `{name}`, expected one of {}", names.join(", "))));
+                }
+            },
+            IorDef::Table(IorTable::Cauchy { a, b, c }) => Ior::Cauchy { a: *a, b: *b, c: *c },
+            IorDef::Table(IorTable::Sellmeier { b, c }) => Ior::Sellmeier { b: *b, c: *c },
+            IorDef::Table(IorTable::Abbe { n_d, v_d }) => Ior::Abbe { n_d: *n_d, v_d: *v_d },
+        };
+        let ok = match ior {
+            Ior::Constant(n) => n.is_finite() && n > 0.0,
+            Ior::Cauchy { a, b, c } => a > 0.0 && a.is_finite() && b.is_finite() && c.is_finite(),
+            Ior::Sellmeier { b, c } => b.iter().chain(&c).all(|x| x.is_finite() && *x >= 0.0),
+            Ior::Abbe { n_d, v_d } => n_d.is_finite() && n_d > 0.0 && v_d.is_finite() && v_d > 0.0,
+        };
+        if !ok {
+            return Err(bad("must be positive and finite"));
+        }
+        Ok(ior)
+    }
+
+    pub(super) fn settings(&mut self, r: &RenderDef) -> Result<()> {
+        let check = |v: &Spanned<u32>, lo: u32, hi: u32, name: &str| -> Result<u32> {
+            let x = *v.get_ref();
+            if x < lo || x > hi {
+                return Err(self.err(v.span(), format!("{name} must be between {lo} and {hi}")));
+            }
+            Ok(x)
+        };
+        let mut out = self.scene.settings.clone();
+        if let Some(w) = &r.width {
+            out.width = check(w, 1, 1 << 16, "width")?;
+        }
+        if let Some(h) = &r.height {
+            out.height = check(h, 1, 1 << 16, "height")?;
+        }
+        if let Some(spp) = &r.spp {
+            out.spp = check(spp, 1, 1 << 16, "spp")?;
+        }
+        if let Some(d) = r.max_depth {
+            out.max_depth = d;
+        }
+        if let Some(a) = r.accel {
+            out.accel = Some(match a {
+                AccelDef::Embree => Backend::Embree,
+                AccelDef::Bvh => Backend::Bvh,
+            });
+        }
+        if let Some(q) = r.quality {
+            out.quality = match q {
+                QualityDef::Low => BuildQuality::Low,
+                QualityDef::Medium => BuildQuality::Medium,
+                QualityDef::High => BuildQuality::High,
+            };
+        }
+        if let Some(f) = r.fresnel {
+            out.fresnel = match f {
+                FresnelDef::Exact => FresnelModel::Exact,
+                FresnelDef::Schlick => FresnelModel::Schlick,
+            };
+        }
+        if let Some(a) = &r.acne {
+            out.acne = match *a.get_ref() {
+                AcneDef::Robust => AcneMethod::Robust,
+                AcneDef::Epsilon(e) if e.is_finite() && e > 0.0 => AcneMethod::Epsilon(e),
+                AcneDef::Epsilon(_) => return Err(self.err(a.span(), "acne epsilon must be positive")),
+            };
+        }
+        if let Some(sp) = &r.spectral {
+            out.spectral = match *sp.get_ref() {
+                SpectralDef::Auto => SpectralMode::Auto,
+                SpectralDef::Rgb => SpectralMode::Rgb,
+                SpectralDef::Wavelengths(n @ 1..=1024) => SpectralMode::Wavelengths(n as u32),
+                SpectralDef::Wavelengths(_) => {
+                    return Err(self.err(sp.span(), "spectral: the number of wavelengths must be 1 to 1024"));
+                }
+            };
+        }
+        if let Some(t) = &r.throughput_cutoff {
+            let v = *t.get_ref();
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(self.err(t.span(), "throughput_cutoff must be 0 or more"));
+            }
+            out.throughput_cutoff = v;
+        }
+        if let Some(t) = r.transmissive_shadows {
+            out.transmissive_shadows = t;
+        }
+        if let Some(t) = r.threads {
+            out.threads = t;
+        }
+        self.scene.settings = out;
+        Ok(())
+    }
+
+    pub(super) fn transform(&self, t: Option<&Spanned<TransformDef>>) -> Result<Mat4> {
+        let Some(t) = t else { return Ok(Mat4::IDENTITY) };
+        let span = t.span();
+        let t = t.get_ref();
+        let m = if let Some(rows) = t.matrix {
+            if t.translate.is_some() || t.rotate.is_some() || t.scale.is_some() {
+                return Err(self.err(span, "transform: `matrix` cannot be combined with translate, rotate or scale"));
+            }
+            if rows[3] != [0.0, 0.0, 0.0, 1.0] {
+                return Err(self.err(span, "transform: the matrix's last row must be [0, 0, 0, 1]"));
+            }
+            Mat4::from_cols_array_2d(&rows).transpose()
+        } else {
+            let rotation = match &t.rotate {
+                None => Mat3::IDENTITY,
+                Some(RotateDef::Euler([x, y, z])) => {
+                    Mat3::from_rotation_z(z.to_radians())
+                        * Mat3::from_rotation_y(y.to_radians())
+                        * Mat3::from_rotation_x(x.to_radians())
+                }
+                Some(RotateDef::AxisAngle(a)) => {
+                    let axis = Vec3::from(a.axis).normalize_or_zero();
+                    if axis == Vec3::ZERO {
+                        return Err(self.err(span, "transform: the rotation axis must not be zero"));
+                    }
+                    Mat3::from_quat(Quat::from_axis_angle(axis, a.angle.to_radians()))
+                }
+            };
+            let scale = t.scale.map_or(Vec3::ONE, |s| s.0);
+            let translate = Vec3::from(t.translate.unwrap_or_default());
+            Mat4::from_translation(translate) * Mat4::from_mat3(rotation * Mat3::from_diagonal(scale))
+        };
+        let det = Mat3::from_mat4(m).determinant();
+        if !m.is_finite() || det == 0.0 || !det.is_finite() {
+            return Err(self.err(span, "transform: must be finite and invertible (no zero scale)"));
+        }
+        Ok(m)
+    }
+
+    pub(super) fn light(&mut self, item: Spanned<DeValue<'_>>) -> Result<()> {
+        let tagged = Tagged::split(item, "light", LIGHT_TYPES).map_err(|e| self.def_error(e))?;
+        let span = tagged.span.clone();
+        let color = |c: Option<Triple>| self.color(c, Vec3::ONE, span.clone(), "light color");
+        let light = match tagged.kind.as_str() {
+            "point" => {
+                let d: PointDef = tagged.parse().map_err(|e| self.toml_error(e))?;
+                Light::Point { position: d.position.into(), intensity: color(d.color)? * d.intensity, range: d.range }
+            }
+            "spot" => {
+                let d: SpotDef = tagged.parse().map_err(|e| self.toml_error(e))?;
+                let position = Vec3::from(d.position);
+                let direction = match (d.direction, d.target) {
+                    (Some(dir), None) => Vec3::from(dir),
+                    (None, Some(t)) => Vec3::from(t) - position,
+                    _ => return Err(self.err(span, "spot light: give either `direction` or `target`")),
+                }
+                .normalize_or_zero();
+                let outer = d.outer_cone.unwrap_or(45.0).to_radians();
+                let inner = d.inner_cone.unwrap_or(0.0).to_radians();
+                if direction == Vec3::ZERO || !(0.0..=0.5 * PI).contains(&outer) || !(0.0..=outer).contains(&inner) {
+                    return Err(self.err(span, "spot light: need a direction and 0 ≤ inner_cone ≤ outer_cone ≤ 90"));
+                }
+                let intensity = color(d.color)? * d.intensity;
+                Light::Spot { position, direction, intensity, inner_cone: inner, outer_cone: outer, range: d.range }
+            }
+            _ => {
+                let d: DirectionalDef = tagged.parse().map_err(|e| self.toml_error(e))?;
+                let direction = Vec3::from(d.direction).normalize_or_zero();
+                if direction == Vec3::ZERO {
+                    return Err(self.err(span, "directional light: the direction must not be zero"));
+                }
+                Light::Directional { direction, irradiance: color(d.color)? * d.irradiance }
+            }
+        };
+        let ok = match &light {
+            Light::Point { position, intensity, .. } | Light::Spot { position, intensity, .. } => {
+                position.is_finite() && intensity.is_finite() && intensity.min_element() >= 0.0
+            }
+            Light::Directional { irradiance, .. } => irradiance.is_finite() && irradiance.min_element() >= 0.0,
+        };
+        if !ok {
+            return Err(self.err(span, "light: position and power must be finite, power not negative"));
+        }
+        self.scene.lights.push(light);
+        Ok(())
+    }
+
+    pub(super) fn camera(&self, c: &Spanned<CameraDef>) -> Result<Camera> {
+        let span = c.span();
+        let d = c.get_ref();
+        if let Some(pick) = &d.gltf {
+            if d.eye.is_some() || d.target.is_some() || d.fov.is_some() || d.fov_y.is_some() || d.half_width.is_some() {
+                return Err(self.err(
+                    span,
+                    "camera: `gltf` picks a model's camera; it cannot be combined with eye, target or fov",
+                ));
+            }
+            let found = self.cameras.iter().find(|n| match pick.get_ref() {
+                CameraPick::Index(i) => n.index == *i,
+                CameraPick::Name(s) => n.name.as_deref() == Some(s.as_str()),
+            });
+            return found.map(|n| n.camera.clone()).ok_or_else(|| {
+                let list: Vec<String> =
+                    self.cameras.iter().map(|n| format!("{} '{}'", n.index, n.name.as_deref().unwrap_or(""))).collect();
+                let list = if list.is_empty() { "none".to_string() } else { list.join(", ") };
+                self.err(pick.span(), format!("camera: no such camera in the included models (they have: {list})"))
+            });
+        }
+        let (Some(eye), Some(target)) = (d.eye, d.target) else {
+            return Err(self.err(span, "camera: give `eye` and `target` (or `gltf` to use a model's camera)"));
+        };
+        let (eye, target, up) = (Vec3::from(eye), Vec3::from(target), Vec3::from(d.up.unwrap_or([0.0, 1.0, 0.0])));
+        let forward = (target - eye).normalize_or_zero();
+        if !(eye.is_finite() && target.is_finite()) || forward == Vec3::ZERO {
+            return Err(self.err(span, "camera: eye and target must be finite and different"));
+        }
+        if forward.cross(up.normalize_or_zero()).length() < 1e-4 {
+            return Err(self.err(span, "camera: `up` must not be parallel to the view direction"));
+        }
+        let given = [d.fov.is_some(), d.fov_y.is_some(), d.half_width.is_some()].iter().filter(|&&g| g).count();
+        if given > 1 {
+            return Err(self.err(span, "camera: give only one of fov, fov_y and half_width"));
+        }
+        let mut camera = Camera::look_at(eye, target, up, DEFAULT_FOV_X_DEGREES);
+        let angle = |deg: f32| -> Result<f32> {
+            if deg > 0.0 && deg < 180.0 {
+                Ok(deg.to_radians())
+            } else {
+                Err(self.err(span.clone(), "camera: the field of view must be between 0 and 180 degrees"))
+            }
+        };
+        camera.projection = if let Some(f) = d.fov {
+            Projection::Perspective { fov: Fov::Horizontal(angle(f)?) }
+        } else if let Some(f) = d.fov_y {
+            Projection::Perspective { fov: Fov::Vertical(angle(f)?) }
+        } else if let Some(w) = d.half_width {
+            let h = d.half_height;
+            if !(w > 0.0 && w.is_finite()) || h.is_some_and(|h| !(h > 0.0 && h.is_finite())) {
+                return Err(self.err(span, "camera: half_width and half_height must be positive"));
+            }
+            Projection::Orthographic { half_width: w, half_height: h }
+        } else {
+            camera.projection
+        };
+        Ok(camera)
+    }
+}
