@@ -8,8 +8,11 @@
 
 pub mod accel;
 pub mod error;
+pub mod film;
 pub mod geom;
+pub mod integrator;
 pub mod scene;
+pub mod shading;
 
 pub use error::{Error, Result};
 

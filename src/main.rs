@@ -1,15 +1,23 @@
 //! The `snell` command line: a thin layer over the library.
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Parser, Subcommand};
 
 use snell::accel::{Backend, BuildQuality};
+use snell::film::{self, ImageFormat};
+use snell::integrator::{self, RenderOptions};
+use snell::scene::settings::{AcneMethod, FresnelModel};
 
 mod bench;
 
 /// snell: a Whitted ray tracer for real scenes (Embree or a pure-Rust BVH).
+///
+/// Without a command, renders the built-in showcase scene to showcase.png.
 #[derive(Parser)]
 #[command(version, about)]
 struct Cli {
@@ -21,7 +29,8 @@ struct Cli {
 enum Command {
     /// Print the version, the linked Embree and the backends of this build.
     Info,
-    /// Render a scene file (.toml) or a model (.gltf, .glb, .obj).
+    /// Render a scene file (.toml) or a model (.gltf, .glb, .obj) to PNG or EXR; flags
+    /// override the scene's settings; Ctrl-C writes the tiles done to OUT.partial.EXT.
     Render(RenderArgs),
     /// Measure both backends side by side: build time and Mrays/s per workload.
     Bench(bench::BenchArgs),
@@ -29,11 +38,23 @@ enum Command {
 
 #[derive(clap::Args)]
 struct RenderArgs {
-    /// Scene file or model.
+    /// Scene file (.toml) or model (.gltf, .glb, .obj); `showcase` for the built-in scene.
     scene: PathBuf,
-    /// Output image (.png or .exr).
+    /// Output image: .png (sRGB, 8-bit) or .exr (linear float).
     #[arg(short, long, default_value = "out.png")]
     output: PathBuf,
+    /// Image width in pixels.
+    #[arg(long)]
+    width: Option<u32>,
+    /// Image height in pixels.
+    #[arg(long)]
+    height: Option<u32>,
+    /// Samples per pixel (rounded up to a square: n×n stratified samples).
+    #[arg(long)]
+    spp: Option<u32>,
+    /// Deepest recursion of reflected and refracted rays (0: camera rays only).
+    #[arg(long)]
+    max_depth: Option<u32>,
     /// Intersection backend.
     #[arg(long, value_parser = parse_backend)]
     accel: Option<Backend>,
@@ -41,8 +62,62 @@ struct RenderArgs {
     #[arg(long, value_parser = parse_quality)]
     quality: Option<BuildQuality>,
     /// Render threads (0: one per core).
-    #[arg(long, default_value_t = 0)]
-    threads: usize,
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Fresnel equations for dielectrics: exact or schlick.
+    #[arg(long, value_parser = parse_fresnel)]
+    fresnel: Option<FresnelModel>,
+    /// Shadow-acne avoidance: `robust` (Wächter & Binder offset) or an epsilon (t > ε).
+    #[arg(long, value_parser = parse_acne)]
+    acne: Option<AcneMethod>,
+    /// Let shadow rays pass dielectrics, weighted by their Fresnel transmittance.
+    #[arg(long)]
+    transmissive_shadows: bool,
+    /// Intersect camera rays one by one instead of as Embree packets.
+    #[arg(long)]
+    no_packets: bool,
+}
+
+impl RenderArgs {
+    /// `snell` without arguments: the built-in showcase to `showcase.png`.
+    fn showcase() -> Self {
+        RenderArgs {
+            scene: PathBuf::from(SHOWCASE),
+            output: PathBuf::from("showcase.png"),
+            width: None,
+            height: None,
+            spp: None,
+            max_depth: None,
+            accel: None,
+            quality: None,
+            threads: None,
+            fresnel: None,
+            acne: None,
+            transmissive_shadows: false,
+            no_packets: false,
+        }
+    }
+}
+
+/// The scene name that selects the built-in showcase.
+const SHOWCASE: &str = "showcase";
+
+fn parse_fresnel(s: &str) -> Result<FresnelModel, String> {
+    match s {
+        "exact" => Ok(FresnelModel::Exact),
+        "schlick" => Ok(FresnelModel::Schlick),
+        _ => Err(format!("'{s}' is not a Fresnel model (expected 'exact' or 'schlick')")),
+    }
+}
+
+fn parse_acne(s: &str) -> Result<AcneMethod, String> {
+    if s == "robust" {
+        return Ok(AcneMethod::Robust);
+    }
+    match s.parse::<f32>() {
+        Ok(eps) if eps >= 0.0 && eps.is_finite() => Ok(AcneMethod::Epsilon(eps)),
+        _ => Err(format!("'{s}' is neither 'robust' nor a non-negative epsilon")),
+    }
 }
 
 fn parse_backend(s: &str) -> Result<Backend, String> {
@@ -59,13 +134,7 @@ fn main() -> ExitCode {
         Some(Command::Info) => info(),
         Some(Command::Render(args)) => render(&args),
         Some(Command::Bench(args)) => bench::run(&args),
-        None => render(&RenderArgs {
-            scene: PathBuf::from("scenes/showcase.toml"),
-            output: PathBuf::from("showcase.png"),
-            accel: None,
-            quality: None,
-            threads: 0,
-        }),
+        None => render(&RenderArgs::showcase()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -130,10 +199,65 @@ fn cpu_features() -> String {
 }
 
 fn render(args: &RenderArgs) -> anyhow::Result<()> {
-    let _ = (&args.output, args.accel, args.quality, args.threads);
-    anyhow::bail!(
-        "{}: rendering is not implemented yet (the Whitted integrator is its own issue); \
-         `snell info` and `snell bench` work",
-        args.scene.display()
-    )
+    use anyhow::Context;
+    // Refuse a bad output before any work.
+    ImageFormat::from_path(&args.output)?;
+    if let Some(dir) = args.output.parent().filter(|d| !d.as_os_str().is_empty() && !d.is_dir()) {
+        anyhow::bail!("{}: output folder {} does not exist", args.output.display(), dir.display());
+    }
+    let mut scene = if args.scene.as_os_str() == SHOWCASE && !args.scene.exists() {
+        snell::scene::showcase::scene()
+    } else {
+        snell::scene::load(&args.scene).with_context(|| format!("cannot load {}", args.scene.display()))?
+    };
+    let s = &mut scene.settings;
+    s.width = args.width.unwrap_or(s.width);
+    s.height = args.height.unwrap_or(s.height);
+    s.spp = args.spp.unwrap_or(s.spp);
+    s.max_depth = args.max_depth.unwrap_or(s.max_depth);
+    s.accel = args.accel.or(s.accel);
+    s.quality = args.quality.unwrap_or(s.quality);
+    s.threads = args.threads.unwrap_or(s.threads);
+    s.fresnel = args.fresnel.unwrap_or(s.fresnel);
+    s.acne = args.acne.unwrap_or(s.acne);
+    s.transmissive_shadows |= args.transmissive_shadows;
+    integrator::validate(s)?;
+
+    // Ctrl-C stops at tile granularity; a second Ctrl-C exits at once.
+    let cancel = Arc::new(AtomicBool::new(false));
+    let flag = Arc::clone(&cancel);
+    ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("\nsnell: interrupted: finishing the tiles in progress (Ctrl-C again to quit)");
+    })
+    .context("cannot install the Ctrl-C handler")?;
+    let options = RenderOptions {
+        progress: std::io::stderr().is_terminal(),
+        cancel: Some(cancel),
+        camera_packets: !args.no_packets,
+        ..RenderOptions::default()
+    };
+    let (w, h, spp) = (s.width, s.height, s.spp);
+    let render = integrator::render(&scene, &options)?;
+    for w in &render.warnings {
+        eprintln!("snell: warning: {w}");
+    }
+    println!("{}×{}, {} spp, {} ({} primitives)", w, h, spp, render.accel.backend, render.accel.primitives);
+    println!("{}", render.stats);
+    if render.is_complete() {
+        render.film.write(&args.output)?;
+        println!("wrote {}", args.output.display());
+        Ok(())
+    } else {
+        let partial = film::partial_path(&args.output);
+        render.film.write(&partial)?;
+        anyhow::bail!(
+            "interrupted after {}/{} tiles; wrote the tiles done to {} (the rest are black)",
+            render.stats.tiles_done,
+            render.stats.tiles_total,
+            partial.display()
+        )
+    }
 }

@@ -2,10 +2,12 @@
 
 mod bounds;
 pub mod float;
+pub mod offset;
 mod ray;
 mod rng;
 
 pub use bounds::Aabb;
+pub use offset::{offset_ray_origin, robust_origin, spawn_ray, spawn_ray_to};
 pub use ray::Ray;
 pub use rng::SplitMix64;
 

@@ -19,6 +19,7 @@ pub mod scene_file;
 mod scene_values;
 pub mod settings;
 mod shape;
+pub mod showcase;
 mod tangents;
 mod uri;
 

@@ -1,0 +1,352 @@
+//! Spawning secondary rays without "shadow acne" (self-intersection).
+//!
+//! A hit point computed in floating point lies a little off its surface, on either
+//! side; a ray leaving it may hit the same surface again at t ≈ 0. Two cures, chosen by
+//! [`AcneMethod`]:
+//!
+//! * **Epsilon** (the lecture's "bias"): the origin stays on the surface and the ray
+//!   accepts hits only at t > ε (`t_min = ε`). Simple, but ε has units: too small for
+//!   large coordinates (acne), too large for small ones (light leaks, missed contacts).
+//! * **Robust** (the default): C. Wächter, N. Binder, "A Fast and Robust Method for
+//!   Avoiding Self-Intersection", Ray Tracing Gems, ch. 6, 2019. The origin is moved
+//!   off the surface along the geometric normal n_g by a fixed number of ulps of each
+//!   coordinate (integer arithmetic on the float bits, so the offset scales with the
+//!   coordinate's magnitude), and by a fixed small distance near the world origin
+//!   where ulps become tiny; the ray then starts at `t_min = 0`. The hit point must
+//!   be the accurate one: recomputed from barycentrics for triangles
+//!   (`(1 − u − v)·p₀ + u·p₁ + v·p₂`), or reprojected onto the sphere.
+//!
+//!   W&B offsets each coordinate by ⌊256·nᵢ⌋ ulps of itself, so the rounding error of
+//!   a coordinate whose normal component is below 1/256 is not covered: on a sliver
+//!   triangle nearly perpendicular to an axis, with large coordinates along the others,
+//!   the error projected on n can exceed the offset. So the point is first pushed by
+//!   its error bound, as pbrt does (M. Pharr, W. Jakob, G. Humphreys, "Physically
+//!   Based Rendering", 4th ed., §6.8.6 `OffsetRayOrigin`): by δ = Σᵢ|nᵢ|·δpᵢ along n,
+//!   rounded away from the surface, with δp = γ₇·Σₖ|bₖpₖ| for triangles (§6.8.5). For
+//!   ordinary triangles δ is ~100× below W&B's offset and changes nothing.
+
+use glam::Vec3;
+
+use super::Ray;
+use super::float::{gamma, next_float_down, next_float_up};
+use crate::accel::shadow_t_max;
+use crate::scene::settings::AcneMethod;
+
+/// Below this magnitude a coordinate is offset by a fixed distance, not in ulps
+/// (Wächter & Binder's `origin()`).
+pub const OFFSET_ORIGIN: f32 = 1.0 / 32.0;
+/// The fixed offset near the origin, per unit of the normal (`float_scale()`).
+pub const OFFSET_FLOAT_SCALE: f32 = 1.0 / 65536.0;
+/// Ulps per unit of the normal elsewhere (`int_scale()`).
+pub const OFFSET_INT_SCALE: f32 = 256.0;
+
+/// Wächter & Binder's `offset_ray(p, n)`: `p` moved to the side `n` points to.
+///
+/// Per coordinate i, with n_i the (unit) normal's component:
+/// * |pᵢ| < 1/32: pᵢ + n_i/65536;
+/// * otherwise: pᵢ moved by ⌊256·n_i⌋ ulps away from or toward zero, as n_i's sign
+///   says (integer addition on the bits of pᵢ).
+///
+/// `n` should be unit length and point to the side the new ray leaves toward.
+#[inline]
+#[must_use]
+pub fn offset_ray_origin(p: Vec3, n: Vec3) -> Vec3 {
+    let offset = |p: f32, n: f32| -> f32 {
+        if p.abs() < OFFSET_ORIGIN {
+            return p + OFFSET_FLOAT_SCALE * n;
+        }
+        // `as` truncates toward zero, as the paper's int conversion does.
+        let of_i = (OFFSET_INT_SCALE * n) as i32;
+        let bits = p.to_bits() as i32;
+        let moved = if p < 0.0 { bits.wrapping_sub(of_i) } else { bits.wrapping_add(of_i) };
+        f32::from_bits(moved as u32)
+    };
+    Vec3::new(offset(p.x, n.x), offset(p.y, n.y), offset(p.z, n.z))
+}
+
+/// The normal `ng` turned to the side `w` points to: `ng` if `ng·w ≥ 0`, else `−ng`.
+#[inline]
+#[must_use]
+pub fn face_toward(ng: Vec3, w: Vec3) -> Vec3 {
+    if ng.dot(w) >= 0.0 { ng } else { -ng }
+}
+
+/// pbrt-v4's `OffsetRayOrigin`: `p` pushed along `n` by δ = Σᵢ|nᵢ|·`p_error`ᵢ, each
+/// coordinate then rounded one float further in nᵢ's direction.
+#[inline]
+#[must_use]
+pub fn offset_by_error(p: Vec3, p_error: Vec3, n: Vec3) -> Vec3 {
+    let delta = n.abs().dot(p_error);
+    if delta == 0.0 {
+        return p;
+    }
+    let q = p + delta * n;
+    let away = |q: f32, n: f32| {
+        if n > 0.0 {
+            next_float_up(q)
+        } else if n < 0.0 {
+            next_float_down(q)
+        } else {
+            q
+        }
+    };
+    Vec3::new(away(q.x, n.x), away(q.y, n.y), away(q.z, n.z))
+}
+
+/// The robust origin: [`offset_by_error`] then [`offset_ray_origin`], on the side of
+/// the unit normal `n`.
+#[inline]
+#[must_use]
+pub fn robust_origin(p: Vec3, p_error: Vec3, n: Vec3) -> Vec3 {
+    offset_ray_origin(offset_by_error(p, p_error, n), n)
+}
+
+/// Error bound of a point computed from barycentrics b on the triangle (p₀, p₁, p₂):
+/// δp = γ₇·(|b₀p₀| + |b₁p₁| + |b₂p₂|) per coordinate (pbrt-v4 §6.8.5).
+#[inline]
+#[must_use]
+pub fn triangle_point_error(b: [f32; 3], p: [Vec3; 3]) -> Vec3 {
+    gamma(7) * ((b[0] * p[0]).abs() + (b[1] * p[1]).abs() + (b[2] * p[2]).abs())
+}
+
+/// Error bound of the point c + r·n reprojected onto a sphere: δp = γ₅·(|c| + |r·n|)
+/// per coordinate (pbrt-v4 §6.8.5 uses γ₅·|p| for a sphere at the origin).
+#[inline]
+#[must_use]
+pub fn sphere_point_error(center: Vec3, radius: f32, n: Vec3) -> Vec3 {
+    gamma(5) * (center.abs() + (radius * n).abs())
+}
+
+/// A ray leaving the surface point `p` (rounding error bound `p_error`, unit geometric
+/// normal `ng` in either orientation) in direction `d`, unbounded.
+///
+/// Robust: origin [`robust_origin`]`(p, p_error, ±ng)` on `d`'s side, `t_min = 0`.
+/// Epsilon(ε): origin `p`, `t_min = ε` (in units of `d`; world units for unit `d`).
+#[inline]
+#[must_use]
+pub fn spawn_ray(p: Vec3, p_error: Vec3, ng: Vec3, d: Vec3, acne: AcneMethod) -> Ray {
+    match acne {
+        AcneMethod::Robust => Ray::new(robust_origin(p, p_error, face_toward(ng, d)), d),
+        AcneMethod::Epsilon(eps) => Ray::with_range(p, d, eps, f32::INFINITY),
+    }
+}
+
+/// A shadow ray from the surface point `p` (error bound `p_error`, unit geometric
+/// normal `ng`) to the point `target`, with a unit direction and `t_max` just short of
+/// the target ([`shadow_t_max`]), so that `t` is a distance. `None` when the target is
+/// no farther than the method's start (the two points coincide, or lie within ε).
+#[inline]
+#[must_use]
+pub fn spawn_ray_to(p: Vec3, p_error: Vec3, ng: Vec3, target: Vec3, acne: AcneMethod) -> Option<Ray> {
+    let (o, t_min) = match acne {
+        AcneMethod::Robust => (robust_origin(p, p_error, face_toward(ng, target - p)), 0.0),
+        AcneMethod::Epsilon(eps) => (p, eps),
+    };
+    let to = target - o;
+    let distance = to.length();
+    if distance.is_nan() || distance <= t_min || distance.is_infinite() {
+        return None;
+    }
+    Some(Ray::with_range(o, to / distance, t_min, shadow_t_max(distance)))
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use super::*;
+    use crate::accel::Accel;
+    use crate::accel::bvh::{Bvh, BvhOptions};
+    use crate::geom::SplitMix64;
+    use crate::scene::{Shape, Sphere, TriangleMesh};
+
+    /// 10^U(−e, e), pbrt-v4's `pExp` (shapes_test.cpp).
+    fn p_exp(rng: &mut SplitMix64, e: f32) -> f32 {
+        10f32.powf(-e + 2.0 * e * rng.next_f32())
+    }
+
+    #[test]
+    fn offset_moves_by_ulps_and_near_origin_by_a_constant() {
+        // 256·n ulps per coordinate, in the direction of n.
+        let p = Vec3::new(1.0, -2.0, 1000.0);
+        let q = offset_ray_origin(p, Vec3::new(1.0, 0.0, 0.0));
+        assert_eq!(q.x.to_bits(), 1f32.to_bits() + 256);
+        assert_eq!((q.y, q.z), (-2.0, 1000.0));
+        let q = offset_ray_origin(p, Vec3::new(0.0, -1.0, -0.5));
+        assert_eq!(q.y.to_bits(), (-2f32).to_bits() + 256, "away from zero for a negative coordinate");
+        assert_eq!(q.z.to_bits(), 1000f32.to_bits() - 128);
+        // Near zero the ulps vanish; a fixed 1/65536 per unit normal takes over.
+        let q = offset_ray_origin(Vec3::ZERO, Vec3::Z);
+        assert_eq!(q, Vec3::new(0.0, 0.0, 1.0 / 65536.0));
+    }
+
+    #[test]
+    fn spawned_rays_start_on_their_side() {
+        let p = Vec3::new(3.0, 5.0, 7.0);
+        let ng = Vec3::Y;
+        let up = spawn_ray(p, Vec3::ZERO, ng, Vec3::new(0.3, 1.0, 0.0).normalize(), AcneMethod::Robust);
+        assert!(up.o.y > p.y && up.t_min == 0.0);
+        let down = spawn_ray(p, Vec3::ZERO, ng, -Vec3::Y, AcneMethod::Robust);
+        assert!(down.o.y < p.y);
+        let eps = spawn_ray(p, Vec3::ZERO, ng, Vec3::Y, AcneMethod::Epsilon(1e-4));
+        assert_eq!((eps.o, eps.t_min), (p, 1e-4));
+        let shadow = spawn_ray_to(p, Vec3::ZERO, ng, Vec3::new(3.0, 9.0, 7.0), AcneMethod::Robust).unwrap();
+        assert!((shadow.d - Vec3::Y).length() < 1e-6);
+        assert!(shadow.t_max < 4.0 && shadow.t_max > 4.0 - 1e-3);
+        assert!(spawn_ray_to(p, Vec3::ZERO, ng, p, AcneMethod::Epsilon(1e-3)).is_none());
+    }
+
+    /// A random point inside triangle `v`, hit from `o`; returns the hit and the point
+    /// recomputed from the backend's barycentrics, as the integrator does.
+    fn hit_point(bvh: &Bvh, v: &[Vec3; 3], o: Vec3, rng: &mut SplitMix64) -> Option<(crate::accel::Hit, Vec3, Vec3)> {
+        let (mut b1, mut b2) = (rng.next_f32(), rng.next_f32());
+        if b1 + b2 > 1.0 {
+            (b1, b2) = (1.0 - b1, 1.0 - b2);
+        }
+        let target = (1.0 - b1 - b2) * v[0] + b1 * v[1] + b2 * v[2];
+        let hit = bvh.intersect(&Ray::new(o, target - o))?;
+        let b = [1.0 - hit.u - hit.v, hit.u, hit.v];
+        Some((hit, b[0] * v[0] + b[1] * v[1] + b[2] * v[2], triangle_point_error(b, *v)))
+    }
+
+    fn single_triangle(v: &[Vec3; 3]) -> Option<Bvh> {
+        let mesh = TriangleMesh::new(v.to_vec(), vec![[0, 1, 2]]);
+        mesh.is_valid_triangle(0).then(|| Bvh::build(&[Shape::Triangles(Arc::new(mesh))], &BvhOptions::default()))
+    }
+
+    /// Does the ray hit the triangle at t > 0, decided in f64 (Möller–Trumbore on the
+    /// exactly widened f32 inputs; its rounding is ~2⁻⁵³ of the coordinates, far below
+    /// the offsets tested)?
+    fn hits_f64(ray: &Ray, v: &[Vec3; 3]) -> bool {
+        let w = |a: Vec3| glam::DVec3::new(f64::from(a.x), f64::from(a.y), f64::from(a.z));
+        let (p0, p1, p2, o, d) = (w(v[0]), w(v[1]), w(v[2]), w(ray.o), w(ray.d));
+        let (e1, e2) = (p1 - p0, p2 - p0);
+        let pv = d.cross(e2);
+        let det = e1.dot(pv);
+        if det == 0.0 {
+            return false;
+        }
+        let tv = o - p0;
+        let u = tv.dot(pv) / det;
+        let qv = tv.cross(e1);
+        let v = d.dot(qv) / det;
+        let t = e2.dot(qv) / det;
+        u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t > 0.0
+    }
+
+    /// Scene-like triangles at every scale: a triangle of size 10^U(−3, 0.5)·s around a
+    /// point at distance ~s from the origin, s = 10^U(−8, 8), hit from a random origin;
+    /// 200 rays leave each hit point in random directions (both sides). Through the BVH,
+    /// none may hit its own triangle.
+    #[test]
+    fn robust_spawned_rays_never_rehit_their_triangle_at_any_scale() {
+        let mut failures = Vec::new();
+        let mut tested = 0;
+        for i in 0..1000u64 {
+            let mut rng = SplitMix64(i);
+            let scale = p_exp(&mut rng, 8.0);
+            let c = scale * (2.0 * Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 1.0);
+            let size = scale * 10f32.powf(-3.0 + 3.5 * rng.next_f32());
+            let v: [Vec3; 3] = std::array::from_fn(|_| c + size * rng.unit_vector());
+            let Some(bvh) = single_triangle(&v) else { continue };
+            let o = c + 3.0 * scale * rng.unit_vector();
+            let Some((hit, p, err)) = hit_point(&bvh, &v, o, &mut rng) else { continue };
+            tested += 1;
+            for j in 0..200 {
+                let ray = spawn_ray(p, err, hit.ng, rng.unit_vector(), AcneMethod::Robust);
+                if let Some(again) = bvh.intersect(&ray) {
+                    failures.push(format!("triangle {i} ray {j}: re-hit at t = {:e} ({v:?})", again.t));
+                }
+            }
+        }
+        assert!(tested > 900, "only {tested} triangles hit");
+        assert!(failures.is_empty(), "{} self-intersections, first: {}", failures.len(), failures[0]);
+    }
+
+    /// pbrt-v4's `Triangle, Reintersect` extremes: each of the nine vertex coordinates
+    /// and the origin's drawn independently as 10^U(−8, 8) (positive, as `pExp` draws
+    /// them), so triangles span 16 orders of magnitude. The offset origin must lie
+    /// strictly on the ray's side of the triangle, decided in f64: no ray re-hits its
+    /// triangle at t > 0. (Our f32 BVH test does report hits at t ≈ 10⁻⁶ for some of
+    /// these slivers: it has no conservative t > δt bound like pbrt-v4's
+    /// `IntersectTriangle`, and its own rounding exceeds any |p|-relative offset.)
+    #[test]
+    fn robust_offset_clears_the_plane_of_extreme_triangles() {
+        let mut failures = Vec::new();
+        let mut tested = 0;
+        for i in 0..1000u64 {
+            let mut rng = SplitMix64(i);
+            let pexp3 = |rng: &mut SplitMix64| Vec3::new(p_exp(rng, 8.0), p_exp(rng, 8.0), p_exp(rng, 8.0));
+            let v: [Vec3; 3] = std::array::from_fn(|_| pexp3(&mut rng));
+            let Some(bvh) = single_triangle(&v) else { continue };
+            let o = pexp3(&mut rng);
+            let Some((hit, p, err)) = hit_point(&bvh, &v, o, &mut rng) else { continue };
+            tested += 1;
+            for j in 0..200 {
+                let ray = spawn_ray(p, err, hit.ng, rng.unit_vector(), AcneMethod::Robust);
+                if hits_f64(&ray, &v) {
+                    failures.push(format!("triangle {i} ray {j}: origin {:?} not clear of {v:?}", ray.o));
+                }
+            }
+        }
+        assert!(tested > 900, "only {tested} triangles hit");
+        assert!(failures.is_empty(), "{} self-intersections, first: {}", failures.len(), failures[0]);
+    }
+
+    /// The lecture's ε offset is not scale-invariant: at coordinates ~10⁴ a fixed
+    /// ε = 10⁻⁵ is below the hit point's rounding error and rays re-hit (acne).
+    #[test]
+    fn fixed_epsilon_fails_at_large_scale() {
+        let mut rehits = 0;
+        for i in 0..200u64 {
+            let mut rng = SplitMix64(i);
+            let c = Vec3::new(1e4, 2e4, -3e4);
+            let v: [Vec3; 3] = std::array::from_fn(|_| c + 100.0 * rng.unit_vector());
+            let Some(bvh) = single_triangle(&v) else { continue };
+            let Some((hit, p, err)) = hit_point(&bvh, &v, c + 500.0 * rng.unit_vector(), &mut rng) else { continue };
+            for _ in 0..50 {
+                let ray = spawn_ray(p, err, hit.ng, rng.unit_vector(), AcneMethod::Epsilon(1e-5));
+                rehits += usize::from(bvh.intersect(&ray).is_some());
+            }
+        }
+        assert!(rehits > 100, "expected acne with ε = 1e-5 at 10⁴, got {rehits} re-hits");
+    }
+
+    /// Spheres of radius r = 10^U(−4, 4) (pbrt's `FullSphere, Reintersect` range),
+    /// centred up to 100·r from the origin in a random direction: the hit point
+    /// reprojected onto the sphere, rays leaving outward never hit the sphere; rays
+    /// going inward hit the far side, at more than half the chord 2r·cosθ, not at
+    /// t ≈ 0. (W&B's offset is relative to |p|, so a sphere far smaller than its
+    /// distance from the origin, r ≪ 10⁻³·|c|, is only a few ulps thick and cannot be
+    /// rendered robustly; and within 1/32 of the origin the fixed 1/65536 offset is a
+    /// visible fraction of sub-millimetre radii: the chord shortens by up to ~15% at
+    /// r = 10⁻⁴.)
+    #[test]
+    fn robust_spawned_rays_leave_spheres_cleanly() {
+        for i in 0..400u64 {
+            let mut rng = SplitMix64(1000 + i);
+            let radius = p_exp(&mut rng, 4.0);
+            let center = radius * 100.0 * rng.next_f32() * rng.unit_vector();
+            let sphere = Sphere { center, radius };
+            let bvh = Bvh::build(&[Shape::Spheres(Arc::new(vec![sphere]))], &BvhOptions::default());
+            let o = center + radius * (2.0 + 10.0 * rng.next_f32()) * rng.unit_vector();
+            let d = center - o + 0.5 * radius * rng.unit_vector();
+            let Some(hit) = bvh.intersect(&Ray::new(o, d)) else { continue };
+            // Reprojected onto the sphere, as the integrator does: p = c + r·n.
+            let n = ((o - center) + hit.t * d).normalize();
+            let p = center + radius * n;
+            for j in 0..100 {
+                let w = rng.unit_vector();
+                let ray = spawn_ray(p, sphere_point_error(center, radius, n), hit.ng, w, AcneMethod::Robust);
+                let again = bvh.intersect(&ray);
+                let cos = w.dot(n);
+                if cos > 0.0 {
+                    assert!(again.is_none(), "sphere {i} ray {j}: outward ray re-hit at t = {:e}", again.unwrap().t);
+                } else if cos < -0.1 {
+                    let t = again.map_or(0.0, |h| h.t);
+                    assert!(t > radius * (-cos), "sphere {i} ray {j}: inward ray hit at {t:e}, r = {radius:e}");
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,207 @@
+//! Rendering a [`Scene`] with Whitted's recursive ray tracer ([`whitted`]) into a
+//! [`Film`].
+//!
+//! * Camera: pinhole or orthographic ([`camera`]); scenes without a camera get
+//!   [`crate::scene::defaults::framing_camera`] around their bounds.
+//! * Sampling: n×n stratified jittered samples per pixel, n = ⌈√spp⌉, box filter,
+//!   seeded per pixel so that renders are deterministic ([`sampler`]).
+//! * Parallelism: 16×16 tiles on [`crate::accel::thread_pool`]`(settings.threads)`
+//!   ([`tiles`]); a progress bar when asked; cancellation at tile granularity.
+//! * Statistics: rays by kind, cut branches, TIR events, depth, time ([`stats`]).
+//!
+//! ```no_run
+//! # fn main() -> snell::Result<()> {
+//! let scene = snell::scene::showcase::scene();
+//! let render = snell::integrator::render(&scene, &Default::default())?;
+//! render.film.write(std::path::Path::new("showcase.png"))?;
+//! println!("{}", render.stats);
+//! # Ok(()) }
+//! ```
+
+pub mod camera;
+pub mod sampler;
+pub mod stats;
+pub mod surface;
+pub mod tiles;
+pub mod whitted;
+
+pub use stats::{RayKind, RenderStats};
+pub use whitted::MAX_SHADOW_SURFACES;
+
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use crate::accel::{self, Accel, AccelInfo, AccelOptions, Backend};
+use crate::film::Film;
+use crate::scene::settings::{AcneMethod, SpectralMode};
+use crate::scene::{RenderSettings, Scene};
+use crate::{Error, Result};
+
+/// Largest image rendered, in pixels (2²⁸: 16384 × 16384).
+pub const MAX_PIXELS: u64 = 1 << 28;
+
+/// How to run a render (the scene's [`RenderSettings`] say what to render).
+#[derive(Clone, Debug)]
+pub struct RenderOptions {
+    /// Show a progress bar with an ETA on stderr (drawn only when stderr is a terminal).
+    pub progress: bool,
+    /// Set to stop the render after the tiles in progress; the rest stay black and
+    /// [`Render::is_complete`] is false.
+    pub cancel: Option<Arc<AtomicBool>>,
+    /// Intersect each tile's camera rays with [`Accel::intersect_batch`] (Embree
+    /// packets) rather than one by one.
+    pub camera_packets: bool,
+    /// Tile edge in pixels.
+    pub tile_size: u32,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions { progress: false, cancel: None, camera_packets: true, tile_size: 16 }
+    }
+}
+
+/// A finished (or cancelled) render.
+#[derive(Clone, Debug)]
+pub struct Render {
+    /// The image, linear RGB.
+    pub film: Film,
+    /// What was traced and how long it took.
+    pub stats: RenderStats,
+    /// The accelerator that answered the rays.
+    pub accel: AccelInfo,
+    /// Things the user should know (unsupported settings that were approximated).
+    pub warnings: Vec<String>,
+}
+
+impl Render {
+    /// True when every tile was rendered (false after a cancellation).
+    #[must_use]
+    pub fn is_complete(&self) -> bool {
+        self.stats.tiles_done == self.stats.tiles_total
+    }
+}
+
+/// The accelerator options the settings ask for: `accel` (the build's default when
+/// `None`) and Embree's `quality`.
+#[must_use]
+pub fn accel_options(settings: &RenderSettings) -> AccelOptions {
+    AccelOptions {
+        backend: settings.accel.unwrap_or_else(Backend::default_for_build),
+        quality: settings.quality,
+        ..AccelOptions::default()
+    }
+}
+
+/// Checks the settings before anything expensive is done.
+///
+/// # Errors
+/// [`Error::Invalid`] naming the setting.
+pub fn validate(settings: &RenderSettings) -> Result<()> {
+    let s = settings;
+    if s.width == 0 || s.height == 0 || u64::from(s.width) * u64::from(s.height) > MAX_PIXELS {
+        return Err(Error::Invalid(format!(
+            "image size {}×{} must be at least 1×1 and at most {MAX_PIXELS} pixels",
+            s.width, s.height
+        )));
+    }
+    if s.spp == 0 || s.spp > 1 << 16 {
+        return Err(Error::Invalid(format!("spp {} must be between 1 and 65536", s.spp)));
+    }
+    if !(s.throughput_cutoff >= 0.0 && s.throughput_cutoff.is_finite()) {
+        return Err(Error::Invalid(format!("throughput cutoff {} must be finite and ≥ 0", s.throughput_cutoff)));
+    }
+    if let AcneMethod::Epsilon(eps) = s.acne
+        && !(eps >= 0.0 && eps.is_finite())
+    {
+        return Err(Error::Invalid(format!("acne epsilon {eps} must be finite and ≥ 0")));
+    }
+    Ok(())
+}
+
+/// Builds the accelerator the scene's settings ask for and renders the scene.
+///
+/// # Errors
+/// [`Error::Invalid`] for invalid settings, camera or material references;
+/// [`Error::BackendUnavailable`] or [`Error::Embree`] from the build.
+pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Render> {
+    validate(&scene.settings)?;
+    let pool = accel::thread_pool(scene.settings.threads)?;
+    let start = Instant::now();
+    let accel = pool.install(|| accel::build(&scene.shapes, &accel_options(&scene.settings)))?;
+    let build_seconds = start.elapsed().as_secs_f64();
+    let mut render = render_on(&pool, scene, accel.as_ref(), options)?;
+    render.stats.build_seconds = build_seconds;
+    Ok(render)
+}
+
+/// Renders `scene` with an accelerator already built over `scene.shapes` (on a new
+/// [`accel::thread_pool`]); `build_seconds` stays 0.
+///
+/// # Errors
+/// As [`render`], without the build's.
+pub fn render_with(scene: &Scene, accel: &dyn Accel, options: &RenderOptions) -> Result<Render> {
+    validate(&scene.settings)?;
+    let pool = accel::thread_pool(scene.settings.threads)?;
+    render_on(&pool, scene, accel, options)
+}
+
+fn render_on(pool: &rayon::ThreadPool, scene: &Scene, accel: &dyn Accel, options: &RenderOptions) -> Result<Render> {
+    let s = &scene.settings;
+    let fallback;
+    let camera = match &scene.camera {
+        Some(c) => c,
+        None => {
+            let b = scene.bounds();
+            let (center, radius) =
+                if b.is_empty() { (glam::Vec3::ZERO, 1.0) } else { (b.center(), 0.5 * b.extent().length()) };
+            fallback =
+                crate::scene::defaults::framing_camera(center, radius.max(1e-6), s.width as f32 / s.height as f32);
+            &fallback
+        }
+    };
+    let camera = camera::CameraRays::new(camera, s.width, s.height)?;
+    let whitted = whitted::Whitted::new(scene, accel)?;
+    let mut warnings = Vec::new();
+    let dispersive = scene.materials.iter().any(|m| match &m.model {
+        crate::scene::Model::Dielectric(d) => d.ior.is_dispersive(),
+        _ => false,
+    });
+    let wants_spectral = match s.spectral {
+        SpectralMode::Auto => dispersive,
+        SpectralMode::Rgb => false,
+        SpectralMode::Wavelengths(_) => true,
+    };
+    if wants_spectral {
+        warnings.push(format!(
+            "spectral rendering is not implemented yet: rendering RGB, dispersive IORs at {} nm",
+            crate::shading::ior::RGB_WAVELENGTH_NM
+        ));
+    }
+    let mut film = Film::new(s.width, s.height);
+    let bar = progress_bar(options, tiles::tiles(s.width, s.height, options.tile_size).len() as u64);
+    let on_tile = || {
+        if let Some(bar) = &bar {
+            bar.inc(1);
+        }
+    };
+    let stats = pool.install(|| tiles::render_tiles(&whitted, accel, &camera, &mut film, s.spp, options, &on_tile));
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    Ok(Render { film, stats, accel: accel.info(), warnings })
+}
+
+fn progress_bar(options: &RenderOptions, tiles: u64) -> Option<indicatif::ProgressBar> {
+    if !options.progress {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::new(tiles);
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{wide_bar}] {pos}/{len} tiles, ETA {eta}")
+    {
+        bar.set_style(style);
+    }
+    Some(bar)
+}

@@ -1,0 +1,160 @@
+//! The image in square tiles, rendered in parallel: every thread of the pool takes the
+//! next tile in scanline order until none are left (or the render is cancelled), so an
+//! interrupted render has its top rows done.
+//!
+//! Per tile, the camera rays of all its samples are generated first and intersected
+//! together ([`Accel::intersect_batch`]: Embree traces them as ray packets), then each
+//! sample is shaded; a pixel is the mean of its samples (box filter).
+
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use super::RenderOptions;
+use super::camera::CameraRays;
+use super::sampler::{pixel_samples, strata};
+use super::stats::RenderStats;
+use super::whitted::Whitted;
+use crate::accel::{Accel, Hit};
+use crate::film::Film;
+use crate::geom::Ray;
+use crate::scene::Rgb;
+
+/// A rectangle of pixels, `[x0, x1) × [y0, y1)`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Tile {
+    /// First column.
+    pub x0: u32,
+    /// First row.
+    pub y0: u32,
+    /// One past the last column.
+    pub x1: u32,
+    /// One past the last row.
+    pub y1: u32,
+}
+
+/// The tiles of a `width`×`height` image, `size` pixels square (smaller at the right
+/// and bottom edges), in scanline order.
+#[must_use]
+pub fn tiles(width: u32, height: u32, size: u32) -> Vec<Tile> {
+    let size = size.max(1);
+    let mut out = Vec::new();
+    for y0 in (0..height).step_by(size as usize) {
+        for x0 in (0..width).step_by(size as usize) {
+            out.push(Tile { x0, y0, x1: (x0 + size).min(width), y1: (y0 + size).min(height) });
+        }
+    }
+    out
+}
+
+/// Scratch buffers of one render thread.
+#[derive(Default)]
+struct Scratch {
+    rays: Vec<Ray>,
+    hits: Vec<Option<Hit>>,
+    branches: Vec<super::whitted::Branch>,
+    pixels: Vec<Rgb>,
+}
+
+/// What every tile of one render shares.
+struct Job<'a> {
+    whitted: &'a Whitted<'a>,
+    accel: &'a dyn Accel,
+    camera: &'a CameraRays,
+    width: u32,
+    strata: u32,
+    packets: bool,
+}
+
+impl Job<'_> {
+    /// Renders `tile` of the image into `scratch.pixels` (row-major within the tile).
+    fn render_tile(&self, tile: Tile, scratch: &mut Scratch, stats: &mut RenderStats) {
+        let n2 = (self.strata * self.strata) as usize;
+        scratch.rays.clear();
+        for y in tile.y0..tile.y1 {
+            for x in tile.x0..tile.x1 {
+                let samples = pixel_samples(x, y, self.width, self.strata);
+                scratch.rays.extend(samples.map(|(sx, sy)| self.camera.ray(sx, sy)));
+            }
+        }
+        scratch.hits.clear();
+        scratch.hits.resize(scratch.rays.len(), None);
+        if self.packets {
+            self.accel.intersect_batch(&scratch.rays, &mut scratch.hits);
+        } else {
+            for (ray, hit) in scratch.rays.iter().zip(scratch.hits.iter_mut()) {
+                *hit = self.accel.intersect(ray);
+            }
+        }
+        stats.camera_rays += scratch.rays.len() as u64;
+        scratch.pixels.clear();
+        let inv = 1.0 / n2 as f32;
+        for (rays, hits) in scratch.rays.chunks(n2).zip(scratch.hits.chunks(n2)) {
+            let mut sum = Rgb::ZERO;
+            for (ray, hit) in rays.iter().zip(hits) {
+                sum += self.whitted.radiance(ray, *hit, &mut scratch.branches, stats);
+            }
+            scratch.pixels.push(sum * inv);
+        }
+    }
+}
+
+/// Renders every tile of `film` on the current rayon pool's threads, reporting each
+/// finished tile to `on_tile`. Returns the merged statistics (render time included).
+pub(super) fn render_tiles(
+    whitted: &Whitted,
+    accel: &dyn Accel,
+    camera: &CameraRays,
+    film: &mut Film,
+    spp: u32,
+    options: &RenderOptions,
+    on_tile: &(dyn Fn() + Sync),
+) -> RenderStats {
+    let (width, height) = (film.width(), film.height());
+    let all = tiles(width, height, options.tile_size);
+    let job = Job { whitted, accel, camera, width, strata: strata(spp), packets: options.camera_packets };
+    let next = AtomicUsize::new(0);
+    let shared_film = Mutex::new(std::mem::replace(film, Film::new(0, 0)));
+    let total = Mutex::new(RenderStats { tiles_total: all.len() as u64, ..RenderStats::default() });
+    let cancelled = || options.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
+    let start = Instant::now();
+    rayon::broadcast(|_| {
+        let mut scratch = Scratch::default();
+        let mut stats = RenderStats::default();
+        while !cancelled() {
+            let Some(&tile) = all.get(next.fetch_add(1, Ordering::Relaxed)) else { break };
+            job.render_tile(tile, &mut scratch, &mut stats);
+            stats.tiles_done += 1;
+            {
+                let mut film = shared_film.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+                let mut pixels = scratch.pixels.iter();
+                for y in tile.y0..tile.y1 {
+                    for x in tile.x0..tile.x1 {
+                        film.set_pixel(x, y, *pixels.next().unwrap_or(&Rgb::ZERO));
+                    }
+                }
+            }
+            on_tile();
+        }
+        total.lock().unwrap_or_else(std::sync::PoisonError::into_inner).merge(&stats);
+    });
+    *film = shared_film.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
+    let mut total = total.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
+    total.render_seconds = start.elapsed().as_secs_f64();
+    total
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tiles_cover_the_image_once() {
+        let t = tiles(37, 20, 16);
+        assert_eq!(t.len(), 3 * 2);
+        assert_eq!(t[2], Tile { x0: 32, y0: 0, x1: 37, y1: 16 });
+        assert_eq!(t[5], Tile { x0: 32, y0: 16, x1: 37, y1: 20 });
+        let area: u32 = t.iter().map(|t| (t.x1 - t.x0) * (t.y1 - t.y0)).sum();
+        assert_eq!(area, 37 * 20);
+    }
+}

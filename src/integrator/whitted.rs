@@ -1,0 +1,271 @@
+//! Whitted's recursive ray tracer (T. Whitted, "An Improved Illumination Model for
+//! Shaded Display", CACM 23(6), 1980; Rendering Algorithms, "Shadows", "Mirror
+//! reflection", "Specular refraction", "Implementation").
+//!
+//! The radiance arriving along a ray that hits x is
+//!
+//! L = Lₑ(x) + Σ_lights f_r·E⊥·cosθ·V + kₛ·Lᵢ(x, r) (mirrors, Phong's mirror term)
+//!   + F·Lᵢ(x, r) + (1 − F)·Lᵢ(x, t) (dielectrics; F = 1 and no t under TIR),
+//!
+//! with V the shadow ray's visibility (0 or 1; with transmissive shadows the product
+//! of (1 − F)·tint over the dielectrics crossed, and their Beer–Lambert absorption),
+//! and each Lᵢ the same sum one level deeper, up to `max_depth` levels. Because L is
+//! linear in every Lᵢ, the recursion is run as a stack of branches, each carrying its
+//! throughput (the product of the weights above it): a branch adds
+//! throughput·(Lₑ + direct) and pushes its children. A child whose throughput (max
+//! over channels) falls under `throughput_cutoff` is not traced; a ray travelling
+//! inside an absorbing dielectric is weighted by exp(−σ·ℓ) over its length ℓ there.
+//!
+//! What a scene does not need costs nothing: no Fresnel or media work on opaque
+//! materials, no shadow rays for lights behind the surface or for materials that
+//! reflect no light (ρ = kₛ = 0), no recursion from materials with no mirror term.
+
+use glam::Vec3;
+
+use super::stats::{RayKind, RenderStats};
+use super::surface::SurfacePoint;
+use crate::accel::{Accel, Hit};
+use crate::geom::{Ray, spawn_ray, spawn_ray_to};
+use crate::scene::material::Phong;
+use crate::scene::settings::{AcneMethod, FresnelModel};
+use crate::scene::{Material, Model, Rgb, Scene};
+use crate::shading::mirror::mirror;
+use crate::shading::{IorStack, LightSample, Lobe, Normals};
+use crate::{Error, Result};
+
+/// Most surfaces one transmissive shadow ray passes before it counts as blocked.
+pub const MAX_SHADOW_SURFACES: usize = 64;
+
+/// A branch of the ray tree waiting to be traced.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Branch {
+    ray: Ray,
+    /// The surface point the ray leaves (the camera for camera rays): the segment to the
+    /// next hit is measured from here, not from the offset origin.
+    from: Vec3,
+    throughput: Rgb,
+    media: IorStack,
+    depth: u32,
+}
+
+/// The integrator over one scene and its accelerator.
+pub(super) struct Whitted<'a> {
+    scene: &'a Scene,
+    accel: &'a dyn Accel,
+    /// Material index per geometry; `scene.materials.len()` stands for [`Self::default`].
+    material_of: Vec<u32>,
+    default: Material,
+    max_depth: u32,
+    cutoff: f32,
+    acne: AcneMethod,
+    fresnel: FresnelModel,
+    transmissive_shadows: bool,
+}
+
+impl<'a> Whitted<'a> {
+    /// Sets up the integrator. Shapes without a [`crate::scene::Surface`] get a grey
+    /// Lambertian material.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] when a surface names a material that does not exist.
+    pub(super) fn new(scene: &'a Scene, accel: &'a dyn Accel) -> Result<Self> {
+        let count = scene.materials.len();
+        let default_id = u32::try_from(count).map_err(|_| Error::Invalid("more than 2³² materials".into()))?;
+        let material_of = (0..scene.shapes.len())
+            .map(|g| {
+                let m = scene.surfaces.get(g).map_or(default_id, |s| s.material);
+                if scene.surfaces.get(g).is_some() && m as usize >= count {
+                    Err(Error::Invalid(format!("shape {g} uses material {m}, but the scene has {count} materials")))
+                } else {
+                    Ok(m)
+                }
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let s = &scene.settings;
+        Ok(Whitted {
+            scene,
+            accel,
+            material_of,
+            default: Material::default(),
+            max_depth: s.max_depth,
+            cutoff: s.throughput_cutoff,
+            acne: s.acne,
+            fresnel: s.fresnel,
+            transmissive_shadows: s.transmissive_shadows,
+        })
+    }
+
+    #[inline]
+    fn material_id(&self, hit: &Hit) -> u32 {
+        self.material_of.get(hit.geom_id as usize).copied().unwrap_or(u32::MAX)
+    }
+
+    #[inline]
+    fn material(&self, id: u32) -> &Material {
+        self.scene.materials.get(id as usize).unwrap_or(&self.default)
+    }
+
+    /// The radiance arriving along the camera ray `ray`, whose closest hit is `hit`.
+    /// `stack` is scratch space, reused across calls.
+    pub(super) fn radiance(
+        &self,
+        ray: &Ray,
+        hit: Option<Hit>,
+        stack: &mut Vec<Branch>,
+        stats: &mut RenderStats,
+    ) -> Rgb {
+        stack.clear();
+        let mut l = Rgb::ZERO;
+        let camera = Branch { ray: *ray, from: ray.o, throughput: Rgb::ONE, media: IorStack::VACUUM, depth: 0 };
+        self.shade(&camera, hit, &mut l, stack, stats);
+        while let Some(branch) = stack.pop() {
+            let hit = self.accel.intersect(&branch.ray);
+            self.shade(&branch, hit, &mut l, stack, stats);
+        }
+        l
+    }
+
+    /// Adds the branch's own contribution to `l` and pushes its children.
+    fn shade(&self, b: &Branch, hit: Option<Hit>, l: &mut Rgb, stack: &mut Vec<Branch>, stats: &mut RenderStats) {
+        stats.max_depth_reached = stats.max_depth_reached.max(b.depth);
+        let Some(hit) = hit else { return };
+        let sp = SurfacePoint::new(self.scene, &b.ray, &hit);
+        // Beer–Lambert over the segment travelled inside the current medium.
+        let throughput = b.throughput * self.absorption(&b.media, (sp.p - b.from).length());
+        if throughput == Rgb::ZERO {
+            return;
+        }
+        let d = b.ray.d.normalize();
+        let normals = Normals::new(sp.ng, sp.ns, d);
+        let id = self.material_id(&hit);
+        let material = self.material(id);
+        let mut local = material.emission;
+        let mut push = |lobe: Lobe, kind: RayKind, media: IorStack, stats: &mut RenderStats| {
+            self.push(&sp, lobe, kind, throughput, media, b.depth, stack, stats);
+        };
+        match &material.model {
+            Model::Phong(phong) => {
+                if phong.is_lit() {
+                    local += self.direct(phong, &sp, &normals, -d, stats);
+                }
+                if phong.mirror != Rgb::ZERO {
+                    push(mirror(&normals, d, phong.mirror), RayKind::Reflection, b.media, stats);
+                }
+            }
+            Model::Mirror { reflectance } => {
+                push(mirror(&normals, d, *reflectance), RayKind::Reflection, b.media, stats)
+            }
+            Model::Dielectric(dielectric) => {
+                let s = dielectric.scatter(id, &normals, d, &b.media, self.fresnel);
+                stats.tir_events += u64::from(s.tir);
+                push(s.reflected, RayKind::Reflection, b.media, stats);
+                if let Some((lobe, inside)) = s.transmitted {
+                    push(lobe, RayKind::Refraction, inside, stats);
+                }
+            }
+        }
+        *l += throughput * local;
+    }
+
+    /// Queues the child `lobe` unless its weight is zero, it would exceed `max_depth`
+    /// or its throughput falls under the cutoff.
+    #[allow(clippy::too_many_arguments)]
+    fn push(
+        &self,
+        sp: &SurfacePoint,
+        lobe: Lobe,
+        kind: RayKind,
+        throughput: Rgb,
+        media: IorStack,
+        depth: u32,
+        stack: &mut Vec<Branch>,
+        stats: &mut RenderStats,
+    ) {
+        let throughput = throughput * lobe.weight;
+        let m = throughput.max_element();
+        if m.is_nan() || m <= 0.0 {
+            return;
+        }
+        if depth >= self.max_depth {
+            stats.depth_limited += 1;
+            return;
+        }
+        if m < self.cutoff {
+            stats.cut_branches += 1;
+            return;
+        }
+        stats.count(kind);
+        let ray = spawn_ray(sp.p, sp.p_error, sp.ng, lobe.dir, self.acne);
+        stack.push(Branch { ray, from: sp.p, throughput, media, depth: depth + 1 });
+    }
+
+    /// exp(−σ·ℓ) of the innermost medium over length `length`; 1 outside absorbers.
+    fn absorption(&self, media: &IorStack, length: f32) -> Rgb {
+        let Some(id) = media.top_material() else { return Rgb::ONE };
+        match &self.material(id).model {
+            Model::Dielectric(d) => d.attenuation.map_or(Rgb::ONE, |a| a.transmittance(length)),
+            _ => Rgb::ONE,
+        }
+    }
+
+    /// Σ over lights of f_r·E⊥·cosθ·V at `sp`, seen from `wo`.
+    fn direct(&self, phong: &Phong, sp: &SurfacePoint, normals: &Normals, wo: Vec3, stats: &mut RenderStats) -> Rgb {
+        let mut l = Rgb::ZERO;
+        for light in &self.scene.lights {
+            let Some(sample) = light.sample(sp.p) else { continue };
+            // Lights behind the surface (geometric or shaded) give nothing.
+            if normals.ng.dot(sample.wi) <= 0.0 || normals.ns.dot(sample.wi) <= 0.0 {
+                continue;
+            }
+            let f = phong.reflected(normals.ns, wo, sample.wi, sample.irradiance);
+            if f == Rgb::ZERO {
+                continue;
+            }
+            let v = self.visibility(sp, &sample, stats);
+            l += f * v;
+        }
+        l
+    }
+
+    /// The shadow ray toward `light` from `sp`: `None` when the light is no farther
+    /// than the acne method's start.
+    fn shadow_ray(&self, sp: &SurfacePoint, light: &LightSample) -> Option<Ray> {
+        match light.position {
+            Some(x) => spawn_ray_to(sp.p, sp.p_error, sp.ng, x, self.acne),
+            None => Some(spawn_ray(sp.p, sp.p_error, sp.ng, light.wi, self.acne)),
+        }
+    }
+
+    /// V: 1 (unoccluded) or 0; with transmissive shadows, the product over the
+    /// dielectrics the shadow ray passes of (1 − F)·tint and, for each segment inside
+    /// an absorbing one, exp(−σ·ℓ). Opaque surfaces block.
+    fn visibility(&self, sp: &SurfacePoint, light: &LightSample, stats: &mut RenderStats) -> Rgb {
+        let Some(mut ray) = self.shadow_ray(sp, light) else { return Rgb::ONE };
+        if !self.transmissive_shadows {
+            stats.count(RayKind::Shadow);
+            return if self.accel.occluded(&ray) { Rgb::ZERO } else { Rgb::ONE };
+        }
+        let mut t = Rgb::ONE;
+        let mut from = sp.p;
+        for _ in 0..MAX_SHADOW_SURFACES {
+            stats.count(RayKind::Shadow);
+            let Some(hit) = self.accel.intersect(&ray) else { return t };
+            let Model::Dielectric(d) = &self.material(self.material_id(&hit)).model else { return Rgb::ZERO };
+            let sp = SurfacePoint::new(self.scene, &ray, &hit);
+            let normals = Normals::new(sp.ng, sp.ns, ray.d);
+            t *= d.shadow_transmittance(normals.cos_theta(ray.d), normals.entering, self.fresnel);
+            if let (false, Some(a)) = (normals.entering, d.attenuation) {
+                t *= a.transmittance((sp.p - from).length());
+            }
+            from = sp.p;
+            if t.max_element() <= 0.0 {
+                return Rgb::ZERO;
+            }
+            match self.shadow_ray(&sp, light) {
+                Some(next) => ray = next,
+                None => return t,
+            }
+        }
+        Rgb::ZERO
+    }
+}

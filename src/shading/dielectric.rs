@@ -1,0 +1,209 @@
+//! A dielectric interface: glass, water, diamond (Rendering Algorithms, "Specular
+//! refraction", "Fresnel equations"; T. Whitted, "An Improved Illumination Model for
+//! Shaded Display", CACM 23(6), 1980).
+//!
+//! At each hit both branches are traced: the mirror reflection with weight F and the
+//! refraction by Snell's law with weight 1 − F; past the critical angle only the
+//! reflection, with weight 1 (total internal reflection). n_g decides the side: a ray
+//! with n_g·d < 0 enters, from the medium on top of its [`IorStack`] (n₁) into the
+//! material (n₂); a ray leaving goes from the material into the medium outside it.
+//!
+//! * `ior`: n (dispersive models are evaluated at 589.3 nm in RGB; see [`super::ior`]);
+//!   `Ior::Constant(∞)` is a perfect reflector (F = 1, nothing transmitted).
+//! * `transmission_tint`, `reflection_tint`: multiply the two branches (default white).
+//! * `attenuation`: Beer–Lambert absorption inside, σ = −ln(color)/distance per
+//!   channel, transmittance exp(−σ·ℓ) over the length ℓ travelled inside.
+//! * `thin_walled`: a sheet of no thickness: the ray passes straight through with
+//!   weight 1 − F (no bending, no change of medium), plus the reflection F.
+//!
+//! Radiance is not scaled by η² across the interface (Whitted's model; the factors
+//! cancel on paths that enter and leave a closed object).
+//!
+//! Scene files: `model = "dielectric"`, `ior = 1.5`, `transmission_tint = [1, 1, 1]`,
+//! `attenuation = { color = [0.8, 0.9, 1.0], distance = 2.0 }`, `thin_walled = false`.
+
+use glam::Vec3;
+
+use super::fresnel::fresnel;
+use super::ior_stack::IorStack;
+use super::mirror::Lobe;
+use super::normals::Normals;
+use crate::scene::Rgb;
+use crate::scene::material::{Attenuation, Dielectric};
+use crate::scene::settings::FresnelModel;
+
+/// The two branches at a dielectric hit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Scatter {
+    /// The reflection: weight F·reflection tint (1·tint under TIR); the media are unchanged.
+    pub reflected: Lobe,
+    /// The refraction and the media the refracted ray travels in; `None` under total
+    /// internal reflection and for perfect reflectors.
+    pub transmitted: Option<(Lobe, IorStack)>,
+    /// True when the ray was totally internally reflected.
+    pub tir: bool,
+}
+
+impl Dielectric {
+    /// Splits a ray of unit direction `d` hitting this material (index `material`) with
+    /// `normals`, travelling through the media `stack`.
+    ///
+    /// η = n₂/n₁ with (n₁, n₂) = (n_outside, n) entering and (n, n_outside) leaving,
+    /// F = [`fresnel`](model, cosθ₁, η), cosθ₁ = −d·n_s.
+    #[must_use]
+    pub fn scatter(&self, material: u32, normals: &Normals, d: Vec3, stack: &IorStack, model: FresnelModel) -> Scatter {
+        let n = self.ior.rgb();
+        let reflect = |weight: f32| Lobe { dir: normals.reflect(d), weight: weight * self.reflection_tint };
+        if n.is_infinite() {
+            return Scatter { reflected: reflect(1.0), transmitted: None, tir: false };
+        }
+        let (n1, n2, inside) = if self.thin_walled {
+            (stack.ior(), n, *stack)
+        } else if normals.entering {
+            (stack.ior(), n, stack.entered(material, n))
+        } else {
+            (n, stack.ior_outside(material), stack.left(material))
+        };
+        let eta = n2 / n1;
+        let cos_theta_1 = normals.cos_theta(d);
+        let refracted = if self.thin_walled { normals.refract(d, eta).map(|_| d) } else { normals.refract(d, eta) };
+        match refracted {
+            None => Scatter { reflected: reflect(1.0), transmitted: None, tir: true },
+            Some(t) => {
+                let f = fresnel(model, cos_theta_1, eta);
+                let lobe = Lobe { dir: t, weight: (1.0 - f) * self.transmission_tint };
+                Scatter { reflected: reflect(f), transmitted: Some((lobe, inside)), tir: false }
+            }
+        }
+    }
+
+    /// What a shadow ray keeps crossing this surface when shadows are transmissive:
+    /// (1 − F)·transmission tint, F against vacuum (η = n entering, 1/n leaving; no
+    /// refraction of the shadow ray). Zero for perfect reflectors and under TIR.
+    #[must_use]
+    pub fn shadow_transmittance(&self, cos_theta_1: f32, entering: bool, model: FresnelModel) -> Rgb {
+        let n = self.ior.rgb();
+        if n.is_infinite() {
+            return Rgb::ZERO;
+        }
+        let eta = if entering || self.thin_walled { n } else { 1.0 / n };
+        (1.0 - fresnel(model, cos_theta_1, eta)) * self.transmission_tint
+    }
+}
+
+impl Attenuation {
+    /// Beer–Lambert coefficient σ = −ln(color)/distance per channel (≥ 0; ∞ for a
+    /// channel with color 0; 0 for a non-positive or infinite distance).
+    #[must_use]
+    pub fn sigma(&self) -> Rgb {
+        if self.distance.is_nan() || self.distance <= 0.0 || self.distance.is_infinite() {
+            return Rgb::ZERO;
+        }
+        let s = |c: f32| if c >= 1.0 { 0.0 } else { -(c.max(0.0)).ln() / self.distance };
+        Rgb::new(s(self.color.x), s(self.color.y), s(self.color.z))
+    }
+
+    /// Transmittance exp(−σ·ℓ) over the length ℓ (scene units) travelled inside;
+    /// exactly 1 for ℓ = 0.
+    #[must_use]
+    pub fn transmittance(&self, length: f32) -> Rgb {
+        let sigma = self.sigma();
+        let t = |s: f32| if s == 0.0 || length == 0.0 { 1.0 } else { (-s * length).exp() };
+        Rgb::new(t(sigma.x), t(sigma.y), t(sigma.z))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::material::Ior;
+    use crate::shading::fresnel::fresnel_dielectric;
+
+    fn glass(n: f32) -> Dielectric {
+        Dielectric { ior: Ior::Constant(n), ..Dielectric::default() }
+    }
+
+    #[test]
+    fn entering_glass_splits_by_fresnel_and_pushes_the_medium() {
+        let d = Vec3::new(0.6, -0.8, 0.0);
+        let normals = Normals::new(Vec3::Y, Vec3::Y, d);
+        let s = glass(1.5).scatter(4, &normals, d, &IorStack::VACUUM, FresnelModel::Exact);
+        let f = fresnel_dielectric(0.8, 1.5);
+        assert!(!s.tir);
+        assert_eq!(s.reflected.weight, Rgb::splat(f));
+        let (t, inside) = s.transmitted.unwrap();
+        assert_eq!(t.weight, Rgb::splat(1.0 - f));
+        assert!((t.dir.x - 0.6 / 1.5).abs() < 1e-6, "sinθ₂ = sinθ₁/1.5");
+        assert_eq!((inside.ior(), inside.top_material()), (1.5, Some(4)));
+    }
+
+    #[test]
+    fn leaving_past_the_critical_angle_reflects_totally() {
+        // Inside glass, 60° from the normal > θ_c = 41.8°.
+        let d = Vec3::new(60f32.to_radians().sin(), 60f32.to_radians().cos(), 0.0);
+        // The top face of a slab, outward normal +Y, hit from inside.
+        let normals = Normals::new(Vec3::Y, Vec3::Y, d);
+        assert!(!normals.entering);
+        let inside = IorStack::VACUUM.entered(4, 1.5);
+        let s = glass(1.5).scatter(4, &normals, d, &inside, FresnelModel::Schlick);
+        assert!(s.tir && s.transmitted.is_none());
+        assert_eq!(s.reflected.weight, Rgb::ONE);
+        assert!(s.reflected.dir.y < 0.0, "reflected back into the glass");
+    }
+
+    #[test]
+    fn index_one_is_invisible_and_infinity_a_mirror() {
+        let d = Vec3::new(0.3, -0.9, 0.1).normalize();
+        let normals = Normals::new(Vec3::Y, Vec3::Y, d);
+        let s = glass(1.0).scatter(0, &normals, d, &IorStack::VACUUM, FresnelModel::Exact);
+        assert_eq!(s.reflected.weight, Rgb::ZERO);
+        let (t, _) = s.transmitted.unwrap();
+        assert_eq!((t.dir, t.weight), (d, Rgb::ONE));
+        let m = glass(f32::INFINITY).scatter(0, &normals, d, &IorStack::VACUUM, FresnelModel::Exact);
+        assert_eq!((m.reflected.weight, m.transmitted, m.tir), (Rgb::ONE, None, false));
+    }
+
+    #[test]
+    fn thin_walls_pass_straight_through() {
+        let d = Vec3::new(0.6, -0.8, 0.0);
+        let normals = Normals::new(Vec3::Y, Vec3::Y, d);
+        let sheet = Dielectric { thin_walled: true, ..glass(1.5) };
+        let s = sheet.scatter(2, &normals, d, &IorStack::VACUUM, FresnelModel::Exact);
+        let (t, inside) = s.transmitted.unwrap();
+        assert_eq!((t.dir, inside), (d, IorStack::VACUUM));
+        assert_eq!(t.weight + s.reflected.weight, Rgb::ONE);
+    }
+
+    #[test]
+    fn nested_media_use_the_ratio_of_indices() {
+        // Glass (1.5) inside water (1.33): leaving the glass at normal incidence
+        // reflects ((1.33/1.5 − 1)/(1.33/1.5 + 1))², not the glass/air 4%.
+        let d = Vec3::Y;
+        let normals = Normals::new(Vec3::Y, Vec3::Y, d);
+        let stack = IorStack::VACUUM.entered(1, 1.33).entered(2, 1.5);
+        let s = glass(1.5).scatter(2, &normals, d, &stack, FresnelModel::Exact);
+        let eta = 1.33f32 / 1.5;
+        assert_eq!(s.reflected.weight.x, ((eta - 1.0) / (eta + 1.0)).powi(2));
+        assert_eq!(s.transmitted.unwrap().1.ior(), 1.33);
+    }
+
+    #[test]
+    fn beer_lambert_keeps_color_after_distance() {
+        let a = Attenuation { color: Rgb::new(0.5, 0.25, 1.0), distance: 2.0 };
+        let t = a.transmittance(2.0);
+        assert!((t - Rgb::new(0.5, 0.25, 1.0)).abs().max_element() < 1e-6);
+        assert!((a.transmittance(4.0).x - 0.25).abs() < 1e-6);
+        assert_eq!(a.transmittance(0.0), Rgb::ONE);
+        let black = Attenuation { color: Rgb::ZERO, distance: 1.0 };
+        assert_eq!(black.transmittance(1e-3), Rgb::ZERO);
+        assert_eq!(black.transmittance(0.0), Rgb::ONE);
+    }
+
+    #[test]
+    fn shadow_transmittance_is_one_minus_f() {
+        let g = glass(1.5);
+        assert_eq!(g.shadow_transmittance(1.0, true, FresnelModel::Exact), Rgb::splat(0.96));
+        assert_eq!(g.shadow_transmittance(0.1, false, FresnelModel::Exact), Rgb::ZERO, "TIR");
+        assert_eq!(glass(f32::INFINITY).shadow_transmittance(1.0, true, FresnelModel::Exact), Rgb::ZERO);
+    }
+}

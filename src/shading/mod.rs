@@ -1,0 +1,24 @@
+//! Shading: what the materials and lights of a [`crate::scene::Scene`] do with light.
+//!
+//! One concept per file: [`refraction`] (reflect, Snell's law), [`fresnel`](mod@fresnel) (exact and
+//! Schlick), [`ior`] (n(λ)), [`ior_stack`] (nested media), [`normals`] (oriented
+//! geometric and shading normals), [`light`] (irradiance from each light), and one file
+//! per material model: [`phong`], [`mirror`], [`dielectric`].
+
+pub mod dielectric;
+pub mod fresnel;
+pub mod ior;
+pub mod ior_stack;
+pub mod light;
+pub mod mirror;
+pub mod normals;
+pub mod phong;
+pub mod refraction;
+
+pub use dielectric::Scatter;
+pub use fresnel::{fresnel, fresnel_dielectric, fresnel_schlick};
+pub use ior_stack::IorStack;
+pub use light::LightSample;
+pub use mirror::Lobe;
+pub use normals::Normals;
+pub use refraction::{reflect, refract};

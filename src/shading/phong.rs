@@ -1,0 +1,95 @@
+//! Lambertian diffuse plus a normalized Blinn-Phong highlight, and Whitted's optional
+//! mirror term ([`Phong::mirror`]).
+//!
+//! f_r(ω_o, ω_i) = ρ/π + kₛ·(s + 8)/(8π)·(n·h)ˢ, h = (ω_o + ω_i)/|ω_o + ω_i|,
+//!
+//! with ρ the diffuse albedo, kₛ the specular colour and s the Blinn-Phong exponent
+//! (OBJ `Ns`). The factor (s + 8)/(8π) makes the highlight approximately
+//! energy-conserving, ∫ f_r cosθᵢ dωᵢ ≈ kₛ (T. Akenine-Möller, E. Haines, N. Hoffman,
+//! "Real-Time Rendering", 3rd ed., §7.6, eq. 7.49; F. Giesen, "The Blinn-Phong
+//! Normalization Zoo", 2009). A light of irradiance E⊥ at angle θ then reflects
+//! L_o = f_r·E⊥·cosθ (Rendering Algorithms, "Diffuse and Phong/Blinn illumination").
+
+use std::f32::consts::{FRAC_1_PI, PI};
+
+use glam::Vec3;
+
+use crate::scene::Rgb;
+use crate::scene::material::Phong;
+
+impl Phong {
+    /// f_r(ω_o, ω_i) for unit `n` (shading normal), `wo` (toward the viewer) and `wi`
+    /// (toward the light), both on `n`'s side. Zero when either is below the surface.
+    #[must_use]
+    pub fn brdf(&self, n: Vec3, wo: Vec3, wi: Vec3) -> Rgb {
+        let (cos_o, cos_i) = (n.dot(wo), n.dot(wi));
+        if !(cos_o > 0.0 && cos_i > 0.0) {
+            return Rgb::ZERO;
+        }
+        let diffuse = self.diffuse * FRAC_1_PI;
+        if self.specular == Rgb::ZERO {
+            return diffuse;
+        }
+        let h = (wo + wi).normalize_or_zero();
+        let cos_h = n.dot(h).max(0.0);
+        let s = self.shininess.max(0.0);
+        diffuse + self.specular * ((s + 8.0) / (8.0 * PI) * cos_h.powf(s))
+    }
+
+    /// Radiance reflected toward `wo` from a light of irradiance `e_perp` (E⊥) arriving
+    /// from `wi`: L_o = f_r(ω_o, ω_i)·E⊥·(n·ω_i).
+    #[must_use]
+    pub fn reflected(&self, n: Vec3, wo: Vec3, wi: Vec3, e_perp: Rgb) -> Rgb {
+        self.brdf(n, wo, wi) * e_perp * n.dot(wi).max(0.0)
+    }
+
+    /// True when the material reflects light from light sources (ρ or kₛ non-zero).
+    #[must_use]
+    pub fn is_lit(&self) -> bool {
+        self.diffuse != Rgb::ZERO || self.specular != Rgb::ZERO
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::SplitMix64;
+
+    #[test]
+    fn lambert_is_albedo_over_pi() {
+        let p = Phong { diffuse: Rgb::splat(0.5), ..Phong::default() };
+        let wi = Vec3::new(1.0, 1.0, 0.0).normalize();
+        assert_eq!(p.brdf(Vec3::Y, Vec3::Y, wi), Rgb::splat(0.5 / PI));
+        let l = p.reflected(Vec3::Y, Vec3::Y, wi, Rgb::splat(2.0));
+        assert!((l.x - 0.5 / PI * 2.0 * wi.y).abs() < 1e-7);
+        assert_eq!(p.brdf(Vec3::Y, Vec3::Y, -wi), Rgb::ZERO, "light below the surface");
+    }
+
+    #[test]
+    fn highlight_peaks_at_the_half_vector() {
+        let p = Phong { diffuse: Rgb::ZERO, specular: Rgb::ONE, shininess: 50.0, ..Phong::default() };
+        let peak = p.brdf(Vec3::Y, Vec3::Y, Vec3::Y).x;
+        assert!((peak - 58.0 / (8.0 * PI)).abs() < 1e-6);
+        let off = p.brdf(Vec3::Y, Vec3::Y, Vec3::new(0.5, 1.0, 0.0).normalize()).x;
+        assert!(off < 0.5 * peak);
+    }
+
+    #[test]
+    fn normalized_highlight_reflects_about_ks() {
+        // Monte Carlo ∫ f_r cosθᵢ dωᵢ over the hemisphere at normal view (seeded):
+        // the (s+8)/(8π) normalization keeps it near 1 for s from 8 to 1000.
+        for s in [8.0, 32.0, 128.0, 1000.0] {
+            let p = Phong { diffuse: Rgb::ZERO, specular: Rgb::ONE, shininess: s, ..Phong::default() };
+            let mut rng = SplitMix64(11);
+            let n = 400_000;
+            let mut sum = 0.0f64;
+            for _ in 0..n {
+                let mut w = rng.unit_vector();
+                w.y = w.y.abs();
+                sum += f64::from(p.reflected(Vec3::Y, Vec3::Y, w, Rgb::ONE).x);
+            }
+            let albedo = sum / f64::from(n) * 2.0 * std::f64::consts::PI;
+            assert!((0.85..=1.15).contains(&albedo), "s = {s}: albedo {albedo}");
+        }
+    }
+}
