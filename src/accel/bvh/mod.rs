@@ -1,30 +1,334 @@
-//! snell's own BVH (placeholder while it is written).
+//! snell's own bounding volume hierarchy: one binary BVH over every valid
+//! triangle and sphere of a scene, answering the same queries as Embree.
+//!
+//! * Build: binned surface-area heuristic over centroid bounds, all three axes
+//!   per node, parallel with rayon above a size threshold, partitioning one
+//!   reference array in place (I. Wald, "On fast Construction of SAH-based
+//!   Bounding Volume Hierarchies", IEEE Symposium on Interactive Ray Tracing 2007).
+//! * Layout: 32-byte nodes; the two children of an interior node are adjacent
+//!   and share one 64-byte, cache-line-aligned [`NodePair`], stored plane by
+//!   plane so one 4-wide SIMD test covers both boxes. Primitives are
+//!   copied ("pre-gathered") into leaf order, so a leaf is a contiguous range.
+//! * Traversal: a stack, both children's boxes tested at their parent, nearer
+//!   child first, the conservative slab test of pbrt-v4 (M. Pharr, W. Jakob,
+//!   G. Humphreys, "Physically Based Rendering", 4th ed., §6.8 and §7.3).
+//! * Primitives: the watertight ray/triangle test (S. Woop, C. Benthin, I. Wald,
+//!   "Watertight Ray/Triangle Intersection", JCGT 2(1), 2013) and the
+//!   cancellation-free ray/sphere test (E. Haines, J. Günther, T. Akenine-Möller,
+//!   "Precision Improvements for Ray/Sphere Intersection", Ray Tracing Gems, ch. 7,
+//!   2019).
+//!
+//! Semantics match the Embree backend: geometry id = index of the shape, primitive
+//! id = index of the triangle or sphere in its shape, Embree's barycentrics, no
+//! face culling, hits with `t_min ≤ t ≤ t_max`, invalid primitives skipped at build
+//! and invalid rays missing.
+
+mod builder;
+mod intersect;
+mod traverse;
+
+pub use builder::MAX_BINS;
+
+#[cfg(test)]
+mod tests;
+#[cfg(test)]
+mod tests_random;
+
+use std::collections::HashSet;
+use std::time::Instant;
+
+use glam::{Vec3, Vec4};
+
 use crate::accel::{Accel, AccelInfo, Backend, Hit};
-use crate::geom::Ray;
+use crate::geom::{Aabb, Ray};
 use crate::scene::Shape;
 
 /// Build parameters of the BVH.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct BvhOptions {}
+#[derive(Clone, Debug, PartialEq)]
+pub struct BvhOptions {
+    /// SAH bins per axis (clamped to `2..=`[`MAX_BINS`]).
+    pub bins: usize,
+    /// Most primitives in one leaf (clamped to `1..=255`). Nodes at or below this
+    /// size become leaves when the SAH says a split does not pay.
+    pub max_leaf_size: usize,
+    /// Cost of visiting an interior node, in units of one primitive test (SAH constant).
+    pub traversal_cost: f32,
+}
 
-/// The BVH.
-pub struct Bvh {}
+impl Default for BvhOptions {
+    fn default() -> Self {
+        BvhOptions { bins: 32, max_leaf_size: 4, traversal_cost: 1.0 }
+    }
+}
+
+/// A node: a box and either two children or a range of primitives.
+///
+/// Interior nodes (`count == 0`) hold the index of their children's [`NodePair`] in
+/// `offset`; leaves hold their first primitive in `offset` and `count ≥ 1`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
+pub struct Node {
+    /// `[min, max]` corners of the box.
+    pub bounds: [[f32; 3]; 2],
+    /// Children pair (interior) or first primitive (leaf).
+    pub offset: u32,
+    /// Number of primitives; 0 for interior nodes.
+    pub count: u32,
+}
+
+impl Node {
+    /// The empty interior placeholder.
+    pub const EMPTY: Node = Node { bounds: [[f32::INFINITY; 3], [f32::NEG_INFINITY; 3]], offset: 0, count: 0 };
+
+    /// A node over `bounds`.
+    #[must_use]
+    pub fn new(bounds: Aabb, offset: u32, count: u32) -> Self {
+        Node { bounds: [bounds.min.to_array(), bounds.max.to_array()], offset, count }
+    }
+
+    /// True for leaves.
+    #[inline]
+    #[must_use]
+    pub fn is_leaf(&self) -> bool {
+        self.count > 0
+    }
+
+    /// The node's box.
+    #[must_use]
+    pub fn aabb(&self) -> Aabb {
+        Aabb { min: Vec3::from_array(self.bounds[0]), max: Vec3::from_array(self.bounds[1]) }
+    }
+}
+
+/// The two children of an interior node: two 32-byte [`Node`]s in one 64-byte
+/// cache line, with the boxes stored plane by plane so that one 4-wide operation
+/// per axis tests both (lanes: child 0's min, child 1's min, child 0's max, child 1's max).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
+pub struct NodePair {
+    /// The x, y and z planes: `(min₀, min₁, max₀, max₁)` each.
+    pub planes: [Vec4; 3],
+    /// Each child's [`Node::offset`].
+    pub offset: [u32; 2],
+    /// Each child's [`Node::count`].
+    pub count: [u32; 2],
+}
+
+impl NodePair {
+    /// The pair holding `children`.
+    #[must_use]
+    pub fn new(children: [Node; 2]) -> Self {
+        let [a, b] = children;
+        let axis = |k: usize| Vec4::new(a.bounds[0][k], b.bounds[0][k], a.bounds[1][k], b.bounds[1][k]);
+        NodePair { planes: [axis(0), axis(1), axis(2)], offset: [a.offset, b.offset], count: [a.count, b.count] }
+    }
+
+    /// Child `i` (0 or 1) as a [`Node`].
+    #[must_use]
+    pub fn child(&self, i: usize) -> Node {
+        let [x, y, z] = self.planes.map(|p| p.to_array());
+        Node {
+            bounds: [[x[i], y[i], z[i]], [x[2 + i], y[2 + i], z[2 + i]]],
+            offset: self.offset[i],
+            count: self.count[i],
+        }
+    }
+}
+
+/// What a [`Prim`] is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum PrimKind {
+    /// `v` holds the three vertices.
+    Triangle,
+    /// `v[0]` is the center, `v[1][0]` the radius.
+    Sphere,
+}
+
+/// A primitive copied into leaf order, with the ids that hits report.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
+pub struct Prim {
+    /// Triangle vertices, or sphere center and radius (see [`PrimKind`]).
+    pub v: [[f32; 3]; 3],
+    /// Index of the shape.
+    pub geom_id: u32,
+    /// Index of the primitive in its shape.
+    pub prim_id: u32,
+    /// Triangle or sphere.
+    pub kind: PrimKind,
+}
+
+impl Prim {
+    /// The primitive's bounds (conservative for spheres).
+    #[must_use]
+    pub fn bounds(&self) -> Aabb {
+        match self.kind {
+            PrimKind::Triangle => Aabb::from_points(self.v.map(Vec3::from_array)),
+            PrimKind::Sphere => builder::sphere_bounds(Vec3::from_array(self.v[0]), self.v[1][0]),
+        }
+    }
+}
+
+/// Deepest tree the traversal stack supports (the builder stays below it).
+pub const MAX_DEPTH: usize = 128;
+
+/// A BVH over all triangles and spheres of a scene.
+#[derive(Clone, Debug)]
+pub struct Bvh {
+    root: Node,
+    /// The root beside an empty box, so that traversal tests it like any pair.
+    root_pair: NodePair,
+    pairs: Vec<NodePair>,
+    prims: Vec<Prim>,
+    depth: usize,
+    options: BvhOptions,
+    build_seconds: f64,
+}
 
 impl Bvh {
-    /// Builds over `shapes`.
-    pub fn build(_shapes: &[Shape], _options: &BvhOptions) -> Self {
-        Bvh {}
+    /// Builds the BVH over the valid primitives of `shapes` (invalid triangles and
+    /// spheres, see [`crate::scene::TriangleMesh::is_valid_triangle`] and
+    /// [`crate::scene::Sphere::is_valid`], are left out). Never fails: an empty
+    /// scene gives an empty tree that every ray misses.
+    #[must_use]
+    pub fn build(shapes: &[Shape], options: &BvhOptions) -> Self {
+        let start = Instant::now();
+        let options = BvhOptions {
+            bins: options.bins.clamp(2, builder::MAX_BINS),
+            max_leaf_size: options.max_leaf_size.clamp(1, 255),
+            traversal_cost: if options.traversal_cost.is_finite() { options.traversal_cost.max(0.0) } else { 1.0 },
+        };
+        let mut refs = builder::collect_refs(shapes);
+        let tree = builder::build_tree(&mut refs, &options);
+        let prims = builder::gather(shapes, &refs);
+        Bvh {
+            root: tree.root,
+            root_pair: NodePair::new([tree.root, Node::EMPTY]),
+            pairs: tree.pairs,
+            prims,
+            depth: tree.depth,
+            options,
+            build_seconds: start.elapsed().as_secs_f64(),
+        }
+    }
+
+    /// Number of primitives in the tree.
+    #[must_use]
+    pub fn primitives(&self) -> usize {
+        self.prims.len()
+    }
+
+    /// Number of nodes, the root included.
+    #[must_use]
+    pub fn node_count(&self) -> usize {
+        1 + 2 * self.pairs.len()
+    }
+
+    /// Length of the longest root-to-leaf path, in edges.
+    #[must_use]
+    pub fn depth(&self) -> usize {
+        self.depth
+    }
+
+    /// Bytes held: nodes and the gathered primitives (the build's references are freed).
+    #[must_use]
+    pub fn memory_bytes(&self) -> usize {
+        size_of::<Bvh>() + self.pairs.capacity() * size_of::<NodePair>() + self.prims.capacity() * size_of::<Prim>()
+    }
+
+    /// Checks the tree's invariants, for tests and debugging: every node's box
+    /// holds its children's (or its primitives'), the leaves' ranges cover every
+    /// primitive exactly once, every node pair is referenced once, leaves respect
+    /// the size bound, the depth fits the traversal stack, and no (geometry,
+    /// primitive) id appears twice.
+    ///
+    /// # Errors
+    /// A description of the first violation found.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.prims.is_empty() {
+            return if self.pairs.is_empty() && !self.root.is_leaf() {
+                Ok(())
+            } else {
+                Err("empty tree with nodes".into())
+            };
+        }
+        let contains =
+            |outer: &Aabb, inner: &Aabb| outer.min.cmple(inner.min).all() && outer.max.cmpge(inner.max).all();
+        let mut prim_seen = vec![false; self.prims.len()];
+        let mut pair_seen = vec![false; self.pairs.len()];
+        let mut max_depth = 0;
+        let mut stack = vec![(self.root, 0usize)];
+        while let Some((node, depth)) = stack.pop() {
+            max_depth = max_depth.max(depth);
+            let bounds = node.aabb();
+            if bounds.is_empty() {
+                return Err(format!("empty node box at depth {depth}"));
+            }
+            if node.is_leaf() {
+                let (first, count) = (node.offset as usize, node.count as usize);
+                if count > self.options.max_leaf_size {
+                    return Err(format!("leaf of {count} > {} primitives", self.options.max_leaf_size));
+                }
+                let Some(range) = self.prims.get(first..first + count) else {
+                    return Err(format!("leaf range {first}+{count} outside {} primitives", self.prims.len()));
+                };
+                for (i, prim) in range.iter().enumerate() {
+                    if std::mem::replace(&mut prim_seen[first + i], true) {
+                        return Err(format!("primitive {} in two leaves", first + i));
+                    }
+                    if !contains(&bounds, &prim.bounds()) {
+                        return Err(format!("primitive {} outside its leaf's box", first + i));
+                    }
+                }
+            } else {
+                let p = node.offset as usize;
+                let Some(pair) = self.pairs.get(p) else {
+                    return Err(format!("child pair {p} outside {} pairs", self.pairs.len()));
+                };
+                if std::mem::replace(&mut pair_seen[p], true) {
+                    return Err(format!("node pair {p} referenced twice"));
+                }
+                for child in [pair.child(0), pair.child(1)] {
+                    if !contains(&bounds, &child.aabb()) {
+                        return Err(format!("child of pair {p} outside its parent's box"));
+                    }
+                    stack.push((child, depth + 1));
+                }
+            }
+        }
+        if let Some(i) = prim_seen.iter().position(|&s| !s) {
+            return Err(format!("primitive {i} in no leaf"));
+        }
+        if let Some(p) = pair_seen.iter().position(|&s| !s) {
+            return Err(format!("node pair {p} unreachable"));
+        }
+        if max_depth != self.depth || max_depth >= MAX_DEPTH {
+            return Err(format!("depth {max_depth} (recorded {}, limit {MAX_DEPTH})", self.depth));
+        }
+        let mut ids = HashSet::with_capacity(self.prims.len());
+        if let Some(p) = self.prims.iter().find(|p| !ids.insert((p.geom_id, p.prim_id))) {
+            return Err(format!("primitive ({}, {}) stored twice", p.geom_id, p.prim_id));
+        }
+        Ok(())
     }
 }
 
 impl Accel for Bvh {
-    fn intersect(&self, _ray: &Ray) -> Option<Hit> {
-        None
+    fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        self.closest_hit(ray)
     }
-    fn occluded(&self, _ray: &Ray) -> bool {
-        false
+
+    fn occluded(&self, ray: &Ray) -> bool {
+        self.any_hit(ray)
     }
+
     fn info(&self) -> AccelInfo {
-        AccelInfo { backend: Backend::Bvh, primitives: 0, memory_bytes: 0, build_seconds: 0.0 }
+        AccelInfo {
+            backend: Backend::Bvh,
+            primitives: self.prims.len(),
+            memory_bytes: self.memory_bytes(),
+            build_seconds: self.build_seconds,
+        }
     }
 }

@@ -1,0 +1,162 @@
+//! Ray/primitive tests.
+//!
+//! * Triangles: S. Woop, C. Benthin, I. Wald, "Watertight Ray/Triangle
+//!   Intersection", Journal of Computer Graphics Techniques 2(1), 2013. The
+//!   vertices are translated to the ray origin, permuted so the ray's largest
+//!   direction component is z, and sheared so the ray becomes the +z axis; the
+//!   2D edge functions then decide the hit, recomputed in `f64` when one is exactly
+//!   zero. Neighbouring triangles compute a shared edge's function from the same
+//!   transformed vertices, so a ray through the edge hits at least one of them.
+//! * Spheres: E. Haines, J. Günther, T. Akenine-Möller, "Precision Improvements
+//!   for Ray/Sphere Intersection", Ray Tracing Gems, ch. 7, 2019: the
+//!   discriminant from the ray's distance to the center (no `b² − 4ac`
+//!   cancellation) and the roots from the stable quadratic formula.
+
+use glam::Vec3;
+
+/// A coordinate axis, so that per-ray axis choices index arrays without bounds checks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Axis {
+    X,
+    Y,
+    Z,
+}
+
+impl Axis {
+    #[inline(always)]
+    fn of(self, v: &[f32; 3]) -> f32 {
+        match self {
+            Axis::X => v[0],
+            Axis::Y => v[1],
+            Axis::Z => v[2],
+        }
+    }
+
+    fn next(self) -> Axis {
+        match self {
+            Axis::X => Axis::Y,
+            Axis::Y => Axis::Z,
+            Axis::Z => Axis::X,
+        }
+    }
+}
+
+/// The per-ray part of the watertight triangle test: axis permutation and shear.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Watertight {
+    kx: Axis,
+    ky: Axis,
+    kz: Axis,
+    /// The origin, permuted: `(o[kx], o[ky], o[kz])`.
+    o: [f32; 3],
+    sx: f32,
+    sy: f32,
+    sz: f32,
+}
+
+impl Watertight {
+    /// Sets the test up for a ray with origin `o` and non-zero direction `d`.
+    pub(super) fn new(o: Vec3, d: Vec3) -> Self {
+        let a = d.abs();
+        let kz = if a.x >= a.y && a.x >= a.z {
+            Axis::X
+        } else if a.y >= a.z {
+            Axis::Y
+        } else {
+            Axis::Z
+        };
+        let mut kx = kz.next();
+        let mut ky = kx.next();
+        let d = d.to_array();
+        let dz = kz.of(&d);
+        if dz < 0.0 {
+            std::mem::swap(&mut kx, &mut ky);
+        }
+        let o = o.to_array();
+        Watertight {
+            kx,
+            ky,
+            kz,
+            o: [kx.of(&o), ky.of(&o), kz.of(&o)],
+            sx: kx.of(&d) / dz,
+            sy: ky.of(&d) / dz,
+            sz: 1.0 / dz,
+        }
+    }
+
+    /// Intersects the triangle `p` (no culling). Returns `(t, u, v)` with
+    /// `t_min ≤ t ≤ t_max` and the hit at `(1 − u − v)·p0 + u·p1 + v·p2`.
+    #[inline(always)]
+    pub(super) fn triangle(&self, p: &[[f32; 3]; 3], t_min: f32, t_max: f32) -> Option<(f32, f32, f32)> {
+        let (kx, ky, kz) = (self.kx, self.ky, self.kz);
+        // Vertices relative to the origin, permuted.
+        let a = [kx.of(&p[0]) - self.o[0], ky.of(&p[0]) - self.o[1], kz.of(&p[0]) - self.o[2]];
+        let b = [kx.of(&p[1]) - self.o[0], ky.of(&p[1]) - self.o[1], kz.of(&p[1]) - self.o[2]];
+        let c = [kx.of(&p[2]) - self.o[0], ky.of(&p[2]) - self.o[1], kz.of(&p[2]) - self.o[2]];
+        // Sheared so the ray runs along +z.
+        let (ax, ay) = (a[0] - self.sx * a[2], a[1] - self.sy * a[2]);
+        let (bx, by) = (b[0] - self.sx * b[2], b[1] - self.sy * b[2]);
+        let (cx, cy) = (c[0] - self.sx * c[2], c[1] - self.sy * c[2]);
+        // Scaled barycentrics: the edge functions opposite each vertex.
+        let mut u = cx * by - cy * bx;
+        let mut v = ax * cy - ay * cx;
+        let mut w = bx * ay - by * ax;
+        if u == 0.0 || v == 0.0 || w == 0.0 {
+            // On an edge or vertex in single precision: decide exactly. Products of
+            // two floats are exact in f64, so only the difference rounds.
+            let f = |x: f32| f64::from(x);
+            u = (f(cx) * f(by) - f(cy) * f(bx)) as f32;
+            v = (f(ax) * f(cy) - f(ay) * f(cx)) as f32;
+            w = (f(bx) * f(ay) - f(by) * f(ax)) as f32;
+        }
+        if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+            return None;
+        }
+        let det = u + v + w;
+        if det == 0.0 {
+            return None;
+        }
+        let t_scaled = self.sz * (u * a[2] + v * b[2] + w * c[2]);
+        let t = t_scaled / det;
+        if !(t >= t_min && t <= t_max) {
+            return None;
+        }
+        Some((t, v / det, w / det))
+    }
+}
+
+/// Intersects the sphere (`center`, `radius`) with the ray `o + t·d`, where
+/// `dd = d·d`. Returns the first root with `t_min ≤ t ≤ t_max`: the entry point
+/// from outside, the exit point from inside.
+#[inline]
+pub(super) fn sphere(o: Vec3, d: Vec3, dd: f32, center: Vec3, radius: f32, t_min: f32, t_max: f32) -> Option<f32> {
+    // |f + t·d|² = r² with f = o − center: dd·t² − 2·b·t + c = 0.
+    let f = o - center;
+    let b = -f.dot(d);
+    let r2 = radius * radius;
+    // b² − dd·c = dd·(r² − |l|²), l the offset of the center from the ray's line
+    // (Ray Tracing Gems, eq. 7.5): no cancellation when the origin is far away.
+    let l = f + (b / dd) * d;
+    let disc = dd * (r2 - l.dot(l));
+    if disc.is_nan() || disc < 0.0 {
+        return None;
+    }
+    let c = f.dot(f) - r2;
+    let q = b + disc.sqrt().copysign(b);
+    let (t0, t1) = (c / q, q / dd);
+    let (near, far) = if t0 <= t1 { (t0, t1) } else { (t1, t0) };
+    if near >= t_min && near <= t_max {
+        Some(near)
+    } else if far >= t_min && far <= t_max {
+        Some(far)
+    } else {
+        None
+    }
+}
+
+/// The outward unit normal of a sphere at the hit `o + t·d`, computed relative to
+/// the center (`o − center + t·d`) to keep precision for small, distant spheres.
+#[inline]
+pub(super) fn sphere_normal(o: Vec3, d: Vec3, t: f32, center: Vec3) -> Vec3 {
+    ((o - center) + t * d).normalize_or_zero()
+}

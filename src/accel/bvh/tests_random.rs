@@ -1,0 +1,300 @@
+//! Seeded random scenes checked against brute force, and an ignored timing run.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use glam::Vec3;
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+
+use super::intersect::{Watertight, sphere};
+use super::tests::{build_with, spheres};
+use super::{Bvh, BvhOptions};
+use crate::accel::Accel;
+use crate::geom::Ray;
+use crate::scene::{Shape, TriangleMesh};
+
+fn vec3(rng: &mut Pcg64Mcg, lo: f32, hi: f32) -> Vec3 {
+    Vec3::new(rng.random_range(lo..hi), rng.random_range(lo..hi), rng.random_range(lo..hi))
+}
+
+/// A soup of `n` triangles in `[-1, 1]³` of mixed sizes (some long slivers), with a
+/// few vertices shared so that rays meet exact edges.
+fn soup(rng: &mut Pcg64Mcg, n: usize) -> TriangleMesh {
+    let mut positions = Vec::with_capacity(3 * n);
+    let mut indices = Vec::with_capacity(n);
+    for i in 0..n {
+        let c = vec3(rng, -1.0, 1.0);
+        let size = if i % 10 == 0 { 1.0 } else { 0.08 };
+        let base = positions.len() as u32;
+        positions.push(c);
+        positions.push(c + size * vec3(rng, -1.0, 1.0));
+        positions.push(c + size * vec3(rng, -1.0, 1.0));
+        if i % 3 == 0 && base >= 3 {
+            indices.push([base, base - 2, base + 1]); // shares an edge's vertex with the previous one
+        } else {
+            indices.push([base, base + 1, base + 2]);
+        }
+    }
+    TriangleMesh::new(positions, indices)
+}
+
+fn random_scene(rng: &mut Pcg64Mcg, triangles: usize, sphere_count: usize) -> Vec<Shape> {
+    let balls: Vec<(Vec3, f32)> =
+        (0..sphere_count).map(|_| (vec3(rng, -1.0, 1.0), rng.random_range(0.005..0.15))).collect();
+    vec![
+        Shape::Triangles(Arc::new(soup(rng, triangles / 2))),
+        spheres(&balls),
+        Shape::Triangles(Arc::new(soup(rng, triangles - triangles / 2))),
+    ]
+}
+
+/// Random rays: from outside or inside the scene, some axis-aligned, some with
+/// origins on vertex coordinates (slab planes), random `[t_min, t_max]`.
+fn random_ray(rng: &mut Pcg64Mcg, shapes: &[Shape]) -> Ray {
+    let mut o = vec3(rng, -1.5, 1.5);
+    let mut d = vec3(rng, -1.0, 1.0);
+    match rng.random_range(0..6) {
+        0 => {
+            // Axis-aligned.
+            let axis = rng.random_range(0..3);
+            let s = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+            d = Vec3::ZERO;
+            d[axis] = s;
+        }
+        1 => {
+            // One or two zero components, origin on a vertex's coordinates.
+            if let Shape::Triangles(m) = &shapes[0] {
+                let p = m.positions[rng.random_range(0..m.positions.len())];
+                let axis = rng.random_range(0..3);
+                o[axis] = p[axis];
+                d[axis] = if rng.random_bool(0.5) { 0.0 } else { -0.0 };
+            }
+        }
+        2 => {
+            // Aimed at a vertex.
+            if let Shape::Triangles(m) = &shapes[2] {
+                d = m.positions[rng.random_range(0..m.positions.len())] - o;
+            }
+        }
+        _ => {}
+    }
+    let (t_min, t_max) = match rng.random_range(0..4) {
+        0 => (rng.random_range(0.0..0.5), rng.random_range(0.5..3.0)),
+        1 => (0.0, rng.random_range(0.0..2.0)),
+        _ => (0.0, f32::INFINITY),
+    };
+    Ray::with_range(o, d, t_min, t_max)
+}
+
+/// The closest hit and occlusion by testing every valid primitive.
+fn brute_force(shapes: &[Shape], ray: &Ray) -> (Option<(f32, u32, u32)>, bool) {
+    if !ray.is_valid() {
+        return (None, false);
+    }
+    let wt = Watertight::new(ray.o, ray.d);
+    let dd = ray.d.dot(ray.d);
+    let t_max = ray.t_max.min(f32::MAX);
+    let mut best: Option<(f32, u32, u32)> = None;
+    let mut any = false;
+    for (g, shape) in shapes.iter().enumerate() {
+        let mut consider = |t: Option<f32>, i: usize| {
+            if let Some(t) = t {
+                any = true;
+                if best.is_none_or(|(bt, _, _)| t < bt) {
+                    best = Some((t, g as u32, i as u32));
+                }
+            }
+        };
+        match shape {
+            Shape::Triangles(m) => {
+                for i in (0..m.len()).filter(|&i| m.is_valid_triangle(i)) {
+                    let v = m.triangle(i).unwrap().map(|p| p.to_array());
+                    consider(wt.triangle(&v, ray.t_min, t_max).map(|h| h.0), i);
+                }
+            }
+            Shape::Spheres(s) => {
+                for (i, s) in s.iter().enumerate().filter(|(_, s)| s.is_valid()) {
+                    consider(sphere(ray.o, ray.d, dd, s.center, s.radius, ray.t_min, t_max), i);
+                }
+            }
+        }
+    }
+    (best, any)
+}
+
+fn compare(bvh: &Bvh, shapes: &[Shape], rays: &[Ray]) -> usize {
+    let (mut hits, mut ties) = (0, 0);
+    for (k, r) in rays.iter().enumerate() {
+        let (expected, occluded) = brute_force(shapes, r);
+        let got = bvh.intersect(r);
+        match (got, expected) {
+            (None, None) => {}
+            (Some(h), Some((t, g, p))) => {
+                hits += 1;
+                // Same t from the same primitive test; the ids may differ only in a tie
+                // (two primitives at exactly that t, as at a shared vertex).
+                assert_eq!(h.t, t, "ray {k} {r:?}: {h:?} vs brute force ({g}, {p})");
+                if (h.geom_id, h.prim_id) != (g, p) {
+                    ties += 1;
+                }
+                assert!((h.ng.length() - 1.0).abs() < 1e-5);
+            }
+            (got, expected) => panic!("ray {k} {r:?}: bvh {got:?}, brute force {expected:?}"),
+        }
+        assert_eq!(bvh.occluded(r), occluded, "occlusion of ray {k} {r:?}");
+    }
+    assert!(ties * 100 <= hits, "{ties} ties in {hits} hits");
+    hits
+}
+
+#[test]
+fn matches_brute_force_on_random_scenes() {
+    let mut rng = Pcg64Mcg::seed_from_u64(0x5eed_b1b0);
+    let shapes = random_scene(&mut rng, 3000, 200);
+    let rays: Vec<Ray> = (0..10_000).map(|_| random_ray(&mut rng, &shapes)).collect();
+    for options in [
+        BvhOptions::default(),
+        BvhOptions { bins: 2, max_leaf_size: 1, traversal_cost: 0.1 },
+        BvhOptions { bins: 64, max_leaf_size: 16, traversal_cost: 4.0 },
+    ] {
+        let bvh = build_with(&shapes, &options);
+        assert_eq!(bvh.primitives(), 3200);
+        let hits = compare(&bvh, &shapes, &rays);
+        assert!(hits > 3000, "only {hits} hits: the test would prove little");
+    }
+}
+
+#[test]
+fn parallel_build_matches_brute_force() {
+    // Large enough for the parallel build path (several rayon tasks).
+    let mut rng = Pcg64Mcg::seed_from_u64(77);
+    let shapes = random_scene(&mut rng, 60_000, 3000);
+    let bvh = build_with(&shapes, &BvhOptions::default());
+    assert_eq!(bvh.primitives(), 63_000);
+    let rays: Vec<Ray> = (0..500).map(|_| random_ray(&mut rng, &shapes)).collect();
+    assert!(compare(&bvh, &shapes, &rays) > 250);
+    // Deterministic: a second build gives the same tree.
+    let again = Bvh::build(&shapes, &BvhOptions::default());
+    assert_eq!((again.root, &again.pairs, &again.prims), (bvh.root, &bvh.pairs, &bvh.prims));
+}
+
+/// A bumpy closed sphere of about `2·n²` triangles (`n` segments in latitude, `2n` in longitude).
+fn bumpy_sphere(n: u32) -> TriangleMesh {
+    let mut positions = Vec::new();
+    for i in 0..=n {
+        let theta = std::f32::consts::PI * i as f32 / n as f32;
+        for j in 0..2 * n {
+            let phi = std::f32::consts::PI * j as f32 / n as f32;
+            let r = 1.0 + 0.05 * (7.0 * theta).sin() * (9.0 * phi).cos() + 0.02 * (31.0 * phi + 17.0 * theta).sin();
+            positions.push(r * Vec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin()));
+        }
+    }
+    let at = |i: u32, j: u32| i * 2 * n + j % (2 * n);
+    let mut indices = Vec::new();
+    for i in 0..n {
+        for j in 0..2 * n {
+            indices.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+            indices.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+        }
+    }
+    TriangleMesh::new(positions, indices)
+}
+
+/// CPU time of this thread in seconds (Linux; wall-clock elsewhere), so that timings
+/// stay meaningful on a shared machine.
+fn cpu_seconds(wall: Instant) -> f64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .map_or_else(|| wall.elapsed().as_secs_f64(), |ns| ns * 1e-9)
+}
+
+/// Build time and single-thread ray rates (per CPU second) on a ~1M-triangle mesh. Run with
+/// `cargo test --release --no-default-features --lib accel::bvh::tests_random::timing -- --ignored --nocapture`.
+/// Knobs: `SNELL_TIMING=build|rays` (one half only), `SNELL_TIMING_N` (mesh of 2N² triangles,
+/// default 500), `SNELL_BVH_BINS`, `SNELL_BVH_LEAF`, `SNELL_BVH_TRAVERSAL_COST`.
+#[test]
+#[ignore = "timing run, prints only"]
+fn timing() {
+    let n = std::env::var("SNELL_TIMING_N").ok().and_then(|v| v.parse().ok()).unwrap_or(500);
+    let mesh = bumpy_sphere(n);
+    let shapes = [Shape::Triangles(Arc::new(mesh))];
+    let env = |name: &str| std::env::var(name).ok().and_then(|v| v.parse::<f32>().ok());
+    let defaults = BvhOptions::default();
+    let options = BvhOptions {
+        bins: env("SNELL_BVH_BINS").map_or(defaults.bins, |v| v as usize),
+        max_leaf_size: env("SNELL_BVH_LEAF").map_or(defaults.max_leaf_size, |v| v as usize),
+        traversal_cost: env("SNELL_BVH_TRAVERSAL_COST").unwrap_or(defaults.traversal_cost),
+    };
+    // SNELL_TIMING=build or =rays runs one half only.
+    let part = std::env::var("SNELL_TIMING").unwrap_or_default();
+    for _ in 0..if part == "rays" { 0 } else { 3 } {
+        let start = Instant::now();
+        let bvh = Bvh::build(&shapes, &options);
+        let info = bvh.info();
+        println!(
+            "build: {} triangles in {:.3} s ({:.3} s measured outside), {} nodes, depth {}, {:.1} MB",
+            info.primitives,
+            info.build_seconds,
+            start.elapsed().as_secs_f64(),
+            bvh.node_count(),
+            bvh.depth(),
+            info.memory_bytes as f64 / 1e6
+        );
+    }
+    if part == "build" {
+        return;
+    }
+    let bvh = Bvh::build(&shapes, &options);
+    println!("{options:?}: {} nodes, depth {}", bvh.node_count(), bvh.depth());
+    let mut rng = Pcg64Mcg::seed_from_u64(1);
+    let count = 1_000_000;
+    // Incoherent: random origins inside, random directions (every ray hits).
+    let inside: Vec<Ray> = (0..count).map(|_| Ray::new(vec3(&mut rng, -0.5, 0.5), vec3(&mut rng, -1.0, 1.0))).collect();
+    // Incoherent from outside: origins on a big sphere, aimed at random points near the mesh.
+    let outside: Vec<Ray> = (0..count)
+        .map(|_| {
+            let o = vec3(&mut rng, -1.0, 1.0).normalize_or(Vec3::X) * 4.0;
+            Ray::new(o, vec3(&mut rng, -1.2, 1.2) - o)
+        })
+        .collect();
+    // Coherent: a 1000×1000 pinhole camera.
+    let camera: Vec<Ray> = (0..count)
+        .map(|k| {
+            let (x, y) = ((k % 1000) as f32 / 1000.0 - 0.5, (k / 1000) as f32 / 1000.0 - 0.5);
+            Ray::new(Vec3::new(0.0, 0.0, 3.0), Vec3::new(x, y, -1.5))
+        })
+        .collect();
+    // Diffuse bounces: from the camera hits, in scanline order, random directions.
+    let bounce: Vec<Ray> = camera
+        .iter()
+        .filter_map(|r| {
+            let h = bvh.intersect(r)?;
+            let mut d = vec3(&mut rng, -1.0, 1.0);
+            if d.dot(h.ng) < 0.0 {
+                d = -d;
+            }
+            Some(Ray::with_range(r.at(h.t), d, 1e-4, f32::INFINITY))
+        })
+        .collect();
+    for (name, rays) in [
+        ("incoherent inside", &inside),
+        ("incoherent outside", &outside),
+        ("camera", &camera),
+        ("diffuse bounce", &bounce),
+    ] {
+        for _ in 0..2 {
+            let (wall, cpu) = (Instant::now(), cpu_seconds(Instant::now()));
+            let hits = rays.iter().filter(|r| bvh.intersect(r).is_some()).count();
+            let (closest, cpu) = (cpu_seconds(wall) - cpu, cpu_seconds(wall));
+            let occluded = rays.iter().filter(|r| bvh.occluded(r)).count();
+            let any = cpu_seconds(wall) - cpu;
+            println!(
+                "{name}: intersect {:.2} Mrays/s ({hits} hits), occluded {:.2} Mrays/s ({occluded}) per CPU second",
+                rays.len() as f64 / closest / 1e6,
+                rays.len() as f64 / any / 1e6
+            );
+        }
+    }
+}
