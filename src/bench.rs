@@ -32,7 +32,8 @@ pub struct BenchArgs {
     json: Option<PathBuf>,
 }
 
-/// One measured configuration.
+/// One measured configuration (a row of the table, a record of `--json`).
+#[derive(serde::Serialize)]
 struct Record {
     backend: String,
     workload: &'static str,
@@ -139,7 +140,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             }
         }
     }
-    print_table(&records);
+    crate::print_stdout(&table(&records))?;
     if let Some(path) = &args.json {
         write_json(path, &records)?;
         eprintln!("wrote {}", path.display());
@@ -162,8 +163,11 @@ fn median(v: &mut [f64]) -> f64 {
     v[v.len() / 2]
 }
 
-fn print_table(records: &[Record]) {
-    println!(
+fn table(records: &[Record]) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
         "{:<22} {:<11} {:>7} {:>10} {:>8} {:>9} {:>9} {:>12}",
         "backend", "workload", "threads", "triangles", "build s", "Mrays/s", "B/tri", "vs bvh"
     );
@@ -175,31 +179,19 @@ fn print_table(records: &[Record]) {
             })
             .map(|b| format!("{:.2}×", r.mrays_per_s / b.mrays_per_s))
             .unwrap_or_default();
-        println!(
+        let _ = writeln!(
+            out,
             "{:<22} {:<11} {:>7} {:>10} {:>8.3} {:>9.2} {:>9.1} {:>12}",
             r.backend, r.workload, r.threads, r.triangles, r.build_s, r.mrays_per_s, r.bytes_per_triangle, bvh
         );
     }
+    out
 }
 
 fn write_json(path: &Path, records: &[Record]) -> anyhow::Result<()> {
-    let mut out = String::from("[\n");
-    for (i, r) in records.iter().enumerate() {
-        out.push_str(&format!(
-            "  {{\"backend\": \"{}\", \"workload\": \"{}\", \"threads\": {}, \"triangles\": {}, \"build_s\": {:.6}, \"mrays_per_s\": {:.4}, \"bytes_per_triangle\": {:.2}}}{}\n",
-            r.backend,
-            r.workload,
-            r.threads,
-            r.triangles,
-            r.build_s,
-            r.mrays_per_s,
-            r.bytes_per_triangle,
-            if i + 1 < records.len() { "," } else { "" }
-        ));
-    }
-    out.push_str("]\n");
     if records.is_empty() {
         bail!("no records to write");
     }
-    std::fs::write(path, out).with_context(|| format!("{}: cannot write", path.display()))
+    let json = serde_json::to_string_pretty(records)?;
+    std::fs::write(path, json + "\n").with_context(|| format!("{}: cannot write", path.display()))
 }

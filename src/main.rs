@@ -138,6 +138,14 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        // A closed pipe (`snell info | head`) is not an error.
+        Err(e)
+            if e.chain().any(|c| {
+                c.downcast_ref::<std::io::Error>().is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe)
+            }) =>
+        {
+            ExitCode::SUCCESS
+        }
         Err(e) => {
             eprintln!("snell: {e:#}");
             ExitCode::from(2)
@@ -146,32 +154,36 @@ fn main() -> ExitCode {
 }
 
 fn info() -> anyhow::Result<()> {
-    println!("snell {}", snell::VERSION);
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    writeln!(out, "snell {}", snell::VERSION)?;
     let names: Vec<_> = Backend::available().iter().map(|b| b.name()).collect();
-    println!("backends: {} (default {})", names.join(", "), Backend::default_for_build());
+    writeln!(out, "backends: {} (default {})", names.join(", "), Backend::default_for_build())?;
     #[cfg(feature = "embree")]
     {
         let d = anyhow::Context::context(snell::accel::embree::library_info(), "cannot start Embree")?;
-        println!("Embree {} (API {}, tasking {})", d.version, d.api_major, d.tasking_system);
-        println!(
+        writeln!(out, "Embree {} (API {}, tasking {})", d.version, d.api_major, d.tasking_system)?;
+        writeln!(
+            out,
             "  ISA: {} (native packets: 4 {}, 8 {}, 16 {})",
             d.isa(),
             yes_no(d.native_ray4),
             yes_no(d.native_ray8),
             yes_no(d.native_ray16)
-        );
-        println!(
+        )?;
+        writeln!(
+            out,
             "  ray masks {}, back-face culling {}, ignores invalid rays {}, spheres {}",
             yes_no(d.ray_mask),
             yes_no(d.backface_culling),
             yes_no(d.ignore_invalid_rays),
             yes_no(d.point_geometry)
-        );
+        )?;
     }
     #[cfg(not(feature = "embree"))]
-    println!("Embree: not built in (rebuild with default features to link it)");
-    println!("CPU: {}", cpu_features());
-    Ok(())
+    writeln!(out, "Embree: not built in (rebuild with default features to link it)")?;
+    writeln!(out, "CPU: {}", cpu_features())?;
+    print_stdout(&out)
 }
 
 #[cfg(feature = "embree")]
@@ -260,4 +272,14 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
             partial.display()
         )
     }
+}
+
+/// Writes `text` to standard output; a closed pipe comes back as an error that
+/// `main` treats as success.
+pub(crate) fn print_stdout(text: &str) -> anyhow::Result<()> {
+    use std::io::Write as _;
+    let mut stdout = std::io::stdout().lock();
+    stdout.write_all(text.as_bytes())?;
+    stdout.flush()?;
+    Ok(())
 }

@@ -20,6 +20,14 @@ use crate::util;
 /// are within a few ulps of the exact t for well-conditioned hits.
 const T_REL_TOL: f32 = 1e-4;
 
+/// How far apart two correct float answers for t may be: [`T_REL_TOL`] relative, plus
+/// the absolute rounding of the coordinates involved. A ray starting 10⁻³ from a
+/// surface gets t with an error of a few ulps of the coordinates' magnitude, not of t.
+fn t_tolerance(ray: &Ray, t: f32) -> f32 {
+    let magnitude = ray.o.abs().max_element() + ray.at(t).abs().max_element();
+    T_REL_TOL * t.abs() + 64.0 * f32::EPSILON * magnitude / ray.d.length()
+}
+
 #[derive(Debug, Default)]
 struct Report {
     hits: usize,
@@ -28,9 +36,13 @@ struct Report {
     ties: usize,
     t: usize,
     max_rel_t: f32,
+    /// Disagreements where the f64 reference says Embree's answer is wrong.
+    embree_wrong: usize,
+    /// Disagreements where the f64 reference says our BVH's answer is wrong.
+    bvh_wrong: usize,
 }
 
-fn compare(a: &dyn Accel, b: &dyn Accel, rays: &[Ray]) -> Report {
+fn compare(shapes: &[Shape], a: &dyn Accel, b: &dyn Accel, rays: &[Ray]) -> Report {
     let answers = |accel: &dyn Accel| -> Vec<Option<Hit>> {
         util::on_render_threads(|| {
             use rayon::prelude::*;
@@ -39,7 +51,8 @@ fn compare(a: &dyn Accel, b: &dyn Accel, rays: &[Ray]) -> Report {
     };
     let (ha, hb) = (answers(a), answers(b));
     let mut r = Report::default();
-    for (x, y) in ha.iter().zip(&hb) {
+    let mut disputed = Vec::new();
+    for (i, (x, y)) in ha.iter().zip(&hb).enumerate() {
         match (x, y) {
             (None, None) => {}
             (Some(x), Some(y)) => {
@@ -47,24 +60,186 @@ fn compare(a: &dyn Accel, b: &dyn Accel, rays: &[Ray]) -> Report {
                 let rel = (x.t - y.t).abs() / x.t.abs().max(y.t.abs()).max(f32::MIN_POSITIVE);
                 r.max_rel_t = r.max_rel_t.max(rel);
                 let same_prim = (x.geom_id, x.prim_id) == (y.geom_id, y.prim_id);
-                match (same_prim, rel <= T_REL_TOL) {
+                let close = (x.t - y.t).abs() <= t_tolerance(&rays[i], x.t.max(y.t));
+                match (same_prim, close) {
                     (true, true) => {}
                     (true, false) => r.t += 1,
                     (false, true) => r.ties += 1,
                     (false, false) => r.prim += 1,
                 }
+                if !(same_prim && close) {
+                    disputed.push(i);
+                }
             }
-            _ => r.hit_miss += 1,
+            _ => {
+                r.hit_miss += 1;
+                disputed.push(i);
+            }
         }
     }
+    // Settle each disagreement against the exact (f64, brute-force) answer.
+    let settled: Vec<(bool, bool)> = util::on_render_threads(|| {
+        use rayon::prelude::*;
+        disputed
+            .par_iter()
+            .map(|&i| {
+                let reference = reference::closest(shapes, &rays[i]);
+                let ray = &rays[i];
+                (!reference::consistent(ray, &reference, &ha[i]), !reference::consistent(ray, &reference, &hb[i]))
+            })
+            .collect()
+    });
+    r.embree_wrong = settled.iter().filter(|s| s.0).count();
+    r.bvh_wrong = settled.iter().filter(|s| s.1).count();
     r
 }
 
-fn occlusion_disagreements(a: &dyn Accel, b: &dyn Accel, rays: &[Ray]) -> usize {
+/// Segments on which the backends disagree, as (total, Embree wrong, BVH wrong) by
+/// the f64 reference.
+fn occlusion_disagreements(shapes: &[Shape], a: &dyn Accel, b: &dyn Accel, rays: &[Ray]) -> (usize, usize, usize) {
     util::on_render_threads(|| {
         use rayon::prelude::*;
-        rays.par_iter().filter(|r| a.occluded(r) != b.occluded(r)).count()
+        let disputed: Vec<(&Ray, bool, bool)> = rays
+            .par_iter()
+            .filter_map(|r| {
+                let (x, y) = (a.occluded(r), b.occluded(r));
+                (x != y).then_some((r, x, y))
+            })
+            .collect();
+        let wrong: Vec<(bool, bool)> = disputed
+            .par_iter()
+            .map(|&(r, x, y)| match reference::occluded(shapes, r) {
+                Some(truth) => (x != truth, y != truth),
+                None => (false, false), // a hit within rounding of the segment's end
+            })
+            .collect();
+        (disputed.len(), wrong.iter().filter(|w| w.0).count(), wrong.iter().filter(|w| w.1).count())
     })
+}
+
+/// Exact answers, for settling disagreements: every primitive tested in f64.
+mod reference {
+    use snell::accel::{Hit, shadow_t_max};
+    use snell::geom::Ray;
+    use snell::scene::Shape;
+
+    /// A primitive the ray passes through or within rounding of.
+    pub struct RefHit {
+        pub t: f64,
+        pub ids: (u32, u32),
+        /// Smallest barycentric (negative outside the triangle); for spheres, the
+        /// relative depth of the ray inside the silhouette.
+        pub edge: f64,
+        /// How close to an edge float rounding can move the hit: about 32 ulps of the
+        /// coordinates' magnitude over the triangle's smallest altitude.
+        pub edge_tol: f64,
+    }
+
+    impl RefHit {
+        /// A clear hit: inside, beyond the reach of rounding.
+        pub fn clear(&self) -> bool {
+            self.edge >= self.edge_tol
+        }
+    }
+
+    /// Every primitive the ray hits, or nearly hits, within its range.
+    fn hits(shapes: &[Shape], ray: &Ray) -> Vec<RefHit> {
+        let o = ray.o.as_dvec3();
+        let d = ray.d.as_dvec3();
+        let ulp = f64::from(f32::EPSILON);
+        let mut out = Vec::new();
+        for (g, shape) in shapes.iter().enumerate() {
+            match shape {
+                Shape::Triangles(m) => {
+                    for i in 0..m.len() {
+                        if !m.is_valid_triangle(i) {
+                            continue;
+                        }
+                        let [p0, p1, p2] = m.triangle(i).unwrap().map(|p| p.as_dvec3());
+                        let (e1, e2) = (p1 - p0, p2 - p0);
+                        let pv = d.cross(e2);
+                        let det = e1.dot(pv);
+                        if det == 0.0 {
+                            continue;
+                        }
+                        let tv = o - p0;
+                        let u = tv.dot(pv) / det;
+                        let qv = tv.cross(e1);
+                        let v = d.dot(qv) / det;
+                        let t = e2.dot(qv) / det;
+                        let edge = u.min(v).min(1.0 - u - v);
+                        let longest = e1.length().max(e2.length()).max((p2 - p1).length());
+                        let altitude = e1.cross(e2).length() / longest;
+                        let magnitude = o.abs().max_element() + (o + t * d).abs().max_element();
+                        let edge_tol = 32.0 * ulp * magnitude / altitude;
+                        if edge > -edge_tol {
+                            out.push(RefHit { t, ids: (g as u32, i as u32), edge, edge_tol });
+                        }
+                    }
+                }
+                Shape::Spheres(s) => {
+                    for (i, sp) in s.iter().enumerate() {
+                        let c = sp.center.as_dvec3();
+                        let r = f64::from(sp.radius);
+                        let a = d.dot(d);
+                        let f = o - c;
+                        let b = f.dot(d);
+                        // Distance² from the center to the line, computed stably.
+                        let l = f - (b / a) * d;
+                        let disc = r * r - l.dot(l);
+                        if disc < 0.0 {
+                            continue;
+                        }
+                        let q = (a * disc).sqrt();
+                        let edge = disc / (r * r);
+                        for t in [(-b - q) / a, (-b + q) / a] {
+                            out.push(RefHit { t, ids: (g as u32, i as u32), edge, edge_tol: 1e-5 });
+                        }
+                    }
+                }
+            }
+        }
+        let (t0, t1) = (f64::from(ray.t_min), f64::from(ray.t_max));
+        out.retain(|h| h.t >= t0 && h.t <= t1);
+        out.sort_by(|a, b| a.t.total_cmp(&b.t));
+        out
+    }
+
+    /// The primitives along the ray, nearest first.
+    pub fn closest(shapes: &[Shape], ray: &Ray) -> Vec<RefHit> {
+        hits(shapes, ray)
+    }
+
+    /// Whether a backend's answer is one a correct float implementation may give: a
+    /// miss only where every exact hit is within rounding of an edge; a hit only on a
+    /// primitive the ray passes through (or within rounding of), at its t, with no
+    /// clear hit in front of it.
+    pub fn consistent(ray: &Ray, reference: &[RefHit], answer: &Option<Hit>) -> bool {
+        match answer {
+            None => reference.iter().all(|h| !h.clear()),
+            Some(hit) => {
+                let t = f64::from(hit.t);
+                let tol = f64::from(super::t_tolerance(ray, hit.t));
+                let candidate = reference.iter().any(|h| h.ids == (hit.geom_id, hit.prim_id) && (h.t - t).abs() <= tol);
+                let skipped = reference.iter().any(|h| h.clear() && h.t < t - tol);
+                candidate && !skipped
+            }
+        }
+    }
+
+    /// Whether the segment is blocked, or `None` when a hit lies within rounding of
+    /// its end or of an edge (either answer is right).
+    pub fn occluded(shapes: &[Shape], ray: &Ray) -> Option<bool> {
+        let end = f64::from(shadow_t_max(ray.t_max));
+        let wide = Ray { t_max: ray.t_max * 1.001 + 1e-6, ..*ray };
+        let all = hits(shapes, &wide);
+        let ambiguous =
+            all.iter().any(|h| (h.t - end).abs() < 1e-5 * end.max(1.0) || !h.clear() && h.edge > -h.edge_tol);
+        if ambiguous {
+            return None;
+        }
+        Some(all.iter().any(|h| h.clear() && h.t <= end))
+    }
 }
 
 fn random_in(bounds: &Aabb, rng: &mut SplitMix64) -> Vec3 {
@@ -148,26 +323,30 @@ fn check(name: &str, shapes: &[Shape], grazing_from: Option<&TriangleMesh>) {
         kinds.push(("grazing", rays_grazing(mesh, 100_000, 4)));
     }
     for (kind, rays) in &kinds {
-        let r = compare(embree.as_ref(), bvh.as_ref(), rays);
+        let r = compare(shapes, embree.as_ref(), bvh.as_ref(), rays);
         eprintln!("{name} {kind}: {r:?}");
         assert!(r.hits > rays.len() / 20, "{name} {kind}: too few hits to test anything: {r:?}");
-        let allowed = if *kind == "grazing" { rays.len() / 10_000 } else { 0 };
+        // Well-conditioned rays: no disagreement beyond edge ties. Rays at 10⁻³ rad to
+        // a scanned surface are ill-conditioned (t errors grow as 1/sin θ), so there up
+        // to 1 in 2,000 may differ; every difference is settled by the exact reference.
+        let allowed = if *kind == "grazing" { rays.len() / 2_000 } else { 0 };
         assert!(r.hit_miss <= allowed, "{name} {kind}: hit/miss disagreements: {r:?}");
         assert!(r.prim <= allowed, "{name} {kind}: different primitive at a different t: {r:?}");
-        assert!(r.t <= allowed, "{name} {kind}: same primitive, t beyond {T_REL_TOL}: {r:?}");
+        assert!(r.t <= allowed, "{name} {kind}: same primitive, t beyond tolerance: {r:?}");
         assert!(r.ties <= rays.len() / 1000, "{name} {kind}: too many ties: {r:?}");
+        assert_eq!(r.bvh_wrong, 0, "{name} {kind}: the exact reference contradicts our BVH: {r:?}");
     }
-    let segs = segments(&bounds, 100_000, 5);
-    let disagree = occlusion_disagreements(embree.as_ref(), bvh.as_ref(), &segs);
-    let shadows = workload::shadow_rays(&bounds, &points);
-    let disagree_shadow = occlusion_disagreements(embree.as_ref(), bvh.as_ref(), &shadows);
-    eprintln!(
-        "{name} occlusion: {disagree} of {} segments, {disagree_shadow} of {} shadow rays",
-        segs.len(),
-        shadows.len()
-    );
-    assert_eq!(disagree, 0, "{name}: occlusion disagreements on random segments");
-    assert_eq!(disagree_shadow, 0, "{name}: occlusion disagreements on shadow rays");
+    for (what, rays) in
+        [("segments", segments(&bounds, 100_000, 5)), ("shadow", workload::shadow_rays(&bounds, &points))]
+    {
+        let (disagree, embree_wrong, bvh_wrong) = occlusion_disagreements(shapes, embree.as_ref(), bvh.as_ref(), &rays);
+        eprintln!(
+            "{name} occlusion {what}: {disagree} of {} disagree (Embree wrong {embree_wrong}, BVH wrong {bvh_wrong})",
+            rays.len()
+        );
+        assert!(disagree <= rays.len() / 20_000, "{name} {what}: occlusion disagreements: {disagree}");
+        assert_eq!(bvh_wrong, 0, "{name} {what}: the exact reference contradicts our BVH's occlusion answer");
+    }
 }
 
 #[test]
