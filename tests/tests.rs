@@ -6,4 +6,6 @@ mod agreement;
 mod bad_input;
 mod loaders;
 mod render;
+mod spectral;
+mod stability;
 mod watertight;
