@@ -11,7 +11,7 @@ use clap::{Parser, Subcommand};
 use snell::accel::{Backend, BuildQuality};
 use snell::film::{self, ImageFormat};
 use snell::integrator::{self, RenderOptions};
-use snell::scene::settings::{AcneMethod, FresnelModel};
+use snell::scene::settings::{AcneMethod, FresnelModel, SpectralMode};
 
 mod bench;
 
@@ -76,6 +76,9 @@ struct RenderArgs {
     /// Intersect camera rays one by one instead of as Embree packets.
     #[arg(long)]
     no_packets: bool,
+    /// Transport: `auto` (spectral only for dispersive scenes), `rgb`, or N wavelengths.
+    #[arg(long, value_parser = parse_spectral)]
+    spectral: Option<SpectralMode>,
 }
 
 impl RenderArgs {
@@ -95,6 +98,7 @@ impl RenderArgs {
             acne: None,
             transmissive_shadows: false,
             no_packets: false,
+            spectral: None,
         }
     }
 }
@@ -117,6 +121,17 @@ fn parse_acne(s: &str) -> Result<AcneMethod, String> {
     match s.parse::<f32>() {
         Ok(eps) if eps >= 0.0 && eps.is_finite() => Ok(AcneMethod::Epsilon(eps)),
         _ => Err(format!("'{s}' is neither 'robust' nor a non-negative epsilon")),
+    }
+}
+
+fn parse_spectral(s: &str) -> Result<SpectralMode, String> {
+    match s {
+        "auto" => Ok(SpectralMode::Auto),
+        "rgb" => Ok(SpectralMode::Rgb),
+        _ => match s.parse::<u32>() {
+            Ok(n @ 1..=64) => Ok(SpectralMode::Wavelengths(n)),
+            _ => Err(format!("'{s}' is not 'auto', 'rgb' or a number of wavelengths from 1 to 64")),
+        },
     }
 }
 
@@ -233,6 +248,7 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     s.fresnel = args.fresnel.unwrap_or(s.fresnel);
     s.acne = args.acne.unwrap_or(s.acne);
     s.transmissive_shadows |= args.transmissive_shadows;
+    s.spectral = args.spectral.unwrap_or(s.spectral);
     integrator::validate(s)?;
 
     // Ctrl-C stops at tile granularity; a second Ctrl-C exits at once.

@@ -7,6 +7,9 @@
 //!   seeded per pixel so that renders are deterministic ([`sampler`]).
 //! * Parallelism: 16×16 tiles on [`crate::accel::thread_pool`]`(settings.threads)`
 //!   ([`tiles`]); a progress bar when asked; cancellation at tile granularity.
+//! * Transport: RGB, or spectral with N wavelengths per camera sample and hero-wavelength
+//!   dispersion ([`spectral`]), chosen by [`transport`] from the scene's
+//!   [`SpectralMode`]: `auto` goes spectral only when a material is dispersive.
 //! * Statistics: rays by kind, cut branches, TIR events, depth, time ([`stats`]).
 //!
 //! ```no_run
@@ -20,6 +23,7 @@
 
 pub mod camera;
 pub mod sampler;
+pub mod spectral;
 pub mod stats;
 pub mod surface;
 pub mod tiles;
@@ -36,6 +40,7 @@ use crate::accel::{self, Accel, AccelInfo, AccelOptions, Backend};
 use crate::film::Film;
 use crate::scene::settings::{AcneMethod, SpectralMode};
 use crate::scene::{RenderSettings, Scene};
+use crate::shading::spectrum::MAX_WAVELENGTHS;
 use crate::{Error, Result};
 
 /// Largest image rendered, in pixels (2²⁸: 16384 × 16384).
@@ -112,12 +117,49 @@ pub fn validate(settings: &RenderSettings) -> Result<()> {
     if !(s.throughput_cutoff >= 0.0 && s.throughput_cutoff.is_finite()) {
         return Err(Error::Invalid(format!("throughput cutoff {} must be finite and ≥ 0", s.throughput_cutoff)));
     }
+    if let SpectralMode::Wavelengths(n) = s.spectral
+        && !(1..=MAX_WAVELENGTHS as u32).contains(&n)
+    {
+        return Err(Error::Invalid(format!(
+            "spectral: {n} wavelengths; spectral transport takes 1 to {MAX_WAVELENGTHS}"
+        )));
+    }
     if let AcneMethod::Epsilon(eps) = s.acne
         && !(eps >= 0.0 && eps.is_finite())
     {
         return Err(Error::Invalid(format!("acne epsilon {eps} must be finite and ≥ 0")));
     }
     Ok(())
+}
+
+/// Wavelengths per camera sample when `spectral = "auto"` finds a dispersive material.
+pub const AUTO_WAVELENGTHS: u32 = 16;
+
+/// The transport the scene needs: (wavelengths per camera sample, 0 for RGB; the reason,
+/// one line). "Model only what the scene requires": `auto` renders RGB, at no spectral
+/// cost, unless a material has a dispersive IOR; `rgb` and N force either.
+#[must_use]
+pub fn transport(scene: &Scene) -> (u32, String) {
+    let dispersive = scene.materials.iter().find(|m| match &m.model {
+        crate::scene::Model::Dielectric(d) => d.ior.is_dispersive(),
+        _ => false,
+    });
+    let rgb_nm = crate::shading::ior::RGB_WAVELENGTH_NM;
+    match (scene.settings.spectral, dispersive) {
+        (SpectralMode::Auto, Some(m)) => (
+            AUTO_WAVELENGTHS,
+            format!("spectral, {AUTO_WAVELENGTHS} wavelengths per sample (auto: material '{}' is dispersive)", m.name),
+        ),
+        (SpectralMode::Auto, None) => (0, "RGB (auto: no dispersive material)".into()),
+        (SpectralMode::Rgb, Some(m)) => (
+            0,
+            format!("RGB (forced: spectral = rgb; '{}' and other dispersive IORs evaluated at {rgb_nm} nm)", m.name),
+        ),
+        (SpectralMode::Rgb, None) => (0, "RGB (forced: spectral = rgb)".into()),
+        (SpectralMode::Wavelengths(n), _) => {
+            (n, format!("spectral, {n} wavelengths per sample (forced: spectral = {n})"))
+        }
+    }
 }
 
 /// Builds the accelerator the scene's settings ask for and renders the scene.
@@ -163,22 +205,8 @@ fn render_on(pool: &rayon::ThreadPool, scene: &Scene, accel: &dyn Accel, options
     };
     let camera = camera::CameraRays::new(camera, s.width, s.height)?;
     let whitted = whitted::Whitted::new(scene, accel)?;
-    let mut warnings = Vec::new();
-    let dispersive = scene.materials.iter().any(|m| match &m.model {
-        crate::scene::Model::Dielectric(d) => d.ior.is_dispersive(),
-        _ => false,
-    });
-    let wants_spectral = match s.spectral {
-        SpectralMode::Auto => dispersive,
-        SpectralMode::Rgb => false,
-        SpectralMode::Wavelengths(_) => true,
-    };
-    if wants_spectral {
-        warnings.push(format!(
-            "spectral rendering is not implemented yet: rendering RGB, dispersive IORs at {} nm",
-            crate::shading::ior::RGB_WAVELENGTH_NM
-        ));
-    }
+    let warnings = Vec::new();
+    let (wavelengths, why) = transport(scene);
     let mut film = Film::new(s.width, s.height);
     let bar = progress_bar(options, tiles::tiles(s.width, s.height, options.tile_size).len() as u64);
     let on_tile = || {
@@ -186,7 +214,13 @@ fn render_on(pool: &rayon::ThreadPool, scene: &Scene, accel: &dyn Accel, options
             bar.inc(1);
         }
     };
-    let stats = pool.install(|| tiles::render_tiles(&whitted, accel, &camera, &mut film, s.spp, options, &on_tile));
+    let stats = pool.install(|| {
+        let sampling = tiles::Sampling { spp: s.spp, wavelengths: wavelengths as usize };
+        tiles::render_tiles(&whitted, accel, &camera, &mut film, sampling, options, &on_tile)
+    });
+    let mut stats = stats;
+    stats.wavelengths = wavelengths;
+    stats.transport = why;
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }

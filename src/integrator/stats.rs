@@ -35,12 +35,20 @@ pub struct RenderStats {
     pub depth_limited: u64,
     /// Total internal reflections.
     pub tir_events: u64,
+    /// Refractions at dispersive interfaces that kept only the hero wavelength
+    /// (spectral transport).
+    pub hero_splits: u64,
     /// Deepest recursion level of any traced ray (camera rays are level 0).
     pub max_depth_reached: u32,
     /// Tiles rendered.
     pub tiles_done: u64,
     /// Tiles in the image.
     pub tiles_total: u64,
+    /// Wavelengths per camera sample (0: RGB transport).
+    pub wavelengths: u32,
+    /// The transport chosen and why, one line (e.g. "spectral, 16 wavelengths (auto:
+    /// material 'glass' is dispersive)").
+    pub transport: String,
     /// Wall-clock seconds building the acceleration structure (0 if given one).
     pub build_seconds: f64,
     /// Wall-clock seconds rendering the tiles.
@@ -80,6 +88,7 @@ impl RenderStats {
         self.cut_branches += other.cut_branches;
         self.depth_limited += other.depth_limited;
         self.tir_events += other.tir_events;
+        self.hero_splits += other.hero_splits;
         self.max_depth_reached = self.max_depth_reached.max(other.max_depth_reached);
         self.tiles_done += other.tiles_done;
     }
@@ -91,6 +100,9 @@ fn mega(n: u64) -> String {
 
 impl fmt::Display for RenderStats {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if !self.transport.is_empty() {
+            writeln!(f, "transport: {}", self.transport)?;
+        }
         writeln!(
             f,
             "rays: {} camera, {} shadow, {} reflection, {} refraction ({} total, {:.2} Mrays/s)",
@@ -106,6 +118,9 @@ impl fmt::Display for RenderStats {
             "branches: {} cut by the throughput cutoff, {} by max depth; {} TIR events; deepest ray {}",
             self.cut_branches, self.depth_limited, self.tir_events, self.max_depth_reached
         )?;
+        if self.wavelengths > 0 {
+            writeln!(f, "spectral: {} refractions kept only the hero wavelength", self.hero_splits)?;
+        }
         write!(
             f,
             "time: build {:.3} s, render {:.3} s ({}/{} tiles)",

@@ -5,6 +5,16 @@
 //! Per tile, the camera rays of all its samples are generated first and intersected
 //! together ([`Accel::intersect_batch`]: Embree traces them as ray packets), then each
 //! sample is shaded; a pixel is the mean of its samples (box filter).
+//!
+//! In spectral transport each camera sample k of a pixel's n² gets its own N
+//! [`Wavelengths`], λᵢ = 360 + 470·frac(b_k + i/N) nm with b_k = (k + ξ)/(n²N) (ξ seeded
+//! per pixel), so the pixel's n²N wavelengths are stratified over the spectrum (an
+//! offset b_k = (k + ξ)/n² instead would make samples repeat each other's
+//! wavelengths whenever n² and N share a factor). The hero, the wavelength a
+//! dispersive refraction keeps, rotates through the N from a random start, so that
+//! it is uniform over 360–830 nm; the sample's
+//! spectrum is converted to XYZ and then linear sRGB, and the pixel mean is clamped to
+//! non-negative values (out-of-gamut colours; [`crate::shading::cie::clamp_gamut`]).
 
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -17,8 +27,10 @@ use super::stats::RenderStats;
 use super::whitted::Whitted;
 use crate::accel::{Accel, Hit};
 use crate::film::Film;
-use crate::geom::Ray;
+use crate::geom::{Ray, SplitMix64};
 use crate::scene::Rgb;
+use crate::shading::cie::clamp_gamut;
+use crate::shading::spectrum::Wavelengths;
 
 /// A rectangle of pixels, `[x0, x1) × [y0, y1)`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -53,6 +65,7 @@ struct Scratch {
     rays: Vec<Ray>,
     hits: Vec<Option<Hit>>,
     branches: Vec<super::whitted::Branch>,
+    spectral: Vec<super::spectral::SpectralBranch>,
     pixels: Vec<Rgb>,
 }
 
@@ -64,6 +77,8 @@ struct Job<'a> {
     width: u32,
     strata: u32,
     packets: bool,
+    /// Wavelengths per camera sample; 0 for RGB transport.
+    wavelengths: usize,
 }
 
 impl Job<'_> {
@@ -89,14 +104,44 @@ impl Job<'_> {
         stats.camera_rays += scratch.rays.len() as u64;
         scratch.pixels.clear();
         let inv = 1.0 / n2 as f32;
-        for (rays, hits) in scratch.rays.chunks(n2).zip(scratch.hits.chunks(n2)) {
+        let pixels = (tile.y0..tile.y1).flat_map(|y| (tile.x0..tile.x1).map(move |x| (x, y)));
+        for ((rays, hits), (x, y)) in scratch.rays.chunks(n2).zip(scratch.hits.chunks(n2)).zip(pixels) {
             let mut sum = Rgb::ZERO;
-            for (ray, hit) in rays.iter().zip(hits) {
-                sum += self.whitted.radiance(ray, *hit, &mut scratch.branches, stats);
+            if self.wavelengths == 0 {
+                for (ray, hit) in rays.iter().zip(hits) {
+                    sum += self.whitted.radiance(ray, *hit, &mut scratch.branches, stats);
+                }
+                scratch.pixels.push(sum * inv);
+                continue;
             }
-            scratch.pixels.push(sum * inv);
+            let index = u64::from(y) * u64::from(self.width) + u64::from(x);
+            let mut rng = SplitMix64(index ^ 0x5EC7_0000_0000_0000);
+            let xi = rng.next_f32();
+            let n = self.wavelengths;
+            let first_hero = (rng.next_f32() * n as f32) as usize;
+            for (k, (ray, hit)) in rays.iter().zip(hits).enumerate() {
+                // The N wavelengths of sample k are {frac(b_k + i/N)} with
+                // b_k = (k + ξ)/(n²N): together, the pixel's n²N wavelengths are
+                // stratified over 360–830 nm. The hero is the ((k + j) mod N)-th of
+                // them, so every hero is uniform over the whole range.
+                let base = (k as f32 + xi) * inv / n as f32;
+                let hero = (first_hero + k) % n;
+                let u = (base + hero as f32 / n as f32).min(1.0 - f32::EPSILON);
+                let wl = Wavelengths::sample(n, u);
+                let l = self.whitted.radiance_spectral(ray, *hit, &wl, &mut scratch.spectral, stats);
+                sum += wl.to_rgb(&l);
+            }
+            scratch.pixels.push(clamp_gamut(sum * inv));
         }
     }
+}
+
+/// What each pixel gets: samples per pixel (rounded to a square n²) and wavelengths
+/// per camera sample (0 for RGB transport).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Sampling {
+    pub spp: u32,
+    pub wavelengths: usize,
 }
 
 /// Renders every tile of `film` on the current rayon pool's threads, reporting each
@@ -106,13 +151,14 @@ pub(super) fn render_tiles(
     accel: &dyn Accel,
     camera: &CameraRays,
     film: &mut Film,
-    spp: u32,
+    sampling: Sampling,
     options: &RenderOptions,
     on_tile: &(dyn Fn() + Sync),
 ) -> RenderStats {
     let (width, height) = (film.width(), film.height());
     let all = tiles(width, height, options.tile_size);
-    let job = Job { whitted, accel, camera, width, strata: strata(spp), packets: options.camera_packets };
+    let Sampling { spp, wavelengths } = sampling;
+    let job = Job { whitted, accel, camera, width, strata: strata(spp), packets: options.camera_packets, wavelengths };
     let next = AtomicUsize::new(0);
     let shared_film = Mutex::new(std::mem::replace(film, Film::new(0, 0)));
     let total = Mutex::new(RenderStats { tiles_total: all.len() as u64, ..RenderStats::default() });

@@ -50,16 +50,16 @@ pub(super) struct Branch {
 
 /// The integrator over one scene and its accelerator.
 pub(super) struct Whitted<'a> {
-    scene: &'a Scene,
-    accel: &'a dyn Accel,
+    pub(super) scene: &'a Scene,
+    pub(super) accel: &'a dyn Accel,
     /// Material index per geometry; `scene.materials.len()` stands for [`Self::default`].
-    material_of: Vec<u32>,
-    default: Material,
-    max_depth: u32,
-    cutoff: f32,
-    acne: AcneMethod,
-    fresnel: FresnelModel,
-    transmissive_shadows: bool,
+    pub(super) material_of: Vec<u32>,
+    pub(super) default: Material,
+    pub(super) max_depth: u32,
+    pub(super) cutoff: f32,
+    pub(super) acne: AcneMethod,
+    pub(super) fresnel: FresnelModel,
+    pub(super) transmissive_shadows: bool,
 }
 
 impl<'a> Whitted<'a> {
@@ -96,12 +96,12 @@ impl<'a> Whitted<'a> {
     }
 
     #[inline]
-    fn material_id(&self, hit: &Hit) -> u32 {
+    pub(super) fn material_id(&self, hit: &Hit) -> u32 {
         self.material_of.get(hit.geom_id as usize).copied().unwrap_or(u32::MAX)
     }
 
     #[inline]
-    fn material(&self, id: u32) -> &Material {
+    pub(super) fn material(&self, id: u32) -> &Material {
         self.scene.materials.get(id as usize).unwrap_or(&self.default)
     }
 
@@ -229,7 +229,7 @@ impl<'a> Whitted<'a> {
 
     /// The shadow ray toward `light` from `sp`: `None` when the light is no farther
     /// than the acne method's start.
-    fn shadow_ray(&self, sp: &SurfacePoint, light: &LightSample) -> Option<Ray> {
+    pub(super) fn shadow_ray(&self, sp: &SurfacePoint, light: &LightSample) -> Option<Ray> {
         match light.position {
             Some(x) => spawn_ray_to(sp.p, sp.p_error, sp.ng, x, self.acne),
             None => Some(spawn_ray(sp.p, sp.p_error, sp.ng, light.wi, self.acne)),

@@ -8,7 +8,8 @@
 //! with n_g·d < 0 enters, from the medium on top of its [`IorStack`] (n₁) into the
 //! material (n₂); a ray leaving goes from the material into the medium outside it.
 //!
-//! * `ior`: n (dispersive models are evaluated at 589.3 nm in RGB; see [`super::ior`]);
+//! * `ior`: n (dispersive models are evaluated at 589.3 nm in RGB, per wavelength in
+//!   spectral transport; see [`super::ior`] and [`Split`]);
 //!   `Ior::Constant(∞)` is a perfect reflector (F = 1, nothing transmitted).
 //! * `transmission_tint`, `reflection_tint`: multiply the two branches (default white).
 //! * `attenuation`: Beer–Lambert absorption inside, σ = −ln(color)/distance per
@@ -44,6 +45,22 @@ pub struct Scatter {
     pub tir: bool,
 }
 
+/// The geometry and scalar Fresnel weights of a dielectric hit at one index n, before
+/// the tints: what [`Dielectric::scatter`] builds on, and what spectral transport
+/// evaluates per wavelength.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Split {
+    /// The mirror direction.
+    pub reflected: Vec3,
+    /// The reflected fraction F (1 under TIR and for perfect reflectors).
+    pub f: f32,
+    /// The refracted direction and the media behind the interface; `None` under total
+    /// internal reflection and for perfect reflectors. Its weight is 1 − F.
+    pub transmitted: Option<(Vec3, IorStack)>,
+    /// True when the ray was totally internally reflected.
+    pub tir: bool,
+}
+
 impl Dielectric {
     /// Splits a ray of unit direction `d` hitting this material (index `material`) with
     /// `normals`, travelling through the media `stack`.
@@ -52,10 +69,31 @@ impl Dielectric {
     /// F = [`fresnel`](model, cosθ₁, η), cosθ₁ = −d·n_s.
     #[must_use]
     pub fn scatter(&self, material: u32, normals: &Normals, d: Vec3, stack: &IorStack, model: FresnelModel) -> Scatter {
-        let n = self.ior.rgb();
-        let reflect = |weight: f32| Lobe { dir: normals.reflect(d), weight: weight * self.reflection_tint };
+        let s = self.split(material, normals, d, stack, model, self.ior.rgb());
+        Scatter {
+            reflected: Lobe { dir: s.reflected, weight: s.f * self.reflection_tint },
+            transmitted: s
+                .transmitted
+                .map(|(dir, inside)| (Lobe { dir, weight: (1.0 - s.f) * self.transmission_tint }, inside)),
+            tir: s.tir,
+        }
+    }
+
+    /// [`Self::scatter`] at the index `n` (this material's n at one wavelength), without
+    /// the tints.
+    #[must_use]
+    pub fn split(
+        &self,
+        material: u32,
+        normals: &Normals,
+        d: Vec3,
+        stack: &IorStack,
+        model: FresnelModel,
+        n: f32,
+    ) -> Split {
+        let reflected = normals.reflect(d);
         if n.is_infinite() {
-            return Scatter { reflected: reflect(1.0), transmitted: None, tir: false };
+            return Split { reflected, f: 1.0, transmitted: None, tir: false };
         }
         let (n1, n2, inside) = if self.thin_walled {
             (stack.ior(), n, *stack)
@@ -68,11 +106,9 @@ impl Dielectric {
         let cos_theta_1 = normals.cos_theta(d);
         let refracted = if self.thin_walled { normals.refract(d, eta).map(|_| d) } else { normals.refract(d, eta) };
         match refracted {
-            None => Scatter { reflected: reflect(1.0), transmitted: None, tir: true },
+            None => Split { reflected, f: 1.0, transmitted: None, tir: true },
             Some(t) => {
-                let f = fresnel(model, cos_theta_1, eta);
-                let lobe = Lobe { dir: t, weight: (1.0 - f) * self.transmission_tint };
-                Scatter { reflected: reflect(f), transmitted: Some((lobe, inside)), tir: false }
+                Split { reflected, f: fresnel(model, cos_theta_1, eta), transmitted: Some((t, inside)), tir: false }
             }
         }
     }
@@ -82,12 +118,17 @@ impl Dielectric {
     /// refraction of the shadow ray). Zero for perfect reflectors and under TIR.
     #[must_use]
     pub fn shadow_transmittance(&self, cos_theta_1: f32, entering: bool, model: FresnelModel) -> Rgb {
-        let n = self.ior.rgb();
+        self.shadow_fresnel(cos_theta_1, entering, model, self.ior.rgb()) * self.transmission_tint
+    }
+
+    /// 1 − F of [`Self::shadow_transmittance`] at the index `n`, without the tint.
+    #[must_use]
+    pub fn shadow_fresnel(&self, cos_theta_1: f32, entering: bool, model: FresnelModel, n: f32) -> f32 {
         if n.is_infinite() {
-            return Rgb::ZERO;
+            return 0.0;
         }
         let eta = if entering || self.thin_walled { n } else { 1.0 / n };
-        (1.0 - fresnel(model, cos_theta_1, eta)) * self.transmission_tint
+        1.0 - fresnel(model, cos_theta_1, eta)
     }
 }
 

@@ -26,7 +26,8 @@ impl Ior {
     /// * Abbe: the two-term Cauchy curve through n_d at λ_d with Abbe number
     ///   V_d = (n_d − 1)/(n_F − n_C): B = (n_d − 1)/(V_d·(1/λ_F² − 1/λ_C²)),
     ///   A = n_d − B/λ_d² (glTF `KHR_materials_dispersion`, "Implementation").
-    ///   V_d = 0 or ∞ means no dispersion.
+    ///   V_d = 0 or ∞ means no dispersion. With λ in nm this is glTF's closed form
+    ///   n(λ) = max(n_d + (n_d − 1)/V_d·(523655/λ² − 1.5168), 1), clamped to 1 as there.
     #[must_use]
     pub fn at(&self, lambda_nm: f32) -> f32 {
         let l = f64::from(lambda_nm) * 1e-3;
@@ -45,7 +46,7 @@ impl Ior {
                 let inv2 = |nm: f32| 1.0 / (f64::from(nm) * 1e-3).powi(2);
                 let b = (f64::from(n_d) - 1.0) / (f64::from(v_d) * (inv2(F_LINE_NM) - inv2(C_LINE_NM)));
                 let a = f64::from(n_d) - b * inv2(D_LINE_NM);
-                (a + b / l2) as f32
+                (a + b / l2).max(1.0) as f32
             }
         }
     }
@@ -83,6 +84,37 @@ mod tests {
         let v = (ior.at(D_LINE_NM) - 1.0) / (ior.at(F_LINE_NM) - ior.at(C_LINE_NM));
         assert!((v - 64.17).abs() < 0.01, "V_d = {v}");
         assert_eq!(Ior::Abbe { n_d: 1.5, v_d: 0.0 }.at(450.0), 1.5);
+    }
+
+    #[test]
+    fn abbe_is_gltf_closed_form() {
+        // KHR_materials_dispersion: n(λ) = max(n_d + (n_d − 1)/V_d·(523655/λ² − 1.5168), 1).
+        let gltf = |n_d: f32, v_d: f32, l: f32| (n_d + (n_d - 1.0) / v_d * (523_655.0 / (l * l) - 1.5168)).max(1.0);
+        for (n_d, v_d) in [(1.5168, 64.17), (2.417, 55.3), (1.33, 55.7), (1.7, 20.0)] {
+            let ior = Ior::Abbe { n_d, v_d };
+            for l in [360.0, 400.0, 486.13, 587.56, 656.27, 830.0] {
+                assert!((ior.at(l) - gltf(n_d, v_d, l)).abs() < 2e-5, "n_d {n_d}, V_d {v_d}, λ {l}");
+            }
+        }
+        // An extreme dispersion that would go under 1 in the red is clamped to 1.
+        assert_eq!(Ior::Abbe { n_d: 1.05, v_d: 0.5 }.at(830.0), 1.0);
+    }
+
+    #[test]
+    fn presets_match_reference_indices() {
+        // Reference n_d (refractiveindex.info): fused silica (Malitson 1965) 1.4585,
+        // diamond (Peter 1923) 2.4175 at 589 nm, water 1.3330 at 589 nm (20 °C).
+        let silica =
+            Ior::Sellmeier { b: [0.696_166_3, 0.407_942_6, 0.897_479_4], c: [0.004_679_148, 0.013_512_063, 97.934] };
+        assert!((silica.at(D_LINE_NM) - 1.4585).abs() < 2e-4, "{}", silica.at(D_LINE_NM));
+        let diamond = Ior::Sellmeier { b: [0.3306, 4.3356, 0.0], c: [0.030_625, 0.011_236, 0.0] };
+        assert!((diamond.at(589.3) - 2.4175).abs() < 1e-3, "{}", diamond.at(589.3));
+        let water = Ior::Cauchy { a: 1.3239, b: 0.003_141, c: 0.0 };
+        assert!((water.at(589.3) - 1.3330).abs() < 5e-4, "{}", water.at(589.3));
+        // Diamond's fire: V_d ≈ 55 (n_F − n_C ≈ 0.026), and "dispersion" n(430.8) − n(686.7) = 0.044.
+        let v = (diamond.at(D_LINE_NM) - 1.0) / (diamond.at(F_LINE_NM) - diamond.at(C_LINE_NM));
+        assert!((v - 55.3).abs() < 1.5, "V_d = {v}");
+        assert!((diamond.at(430.8) - diamond.at(686.7) - 0.044).abs() < 0.002);
     }
 
     #[test]

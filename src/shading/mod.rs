@@ -3,8 +3,10 @@
 //! One concept per file: [`refraction`] (reflect, Snell's law), [`fresnel`](mod@fresnel) (exact and
 //! Schlick), [`ior`] (n(λ)), [`ior_stack`] (nested media), [`normals`] (oriented
 //! geometric and shading normals), [`light`] (irradiance from each light), and one file
-//! per material model: [`phong`], [`mirror`], [`dielectric`].
+//! per material model: [`phong`], [`mirror`], [`dielectric`]. Spectral transport:
+//! [`spectrum`] (sampled wavelengths), [`rgb_to_spectrum`] (Smits), [`cie`] (CMFs, D65, sRGB).
 
+pub mod cie;
 pub mod dielectric;
 pub mod fresnel;
 pub mod ior;
@@ -14,6 +16,8 @@ pub mod mirror;
 pub mod normals;
 pub mod phong;
 pub mod refraction;
+pub mod rgb_to_spectrum;
+pub mod spectrum;
 
 pub use dielectric::Scatter;
 pub use fresnel::{fresnel, fresnel_dielectric, fresnel_schlick};

@@ -36,6 +36,24 @@ impl Phong {
         diffuse + self.specular * ((s + 8.0) / (8.0 * PI) * cos_h.powf(s))
     }
 
+    /// The scalar factors (a, b) of the BRDF f_r = ρ·a + kₛ·b (a = 1/π, b the normalised
+    /// Blinn-Phong lobe of [`Self::brdf`]), for spectral shading; `None` when either
+    /// direction is below the surface.
+    #[must_use]
+    pub fn brdf_factors(&self, n: Vec3, wo: Vec3, wi: Vec3) -> Option<(f32, f32)> {
+        let (cos_o, cos_i) = (n.dot(wo), n.dot(wi));
+        if !(cos_o > 0.0 && cos_i > 0.0) {
+            return None;
+        }
+        if self.specular == Rgb::ZERO {
+            return Some((FRAC_1_PI, 0.0));
+        }
+        let h = (wo + wi).normalize_or_zero();
+        let cos_h = n.dot(h).max(0.0);
+        let s = self.shininess.max(0.0);
+        Some((FRAC_1_PI, (s + 8.0) / (8.0 * PI) * cos_h.powf(s)))
+    }
+
     /// Radiance reflected toward `wo` from a light of irradiance `e_perp` (E⊥) arriving
     /// from `wi`: L_o = f_r(ω_o, ω_i)·E⊥·(n·ω_i).
     #[must_use]

@@ -1,0 +1,151 @@
+//! Colorimetry for spectral rendering: the CIE 1931 2° colour matching functions, the
+//! CIE standard illuminant D65, and XYZ → linear sRGB.
+//!
+//! * Colour matching functions x̄, ȳ, z̄: the multi-lobe piecewise-Gaussian fit of
+//!   C. Wyman, P.-P. Sloan, P. Shirley, "Simple Analytic Approximations to the CIE XYZ
+//!   Color Matching Functions", JCGT 2(2), 2013 (their eq. 2), with
+//!   g(λ; μ, σ₁, σ₂) = exp(−½((λ − μ)/σ)²), σ = σ₁ for λ < μ, σ₂ otherwise:
+//!
+//!   x̄ = 1.056 g(599.8, 37.9, 31.0) + 0.362 g(442.0, 16.0, 26.7) − 0.065 g(501.1, 20.4, 26.2),
+//!   ȳ = 0.821 g(568.8, 46.9, 40.5) + 0.286 g(530.9, 16.3, 31.1),
+//!   z̄ = 1.217 g(437.0, 11.8, 36.0) + 0.681 g(459.0, 26.0, 13.8).
+//!
+//!   The fit is within a few percent of the tabulated 1931 data at their peaks; we
+//!   chose it over the 5 nm table to keep the file small and free of transcription errors.
+//! * D65: the CIE relative spectral power distribution (ISO 11664-2), 360–830 nm at
+//!   10 nm, linearly interpolated.
+//! * XYZ → linear sRGB (IEC 61966-2-1, D65 white): the standard matrix
+//!   R = 3.2404542X − 1.5371385Y − 0.4985314Z, G = −0.9692660X + 1.8760108Y + 0.0415560Z,
+//!   B = 0.0556434X − 0.2040259Y + 1.0572252Z. Out-of-gamut colours come out with
+//!   negative components; the film clamps them to 0 after averaging ([`clamp_gamut`]).
+
+use std::sync::LazyLock;
+
+use glam::{Mat3, Vec3};
+
+/// Shortest wavelength sampled (nm).
+pub const LAMBDA_MIN: f32 = 360.0;
+/// Longest wavelength sampled (nm).
+pub const LAMBDA_MAX: f32 = 830.0;
+
+/// One Wyman–Sloan–Shirley lobe g(λ; μ, σ₁, σ₂).
+#[inline]
+fn lobe(lambda: f32, mu: f32, s1: f32, s2: f32) -> f32 {
+    let t = (lambda - mu) / if lambda < mu { s1 } else { s2 };
+    (-0.5 * t * t).exp()
+}
+
+/// The CIE 1931 2° colour matching functions (x̄, ȳ, z̄) at `lambda` nm (WSS 2013 fit).
+#[inline]
+#[must_use]
+pub fn cmf(lambda: f32) -> Vec3 {
+    let x = 1.056 * lobe(lambda, 599.8, 37.9, 31.0) + 0.362 * lobe(lambda, 442.0, 16.0, 26.7)
+        - 0.065 * lobe(lambda, 501.1, 20.4, 26.2);
+    let y = 0.821 * lobe(lambda, 568.8, 46.9, 40.5) + 0.286 * lobe(lambda, 530.9, 16.3, 31.1);
+    let z = 1.217 * lobe(lambda, 437.0, 11.8, 36.0) + 0.681 * lobe(lambda, 459.0, 26.0, 13.8);
+    Vec3::new(x, y, z)
+}
+
+/// CIE D65 relative spectral power, 360 to 830 nm every 10 nm (CIE 15:2004, table T.1).
+const D65: [f32; 48] = [
+    46.6383, 52.0891, 49.9755, 54.6482, 82.7549, 91.486, 93.4318, 86.6823, 104.865, 117.008, 117.812, 114.861, 115.923,
+    108.811, 109.354, 107.802, 104.790, 107.689, 104.405, 104.046, 100.000, 96.3342, 95.788, 88.6856, 90.0062, 89.5991,
+    87.6987, 83.2886, 83.6992, 80.0268, 80.2146, 82.2778, 78.2842, 69.7213, 71.6091, 74.349, 61.604, 69.8856, 75.087,
+    63.5927, 46.4182, 66.8054, 63.3828, 64.304, 59.4519, 51.959, 57.4406, 60.3125,
+];
+
+/// D65's relative power at `lambda` nm (linear between the 10 nm samples; the end
+/// values outside 360–830 nm).
+#[must_use]
+pub fn d65(lambda: f32) -> f32 {
+    let x = ((lambda - LAMBDA_MIN) / 10.0).clamp(0.0, (D65.len() - 1) as f32);
+    let i = (x as usize).min(D65.len() - 2);
+    let t = x - i as f32;
+    D65[i] * (1.0 - t) + D65[i + 1] * t
+}
+
+/// ∫ f(λ) dλ over [360, 830] nm by the midpoint rule at 0.5 nm.
+pub fn integrate(f: impl Fn(f32) -> Vec3) -> Vec3 {
+    let steps = 940;
+    let h = (LAMBDA_MAX - LAMBDA_MIN) / steps as f32;
+    (0..steps).map(|i| f(LAMBDA_MIN + (i as f32 + 0.5) * h) * h).sum()
+}
+
+/// XYZ → linear sRGB (Rec. 709 primaries, D65 white).
+pub const XYZ_TO_SRGB: Mat3 = Mat3::from_cols(
+    Vec3::new(3.240_454_2, -0.969_266, 0.055_643_4),
+    Vec3::new(-1.537_138_5, 1.876_010_8, -0.204_025_9),
+    Vec3::new(-0.498_531_4, 0.041_556, 1.057_225_2),
+);
+
+/// The normalisation of the illuminant: k = 1/∫ȳ(λ)·D65(λ) dλ, so that the
+/// illuminant spectrum k·D65 has luminance Y = 1.
+pub static D65_SCALE: LazyLock<f32> = LazyLock::new(|| 1.0 / integrate(|l| cmf(l) * d65(l)).y);
+
+/// Per-channel white balance: 1/(linear sRGB of k·D65). With exact tables this is
+/// (1, 1, 1); with the WSS fit it corrects a sub-percent tint, so that the white
+/// light of an RGB scene stays exactly white in spectral mode.
+pub static WHITE_BALANCE: LazyLock<Vec3> =
+    LazyLock::new(|| Vec3::ONE / (XYZ_TO_SRGB * integrate(|l| cmf(l) * d65(l) * *D65_SCALE)));
+
+/// XYZ → white-balanced linear sRGB (unclamped: out-of-gamut colours are negative).
+#[inline]
+#[must_use]
+pub fn xyz_to_linear_srgb(xyz: Vec3) -> Vec3 {
+    (XYZ_TO_SRGB * xyz) * *WHITE_BALANCE
+}
+
+/// Out-of-gamut handling: negative components (colours outside the sRGB gamut, such as
+/// a single wavelength) are clamped to 0, NaN becomes 0. Applied to each pixel's mean.
+#[inline]
+#[must_use]
+pub fn clamp_gamut(rgb: Vec3) -> Vec3 {
+    let c = |v: f32| if v > 0.0 { v } else { 0.0 };
+    Vec3::new(c(rgb.x), c(rgb.y), c(rgb.z))
+}
+
+/// Chromaticity (x, y) = (X, Y)/(X + Y + Z).
+#[must_use]
+pub fn chromaticity(xyz: Vec3) -> (f32, f32) {
+    let s = xyz.x + xyz.y + xyz.z;
+    (xyz.x / s, xyz.y / s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cmf_fit_matches_the_1931_table_at_its_peaks() {
+        // CIE 1931 2° table: x̄(600) = 1.0622, ȳ(555) = 1.0000 (ȳ(560) = 0.995), z̄(445) = 1.7826,
+        // x̄(445) = 0.3481.
+        assert!((cmf(600.0).x - 1.0622).abs() < 0.03, "{}", cmf(600.0).x);
+        assert!((cmf(555.0).y - 1.0).abs() < 0.02, "{}", cmf(555.0).y);
+        assert!((cmf(445.0).z - 1.7826).abs() < 0.06, "{}", cmf(445.0).z);
+        assert!((cmf(445.0).x - 0.3481).abs() < 0.03, "{}", cmf(445.0).x);
+        assert!(cmf(830.0).max_element() < 1e-3 && cmf(360.0).max_element() < 0.01);
+    }
+
+    #[test]
+    fn d65_has_the_srgb_white_point() {
+        assert_eq!(d65(560.0), 100.0);
+        assert!((d65(565.0) - 98.1671).abs() < 1e-3);
+        let (x, y) = chromaticity(integrate(|l| cmf(l) * d65(l)));
+        // D65 white: (0.3127, 0.3290); the fit moves it by a few thousandths.
+        assert!((x - 0.3127).abs() < 0.004 && (y - 0.3290).abs() < 0.004, "({x}, {y})");
+        let wb = *WHITE_BALANCE;
+        assert!((wb - Vec3::ONE).abs().max_element() < 0.05, "white balance {wb}");
+        let white = xyz_to_linear_srgb(integrate(|l| cmf(l) * d65(l) * *D65_SCALE));
+        assert!((white - Vec3::ONE).abs().max_element() < 1e-5);
+    }
+
+    #[test]
+    fn srgb_matrix_maps_the_primaries() {
+        // The sRGB red primary (0.64, 0.33) with Y = 0.2126 is linear (1, 0, 0).
+        let (x, y, big_y) = (0.64f32, 0.33f32, 0.212_639);
+        let xyz = Vec3::new(x / y * big_y, big_y, (1.0 - x - y) / y * big_y);
+        let rgb = XYZ_TO_SRGB * xyz;
+        assert!((rgb - Vec3::X).abs().max_element() < 1e-3, "{rgb}");
+        assert_eq!(clamp_gamut(Vec3::new(-0.1, f32::NAN, 0.5)), Vec3::new(0.0, 0.0, 0.5));
+    }
+}

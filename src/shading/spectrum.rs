@@ -1,0 +1,272 @@
+//! Sampled spectra for spectral transport: N wavelengths per camera sample, each
+//! carrying radiance, after A. Wilkie, S. Nawaz, M. Droske, A. Weidlich, J. Hanika,
+//! "Hero Wavelength Spectral Sampling", EGSR 2014.
+//!
+//! * Sampling: the hero λ₀ = 360 + 470·u nm (u uniform in [0, 1), stratified over the
+//!   pixel's samples by the caller) and the others rotated from it,
+//!   λᵢ = 360 + 470·frac(u + i/N), so the N wavelengths are stratified over 360–830 nm
+//!   and each is uniformly distributed (pdf p(λ) = 1/470 nm⁻¹).
+//! * Estimate of a pixel sample's colour: XYZ = (470/N)·Σᵢ (x̄, ȳ, z̄)(λᵢ)·L(λᵢ).
+//! * Inputs: reflectances upsampled with Smits ([`super::rgb_to_spectrum`]); light
+//!   colours and emission as Smits(rgb)(λ)·k·D65(λ), k so that a white light has Y = 1
+//!   ([`super::cie::D65_SCALE`]).
+//! * Dispersion: where a dispersive interface refracts, the path keeps only the hero
+//!   wavelength, weighted ×N (pbrt-v4's `SampledWavelengths::TerminateSecondary`): an
+//!   unbiased estimate, since λ₀ is uniform over the whole range.
+
+use glam::Vec3;
+
+use super::cie::{D65_SCALE, LAMBDA_MAX, LAMBDA_MIN, cmf, d65, xyz_to_linear_srgb};
+use super::rgb_to_spectrum::{basis_at, weights};
+use crate::scene::Rgb;
+
+/// Most wavelengths per camera sample.
+pub const MAX_WAVELENGTHS: usize = 64;
+
+/// Radiance or a weight at the N wavelengths of a [`Wavelengths`]; entries past N are 0.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Spectrum {
+    v: [f32; MAX_WAVELENGTHS],
+    n: u8,
+}
+
+impl Spectrum {
+    /// Zero at `n` wavelengths.
+    #[inline]
+    #[must_use]
+    pub fn zero(n: usize) -> Self {
+        Spectrum { v: [0.0; MAX_WAVELENGTHS], n: n.min(MAX_WAVELENGTHS) as u8 }
+    }
+
+    /// `x` at every one of `n` wavelengths.
+    #[inline]
+    #[must_use]
+    pub fn splat(n: usize, x: f32) -> Self {
+        let mut s = Self::zero(n);
+        s.values_mut().fill(x);
+        s
+    }
+
+    /// Number of wavelengths.
+    #[inline]
+    #[must_use]
+    pub fn len(&self) -> usize {
+        usize::from(self.n)
+    }
+
+    /// True for a spectrum of no wavelengths.
+    #[inline]
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// The values.
+    #[inline]
+    #[must_use]
+    pub fn values(&self) -> &[f32] {
+        &self.v[..self.len()]
+    }
+
+    /// The values, mutable.
+    #[inline]
+    pub fn values_mut(&mut self) -> &mut [f32] {
+        let n = self.len();
+        &mut self.v[..n]
+    }
+
+    /// Largest value (NaN if any is NaN).
+    #[inline]
+    #[must_use]
+    pub fn max_value(&self) -> f32 {
+        self.values().iter().fold(f32::NEG_INFINITY, |m, &x| if x.is_nan() || m.is_nan() { f32::NAN } else { m.max(x) })
+    }
+
+    /// True when every value is 0.
+    #[inline]
+    #[must_use]
+    pub fn is_black(&self) -> bool {
+        self.values().iter().all(|&x| x == 0.0)
+    }
+
+    /// Multiplies every value by `k`.
+    #[inline]
+    #[must_use]
+    pub fn scaled(mut self, k: f32) -> Self {
+        self.values_mut().iter_mut().for_each(|x| *x *= k);
+        self
+    }
+
+    /// Keeps the hero (index 0) alone, times N: pbrt's `TerminateSecondary`.
+    #[inline]
+    #[must_use]
+    pub fn hero_only(mut self) -> Self {
+        let n = self.len() as f32;
+        let v = self.values_mut();
+        if let Some((hero, rest)) = v.split_first_mut() {
+            *hero *= n;
+            rest.fill(0.0);
+        }
+        self
+    }
+}
+
+impl std::ops::Mul for Spectrum {
+    type Output = Spectrum;
+    #[inline]
+    fn mul(mut self, o: Spectrum) -> Spectrum {
+        self.values_mut().iter_mut().zip(o.values()).for_each(|(a, b)| *a *= b);
+        self
+    }
+}
+
+impl std::ops::MulAssign for Spectrum {
+    #[inline]
+    fn mul_assign(&mut self, o: Spectrum) {
+        *self = *self * o;
+    }
+}
+
+impl std::ops::AddAssign for Spectrum {
+    #[inline]
+    fn add_assign(&mut self, o: Spectrum) {
+        self.values_mut().iter_mut().zip(o.values()).for_each(|(a, b)| *a += b);
+    }
+}
+
+/// The wavelengths of one camera sample, with what shading needs at each precomputed:
+/// Smits' basis, the normalised D65 and the colour matching functions.
+#[derive(Clone, Debug)]
+pub struct Wavelengths {
+    n: usize,
+    lambda: [f32; MAX_WAVELENGTHS],
+    basis: [[f32; 7]; MAX_WAVELENGTHS],
+    illuminant: [f32; MAX_WAVELENGTHS],
+    cmf: [Vec3; MAX_WAVELENGTHS],
+}
+
+impl Wavelengths {
+    /// `n` (1 to [`MAX_WAVELENGTHS`]) wavelengths from `u` in [0, 1): hero
+    /// λ₀ = 360 + 470·u, λᵢ = 360 + 470·frac(u + i/n).
+    #[must_use]
+    pub fn sample(n: usize, u: f32) -> Self {
+        let n = n.clamp(1, MAX_WAVELENGTHS);
+        let mut w = Wavelengths {
+            n,
+            lambda: [0.0; MAX_WAVELENGTHS],
+            basis: [[0.0; 7]; MAX_WAVELENGTHS],
+            illuminant: [0.0; MAX_WAVELENGTHS],
+            cmf: [Vec3::ZERO; MAX_WAVELENGTHS],
+        };
+        let k = *D65_SCALE;
+        for i in 0..n {
+            let f = (u + i as f32 / n as f32).fract();
+            let l = LAMBDA_MIN + (LAMBDA_MAX - LAMBDA_MIN) * f;
+            w.lambda[i] = l;
+            w.basis[i] = basis_at(l);
+            w.illuminant[i] = k * d65(l);
+            w.cmf[i] = cmf(l);
+        }
+        w
+    }
+
+    /// N.
+    #[inline]
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// True for no wavelengths (never, for a sampled set).
+    #[inline]
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// The wavelengths (nm); index 0 is the hero.
+    #[inline]
+    #[must_use]
+    pub fn lambdas(&self) -> &[f32] {
+        &self.lambda[..self.n]
+    }
+
+    /// A reflectance `rgb` upsampled (Smits) at these wavelengths.
+    #[inline]
+    #[must_use]
+    pub fn reflectance(&self, rgb: Rgb) -> Spectrum {
+        let mut s = Spectrum::zero(self.n);
+        if rgb == Rgb::ONE {
+            s.values_mut().fill(1.0);
+            return s;
+        }
+        let w = weights(rgb.to_array());
+        for (x, b) in s.values_mut().iter_mut().zip(&self.basis) {
+            *x = w.iter().zip(b).map(|(w, b)| w * b).sum();
+        }
+        s
+    }
+
+    /// A light colour or emitted radiance `rgb`: Smits(rgb)(λ)·k·D65(λ).
+    #[inline]
+    #[must_use]
+    pub fn illuminant(&self, rgb: Rgb) -> Spectrum {
+        let mut s = self.reflectance(rgb);
+        s.values_mut().iter_mut().zip(&self.illuminant).for_each(|(x, d)| *x *= d);
+        s
+    }
+
+    /// XYZ = (470/N)·Σᵢ cmf(λᵢ)·L(λᵢ).
+    #[must_use]
+    pub fn to_xyz(&self, l: &Spectrum) -> Vec3 {
+        let sum: Vec3 = l.values().iter().zip(&self.cmf).map(|(&x, c)| *c * x).sum();
+        sum * ((LAMBDA_MAX - LAMBDA_MIN) / self.n as f32)
+    }
+
+    /// The sample's white-balanced linear sRGB, unclamped (see [`super::cie`]).
+    #[must_use]
+    pub fn to_rgb(&self, l: &Spectrum) -> Rgb {
+        xyz_to_linear_srgb(self.to_xyz(l))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wavelengths_are_stratified_around_the_hero() {
+        let w = Wavelengths::sample(4, 0.1);
+        let l = w.lambdas();
+        assert!((l[0] - (360.0 + 47.0)).abs() < 1e-3);
+        assert!((l[1] - (360.0 + 470.0 * 0.35)).abs() < 1e-3);
+        assert!((l[3] - (360.0 + 470.0 * 0.85)).abs() < 1e-3);
+        let w = Wavelengths::sample(4, 0.9);
+        assert!((w.lambdas()[1] - (360.0 + 470.0 * 0.15)).abs() < 1e-2, "wraps around");
+    }
+
+    #[test]
+    fn white_light_averages_to_white() {
+        // Over u, the mean of the white illuminant's RGB is (1, 1, 1).
+        for n in [1, 4, 16] {
+            let m = 64;
+            let mut sum = Rgb::ZERO;
+            for k in 0..m {
+                let w = Wavelengths::sample(n, (k as f32 + 0.5) / m as f32);
+                sum += w.to_rgb(&w.illuminant(Rgb::ONE));
+            }
+            let mean = sum / m as f32;
+            assert!((mean - Rgb::ONE).abs().max_element() < 0.01, "N = {n}: {mean}");
+        }
+    }
+
+    #[test]
+    fn hero_only_keeps_the_estimate_unbiased() {
+        let s = Spectrum::splat(4, 2.0).hero_only();
+        assert_eq!(s.values(), &[8.0, 0.0, 0.0, 0.0]);
+        assert_eq!(s.max_value(), 8.0);
+        let mut t = Spectrum::splat(2, 1.0);
+        t += Spectrum::splat(2, 0.5);
+        assert_eq!((t * Spectrum::splat(2, 2.0)).values(), &[3.0, 3.0]);
+    }
+}
