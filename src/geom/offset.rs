@@ -51,9 +51,17 @@ pub const OFFSET_INT_SCALE: f32 = 256.0;
 #[inline]
 #[must_use]
 pub fn offset_ray_origin(p: Vec3, n: Vec3) -> Vec3 {
+    offset_ray_origin_near(p, n, OFFSET_FLOAT_SCALE)
+}
+
+/// [`offset_ray_origin`] with `near` instead of 1/65536 as the offset per unit normal
+/// of coordinates under 1/32.
+#[inline]
+#[must_use]
+pub fn offset_ray_origin_near(p: Vec3, n: Vec3, near: f32) -> Vec3 {
     let offset = |p: f32, n: f32| -> f32 {
         if p.abs() < OFFSET_ORIGIN {
-            return p + OFFSET_FLOAT_SCALE * n;
+            return p + near * n;
         }
         // `as` truncates toward zero, as the paper's int conversion does.
         let of_i = (OFFSET_INT_SCALE * n) as i32;
@@ -95,10 +103,23 @@ pub fn offset_by_error(p: Vec3, p_error: Vec3, n: Vec3) -> Vec3 {
 
 /// The robust origin: [`offset_by_error`] then [`offset_ray_origin`], on the side of
 /// the unit normal `n`.
+///
+/// One change to Wächter & Binder: their fixed near-origin offset of 1/65536 has
+/// units, so a scene that fits inside the origin's box of 1/32 (a model in metres
+/// scaled to 10⁻⁴) gets offsets comparable to its own size, and shadow edges move.
+/// Here the near-origin offset is 1/65536 · min(1, 32·m), m the magnitude of the
+/// point's inputs (the larger of its own largest coordinate and that of the vertices,
+/// recovered from the error bound as |δp|/γ₇): unchanged for anything that reaches
+/// 1/32 from the origin, and shrinking with the scene below that, so the method stays
+/// scale-invariant at every scale.
 #[inline]
 #[must_use]
 pub fn robust_origin(p: Vec3, p_error: Vec3, n: Vec3) -> Vec3 {
-    offset_ray_origin(offset_by_error(p, p_error, n), n)
+    let magnitude = p.abs().max_element().max(p_error.max_element() / gamma(7));
+    let near = OFFSET_FLOAT_SCALE * (magnitude / OFFSET_ORIGIN).min(1.0);
+    // Never below what the coordinate's own rounding could hide: 256 ulps of m.
+    let near = near.max(OFFSET_INT_SCALE * magnitude * f32::EPSILON).max(f32::MIN_POSITIVE);
+    offset_ray_origin_near(offset_by_error(p, p_error, n), n, near)
 }
 
 /// Error bound of a point computed from barycentrics b on the triangle (p₀, p₁, p₂):
@@ -178,6 +199,24 @@ mod tests {
         // Near zero the ulps vanish; a fixed 1/65536 per unit normal takes over.
         let q = offset_ray_origin(Vec3::ZERO, Vec3::Z);
         assert_eq!(q, Vec3::new(0.0, 0.0, 1.0 / 65536.0));
+    }
+
+    #[test]
+    fn near_origin_offset_shrinks_with_a_tiny_scene() {
+        // A point on a triangle whose vertices reach 1 from the origin: W&B's 1/65536.
+        let err = triangle_point_error([0.5, 0.25, 0.25], [Vec3::X, Vec3::Y, Vec3::Z]);
+        let q = robust_origin(Vec3::new(0.01, 0.0, 0.0), Vec3::ZERO, Vec3::Y);
+        assert_eq!(q.y, 1.0 / 65536.0 * (0.01 * 32.0), "p alone says the scene is 1/100");
+        let q = robust_origin(Vec3::ZERO, err, Vec3::Y);
+        assert!(q.y >= 1.0 / 65536.0 && q.y < 1.01 / 65536.0, "{}", q.y);
+        // The triangle scaled by 10⁻³ and 10⁻⁴, both inside the origin's box: the
+        // offset scales with the scene.
+        let small = robust_origin(Vec3::ZERO, err * 1e-3, Vec3::Y);
+        let tiny = robust_origin(Vec3::ZERO, err * 1e-4, Vec3::Y);
+        assert!((small.y - 1.0 / 65536.0 * 0.5e-3 * 32.0).abs() < 1e-3 * small.y, "{}", small.y);
+        assert!((tiny.y / small.y - 0.1).abs() < 1e-4, "{} vs {}", tiny.y, small.y);
+        // At the origin with no extent at all, still a positive step to the right side.
+        assert!(robust_origin(Vec3::ZERO, Vec3::ZERO, -Vec3::Y).y < 0.0);
     }
 
     #[test]
