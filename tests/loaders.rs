@@ -365,7 +365,8 @@ fn loaders_glass_dragon_scene() {
     }
     let (s, _) = load(&scenes_dir().join("glass-dragon.toml"));
     assert_eq!((s.settings.width, s.settings.height, s.settings.spp), (512, 512, 16));
-    assert_eq!((s.shapes.len(), s.lights.len()), (3, 2));
+    // The dragon, the floor and the back wall as meshes; the sky as a sphere.
+    assert_eq!((s.shapes.len(), s.lights.len()), (4, 2));
     assert_eq!(triangles(&s), 871_306 + 2 * 12 * 12);
     let b = s.shapes[0].bounds();
     assert!(b.min.y.abs() < 1e-3, "the dragon stands on the floor: {b:?}");
