@@ -26,8 +26,10 @@
 mod builder;
 mod intersect;
 mod traverse;
+mod wide;
 
 pub use builder::MAX_BINS;
+pub use wide::{WIDTH, WideNode};
 
 #[cfg(test)]
 mod tests;
@@ -176,10 +178,8 @@ pub const MAX_DEPTH: usize = 128;
 /// A BVH over all triangles and spheres of a scene.
 #[derive(Clone, Debug)]
 pub struct Bvh {
-    root: Node,
-    /// The root beside an empty box, so that traversal tests it like any pair.
-    root_pair: NodePair,
-    pairs: Vec<NodePair>,
+    /// The binary tree collapsed to [`WIDTH`]-wide nodes, root first (none when empty).
+    nodes: Vec<WideNode>,
     prims: Vec<Prim>,
     depth: usize,
     options: BvhOptions,
@@ -202,15 +202,9 @@ impl Bvh {
         let mut refs = builder::collect_refs(shapes);
         let tree = builder::build_tree(&mut refs, &options);
         let prims = builder::gather(shapes, &refs);
-        Bvh {
-            root: tree.root,
-            root_pair: NodePair::new([tree.root, Node::EMPTY]),
-            pairs: tree.pairs,
-            prims,
-            depth: tree.depth,
-            options,
-            build_seconds: start.elapsed().as_secs_f64(),
-        }
+        let (mut nodes, _) = wide::collapse(tree.root, &tree.pairs);
+        nodes.shrink_to_fit();
+        Bvh { nodes, prims, depth: tree.depth, options, build_seconds: start.elapsed().as_secs_f64() }
     }
 
     /// Number of primitives in the tree.
@@ -219,13 +213,14 @@ impl Bvh {
         self.prims.len()
     }
 
-    /// Number of nodes, the root included.
+    /// Number of wide nodes, the root included.
     #[must_use]
     pub fn node_count(&self) -> usize {
-        1 + 2 * self.pairs.len()
+        self.nodes.len()
     }
 
-    /// Length of the longest root-to-leaf path, in edges.
+    /// Length of the longest root-to-leaf path of the binary tree, in edges
+    /// (the wide tree that traversal walks is no deeper).
     #[must_use]
     pub fn depth(&self) -> usize {
         self.depth
@@ -234,7 +229,7 @@ impl Bvh {
     /// Bytes held: nodes and the gathered primitives (the build's references are freed).
     #[must_use]
     pub fn memory_bytes(&self) -> usize {
-        size_of::<Bvh>() + self.pairs.capacity() * size_of::<NodePair>() + self.prims.capacity() * size_of::<Prim>()
+        size_of::<Bvh>() + self.nodes.capacity() * size_of::<WideNode>() + self.prims.capacity() * size_of::<Prim>()
     }
 
     /// Checks the tree's invariants, for tests and debugging: every node's box
@@ -247,64 +242,71 @@ impl Bvh {
     /// A description of the first violation found.
     pub fn validate(&self) -> Result<(), String> {
         if self.prims.is_empty() {
-            return if self.pairs.is_empty() && !self.root.is_leaf() {
-                Ok(())
-            } else {
-                Err("empty tree with nodes".into())
-            };
+            return if self.nodes.is_empty() { Ok(()) } else { Err("empty tree with nodes".into()) };
         }
         let contains =
             |outer: &Aabb, inner: &Aabb| outer.min.cmple(inner.min).all() && outer.max.cmpge(inner.max).all();
         let mut prim_seen = vec![false; self.prims.len()];
-        let mut pair_seen = vec![false; self.pairs.len()];
+        let mut node_seen = vec![false; self.nodes.len()];
         let mut max_depth = 0;
-        let mut stack = vec![(self.root, 0usize)];
-        while let Some((node, depth)) = stack.pop() {
-            max_depth = max_depth.max(depth);
-            let bounds = node.aabb();
-            if bounds.is_empty() {
-                return Err(format!("empty node box at depth {depth}"));
+        // (node index, its box in the parent, or none for the root; depth)
+        let mut stack: Vec<(usize, Option<Aabb>, usize)> = vec![(0, None, 1)];
+        while let Some((n, parent, depth)) = stack.pop() {
+            let Some(node) = self.nodes.get(n) else {
+                return Err(format!("child node {n} outside {} nodes", self.nodes.len()));
+            };
+            if std::mem::replace(&mut node_seen[n], true) {
+                return Err(format!("node {n} referenced twice"));
             }
-            if node.is_leaf() {
-                let (first, count) = (node.offset as usize, node.count as usize);
-                if count > self.options.max_leaf_size {
-                    return Err(format!("leaf of {count} > {} primitives", self.options.max_leaf_size));
-                }
-                let Some(range) = self.prims.get(first..first + count) else {
-                    return Err(format!("leaf range {first}+{count} outside {} primitives", self.prims.len()));
-                };
-                for (i, prim) in range.iter().enumerate() {
-                    if std::mem::replace(&mut prim_seen[first + i], true) {
-                        return Err(format!("primitive {} in two leaves", first + i));
+            let mut used = 0;
+            for i in 0..WIDTH {
+                let slot = node.slot(i);
+                let bounds = slot.aabb();
+                if bounds.is_empty() {
+                    if slot.count != 0 {
+                        return Err(format!("empty box with primitives in node {n}"));
                     }
-                    if !contains(&bounds, &prim.bounds()) {
-                        return Err(format!("primitive {} outside its leaf's box", first + i));
+                    continue;
+                }
+                used += 1;
+                if let Some(p) = parent
+                    && !contains(&p, &bounds)
+                {
+                    return Err(format!("child {i} of node {n} outside its parent's box"));
+                }
+                if slot.is_leaf() {
+                    max_depth = max_depth.max(depth);
+                    let (first, count) = (slot.offset as usize, slot.count as usize);
+                    if count > self.options.max_leaf_size {
+                        return Err(format!("leaf of {count} > {} primitives", self.options.max_leaf_size));
                     }
-                }
-            } else {
-                let p = node.offset as usize;
-                let Some(pair) = self.pairs.get(p) else {
-                    return Err(format!("child pair {p} outside {} pairs", self.pairs.len()));
-                };
-                if std::mem::replace(&mut pair_seen[p], true) {
-                    return Err(format!("node pair {p} referenced twice"));
-                }
-                for child in [pair.child(0), pair.child(1)] {
-                    if !contains(&bounds, &child.aabb()) {
-                        return Err(format!("child of pair {p} outside its parent's box"));
+                    let Some(range) = self.prims.get(first..first + count) else {
+                        return Err(format!("leaf range {first}+{count} outside {} primitives", self.prims.len()));
+                    };
+                    for (j, prim) in range.iter().enumerate() {
+                        if std::mem::replace(&mut prim_seen[first + j], true) {
+                            return Err(format!("primitive {} in two leaves", first + j));
+                        }
+                        if !contains(&bounds, &prim.bounds()) {
+                            return Err(format!("primitive {} outside its leaf's box", first + j));
+                        }
                     }
-                    stack.push((child, depth + 1));
+                } else {
+                    stack.push((slot.offset as usize, Some(bounds), depth + 1));
                 }
+            }
+            if used == 0 || (used == 1 && n != 0) {
+                return Err(format!("node {n} with {used} children"));
             }
         }
         if let Some(i) = prim_seen.iter().position(|&s| !s) {
             return Err(format!("primitive {i} in no leaf"));
         }
-        if let Some(p) = pair_seen.iter().position(|&s| !s) {
-            return Err(format!("node pair {p} unreachable"));
+        if let Some(n) = node_seen.iter().position(|&s| !s) {
+            return Err(format!("node {n} unreachable"));
         }
-        if max_depth != self.depth || max_depth >= MAX_DEPTH {
-            return Err(format!("depth {max_depth} (recorded {}, limit {MAX_DEPTH})", self.depth));
+        if max_depth > self.depth + 1 || self.depth >= MAX_DEPTH {
+            return Err(format!("wide depth {max_depth} (binary {}, limit {MAX_DEPTH})", self.depth));
         }
         let mut ids = HashSet::with_capacity(self.prims.len());
         if let Some(p) = self.prims.iter().find(|p| !ids.insert((p.geom_id, p.prim_id))) {

@@ -5,7 +5,7 @@ use std::sync::Arc;
 use glam::Vec3;
 
 use super::builder::Ref;
-use super::{Bvh, BvhOptions, MAX_DEPTH, Node, NodePair, Prim};
+use super::{Bvh, BvhOptions, MAX_DEPTH, Node, NodePair, Prim, WideNode};
 use crate::accel::{Accel, Backend};
 use crate::geom::Ray;
 use crate::scene::{Shape, Sphere, TriangleMesh};
@@ -38,6 +38,8 @@ fn node_layout_is_compact() {
     assert_eq!(size_of::<Node>(), 32);
     assert_eq!(size_of::<NodePair>(), 64);
     assert_eq!(align_of::<NodePair>(), 64);
+    assert_eq!(size_of::<WideNode>(), 128);
+    assert_eq!(align_of::<WideNode>(), 64);
     assert_eq!(size_of::<Prim>(), 48);
     assert_eq!(size_of::<Ref>(), 48);
 }
@@ -400,6 +402,6 @@ fn info_reports_the_build() {
     let info = bvh.info();
     assert_eq!(info.backend, Backend::Bvh);
     assert_eq!(info.primitives, n + 1);
-    assert!(info.memory_bytes >= (n + 1) * size_of::<Prim>() + (bvh.node_count() - 1) / 2 * size_of::<NodePair>());
+    assert!(info.memory_bytes >= (n + 1) * size_of::<Prim>() + bvh.node_count() * size_of::<WideNode>());
     assert!(info.build_seconds > 0.0 && info.build_seconds < 10.0);
 }

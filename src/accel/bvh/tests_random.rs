@@ -176,7 +176,7 @@ fn parallel_build_matches_brute_force() {
     assert!(compare(&bvh, &shapes, &rays) > 250);
     // Deterministic: a second build gives the same tree.
     let again = Bvh::build(&shapes, &BvhOptions::default());
-    assert_eq!((again.root, &again.pairs, &again.prims), (bvh.root, &bvh.pairs, &bvh.prims));
+    assert_eq!((&again.nodes, &again.prims), (&bvh.nodes, &bvh.prims));
 }
 
 /// A bumpy closed sphere of about `2·n²` triangles (`n` segments in latitude, `2n` in longitude).

@@ -13,10 +13,11 @@
 //! is NaN, and the comparisons below ignore it, leaving that slab unbounded.
 //! No distance is compared against a fixed epsilon: only the ray's own range.
 
-use glam::{Vec3, Vec4, Vec4Swizzles};
+use glam::{Vec3, Vec4};
 
 use super::intersect::{Watertight, sphere, sphere_normal};
-use super::{Bvh, MAX_DEPTH, NodePair, Prim, PrimKind};
+use super::wide::{WIDTH, WideNode};
+use super::{Bvh, MAX_DEPTH, Prim, PrimKind};
 use crate::accel::{Hit, triangle_normal};
 use crate::geom::Ray;
 use crate::geom::float::gamma;
@@ -26,11 +27,10 @@ use crate::geom::float::gamma;
 struct Slab {
     /// Per axis, the origin coordinate in all four lanes.
     o: [Vec4; 3],
-    /// Per axis, `(inv_near, inv_near, −inv_far, −inv_far)`, where `inv_near` is
-    /// `1/d` scaled down in magnitude (for entry distances) and `inv_far` scaled up
-    /// (for exit distances). Exit distances come out negated, so that one
-    /// NaN-ignoring max per axis gathers entries and exits alike.
-    inv: [Vec4; 3],
+    /// Per axis, `1/d` scaled down in magnitude (for entry distances), in all lanes.
+    inv_near: [Vec4; 3],
+    /// Per axis, `1/d` scaled up in magnitude (for exit distances), in all lanes.
+    inv_far: [Vec4; 3],
     /// Direction sign per axis: where set, the near plane is the box's max.
     neg: [bool; 3],
     t_min: f32,
@@ -42,29 +42,39 @@ impl Slab {
         let (near, far) = (inv * (1.0 - 2.0 * gamma(4)), inv * (1.0 + 2.0 * gamma(4)));
         Slab {
             o: ray.o.to_array().map(Vec4::splat),
-            inv: [0, 1, 2].map(|k| Vec4::new(near[k], near[k], -far[k], -far[k])),
+            inv_near: near.to_array().map(Vec4::splat),
+            inv_far: far.to_array().map(Vec4::splat),
             neg: inv.to_array().map(|i| i < 0.0),
             t_min: ray.t_min,
         }
     }
 
-    /// Tests both boxes of `pair` against `[t_min, t_max]`: bit `i` of the mask is
-    /// set when child `i` is hit, and lane `i` of the vector is its entry distance.
-    /// An empty box (min = +∞, max = −∞) is never hit.
+    /// Tests the four boxes of `node` against `[t_min, t_max]`: bit `i` of the mask
+    /// is set when child `i` is hit, and lane `i` of the vector is its entry
+    /// distance. An unused slot (min = +∞, max = −∞) is never hit.
     #[inline(always)]
-    fn enter_pair(&self, pair: &NodePair, t_max: f32) -> (u32, Vec4) {
-        let mut acc = Vec4::new(self.t_min, self.t_min, -t_max, -t_max);
+    fn enter(&self, node: &WideNode, t_max: f32) -> (u32, Vec4) {
+        let mut lo = Vec4::splat(self.t_min);
+        let mut hi = Vec4::splat(t_max);
         for a in 0..3 {
-            // Lanes: (near₀, near₁, far₀, far₁).
-            let planes = if self.neg[a] { pair.planes[a].zwxy() } else { pair.planes[a] };
-            let t = (planes - self.o[a]) * self.inv[a];
+            let (near, far) = if self.neg[a] { (node.max[a], node.min[a]) } else { (node.min[a], node.max[a]) };
+            let tn = (near - self.o[a]) * self.inv_near[a];
+            let tf = (far - self.o[a]) * self.inv_far[a];
             // Written so that a NaN lane (0·∞) leaves the bound as it is.
-            acc = Vec4::select(t.cmpgt(acc), t, acc);
+            lo = Vec4::select(tn.cmpgt(lo), tn, lo);
+            hi = Vec4::select(tf.cmplt(hi), tf, hi);
         }
-        // Hit where entry ≤ exit (lanes 0, 1 against the negated exits in 2, 3).
-        (acc.cmple(-acc.zwxy()).bitmask() & 3, acc)
+        (lo.cmple(hi).bitmask(), lo)
     }
 }
+
+/// Entries of the traversal stack: the child's index or first primitive, its
+/// primitive count (0 for interior nodes) and its entry distance.
+type Entry = (u32, u32, f32);
+
+/// Traversal stack size: at most three entries per wide level, and the wide tree
+/// is no deeper than the binary one.
+const STACK: usize = (WIDTH - 1) * MAX_DEPTH + WIDTH;
 
 impl Bvh {
     /// The closest hit along `ray` (see [`crate::accel::Accel::intersect`]).
@@ -138,33 +148,45 @@ impl Bvh {
         t_max: &mut f32,
         mut leaf: impl FnMut(usize, &[Prim], &mut f32) -> bool,
     ) {
-        if slab.enter_pair(&self.root_pair, *t_max).0 & 1 == 0 {
+        if self.nodes.is_empty() {
             return;
         }
-        let mut stack = [(0u32, 0.0f32); MAX_DEPTH];
+        let mut stack: [Entry; STACK] = [(0, 0, 0.0); STACK];
         let mut sp = 0;
-        let (mut offset, mut count) = (self.root.offset as usize, self.root.count as usize);
+        let mut cur: Entry = (0, 0, 0.0);
         loop {
+            let (offset, count) = (cur.0 as usize, cur.1 as usize);
             if count > 0 {
                 if leaf(offset, &self.prims[offset..offset + count], t_max) {
                     return;
                 }
             } else {
-                let pair = &self.pairs[offset];
-                let (mask, t) = slab.enter_pair(pair, *t_max);
-                let next = match mask {
-                    3 => {
-                        let (near, far, t_far) = if ORDERED && t.y < t.x { (1, 0, t.x) } else { (0, 1, t.y) };
-                        stack[sp] = ((2 * offset + far) as u32, t_far);
-                        sp += 1;
-                        Some(near)
+                let node = &self.nodes[offset];
+                let (mask, t) = slab.enter(node, *t_max);
+                if mask != 0 {
+                    let t = t.to_array();
+                    let mut hits: [Entry; WIDTH] = [(0, 0, 0.0); WIDTH];
+                    let mut k = 0;
+                    for (i, ((&child, &count), &t)) in node.child.iter().zip(&node.count).zip(&t).enumerate() {
+                        if mask & (1 << i) != 0 {
+                            hits[k] = (child, count, t);
+                            k += 1;
+                        }
                     }
-                    1 => Some(0),
-                    2 => Some(1),
-                    _ => None,
-                };
-                if let Some(i) = next {
-                    (offset, count) = (pair.offset[i] as usize, pair.count[i] as usize);
+                    if ORDERED {
+                        // Farthest first, so that the nearest is visited next and
+                        // the others are popped nearest first.
+                        for i in 1..k {
+                            let mut j = i;
+                            while j > 0 && hits[j - 1].2 < hits[j].2 {
+                                hits.swap(j - 1, j);
+                                j -= 1;
+                            }
+                        }
+                    }
+                    stack[sp..sp + k - 1].copy_from_slice(&hits[..k - 1]);
+                    sp += k - 1;
+                    cur = hits[k - 1];
                     continue;
                 }
             }
@@ -174,11 +196,8 @@ impl Bvh {
                     return;
                 }
                 sp -= 1;
-                let (i, t) = stack[sp];
-                if t <= *t_max {
-                    let pair = &self.pairs[i as usize >> 1];
-                    let side = i as usize & 1;
-                    (offset, count) = (pair.offset[side] as usize, pair.count[side] as usize);
+                cur = stack[sp];
+                if !ORDERED || cur.2 <= *t_max {
                     break;
                 }
             }
