@@ -1,4 +1,16 @@
 //! `snell bench`: both backends side by side on the same rays, in one run.
+//!
+//! Configurations: Embree at each build quality (low, medium, high), with and without
+//! `RTC_SCENE_FLAG_ROBUST`, single rays (and packets for camera rays, robust only);
+//! our BVH. Workloads: `primary` (camera rays), `shadow` (toward a point light),
+//! `incoherent` (random directions from the camera hits) and `secondary` (the
+//! reflected and refracted rays of a glass render at the camera hits, η = 1.5: one
+//! reflection and, unless totally reflected, one refraction per hit). Times are the
+//! median of `--reps` runs; memory is the structure's own bytes per input triangle.
+//!
+//! Embree's build runs on its own TBB pool, which uses every core whatever `--threads`
+//! says: build times are all-core for Embree, pool-sized for the BVH. Traversal runs
+//! on the rayon pool of `--threads` threads for both.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -7,13 +19,16 @@ use std::time::Instant;
 use anyhow::{Context, bail};
 
 use snell::accel::workload::{self, Workload};
-use snell::accel::{self, AccelOptions, Backend, BuildQuality};
+use snell::accel::{self, Accel, AccelOptions, Backend, BuildQuality};
+use snell::geom::Ray;
 use snell::scene::{Shape, TriangleMesh, generate, gltf};
+use snell::shading::{reflect, refract};
 
 #[derive(clap::Args)]
 pub struct BenchArgs {
-    /// Meshes (.glb/.gltf), or generated ones: `soup:N` (N random triangles),
-    /// `sphere:L` (icosphere, 20·4^L triangles). Default: the 871k-triangle dragon.
+    /// Meshes (.glb/.gltf/.obj), or generated ones: `soup:N` (N random triangles),
+    /// `sphere:L` (icosphere, 20·4^L triangles; `sphere:9` is 5.2M, `soup:10000000`
+    /// 10M). Default: the 871k-triangle dragon and its 202k-triangle version.
     meshes: Vec<String>,
     /// Thread counts to measure, comma-separated (0: one per core).
     #[arg(long, value_delimiter = ',', default_value = "1,0")]
@@ -25,8 +40,11 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 1024)]
     width: usize,
     /// Embree build qualities to measure, comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "medium")]
+    #[arg(long, value_delimiter = ',', default_value = "low,medium,high")]
     quality: Vec<String>,
+    /// Embree's robust flag settings to measure, comma-separated (`true`, `false`).
+    #[arg(long, value_delimiter = ',', default_value = "true,false")]
+    robust: Vec<bool>,
     /// Write the records as a JSON array here.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -42,6 +60,34 @@ struct Record {
     build_s: f64,
     mrays_per_s: f64,
     bytes_per_triangle: f64,
+    /// Rays traced per repetition.
+    rays: usize,
+    /// This configuration's Mrays/s over the BVH's on the same workload, mesh and threads.
+    vs_bvh: Option<f64>,
+}
+
+/// The workloads, with the secondary rays `workload.rs` does not have.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Base(Workload),
+    /// Reflection and refraction rays at the camera hits (intersected one by one).
+    Secondary,
+}
+
+impl Kind {
+    const ALL: [Kind; 4] = [
+        Kind::Base(Workload::Primary),
+        Kind::Base(Workload::Shadow),
+        Kind::Base(Workload::Incoherent),
+        Kind::Secondary,
+    ];
+
+    fn name(self) -> &'static str {
+        match self {
+            Kind::Base(w) => w.name(),
+            Kind::Secondary => "secondary",
+        }
+    }
 }
 
 fn assets_dir() -> PathBuf {
@@ -57,12 +103,70 @@ fn load_mesh(spec: &str) -> anyhow::Result<TriangleMesh> {
         let l: u32 = l.parse().with_context(|| format!("{spec}: expected sphere:LEVELS"))?;
         return Ok(generate::icosphere(glam::Vec3::ZERO, 1.0, l));
     }
-    Ok(gltf::load_triangles(Path::new(spec))?)
+    let path = Path::new(spec);
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj")) {
+        // Every triangle of the model, merged into one mesh.
+        let scene = snell::scene::load(path)?;
+        let mut mesh = TriangleMesh::default();
+        for shape in &scene.shapes {
+            if let Shape::Triangles(m) = shape {
+                let base = mesh.positions.len() as u32;
+                mesh.positions.extend_from_slice(&m.positions);
+                mesh.indices.extend(m.indices.iter().map(|t| t.map(|i| i + base)));
+            }
+        }
+        return Ok(mesh);
+    }
+    Ok(gltf::load_triangles(path)?)
+}
+
+/// The first-bounce secondary rays of a glass render: at each camera hit, the mirror
+/// ray and (unless totally reflected) the ray refracted into glass of index 1.5.
+fn secondary_rays(accel: &dyn Accel, camera: &[Ray]) -> Vec<Ray> {
+    let mut rays = Vec::with_capacity(2 * camera.len());
+    for r in camera {
+        let Some(h) = accel.intersect(r) else { continue };
+        let d = r.d.normalize();
+        let n = if h.ng.dot(d) > 0.0 { -h.ng } else { h.ng };
+        let p = r.at(h.t);
+        rays.push(Ray::new(workload::offset_origin(p, n), reflect(d, n)));
+        if let Some(t) = refract(d, n, 1.5) {
+            rays.push(Ray::new(workload::offset_origin(p, -n), t));
+        }
+    }
+    rays
+}
+
+fn trace(accel: &dyn Accel, kind: Kind, rays: &[Ray]) -> usize {
+    match kind {
+        Kind::Base(w) => workload::trace(accel, w, rays),
+        Kind::Secondary => workload::trace(accel, Workload::Incoherent, rays),
+    }
+}
+
+fn configs(qualities: &[BuildQuality], robust: &[bool]) -> Vec<(String, AccelOptions)> {
+    let mut configs = Vec::new();
+    if Backend::available().contains(&Backend::Embree) {
+        for &q in qualities {
+            for &rb in robust {
+                let name = format!("embree-{}{}", format!("{q:?}").to_lowercase(), if rb { "-robust" } else { "" });
+                let base = AccelOptions { backend: Backend::Embree, quality: q, robust: rb, ..Default::default() };
+                configs.push((name.clone(), AccelOptions { packet_width: Some(1), ..base.clone() }));
+                if rb {
+                    configs.push((format!("{name}-packets"), base));
+                }
+            }
+        }
+    }
+    configs.push(("bvh".into(), AccelOptions { backend: Backend::Bvh, ..Default::default() }));
+    configs
 }
 
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let meshes = if args.meshes.is_empty() {
-        vec![assets_dir().join("meshes/stanford_dragon_vrip.glb").display().to_string()]
+        ["stanford_dragon_vrip.glb", "stanford_dragon_vrip_res2.obj"]
+            .map(|m| assets_dir().join("meshes").join(m).display().to_string())
+            .to_vec()
     } else {
         args.meshes.clone()
     };
@@ -75,21 +179,13 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         let triangles = mesh.len();
         eprintln!("{spec}: {triangles} triangles, loaded in {:.2} s", t.elapsed().as_secs_f64());
         let shapes = vec![Shape::Triangles(Arc::new(mesh))];
-        let mut configs: Vec<(String, AccelOptions)> = Vec::new();
-        if Backend::available().contains(&Backend::Embree) {
-            for &q in &qualities {
-                let name = format!("embree-{}", format!("{q:?}").to_lowercase());
-                let base = AccelOptions { backend: Backend::Embree, quality: q, ..Default::default() };
-                configs.push((name.clone(), AccelOptions { packet_width: Some(1), ..base.clone() }));
-                configs.push((format!("{name}-packets"), base));
-            }
-        }
-        configs.push(("bvh".into(), AccelOptions { backend: Backend::Bvh, ..Default::default() }));
+        let configs = configs(&qualities, &args.robust);
         // One set of rays for every backend, made with the first.
         let probe = accel::build(&shapes, &configs[0].1)?;
         let bounds = shapes_bounds(&shapes);
         let primary = workload::primary_rays(&bounds, args.width, args.width);
         let points = workload::surface_points(probe.as_ref(), &primary);
+        let secondary = secondary_rays(probe.as_ref(), &primary);
         drop(probe);
         let shadow = workload::shadow_rays(&bounds, &points);
         let incoherent = workload::incoherent_rays(&points, 7);
@@ -109,20 +205,21 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                 })?;
                 let info = accel.info();
                 let bytes_per_triangle = info.memory_bytes as f64 / triangles.max(1) as f64;
-                for kind in Workload::ALL {
+                for kind in Kind::ALL {
                     // Packets only change camera rays; single-ray configs cover the rest.
-                    if name.ends_with("-packets") && kind != Workload::Primary {
+                    if name.ends_with("-packets") && kind != Kind::Base(Workload::Primary) {
                         continue;
                     }
                     let rays = match kind {
-                        Workload::Primary => &primary,
-                        Workload::Shadow => &shadow,
-                        Workload::Incoherent => &incoherent,
+                        Kind::Base(Workload::Primary) => &primary,
+                        Kind::Base(Workload::Shadow) => &shadow,
+                        Kind::Base(Workload::Incoherent) => &incoherent,
+                        Kind::Secondary => &secondary,
                     };
                     let mut secs: Vec<f64> = (0..args.reps.max(1))
                         .map(|_| {
                             let t = Instant::now();
-                            std::hint::black_box(pool.install(|| workload::trace(accel.as_ref(), kind, rays)));
+                            std::hint::black_box(pool.install(|| trace(accel.as_ref(), kind, rays)));
                             t.elapsed().as_secs_f64()
                         })
                         .collect();
@@ -135,11 +232,18 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                         build_s,
                         mrays_per_s,
                         bytes_per_triangle,
+                        rays: rays.len(),
+                        vs_bvh: None,
                     });
                 }
             }
         }
     }
+    fill_ratios(&mut records);
+    eprintln!(
+        "note: Embree builds on its own TBB pool with every core, whatever --threads says; \
+         the BVH builds and both traverse on the rayon pool"
+    );
     crate::print_stdout(&table(&records))?;
     if let Some(path) = &args.json {
         write_json(path, &records)?;
@@ -163,26 +267,34 @@ fn median(v: &mut [f64]) -> f64 {
     v[v.len() / 2]
 }
 
+fn fill_ratios(records: &mut [Record]) {
+    let bvh: Vec<(&'static str, usize, usize, f64)> = records
+        .iter()
+        .filter(|r| r.backend == "bvh")
+        .map(|r| (r.workload, r.threads, r.triangles, r.mrays_per_s))
+        .collect();
+    for r in records.iter_mut() {
+        r.vs_bvh = bvh
+            .iter()
+            .find(|b| b.0 == r.workload && b.1 == r.threads && b.2 == r.triangles)
+            .map(|b| r.mrays_per_s / b.3);
+    }
+}
+
 fn table(records: &[Record]) -> String {
     use std::fmt::Write as _;
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "{:<22} {:<11} {:>7} {:>10} {:>8} {:>9} {:>9} {:>12}",
+        "{:<30} {:<11} {:>7} {:>10} {:>8} {:>9} {:>9} {:>8}",
         "backend", "workload", "threads", "triangles", "build s", "Mrays/s", "B/tri", "vs bvh"
     );
     for r in records {
-        let bvh = records
-            .iter()
-            .find(|b| {
-                b.backend == "bvh" && b.workload == r.workload && b.threads == r.threads && b.triangles == r.triangles
-            })
-            .map(|b| format!("{:.2}×", r.mrays_per_s / b.mrays_per_s))
-            .unwrap_or_default();
+        let ratio = r.vs_bvh.map(|x| format!("{x:.2}×")).unwrap_or_default();
         let _ = writeln!(
             out,
-            "{:<22} {:<11} {:>7} {:>10} {:>8.3} {:>9.2} {:>9.1} {:>12}",
-            r.backend, r.workload, r.threads, r.triangles, r.build_s, r.mrays_per_s, r.bytes_per_triangle, bvh
+            "{:<30} {:<11} {:>7} {:>10} {:>8.3} {:>9.2} {:>9.1} {:>8}",
+            r.backend, r.workload, r.threads, r.triangles, r.build_s, r.mrays_per_s, r.bytes_per_triangle, ratio
         );
     }
     out
