@@ -66,6 +66,8 @@ struct Scratch {
     hits: Vec<Option<Hit>>,
     branches: Vec<super::whitted::Branch>,
     spectral: Vec<super::spectral::SpectralBranch>,
+    /// The current camera sample's wavelengths (spectral transport).
+    wavelengths: Option<Box<Wavelengths>>,
     pixels: Vec<Rgb>,
 }
 
@@ -127,8 +129,9 @@ impl Job<'_> {
                 let base = (k as f32 + xi) * inv / n as f32;
                 let hero = (first_hero + k) % n;
                 let u = (base + hero as f32 / n as f32).min(1.0 - f32::EPSILON);
-                let wl = Wavelengths::sample(n, u);
-                let l = self.whitted.radiance_spectral(ray, *hit, &wl, &mut scratch.spectral, stats);
+                let wl = scratch.wavelengths.get_or_insert_with(|| Box::new(Wavelengths::sample(n, u)));
+                wl.resample(n, u);
+                let l = self.whitted.radiance_spectral(ray, *hit, wl, &mut scratch.spectral, stats);
                 sum += wl.to_rgb(&l);
             }
             scratch.pixels.push(clamp_gamut(sum * inv));

@@ -47,7 +47,11 @@ pub fn basis_at(lambda: f32) -> [f32; 7] {
     let x = ((lambda - 380.0) / (340.0 / 9.0)).clamp(0.0, 9.0);
     let i = (x as usize).min(8);
     let t = x - i as f32;
-    BASIS.map(|b| b[i] * (1.0 - t) + b[i + 1] * t)
+    let mut out = [0.0; 7];
+    for (o, b) in out.iter_mut().zip(&BASIS) {
+        *o = b[i] + (b[i + 1] - b[i]) * t;
+    }
+    out
 }
 
 /// Smits' weights of the basis spectra for `rgb`: s(λ) = Σ wₖ·basisₖ(λ). Only three

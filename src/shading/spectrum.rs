@@ -23,6 +23,28 @@ use crate::scene::Rgb;
 /// Most wavelengths per camera sample.
 pub const MAX_WAVELENGTHS: usize = 64;
 
+/// Spacing of the precomputed table of what shading needs per wavelength (nm).
+const TABLE_STEP_NM: f32 = 0.5;
+/// Entries of the table: 360 to 830 nm inclusive.
+const TABLE_LEN: usize = 941;
+/// Per entry: k·D65, and x̄, ȳ, z̄.
+const TABLE_WIDTH: usize = 4;
+
+/// The functions behind one table entry, evaluated exactly at `lambda` nm.
+fn table_entry(lambda: f32) -> [f32; TABLE_WIDTH] {
+    let c = cmf(lambda);
+    [*D65_SCALE * d65(lambda), c.x, c.y, c.z]
+}
+
+/// D65 and the colour matching functions every 0.5 nm, linearly interpolated by
+/// [`Wavelengths::sample`]: the fit's seven exponentials per wavelength were a third
+/// of the cost of spectral transport. D65 is itself linear between 10 nm samples, so
+/// it is reproduced exactly; the CMFs are off by < 3·10⁻⁴ (the narrowest lobe has
+/// σ = 11.8 nm). Smits' basis (linear on a grid not aligned with this one) is
+/// evaluated directly.
+static TABLE: std::sync::LazyLock<Vec<[f32; TABLE_WIDTH]>> =
+    std::sync::LazyLock::new(|| (0..TABLE_LEN).map(|j| table_entry(LAMBDA_MIN + TABLE_STEP_NM * j as f32)).collect());
+
 /// Radiance or a weight at the N wavelengths of a [`Wavelengths`]; entries past N are 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Spectrum {
@@ -150,22 +172,48 @@ impl Wavelengths {
     /// λ₀ = 360 + 470·u, λᵢ = 360 + 470·frac(u + i/n).
     #[must_use]
     pub fn sample(n: usize, u: f32) -> Self {
-        let n = n.clamp(1, MAX_WAVELENGTHS);
         let mut w = Wavelengths {
-            n,
+            n: 0,
             lambda: [0.0; MAX_WAVELENGTHS],
             basis: [[0.0; 7]; MAX_WAVELENGTHS],
             illuminant: [0.0; MAX_WAVELENGTHS],
             cmf: [Vec3::ZERO; MAX_WAVELENGTHS],
         };
-        let k = *D65_SCALE;
+        w.resample(n, u);
+        w
+    }
+
+    /// [`Self::sample`] in place (the set is a few kilobytes: the renderer keeps one per
+    /// thread and refills it for every camera sample).
+    pub fn resample(&mut self, n: usize, u: f32) {
+        let n = n.clamp(1, MAX_WAVELENGTHS);
+        let w = self;
+        w.n = n;
+        let table = &*TABLE;
         for i in 0..n {
             let f = (u + i as f32 / n as f32).fract();
             let l = LAMBDA_MIN + (LAMBDA_MAX - LAMBDA_MIN) * f;
             w.lambda[i] = l;
+            let x = ((l - LAMBDA_MIN) / TABLE_STEP_NM).clamp(0.0, (TABLE_LEN - 1) as f32);
+            let j = (x as usize).min(TABLE_LEN - 2);
+            let t = x - j as f32;
+            let (a, b) = (&table[j], &table[j + 1]);
+            let e: [f32; TABLE_WIDTH] = std::array::from_fn(|k| a[k] + (b[k] - a[k]) * t);
             w.basis[i] = basis_at(l);
-            w.illuminant[i] = k * d65(l);
-            w.cmf[i] = cmf(l);
+            w.illuminant[i] = e[0];
+            w.cmf[i] = Vec3::new(e[1], e[2], e[3]);
+        }
+    }
+
+    /// [`Self::sample`] evaluating every function exactly at each wavelength instead of
+    /// interpolating the table (for tests of the table).
+    #[must_use]
+    pub fn sample_exact(n: usize, u: f32) -> Self {
+        let mut w = Self::sample(n, u);
+        for i in 0..w.n {
+            let e = table_entry(w.lambda[i]);
+            w.illuminant[i] = e[0];
+            w.cmf[i] = Vec3::new(e[1], e[2], e[3]);
         }
         w
     }
@@ -257,6 +305,22 @@ mod tests {
             }
             let mean = sum / m as f32;
             assert!((mean - Rgb::ONE).abs().max_element() < 0.01, "N = {n}: {mean}");
+        }
+    }
+
+    #[test]
+    fn the_table_matches_the_functions() {
+        for k in 0..997 {
+            let u = (k as f32 + 0.37) / 997.0;
+            let (fast, exact) = (Wavelengths::sample(4, u), Wavelengths::sample_exact(4, u));
+            for i in 0..4 {
+                let rel = |a: f32, b: f32| (a - b).abs() / b.abs();
+                assert!(rel(fast.illuminant[i], exact.illuminant[i]) < 1e-5, "D65 at {}", fast.lambda[i]);
+                for c in 0..3 {
+                    // Absolute: the peaks of x̄, ȳ, z̄ are 1.06, 1.0 and 1.78.
+                    assert!((fast.cmf[i][c] - exact.cmf[i][c]).abs() < 3e-4, "cmf {c} at {}", fast.lambda[i]);
+                }
+            }
         }
     }
 
