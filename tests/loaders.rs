@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use glam::{Mat4, Vec3};
 use snell::scene::material::{Attenuation, Ior, Wrap};
-use snell::scene::{self, Fov, Light, Model, Projection, Scene, Shape, gltf, load_with_warnings};
+use snell::scene::{Fov, Light, Model, Projection, Scene, Shape, gltf, load_with_warnings};
 
 use crate::util;
 
@@ -373,26 +373,4 @@ fn loaders_glass_dragon_scene() {
     assert!((b.max.x - b.min.x - 2.049).abs() < 0.01, "scaled ten times: {b:?}");
     let Model::Dielectric(_) = &s.materials[s.surfaces[0].material as usize].model else { panic!("glass override") };
     assert!(s.surfaces[0].uvs.is_empty());
-}
-
-#[test]
-#[ignore = "measures time and memory: SNELL_LOAD=glb|obj|none cargo test --release --test tests loaders_memory -- --ignored --nocapture"]
-fn loaders_memory() {
-    let Some(dir) = util::assets("loaders_memory") else { return };
-    let which = std::env::var("SNELL_LOAD").unwrap_or_default();
-    let files: &[&str] = match which.as_str() {
-        "glb" => &["meshes/stanford_dragon_vrip.glb"],
-        "obj" => &["meshes/stanford_dragon_vrip_res2.obj"],
-        "none" => &[],
-        _ => &["meshes/stanford_dragon_vrip.glb", "meshes/stanford_dragon_vrip_res2.obj"],
-    };
-    for file in files {
-        let t = std::time::Instant::now();
-        let s = scene::load(&dir.join(file)).unwrap();
-        println!("{file}: {:.3} s, {} triangles", t.elapsed().as_secs_f64(), triangles(&s));
-    }
-    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    for line in status.lines().filter(|l| l.starts_with("VmHWM") || l.starts_with("VmRSS")) {
-        println!("{line}");
-    }
 }
