@@ -194,7 +194,7 @@ fn count(film: &Film, scene: &Scene, s: f64, t: DVec3) -> Counts {
 /// (scale, translation) pairs: scales 10⁻⁴…10⁶ at the origin, and moved up to 10⁶ away
 /// while the scene stays at least 10⁻³ of its distance (below that a sphere is only a
 /// few ulps thick and no offset can help: see `src/geom/offset.rs`).
-const PLACES: [(f64, f64); 12] = [
+const PLACES: [(f64, f64); 14] = [
     (1e-4, 0.0),
     (1e-3, 0.0),
     (1e-2, 0.0),
@@ -204,6 +204,8 @@ const PLACES: [(f64, f64); 12] = [
     (1e6, 0.0),
     (1e-1, 1e2),
     (1.0, 1e3),
+    (1.0, 1e4),
+    (1e-1, 1e4),
     (1e2, 1e5),
     (1e3, 1e6),
     (1e4, 1e6),

@@ -16,8 +16,9 @@
 //!   be the accurate one: recomputed from barycentrics for triangles
 //!   (`(1 − u − v)·p₀ + u·p₁ + v·p₂`), or reprojected onto the sphere.
 //!
-//!   W&B offsets each coordinate by ⌊256·nᵢ⌋ ulps of itself, so the rounding error of
-//!   a coordinate whose normal component is below 1/256 is not covered: on a sliver
+//!   W&B offset each coordinate by ⌊256·nᵢ⌋ ulps of itself (we use 16: see
+//!   [`OFFSET_INT_SCALE`]), so the rounding error of a coordinate whose normal
+//!   component is below 1/16 is not covered: on a sliver
 //!   triangle nearly perpendicular to an axis, with large coordinates along the others,
 //!   the error projected on n can exceed the offset. So the point is first pushed by
 //!   its error bound, as pbrt does (M. Pharr, W. Jakob, G. Humphreys, "Physically
@@ -37,14 +38,22 @@ use crate::scene::settings::AcneMethod;
 pub const OFFSET_ORIGIN: f32 = 1.0 / 32.0;
 /// The fixed offset near the origin, per unit of the normal (`float_scale()`).
 pub const OFFSET_FLOAT_SCALE: f32 = 1.0 / 65536.0;
-/// Ulps per unit of the normal elsewhere (`int_scale()`).
-pub const OFFSET_INT_SCALE: f32 = 256.0;
+/// Ulps per unit of the normal elsewhere (`int_scale()`): 16, not the paper's 256.
+///
+/// The point is first pushed off by its own error bound ([`offset_by_error`]), so the
+/// ulps here only have to cover the intersector's error in t. 256 ulps of a coordinate
+/// is a quarter of a unit 10⁴ from the origin: a unit sphere there got visible acne
+/// and a sphere of radius 0.1 lost most of its shadow (`tests/stability.rs`, scene
+/// 10⁻⁴ and 10⁻⁵ of its distance). With 16 the whole sweep (scales 10⁻⁴…10⁶, up to
+/// 10⁶ from the origin) and the re-intersection test of triangles of magnitude
+/// 10^U(−8, 8) are clean on both backends; 4 is not (Embree re-hits at t = 0).
+pub const OFFSET_INT_SCALE: f32 = 16.0;
 
 /// Wächter & Binder's `offset_ray(p, n)`: `p` moved to the side `n` points to.
 ///
 /// Per coordinate i, with n_i the (unit) normal's component:
 /// * |pᵢ| < 1/32: pᵢ + n_i/65536;
-/// * otherwise: pᵢ moved by ⌊256·n_i⌋ ulps away from or toward zero, as n_i's sign
+/// * otherwise: pᵢ moved by ⌊16·n_i⌋ ulps away from or toward zero, as n_i's sign
 ///   says (integer addition on the bits of pᵢ).
 ///
 /// `n` should be unit length and point to the side the new ray leaves toward.
@@ -117,7 +126,7 @@ pub fn offset_by_error(p: Vec3, p_error: Vec3, n: Vec3) -> Vec3 {
 pub fn robust_origin(p: Vec3, p_error: Vec3, n: Vec3) -> Vec3 {
     let magnitude = p.abs().max_element().max(p_error.max_element() / gamma(7));
     let near = OFFSET_FLOAT_SCALE * (magnitude / OFFSET_ORIGIN).min(1.0);
-    // Never below what the coordinate's own rounding could hide: 256 ulps of m.
+    // Never below what the coordinate's own rounding could hide: 16 ulps of m.
     let near = near.max(OFFSET_INT_SCALE * magnitude * f32::EPSILON).max(f32::MIN_POSITIVE);
     offset_ray_origin_near(offset_by_error(p, p_error, n), n, near)
 }
@@ -188,14 +197,14 @@ mod tests {
 
     #[test]
     fn offset_moves_by_ulps_and_near_origin_by_a_constant() {
-        // 256·n ulps per coordinate, in the direction of n.
+        // 16·n ulps per coordinate, in the direction of n.
         let p = Vec3::new(1.0, -2.0, 1000.0);
         let q = offset_ray_origin(p, Vec3::new(1.0, 0.0, 0.0));
-        assert_eq!(q.x.to_bits(), 1f32.to_bits() + 256);
+        assert_eq!(q.x.to_bits(), 1f32.to_bits() + 16);
         assert_eq!((q.y, q.z), (-2.0, 1000.0));
         let q = offset_ray_origin(p, Vec3::new(0.0, -1.0, -0.5));
-        assert_eq!(q.y.to_bits(), (-2f32).to_bits() + 256, "away from zero for a negative coordinate");
-        assert_eq!(q.z.to_bits(), 1000f32.to_bits() - 128);
+        assert_eq!(q.y.to_bits(), (-2f32).to_bits() + 16, "away from zero for a negative coordinate");
+        assert_eq!(q.z.to_bits(), 1000f32.to_bits() - 8);
         // Near zero the ulps vanish; a fixed 1/65536 per unit normal takes over.
         let q = offset_ray_origin(Vec3::ZERO, Vec3::Z);
         assert_eq!(q, Vec3::new(0.0, 0.0, 1.0 / 65536.0));
