@@ -14,7 +14,8 @@
 use glam::{Vec3, Vec3A};
 use rayon::prelude::*;
 
-use super::{BvhOptions, MAX_DEPTH, Node, NodePair, Prim, PrimKind};
+use super::leaf::LANES;
+use super::{BvhOptions, MAX_DEPTH, Node, NodePair};
 use crate::geom::Aabb;
 use crate::geom::float::{next_float_down, next_float_up};
 use crate::scene::Shape;
@@ -66,19 +67,22 @@ impl BoxA {
 }
 
 /// A primitive during the build: its bounds, kept in SIMD registers' layout so
-/// that binning and partitioning convert nothing, and its ids (48 bytes).
+/// that binning and partitioning convert nothing, its ids and kind (48 bytes).
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Ref {
     bounds: BoxA,
-    geom_id: u32,
-    prim_id: u32,
+    pub geom_id: u32,
+    pub prim_id: u32,
+    /// A sphere (else a triangle).
+    pub sphere: bool,
 }
 
 impl Ref {
-    const ZERO: Ref = Ref { bounds: BoxA { min: Vec3A::ZERO, max: Vec3A::ZERO }, geom_id: 0, prim_id: 0 };
+    const ZERO: Ref =
+        Ref { bounds: BoxA { min: Vec3A::ZERO, max: Vec3A::ZERO }, geom_id: 0, prim_id: 0, sphere: false };
 
-    fn new(min: Vec3, max: Vec3, geom_id: u32, prim_id: u32) -> Self {
-        Ref { bounds: BoxA { min: min.into(), max: max.into() }, geom_id, prim_id }
+    fn new(min: Vec3, max: Vec3, geom_id: u32, prim_id: u32, sphere: bool) -> Self {
+        Ref { bounds: BoxA { min: min.into(), max: max.into() }, geom_id, prim_id, sphere }
     }
 
     #[inline(always)]
@@ -113,40 +117,19 @@ pub(super) fn collect_refs(shapes: &[Shape]) -> Vec<Ref> {
                     return None;
                 }
                 let [a, b, c] = mesh.triangle(i)?;
-                Some(Ref::new(a.min(b).min(c), a.max(b).max(c), geom_id, i as u32))
+                Some(Ref::new(a.min(b).min(c), a.max(b).max(c), geom_id, i as u32, false))
             })),
             Shape::Spheres(spheres) => refs.par_extend(spheres[..n].par_iter().enumerate().filter_map(|(i, s)| {
                 let b = sphere_bounds(s.center, s.radius);
                 (s.is_valid() && b.min.is_finite() && b.max.is_finite())
-                    .then_some(Ref::new(b.min, b.max, geom_id, i as u32))
+                    .then_some(Ref::new(b.min, b.max, geom_id, i as u32, true))
             })),
         }
     }
     refs
 }
 
-/// The primitives of `refs`, copied in order from `shapes`.
-pub(super) fn gather(shapes: &[Shape], refs: &[Ref]) -> Vec<Prim> {
-    refs.par_iter()
-        .map(|r| {
-            let (geom_id, prim_id) = (r.geom_id, r.prim_id);
-            let i = prim_id as usize;
-            let (v, kind) = match &shapes[geom_id as usize] {
-                Shape::Triangles(mesh) => {
-                    let [a, b, c] = mesh.triangle(i).expect("validated when collected");
-                    ([a.to_array(), b.to_array(), c.to_array()], PrimKind::Triangle)
-                }
-                Shape::Spheres(spheres) => {
-                    let s = spheres[i];
-                    ([s.center.to_array(), [s.radius, 0.0, 0.0], [0.0; 3]], PrimKind::Sphere)
-                }
-            };
-            Prim { v, geom_id, prim_id, kind }
-        })
-        .collect()
-}
-
-/// A built tree, before the primitives are gathered.
+/// A built tree, before the primitives are packed.
 pub(super) struct Tree {
     pub root: Node,
     pub pairs: Vec<NodePair>,
@@ -232,7 +215,7 @@ fn build_node(
         find_split(ctx, refs, &ext)
     };
     let (mid, left, right) = match split {
-        Some(s) if n <= ctx.max_leaf && n as f32 <= s.cost => return (leaf, depth),
+        Some(s) if n <= ctx.max_leaf && blocks(n) <= s.cost => return (leaf, depth),
         Some(s) if n <= SMALL => {
             sort_small(refs, s.axis);
             (s.pos, Extent::of(&refs[..s.pos]), Extent::of(&refs[s.pos..]))
@@ -272,6 +255,13 @@ fn build_node(
     (Node::new(ext.bounds.aabb(), p as u32, 0), ld.max(rd))
 }
 
+/// The SAH cost of testing `n` primitives: the blocks of [`LANES`] they fill, as
+/// one block test costs about what one primitive test would.
+#[inline(always)]
+fn blocks(n: usize) -> f32 {
+    n.div_ceil(LANES) as f32
+}
+
 /// `node` with its child-pair index moved by `base` (leaves unchanged).
 #[inline]
 fn relocate(node: Node, base: u32) -> Node {
@@ -305,7 +295,7 @@ fn find_split_small(ctx: &Ctx, refs: &[Ref], ext: &Extent) -> Option<Split> {
         let mut acc = BoxA::EMPTY;
         for i in 1..n {
             acc = acc.union(refs[usize::from(order[i - 1])].bounds());
-            let cost = ctx.traversal_cost + (acc.half_area() * i as f32 + right_area[i] * (n - i) as f32) * inv_area;
+            let cost = ctx.traversal_cost + (acc.half_area() * blocks(i) + right_area[i] * blocks(n - i)) * inv_area;
             if best.is_none_or(|b| cost < b.cost) {
                 best = Some(Split { axis, pos: i, cost });
             }
@@ -418,7 +408,7 @@ fn find_split(ctx: &Ctx, refs: &[Ref], ext: &Extent) -> Option<Split> {
         for i in (1..nb).rev() {
             acc.bounds = acc.bounds.union(axis_bins[i].bounds);
             acc.count += axis_bins[i].count;
-            right_cost[i] = acc.bounds.half_area() * acc.count as f32;
+            right_cost[i] = acc.bounds.half_area() * blocks(acc.count as usize);
             right_count[i] = acc.count;
         }
         let mut acc = Bin::EMPTY;
@@ -428,7 +418,8 @@ fn find_split(ctx: &Ctx, refs: &[Ref], ext: &Extent) -> Option<Split> {
             if acc.count == 0 || right_count[i] == 0 {
                 continue;
             }
-            let cost = ctx.traversal_cost + (acc.bounds.half_area() * acc.count as f32 + right_cost[i]) * inv_area;
+            let cost =
+                ctx.traversal_cost + (acc.bounds.half_area() * blocks(acc.count as usize) + right_cost[i]) * inv_area;
             if best.is_none_or(|b| cost < b.cost) {
                 best = Some(Split { axis, pos: i, cost });
             }
@@ -484,7 +475,7 @@ mod tests {
         (0..n)
             .map(|i| {
                 let b = sphere_bounds(Vec3::new(0.5f32.powi(i), 0.0, 0.0), 0.5f32.powi(i + 2));
-                Ref::new(b.min, b.max, 0, i as u32)
+                Ref::new(b.min, b.max, 0, i as u32, true)
             })
             .collect()
     }
@@ -512,7 +503,7 @@ mod tests {
             .map(|i| {
                 let x = ((i * 7919) % 1000) as f32 * 0.001;
                 let p = Vec3::new(x, (x * 13.0).fract(), (x * 29.0).fract());
-                Ref::new(p, p + Vec3::splat(0.01), 0, i)
+                Ref::new(p, p + Vec3::splat(0.01), 0, i, false)
             })
             .collect();
         let ext = Extent::of(&refs);

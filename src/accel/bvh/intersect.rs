@@ -12,7 +12,9 @@
 //!   discriminant from the ray's distance to the center (no `b² − 4ac`
 //!   cancellation) and the roots from the stable quadratic formula.
 
-use glam::Vec3;
+use glam::{BVec4A, Vec3, Vec4};
+
+use super::leaf::Block;
 
 /// A coordinate axis, so that per-ray axis choices index arrays without bounds checks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -24,7 +26,7 @@ enum Axis {
 
 impl Axis {
     #[inline(always)]
-    fn of(self, v: &[f32; 3]) -> f32 {
+    fn of<T: Copy>(self, v: &[T; 3]) -> T {
         match self {
             Axis::X => v[0],
             Axis::Y => v[1],
@@ -86,7 +88,8 @@ impl Watertight {
 
     /// Intersects the triangle `p` (no culling). Returns `(t, u, v)` with
     /// `t_min ≤ t ≤ t_max` and the hit at `(1 − u − v)·p0 + u·p1 + v·p2`.
-    #[inline(always)]
+    /// (The reference for [`Watertight4`], which traversal uses.)
+    #[cfg(test)]
     pub(super) fn triangle(&self, p: &[[f32; 3]; 3], t_min: f32, t_max: f32) -> Option<(f32, f32, f32)> {
         let (kx, ky, kz) = (self.kx, self.ky, self.kz);
         // Vertices relative to the origin, permuted.
@@ -122,6 +125,84 @@ impl Watertight {
             return None;
         }
         Some((t, v / det, w / det))
+    }
+}
+
+/// The watertight test of [`Watertight`] on four triangles at once: the same
+/// operations in the same order lane by lane, so each lane's result is exactly the
+/// one-triangle test's (Rust contracts no multiply-add on its own).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Watertight4 {
+    kx: Axis,
+    ky: Axis,
+    kz: Axis,
+    o: [Vec4; 3],
+    sx: Vec4,
+    sy: Vec4,
+    sz: Vec4,
+}
+
+/// The lanes of a block that a ray hits, with what a closest hit needs from them.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Hits4 {
+    /// Bit `i` set when lane `i` is hit within the range.
+    pub mask: u32,
+    /// Hit distances (meaningful where `mask` is set).
+    pub t: Vec4,
+    /// Scaled barycentrics of vertices 1 and 2 and their determinant.
+    pub v: Vec4,
+    pub w: Vec4,
+    pub det: Vec4,
+}
+
+impl Watertight4 {
+    pub(super) fn new(wt: &Watertight) -> Self {
+        Watertight4 {
+            kx: wt.kx,
+            ky: wt.ky,
+            kz: wt.kz,
+            o: wt.o.map(Vec4::splat),
+            sx: Vec4::splat(wt.sx),
+            sy: Vec4::splat(wt.sy),
+            sz: Vec4::splat(wt.sz),
+        }
+    }
+
+    /// Intersects the four triangles of `block` (no culling) within `[t_min, t_max]`.
+    #[inline(always)]
+    pub(super) fn block(&self, block: &Block, t_min: f32, t_max: f32) -> Hits4 {
+        let (kx, ky, kz) = (self.kx, self.ky, self.kz);
+        let [p0, p1, p2] = &block.v;
+        let a = [kx.of(p0) - self.o[0], ky.of(p0) - self.o[1], kz.of(p0) - self.o[2]];
+        let b = [kx.of(p1) - self.o[0], ky.of(p1) - self.o[1], kz.of(p1) - self.o[2]];
+        let c = [kx.of(p2) - self.o[0], ky.of(p2) - self.o[1], kz.of(p2) - self.o[2]];
+        let (ax, ay) = (a[0] - self.sx * a[2], a[1] - self.sy * a[2]);
+        let (bx, by) = (b[0] - self.sx * b[2], b[1] - self.sy * b[2]);
+        let (cx, cy) = (c[0] - self.sx * c[2], c[1] - self.sy * c[2]);
+        let mut u = cx * by - cy * bx;
+        let mut v = ax * cy - ay * cx;
+        let mut w = bx * ay - by * ax;
+        let zero = Vec4::ZERO;
+        let exact = u.cmpeq(zero) | v.cmpeq(zero) | w.cmpeq(zero);
+        if exact.any() {
+            // The lanes on an edge or vertex, decided in f64 as in the one-triangle test.
+            let m = exact.bitmask();
+            let [ax, ay, bx, by, cx, cy] = [ax, ay, bx, by, cx, cy].map(|x| x.to_array().map(f64::from));
+            let (mut ua, mut va, mut wa) = (u.to_array(), v.to_array(), w.to_array());
+            for i in (0..4).filter(|i| m & (1 << i) != 0) {
+                ua[i] = (cx[i] * by[i] - cy[i] * bx[i]) as f32;
+                va[i] = (ax[i] * cy[i] - ay[i] * cx[i]) as f32;
+                wa[i] = (bx[i] * ay[i] - by[i] * ax[i]) as f32;
+            }
+            (u, v, w) = (Vec4::from_array(ua), Vec4::from_array(va), Vec4::from_array(wa));
+        }
+        let negative = u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero);
+        let positive = u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero);
+        let det = u + v + w;
+        let t = (self.sz * (u * a[2] + v * b[2] + w * c[2])) / det;
+        let inside: BVec4A = !(negative & positive) & det.cmpne(zero);
+        let ok = inside & t.cmpge(Vec4::splat(t_min)) & t.cmple(Vec4::splat(t_max));
+        Hits4 { mask: ok.bitmask(), t, v, w, det }
     }
 }
 

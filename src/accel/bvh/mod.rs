@@ -7,8 +7,11 @@
 //!   Bounding Volume Hierarchies", IEEE Symposium on Interactive Ray Tracing 2007).
 //! * Layout: 32-byte nodes; the two children of an interior node are adjacent
 //!   and share one 64-byte, cache-line-aligned [`NodePair`], stored plane by
-//!   plane so one 4-wide SIMD test covers both boxes. Primitives are
-//!   copied ("pre-gathered") into leaf order, so a leaf is a contiguous range.
+//!   plane so one 4-wide SIMD test covers both boxes; the binary tree is then
+//!   collapsed into 4-wide nodes ([`WideNode`]). Primitives are copied into leaf
+//!   order four to a [`Block`], coordinates lane by lane, so a leaf is a run of
+//!   blocks and one 4-wide watertight test covers four triangles; the SAH counts
+//!   leaf cost in blocks (Embree's triangle4 leaves).
 //! * Traversal: a stack, both children's boxes tested at their parent, nearer
 //!   child first, the conservative slab test of pbrt-v4 (M. Pharr, W. Jakob,
 //!   G. Humphreys, "Physically Based Rendering", 4th ed., §6.8 and §7.3).
@@ -25,10 +28,12 @@
 
 mod builder;
 mod intersect;
+mod leaf;
 mod traverse;
 mod wide;
 
 pub use builder::MAX_BINS;
+pub use leaf::{Block, LANES};
 pub use wide::{WIDTH, WideNode};
 
 #[cfg(test)]
@@ -137,41 +142,6 @@ impl NodePair {
     }
 }
 
-/// What a [`Prim`] is.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(u32)]
-pub enum PrimKind {
-    /// `v` holds the three vertices.
-    Triangle,
-    /// `v[0]` is the center, `v[1][0]` the radius.
-    Sphere,
-}
-
-/// A primitive copied into leaf order, with the ids that hits report.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C)]
-pub struct Prim {
-    /// Triangle vertices, or sphere center and radius (see [`PrimKind`]).
-    pub v: [[f32; 3]; 3],
-    /// Index of the shape.
-    pub geom_id: u32,
-    /// Index of the primitive in its shape.
-    pub prim_id: u32,
-    /// Triangle or sphere.
-    pub kind: PrimKind,
-}
-
-impl Prim {
-    /// The primitive's bounds (conservative for spheres).
-    #[must_use]
-    pub fn bounds(&self) -> Aabb {
-        match self.kind {
-            PrimKind::Triangle => Aabb::from_points(self.v.map(Vec3::from_array)),
-            PrimKind::Sphere => builder::sphere_bounds(Vec3::from_array(self.v[0]), self.v[1][0]),
-        }
-    }
-}
-
 /// Deepest tree the traversal stack supports (the builder stays below it).
 pub const MAX_DEPTH: usize = 128;
 
@@ -180,7 +150,9 @@ pub const MAX_DEPTH: usize = 128;
 pub struct Bvh {
     /// The binary tree collapsed to [`WIDTH`]-wide nodes, root first (none when empty).
     nodes: Vec<WideNode>,
-    prims: Vec<Prim>,
+    /// The primitives, four to a block, in leaf order.
+    blocks: Vec<Block>,
+    primitives: usize,
     depth: usize,
     options: BvhOptions,
     build_seconds: f64,
@@ -201,16 +173,25 @@ impl Bvh {
         };
         let mut refs = builder::collect_refs(shapes);
         let tree = builder::build_tree(&mut refs, &options);
-        let prims = builder::gather(shapes, &refs);
         let (mut nodes, _) = wide::collapse(tree.root, &tree.pairs);
+        let tree_depth = tree.depth;
+        drop(tree);
         nodes.shrink_to_fit();
-        Bvh { nodes, prims, depth: tree.depth, options, build_seconds: start.elapsed().as_secs_f64() }
+        let blocks = leaf::pack(shapes, &mut refs, &mut nodes);
+        let primitives = refs.len();
+        Bvh { nodes, blocks, primitives, depth: tree_depth, options, build_seconds: start.elapsed().as_secs_f64() }
     }
 
     /// Number of primitives in the tree.
     #[must_use]
     pub fn primitives(&self) -> usize {
-        self.prims.len()
+        self.primitives
+    }
+
+    /// Number of primitive blocks (each holds one to [`LANES`] primitives).
+    #[must_use]
+    pub fn block_count(&self) -> usize {
+        self.blocks.len()
     }
 
     /// Number of wide nodes, the root included.
@@ -226,28 +207,33 @@ impl Bvh {
         self.depth
     }
 
-    /// Bytes held: nodes and the gathered primitives (the build's references are freed).
+    /// Bytes held: nodes and the primitive blocks (the build's references are freed).
     #[must_use]
     pub fn memory_bytes(&self) -> usize {
-        size_of::<Bvh>() + self.nodes.capacity() * size_of::<WideNode>() + self.prims.capacity() * size_of::<Prim>()
+        size_of::<Bvh>() + self.nodes.capacity() * size_of::<WideNode>() + self.blocks.capacity() * size_of::<Block>()
     }
 
     /// Checks the tree's invariants, for tests and debugging: every node's box
-    /// holds its children's (or its primitives'), the leaves' ranges cover every
-    /// primitive exactly once, every node pair is referenced once, leaves respect
-    /// the size bound, the depth fits the traversal stack, and no (geometry,
-    /// primitive) id appears twice.
+    /// holds its children's (or its primitives'), the leaves' block ranges cover
+    /// every block exactly once, every node is referenced once, leaves respect the
+    /// size bound, the depth fits the traversal stack, and every primitive is
+    /// stored once (a partial block's padding lanes repeat their previous lane).
     ///
     /// # Errors
     /// A description of the first violation found.
     pub fn validate(&self) -> Result<(), String> {
-        if self.prims.is_empty() {
-            return if self.nodes.is_empty() { Ok(()) } else { Err("empty tree with nodes".into()) };
+        if self.primitives == 0 {
+            return if self.nodes.is_empty() && self.blocks.is_empty() {
+                Ok(())
+            } else {
+                Err("empty tree with nodes".into())
+            };
         }
         let contains =
             |outer: &Aabb, inner: &Aabb| outer.min.cmple(inner.min).all() && outer.max.cmpge(inner.max).all();
-        let mut prim_seen = vec![false; self.prims.len()];
+        let mut block_seen = vec![false; self.blocks.len()];
         let mut node_seen = vec![false; self.nodes.len()];
+        let mut ids = HashSet::with_capacity(self.primitives);
         let mut max_depth = 0;
         // (node index, its box in the parent, or none for the root; depth)
         let mut stack: Vec<(usize, Option<Aabb>, usize)> = vec![(0, None, 1)];
@@ -274,43 +260,59 @@ impl Bvh {
                 {
                     return Err(format!("child {i} of node {n} outside its parent's box"));
                 }
-                if slot.is_leaf() {
-                    max_depth = max_depth.max(depth);
-                    let (first, count) = (slot.offset as usize, slot.count as usize);
-                    if count > self.options.max_leaf_size {
-                        return Err(format!("leaf of {count} > {} primitives", self.options.max_leaf_size));
-                    }
-                    let Some(range) = self.prims.get(first..first + count) else {
-                        return Err(format!("leaf range {first}+{count} outside {} primitives", self.prims.len()));
-                    };
-                    for (j, prim) in range.iter().enumerate() {
-                        if std::mem::replace(&mut prim_seen[first + j], true) {
-                            return Err(format!("primitive {} in two leaves", first + j));
-                        }
-                        if !contains(&bounds, &prim.bounds()) {
-                            return Err(format!("primitive {} outside its leaf's box", first + j));
-                        }
-                    }
-                } else {
+                if !slot.is_leaf() {
                     stack.push((slot.offset as usize, Some(bounds), depth + 1));
+                    continue;
+                }
+                max_depth = max_depth.max(depth);
+                let (triangles, spheres) = leaf::parts(slot.count);
+                let first = slot.offset as usize;
+                let Some(range) = self.blocks.get(first..first + triangles + spheres) else {
+                    return Err(format!("leaf blocks {first}+{} outside {}", triangles + spheres, self.blocks.len()));
+                };
+                let mut count = 0;
+                for (j, block) in range.iter().enumerate() {
+                    if std::mem::replace(&mut block_seen[first + j], true) {
+                        return Err(format!("block {} in two leaves", first + j));
+                    }
+                    for lane in (0..LANES).filter(|&l| !block.is_padding(l)) {
+                        count += 1;
+                        let b = if j < triangles {
+                            Aabb::from_points(block.triangle(lane).map(Vec3::from_array))
+                        } else {
+                            let (c, r) = block.sphere(lane);
+                            builder::sphere_bounds(c, r)
+                        };
+                        if !contains(&bounds, &b) {
+                            return Err(format!("lane {lane} of block {} outside its leaf's box", first + j));
+                        }
+                        if !ids.insert((block.geom_id[lane], block.prim_id[lane])) {
+                            return Err(format!(
+                                "primitive ({}, {}) stored twice",
+                                block.geom_id[lane], block.prim_id[lane]
+                            ));
+                        }
+                    }
+                }
+                if count > self.options.max_leaf_size {
+                    return Err(format!("leaf of {count} > {} primitives", self.options.max_leaf_size));
                 }
             }
             if used == 0 || (used == 1 && n != 0) {
                 return Err(format!("node {n} with {used} children"));
             }
         }
-        if let Some(i) = prim_seen.iter().position(|&s| !s) {
-            return Err(format!("primitive {i} in no leaf"));
+        if let Some(i) = block_seen.iter().position(|&s| !s) {
+            return Err(format!("block {i} in no leaf"));
         }
         if let Some(n) = node_seen.iter().position(|&s| !s) {
             return Err(format!("node {n} unreachable"));
         }
+        if ids.len() != self.primitives {
+            return Err(format!("{} primitives stored, {} built", ids.len(), self.primitives));
+        }
         if max_depth > self.depth + 1 || self.depth >= MAX_DEPTH {
             return Err(format!("wide depth {max_depth} (binary {}, limit {MAX_DEPTH})", self.depth));
-        }
-        let mut ids = HashSet::with_capacity(self.prims.len());
-        if let Some(p) = self.prims.iter().find(|p| !ids.insert((p.geom_id, p.prim_id))) {
-            return Err(format!("primitive ({}, {}) stored twice", p.geom_id, p.prim_id));
         }
         Ok(())
     }
@@ -328,7 +330,7 @@ impl Accel for Bvh {
     fn info(&self) -> AccelInfo {
         AccelInfo {
             backend: Backend::Bvh,
-            primitives: self.prims.len(),
+            primitives: self.primitives,
             memory_bytes: self.memory_bytes(),
             build_seconds: self.build_seconds,
         }

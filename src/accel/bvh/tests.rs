@@ -5,7 +5,7 @@ use std::sync::Arc;
 use glam::Vec3;
 
 use super::builder::Ref;
-use super::{Bvh, BvhOptions, MAX_DEPTH, Node, NodePair, Prim, WideNode};
+use super::{Block, Bvh, BvhOptions, LANES, MAX_DEPTH, Node, NodePair, WideNode};
 use crate::accel::{Accel, Backend};
 use crate::geom::Ray;
 use crate::scene::{Shape, Sphere, TriangleMesh};
@@ -40,7 +40,7 @@ fn node_layout_is_compact() {
     assert_eq!(align_of::<NodePair>(), 64);
     assert_eq!(size_of::<WideNode>(), 128);
     assert_eq!(align_of::<WideNode>(), 64);
-    assert_eq!(size_of::<Prim>(), 48);
+    assert_eq!(size_of::<Block>(), 176);
     assert_eq!(size_of::<Ref>(), 48);
 }
 
@@ -402,6 +402,7 @@ fn info_reports_the_build() {
     let info = bvh.info();
     assert_eq!(info.backend, Backend::Bvh);
     assert_eq!(info.primitives, n + 1);
-    assert!(info.memory_bytes >= (n + 1) * size_of::<Prim>() + bvh.node_count() * size_of::<WideNode>());
+    assert!(bvh.block_count() >= (n + 1).div_ceil(LANES));
+    assert!(info.memory_bytes >= bvh.block_count() * size_of::<Block>() + bvh.node_count() * size_of::<WideNode>());
     assert!(info.build_seconds > 0.0 && info.build_seconds < 10.0);
 }

@@ -13,11 +13,12 @@
 //! is NaN, and the comparisons below ignore it, leaving that slab unbounded.
 //! No distance is compared against a fixed epsilon: only the ray's own range.
 
-use glam::{Vec3, Vec4};
+use glam::Vec4;
 
-use super::intersect::{Watertight, sphere, sphere_normal};
+use super::intersect::{Watertight, Watertight4, sphere, sphere_normal};
+use super::leaf::{self, Block, LANES};
 use super::wide::{WIDTH, WideNode};
-use super::{Bvh, MAX_DEPTH, Prim, PrimKind};
+use super::{Bvh, MAX_DEPTH};
 use crate::accel::{Hit, triangle_normal};
 use crate::geom::Ray;
 use crate::geom::float::gamma;
@@ -79,74 +80,90 @@ const STACK: usize = (WIDTH - 1) * MAX_DEPTH + WIDTH;
 impl Bvh {
     /// The closest hit along `ray` (see [`crate::accel::Accel::intersect`]).
     pub(super) fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
-        if !ray.is_valid() || self.prims.is_empty() {
+        if !ray.is_valid() || self.primitives == 0 {
             return None;
         }
         let slab = Slab::new(ray);
         let wt = Watertight::new(ray.o, ray.d);
+        let wt4 = Watertight4::new(&wt);
         let dd = ray.d.dot(ray.d);
         let t_min = ray.t_min;
         let mut t_best = ray.t_max.min(f32::MAX);
-        let mut best: Option<(usize, f32, f32)> = None;
-        self.walk::<true>(&slab, &mut t_best, |first, prims, t_best| {
-            for (i, p) in prims.iter().enumerate() {
-                match p.kind {
-                    PrimKind::Triangle => {
-                        if let Some((t, u, v)) = wt.triangle(&p.v, t_min, *t_best) {
-                            *t_best = t;
-                            best = Some((first + i, u, v));
+        // (block, lane, u, v, sphere)
+        let mut best: Option<(usize, usize, f32, f32, bool)> = None;
+        self.walk::<true>(&slab, &mut t_best, |first, triangles, spheres, t_best| {
+            for (i, block) in triangles.iter().enumerate() {
+                let hits = wt4.block(block, t_min, *t_best);
+                if hits.mask != 0 {
+                    let t = hits.t.to_array();
+                    let mut lane = hits.mask.trailing_zeros() as usize;
+                    for l in lane + 1..LANES {
+                        if hits.mask & (1 << l) != 0 && t[l] < t[lane] {
+                            lane = l;
                         }
                     }
-                    PrimKind::Sphere => {
-                        let center = Vec3::from_array(p.v[0]);
-                        if let Some(t) = sphere(ray.o, ray.d, dd, center, p.v[1][0], t_min, *t_best) {
-                            *t_best = t;
-                            best = Some((first + i, 0.0, 0.0));
-                        }
+                    *t_best = t[lane];
+                    let det = hits.det.to_array()[lane];
+                    best = Some((first + i, lane, hits.v.to_array()[lane] / det, hits.w.to_array()[lane] / det, false));
+                }
+            }
+            for (i, block) in spheres.iter().enumerate() {
+                for lane in 0..LANES {
+                    let (center, radius) = block.sphere(lane);
+                    if let Some(t) = sphere(ray.o, ray.d, dd, center, radius, t_min, *t_best) {
+                        *t_best = t;
+                        best = Some((first + triangles.len() + i, lane, 0.0, 0.0, true));
                     }
                 }
             }
             false
         });
-        let (i, u, v) = best?;
-        let p = &self.prims[i];
-        let ng = match p.kind {
-            PrimKind::Triangle => triangle_normal(p.v[0].into(), p.v[1].into(), p.v[2].into()),
-            PrimKind::Sphere => sphere_normal(ray.o, ray.d, t_best, p.v[0].into()),
+        let (b, lane, u, v, is_sphere) = best?;
+        let block = &self.blocks[b];
+        let ng = if is_sphere {
+            sphere_normal(ray.o, ray.d, t_best, block.sphere(lane).0)
+        } else {
+            let [p0, p1, p2] = block.triangle(lane);
+            triangle_normal(p0.into(), p1.into(), p2.into())
         };
-        Some(Hit { t: t_best, u, v, ng, geom_id: p.geom_id, prim_id: p.prim_id })
+        Some(Hit { t: t_best, u, v, ng, geom_id: block.geom_id[lane], prim_id: block.prim_id[lane] })
     }
 
     /// True when anything lies along `ray` (see [`crate::accel::Accel::occluded`]).
     pub(super) fn any_hit(&self, ray: &Ray) -> bool {
-        if !ray.is_valid() || self.prims.is_empty() {
+        if !ray.is_valid() || self.primitives == 0 {
             return false;
         }
         let slab = Slab::new(ray);
         let wt = Watertight::new(ray.o, ray.d);
+        let wt4 = Watertight4::new(&wt);
         let dd = ray.d.dot(ray.d);
         let (t_min, t_max) = (ray.t_min, ray.t_max.min(f32::MAX));
         let mut occluded = false;
         let mut t = t_max;
-        self.walk::<false>(&slab, &mut t, |_, prims, _| {
-            occluded = prims.iter().any(|p| match p.kind {
-                PrimKind::Triangle => wt.triangle(&p.v, t_min, t_max).is_some(),
-                PrimKind::Sphere => sphere(ray.o, ray.d, dd, p.v[0].into(), p.v[1][0], t_min, t_max).is_some(),
-            });
+        self.walk::<false>(&slab, &mut t, |_, triangles, spheres, _| {
+            occluded = triangles.iter().any(|b| wt4.block(b, t_min, t_max).mask != 0)
+                || spheres.iter().any(|b| {
+                    (0..LANES).any(|lane| {
+                        let (center, radius) = b.sphere(lane);
+                        sphere(ray.o, ray.d, dd, center, radius, t_min, t_max).is_some()
+                    })
+                });
             occluded
         });
         occluded
     }
 
     /// Visits the leaves that the ray may hit within `[t_min, *t_max]`, calling
-    /// `leaf(first, prims, t_max)`; the callback shortens `*t_max` as it finds hits
-    /// and returns true to stop. `ORDERED` visits nearer children first.
+    /// `leaf(first, triangles, spheres, t_max)` with the leaf's first block index and
+    /// its triangle and sphere blocks; the callback shortens `*t_max` as it finds
+    /// hits and returns true to stop. `ORDERED` visits nearer children first.
     #[inline(always)]
     fn walk<const ORDERED: bool>(
         &self,
         slab: &Slab,
         t_max: &mut f32,
-        mut leaf: impl FnMut(usize, &[Prim], &mut f32) -> bool,
+        mut leaf: impl FnMut(usize, &[Block], &[Block], &mut f32) -> bool,
     ) {
         if self.nodes.is_empty() {
             return;
@@ -155,9 +172,11 @@ impl Bvh {
         let mut sp = 0;
         let mut cur: Entry = (0, 0, 0.0);
         loop {
-            let (offset, count) = (cur.0 as usize, cur.1 as usize);
+            let (offset, count) = (cur.0 as usize, cur.1);
             if count > 0 {
-                if leaf(offset, &self.prims[offset..offset + count], t_max) {
+                let (triangles, spheres) = leaf::parts(count);
+                let (tri, sph) = self.blocks[offset..offset + triangles + spheres].split_at(triangles);
+                if leaf(offset, tri, sph, t_max) {
                     return;
                 }
             } else {
