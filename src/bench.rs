@@ -6,7 +6,10 @@
 //! `incoherent` (random directions from the camera hits) and `secondary` (the
 //! reflected and refracted rays of a glass render at the camera hits, η = 1.5: one
 //! reflection and, unless totally reflected, one refraction per hit). Times are the
-//! median of `--reps` runs; memory is the structure's own bytes per input triangle.
+//! median of `--reps` runs, as wall-clock rates and as rates per CPU second of the
+//! process (steadier on a shared machine); memory is the structure's own bytes per
+//! input triangle. `--bvh-bins`, `--bvh-leaf` and `--bvh-traversal-cost` set the
+//! BVH's build options.
 //!
 //! Embree's build runs on its own TBB pool, which uses every core whatever `--threads`
 //! says: build times are all-core for Embree, pool-sized for the BVH. Traversal runs
@@ -18,6 +21,7 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 
+use snell::accel::bvh::BvhOptions;
 use snell::accel::workload::{self, Workload};
 use snell::accel::{self, Accel, AccelOptions, Backend, BuildQuality};
 use snell::geom::Ray;
@@ -45,6 +49,15 @@ pub struct BenchArgs {
     /// Embree's robust flag settings to measure, comma-separated (`true`, `false`).
     #[arg(long, value_delimiter = ',', default_value = "true,false")]
     robust: Vec<bool>,
+    /// Our BVH's SAH bins per axis.
+    #[arg(long, default_value_t = BvhOptions::default().bins)]
+    bvh_bins: usize,
+    /// Our BVH's largest leaf, in primitives.
+    #[arg(long, default_value_t = BvhOptions::default().max_leaf_size)]
+    bvh_leaf: usize,
+    /// Our BVH's SAH cost of a node visit, in block tests.
+    #[arg(long, default_value_t = BvhOptions::default().traversal_cost)]
+    bvh_traversal_cost: f32,
     /// Write the records as a JSON array here.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -59,11 +72,16 @@ struct Record {
     triangles: usize,
     build_s: f64,
     mrays_per_s: f64,
+    /// Rays per CPU second of the whole process (all threads), in millions: steadier
+    /// than wall-clock rates on a shared machine.
+    mrays_per_cpu_s: f64,
     bytes_per_triangle: f64,
     /// Rays traced per repetition.
     rays: usize,
     /// This configuration's Mrays/s over the BVH's on the same workload, mesh and threads.
     vs_bvh: Option<f64>,
+    /// The same ratio per CPU second.
+    vs_bvh_cpu: Option<f64>,
 }
 
 /// The workloads, with the secondary rays `workload.rs` does not have.
@@ -144,7 +162,7 @@ fn trace(accel: &dyn Accel, kind: Kind, rays: &[Ray]) -> usize {
     }
 }
 
-fn configs(qualities: &[BuildQuality], robust: &[bool]) -> Vec<(String, AccelOptions)> {
+fn configs(qualities: &[BuildQuality], robust: &[bool], bvh: &BvhOptions) -> Vec<(String, AccelOptions)> {
     let mut configs = Vec::new();
     if Backend::available().contains(&Backend::Embree) {
         for &q in qualities {
@@ -158,7 +176,7 @@ fn configs(qualities: &[BuildQuality], robust: &[bool]) -> Vec<(String, AccelOpt
             }
         }
     }
-    configs.push(("bvh".into(), AccelOptions { backend: Backend::Bvh, ..Default::default() }));
+    configs.push(("bvh".into(), AccelOptions { backend: Backend::Bvh, bvh: bvh.clone(), ..Default::default() }));
     configs
 }
 
@@ -179,7 +197,9 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         let triangles = mesh.len();
         eprintln!("{spec}: {triangles} triangles, loaded in {:.2} s", t.elapsed().as_secs_f64());
         let shapes = vec![Shape::Triangles(Arc::new(mesh))];
-        let configs = configs(&qualities, &args.robust);
+        let bvh =
+            BvhOptions { bins: args.bvh_bins, max_leaf_size: args.bvh_leaf, traversal_cost: args.bvh_traversal_cost };
+        let configs = configs(&qualities, &args.robust, &bvh);
         // One set of rays for every backend, made with the first.
         let probe = accel::build(&shapes, &configs[0].1)?;
         let bounds = shapes_bounds(&shapes);
@@ -216,14 +236,15 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                         Kind::Base(Workload::Incoherent) => &incoherent,
                         Kind::Secondary => &secondary,
                     };
-                    let mut secs: Vec<f64> = (0..args.reps.max(1))
+                    let (mut secs, mut cpu): (Vec<f64>, Vec<f64>) = (0..args.reps.max(1))
                         .map(|_| {
-                            let t = Instant::now();
+                            let (t, c) = (Instant::now(), cpu_seconds());
                             std::hint::black_box(pool.install(|| trace(accel.as_ref(), kind, rays)));
-                            t.elapsed().as_secs_f64()
+                            (t.elapsed().as_secs_f64(), cpu_seconds() - c)
                         })
-                        .collect();
+                        .unzip();
                     let mrays_per_s = rays.len() as f64 / median(&mut secs) / 1e6;
+                    let mrays_per_cpu_s = rays.len() as f64 / median(&mut cpu) / 1e6;
                     records.push(Record {
                         backend: name.clone(),
                         workload: kind.name(),
@@ -231,9 +252,11 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                         triangles,
                         build_s,
                         mrays_per_s,
+                        mrays_per_cpu_s,
                         bytes_per_triangle,
                         rays: rays.len(),
                         vs_bvh: None,
+                        vs_bvh_cpu: None,
                     });
                 }
             }
@@ -268,17 +291,28 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 fn fill_ratios(records: &mut [Record]) {
-    let bvh: Vec<(&'static str, usize, usize, f64)> = records
+    let bvh: Vec<(&'static str, usize, usize, f64, f64)> = records
         .iter()
         .filter(|r| r.backend == "bvh")
-        .map(|r| (r.workload, r.threads, r.triangles, r.mrays_per_s))
+        .map(|r| (r.workload, r.threads, r.triangles, r.mrays_per_s, r.mrays_per_cpu_s))
         .collect();
     for r in records.iter_mut() {
-        r.vs_bvh = bvh
-            .iter()
-            .find(|b| b.0 == r.workload && b.1 == r.threads && b.2 == r.triangles)
-            .map(|b| r.mrays_per_s / b.3);
+        let b = bvh.iter().find(|b| b.0 == r.workload && b.1 == r.threads && b.2 == r.triangles);
+        r.vs_bvh = b.map(|b| r.mrays_per_s / b.3);
+        r.vs_bvh_cpu = b.map(|b| r.mrays_per_cpu_s / b.4);
     }
+}
+
+/// CPU seconds used so far by all threads of this process: the sum of the
+/// per-thread run times the Linux scheduler reports (NaN elsewhere).
+fn cpu_seconds() -> f64 {
+    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else { return f64::NAN };
+    tasks
+        .flatten()
+        .filter_map(|t| std::fs::read_to_string(t.path().join("schedstat")).ok())
+        .filter_map(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .sum::<f64>()
+        * 1e-9
 }
 
 fn table(records: &[Record]) -> String {
@@ -286,15 +320,25 @@ fn table(records: &[Record]) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "{:<30} {:<11} {:>7} {:>10} {:>8} {:>9} {:>9} {:>8}",
-        "backend", "workload", "threads", "triangles", "build s", "Mrays/s", "B/tri", "vs bvh"
+        "{:<30} {:<11} {:>7} {:>10} {:>8} {:>9} {:>9} {:>8} {:>9} {:>8}",
+        "backend", "workload", "threads", "triangles", "build s", "Mrays/s", "B/tri", "vs bvh", "Mr/cpu-s", "vs (cpu)"
     );
     for r in records {
         let ratio = r.vs_bvh.map(|x| format!("{x:.2}×")).unwrap_or_default();
+        let cpu_ratio = r.vs_bvh_cpu.map(|x| format!("{x:.2}×")).unwrap_or_default();
         let _ = writeln!(
             out,
-            "{:<30} {:<11} {:>7} {:>10} {:>8.3} {:>9.2} {:>9.1} {:>8}",
-            r.backend, r.workload, r.threads, r.triangles, r.build_s, r.mrays_per_s, r.bytes_per_triangle, ratio
+            "{:<30} {:<11} {:>7} {:>10} {:>8.3} {:>9.2} {:>9.1} {:>8} {:>9.2} {:>8}",
+            r.backend,
+            r.workload,
+            r.threads,
+            r.triangles,
+            r.build_s,
+            r.mrays_per_s,
+            r.bytes_per_triangle,
+            ratio,
+            r.mrays_per_cpu_s,
+            cpu_ratio
         );
     }
     out

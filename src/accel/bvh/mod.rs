@@ -58,13 +58,14 @@ pub struct BvhOptions {
     /// Most primitives in one leaf (clamped to `1..=255`). Nodes at or below this
     /// size become leaves when the SAH says a split does not pay.
     pub max_leaf_size: usize,
-    /// Cost of visiting an interior node, in units of one primitive test (SAH constant).
+    /// Cost of visiting an interior node, in units of one test of a block of four
+    /// primitives (SAH constant; a leaf of n primitives costs ⌈n/4⌉).
     pub traversal_cost: f32,
 }
 
 impl Default for BvhOptions {
     fn default() -> Self {
-        BvhOptions { bins: 32, max_leaf_size: 4, traversal_cost: 1.0 }
+        BvhOptions { bins: 32, max_leaf_size: 8, traversal_cost: 1.0 }
     }
 }
 

@@ -61,9 +61,10 @@ impl Slab {
             let (near, far) = if self.neg[a] { (node.max[a], node.min[a]) } else { (node.min[a], node.max[a]) };
             let tn = (near - self.o[a]) * self.inv_near[a];
             let tf = (far - self.o[a]) * self.inv_far[a];
-            // Written so that a NaN lane (0·∞) leaves the bound as it is.
-            lo = Vec4::select(tn.cmpgt(lo), tn, lo);
-            hi = Vec4::select(tf.cmplt(hi), tf, hi);
+            // `max`/`min` return their argument when `self` is NaN (SSE `maxps`/`minps`
+            // and the scalar fallback alike), so a NaN lane (0·∞) leaves the bound as it is.
+            lo = tn.max(lo);
+            hi = tf.min(hi);
         }
         (lo.cmple(hi).bitmask(), lo)
     }
@@ -72,6 +73,14 @@ impl Slab {
 /// Entries of the traversal stack: the child's index or first primitive, its
 /// primitive count (0 for interior nodes) and its entry distance.
 type Entry = (u32, u32, f32);
+
+/// The entry of the lowest child set in `mask`, which loses that bit.
+#[inline(always)]
+fn take(node: &WideNode, mask: &mut u32, t: &[f32; WIDTH]) -> Entry {
+    let i = mask.trailing_zeros() as usize & (WIDTH - 1);
+    *mask &= *mask - 1;
+    (node.child[i], node.count[i], t[i])
+}
 
 /// Traversal stack size: at most three entries per wide level, and the wide tree
 /// is no deeper than the binary one.
@@ -181,21 +190,35 @@ impl Bvh {
                 }
             } else {
                 let node = &self.nodes[offset];
-                let (mask, t) = slab.enter(node, *t_max);
+                let (mut mask, t) = slab.enter(node, *t_max);
                 if mask != 0 {
                     let t = t.to_array();
-                    let mut hits: [Entry; WIDTH] = [(0, 0, 0.0); WIDTH];
-                    let mut k = 0;
-                    for (i, ((&child, &count), &t)) in node.child.iter().zip(&node.count).zip(&t).enumerate() {
-                        if mask & (1 << i) != 0 {
-                            hits[k] = (child, count, t);
-                            k += 1;
-                        }
+                    // One child hit (the common case): visit it; two: the nearer
+                    // first; more: sort them on the stack, farthest deepest.
+                    let a = take(node, &mut mask, &t);
+                    if mask == 0 {
+                        cur = a;
+                        continue;
+                    }
+                    let b = take(node, &mut mask, &t);
+                    if mask == 0 {
+                        let (near, far) = if ORDERED && b.2 < a.2 { (b, a) } else { (a, b) };
+                        stack[sp] = far;
+                        sp += 1;
+                        cur = near;
+                        continue;
+                    }
+                    let base = sp;
+                    stack[sp] = a;
+                    stack[sp + 1] = b;
+                    sp += 2;
+                    while mask != 0 {
+                        stack[sp] = take(node, &mut mask, &t);
+                        sp += 1;
                     }
                     if ORDERED {
-                        // Farthest first, so that the nearest is visited next and
-                        // the others are popped nearest first.
-                        for i in 1..k {
+                        let hits = &mut stack[base..sp];
+                        for i in 1..hits.len() {
                             let mut j = i;
                             while j > 0 && hits[j - 1].2 < hits[j].2 {
                                 hits.swap(j - 1, j);
@@ -203,9 +226,8 @@ impl Bvh {
                             }
                         }
                     }
-                    stack[sp..sp + k - 1].copy_from_slice(&hits[..k - 1]);
-                    sp += k - 1;
-                    cur = hits[k - 1];
+                    sp -= 1;
+                    cur = stack[sp];
                     continue;
                 }
             }
