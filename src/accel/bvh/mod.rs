@@ -8,12 +8,12 @@
 //! * Layout: 32-byte nodes; the two children of an interior node are adjacent
 //!   and share one 64-byte, cache-line-aligned [`NodePair`], stored plane by
 //!   plane so one 4-wide SIMD test covers both boxes; the binary tree is then
-//!   collapsed into 4-wide nodes ([`WideNode`]). Primitives are copied into leaf
+//!   collapsed into 8-wide nodes ([`WideNode`]), tested four children at a time. Primitives are copied into leaf
 //!   order four to a [`Block`], coordinates lane by lane, so a leaf is a run of
 //!   blocks and one 4-wide watertight test covers four triangles; the SAH counts
 //!   leaf cost in blocks (Embree's triangle4 leaves).
-//! * Traversal: a stack, both children's boxes tested at their parent, nearer
-//!   child first, the conservative slab test of pbrt-v4 (M. Pharr, W. Jakob,
+//! * Traversal: a stack, all children's boxes tested at their parent, nearest
+//!   child first for closest hits, the conservative slab test of pbrt-v4 (M. Pharr, W. Jakob,
 //!   G. Humphreys, "Physically Based Rendering", 4th ed., §6.8 and §7.3).
 //! * Primitives: the watertight ray/triangle test (S. Woop, C. Benthin, I. Wald,
 //!   "Watertight Ray/Triangle Intersection", JCGT 2(1), 2013) and the
@@ -155,6 +155,8 @@ pub struct Bvh {
     blocks: Vec<Block>,
     primitives: usize,
     depth: usize,
+    /// Levels of the wide tree (the root alone is 1), which sizes the traversal stack.
+    wide_depth: usize,
     options: BvhOptions,
     build_seconds: f64,
 }
@@ -174,13 +176,21 @@ impl Bvh {
         };
         let mut refs = builder::collect_refs(shapes);
         let tree = builder::build_tree(&mut refs, &options);
-        let (mut nodes, _) = wide::collapse(tree.root, &tree.pairs);
+        let (mut nodes, wide_depth) = wide::collapse(tree.root, &tree.pairs);
         let tree_depth = tree.depth;
         drop(tree);
         nodes.shrink_to_fit();
         let blocks = leaf::pack(shapes, &mut refs, &mut nodes);
         let primitives = refs.len();
-        Bvh { nodes, blocks, primitives, depth: tree_depth, options, build_seconds: start.elapsed().as_secs_f64() }
+        Bvh {
+            nodes,
+            blocks,
+            primitives,
+            depth: tree_depth,
+            wide_depth,
+            options,
+            build_seconds: start.elapsed().as_secs_f64(),
+        }
     }
 
     /// Number of primitives in the tree.

@@ -38,7 +38,7 @@ fn node_layout_is_compact() {
     assert_eq!(size_of::<Node>(), 32);
     assert_eq!(size_of::<NodePair>(), 64);
     assert_eq!(align_of::<NodePair>(), 64);
-    assert_eq!(size_of::<WideNode>(), 128);
+    assert_eq!(size_of::<WideNode>(), 96 * super::wide::GROUPS + 8 * super::WIDTH);
     assert_eq!(align_of::<WideNode>(), 64);
     assert_eq!(size_of::<Block>(), 176);
     assert_eq!(size_of::<Ref>(), 48);

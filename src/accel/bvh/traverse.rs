@@ -1,8 +1,10 @@
 //! Stack-based traversal: closest hit and any hit.
 //!
-//! An interior node's two children are tested together (they share a cache line);
-//! the nearer one by entry distance is visited first and the other pushed with its
-//! entry distance, so popped nodes beyond the current closest hit are skipped.
+//! All children of a wide node are tested together, four boxes per SIMD
+//! operation. For closest hits the nearest hit child by entry distance is visited
+//! next and the others are pushed with their entry distances (farthest deepest),
+//! so popped nodes beyond the current closest hit are skipped; occlusion rays take
+//! them in slot order and stop at the first hit.
 //!
 //! The slab test is pbrt-v4's conservative one (Pharr, Jakob, Humphreys,
 //! "Physically Based Rendering", 4th ed., §6.8.2 and §7.3.3): each axis's distances
@@ -17,7 +19,7 @@ use glam::Vec4;
 
 use super::intersect::{Watertight, Watertight4, sphere, sphere_normal};
 use super::leaf::{self, Block, LANES};
-use super::wide::{WIDTH, WideNode};
+use super::wide::{GROUPS, WIDTH, WideNode};
 use super::{Bvh, MAX_DEPTH};
 use crate::accel::{Hit, triangle_normal};
 use crate::geom::Ray;
@@ -50,23 +52,30 @@ impl Slab {
         }
     }
 
-    /// Tests the four boxes of `node` against `[t_min, t_max]`: bit `i` of the mask
-    /// is set when child `i` is hit, and lane `i` of the vector is its entry
-    /// distance. An unused slot (min = +∞, max = −∞) is never hit.
+    /// Tests the boxes of `node` against `[t_min, t_max]`: bit `i` of the mask is
+    /// set when child `i` is hit, and entry `i` of the array is its entry distance.
+    /// An unused slot (min = +∞, max = −∞) is never hit.
     #[inline(always)]
-    fn enter(&self, node: &WideNode, t_max: f32) -> (u32, Vec4) {
-        let mut lo = Vec4::splat(self.t_min);
-        let mut hi = Vec4::splat(t_max);
-        for a in 0..3 {
-            let (near, far) = if self.neg[a] { (node.max[a], node.min[a]) } else { (node.min[a], node.max[a]) };
-            let tn = (near - self.o[a]) * self.inv_near[a];
-            let tf = (far - self.o[a]) * self.inv_far[a];
-            // `max`/`min` return their argument when `self` is NaN (SSE `maxps`/`minps`
-            // and the scalar fallback alike), so a NaN lane (0·∞) leaves the bound as it is.
-            lo = tn.max(lo);
-            hi = tf.min(hi);
+    fn enter(&self, node: &WideNode, t_max: f32) -> (u32, [f32; WIDTH]) {
+        let mut mask = 0;
+        let mut entry = [0.0; WIDTH];
+        for (g, out) in entry.chunks_exact_mut(4).enumerate().take(GROUPS) {
+            let mut lo = Vec4::splat(self.t_min);
+            let mut hi = Vec4::splat(t_max);
+            for a in 0..3 {
+                let (near, far) =
+                    if self.neg[a] { (node.max[a][g], node.min[a][g]) } else { (node.min[a][g], node.max[a][g]) };
+                let tn = (near - self.o[a]) * self.inv_near[a];
+                let tf = (far - self.o[a]) * self.inv_far[a];
+                // `max`/`min` return their argument when `self` is NaN (SSE `maxps`/`minps`
+                // and the scalar fallback alike), so a NaN lane (0·∞) leaves the bound as it is.
+                lo = tn.max(lo);
+                hi = tf.min(hi);
+            }
+            mask |= lo.cmple(hi).bitmask() << (4 * g);
+            out.copy_from_slice(&lo.to_array());
         }
-        (lo.cmple(hi).bitmask(), lo)
+        (mask, entry)
     }
 }
 
@@ -85,6 +94,10 @@ fn take(node: &WideNode, mask: &mut u32, t: &[f32; WIDTH]) -> Entry {
 /// Traversal stack size: at most three entries per wide level, and the wide tree
 /// is no deeper than the binary one.
 const STACK: usize = (WIDTH - 1) * MAX_DEPTH + WIDTH;
+
+/// Traversal stack kept on the thread's stack, enough for wide trees up to
+/// `SMALL_STACK / (WIDTH − 1)` levels deep.
+const SMALL_STACK: usize = 192;
 
 impl Bvh {
     /// The closest hit along `ray` (see [`crate::accel::Accel::intersect`]).
@@ -172,12 +185,33 @@ impl Bvh {
         &self,
         slab: &Slab,
         t_max: &mut f32,
-        mut leaf: impl FnMut(usize, &[Block], &[Block], &mut f32) -> bool,
+        leaf: impl FnMut(usize, &[Block], &[Block], &mut f32) -> bool,
     ) {
         if self.nodes.is_empty() {
             return;
         }
-        let mut stack: [Entry; STACK] = [(0, 0, 0.0); STACK];
+        // A stack on the thread's stack for the usual tree; only pathologically deep
+        // trees pay for an allocation (the array is zeroed per ray, so small pays).
+        if (WIDTH - 1) * self.wide_depth < SMALL_STACK {
+            let mut stack = [(0, 0, 0.0); SMALL_STACK];
+            self.walk_in::<ORDERED>(&mut stack, slab, t_max, leaf);
+        } else {
+            let mut stack = vec![(0, 0, 0.0); STACK];
+            self.walk_in::<ORDERED>(&mut stack, slab, t_max, leaf);
+        }
+    }
+
+    /// [`Bvh::walk`] with `stack` long enough for the tree: `(WIDTH − 1)·depth + 1`
+    /// entries for a wide tree `depth` levels deep (each level pushes all but one
+    /// of its hit children).
+    #[inline(always)]
+    fn walk_in<const ORDERED: bool>(
+        &self,
+        stack: &mut [Entry],
+        slab: &Slab,
+        t_max: &mut f32,
+        mut leaf: impl FnMut(usize, &[Block], &[Block], &mut f32) -> bool,
+    ) {
         let mut sp = 0;
         let mut cur: Entry = (0, 0, 0.0);
         loop {
@@ -192,7 +226,6 @@ impl Bvh {
                 let node = &self.nodes[offset];
                 let (mut mask, t) = slab.enter(node, *t_max);
                 if mask != 0 {
-                    let t = t.to_array();
                     // One child hit (the common case): visit it; two: the nearer
                     // first; more: sort them on the stack, farthest deepest.
                     let a = take(node, &mut mask, &t);

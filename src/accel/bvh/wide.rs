@@ -1,10 +1,10 @@
-//! The 4-wide tree that traversal walks: the binary SAH tree collapsed so that
-//! every node holds up to four children, their boxes stored axis by axis
-//! ("structure of arrays") so that one 4-lane operation per plane tests them all.
+//! The wide tree that traversal walks: the binary SAH tree collapsed so that
+//! every node holds up to [`WIDTH`] = 8 children, their boxes stored axis by axis
+//! ("structure of arrays") so that 4-lane operations per plane test them all.
 //!
 //! Collapsing follows the usual greedy rule: starting from a node's two children,
 //! the interior child with the largest surface area is replaced by its own two
-//! children until there are four or only leaves are left. The boxes are copied
+//! children until there are [`WIDTH`] or only leaves are left. The boxes are copied
 //! unchanged from the binary tree, so the wide tree bounds exactly what it did.
 
 use glam::Vec4;
@@ -12,37 +12,45 @@ use glam::Vec4;
 use super::{Node, NodePair};
 
 /// Children per wide node.
-pub const WIDTH: usize = 4;
+pub const WIDTH: usize = 8;
 
-/// A node of the wide tree: up to four children, each an interior node (`count
-/// == 0`, `child` its index in the node array) or a leaf (`count ≥ 1`, `child` its
-/// first primitive). Unused slots hold an empty box (min = +∞, max = −∞) that no
-/// ray hits.
+/// 4-lane groups per plane of a wide node.
+pub const GROUPS: usize = WIDTH / 4;
+
+/// A node of the wide tree: up to [`WIDTH`] children, each an interior node (`count
+/// == 0`, `child` its index in the node array) or a leaf (`count` its leaf code,
+/// see [`super::leaf::code`], `child` its first block). Unused slots hold an empty
+/// box (min = +∞, max = −∞) that no ray hits.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(64))]
 pub struct WideNode {
-    /// Per axis, the children's box minima.
-    pub min: [Vec4; 3],
-    /// Per axis, the children's box maxima.
-    pub max: [Vec4; 3],
-    /// Per child: node index (interior) or first primitive (leaf).
+    /// Per axis, the children's box minima, four children to a group.
+    pub min: [[Vec4; GROUPS]; 3],
+    /// Per axis, the children's box maxima, four children to a group.
+    pub max: [[Vec4; GROUPS]; 3],
+    /// Per child: node index (interior) or first block (leaf).
     pub child: [u32; WIDTH],
-    /// Per child: number of primitives; 0 for interior children and unused slots.
+    /// Per child: leaf code; 0 for interior children and unused slots.
     pub count: [u32; WIDTH],
 }
 
 impl WideNode {
     /// A node with every slot unused.
-    pub const EMPTY: WideNode =
-        WideNode { min: [Vec4::INFINITY; 3], max: [Vec4::NEG_INFINITY; 3], child: [0; WIDTH], count: [0; WIDTH] };
+    pub const EMPTY: WideNode = WideNode {
+        min: [[Vec4::INFINITY; GROUPS]; 3],
+        max: [[Vec4::NEG_INFINITY; GROUPS]; 3],
+        child: [0; WIDTH],
+        count: [0; WIDTH],
+    };
 
     /// Slot `i` as a binary [`Node`] (an unused slot gives an empty box).
     #[must_use]
     pub fn slot(&self, i: usize) -> Node {
+        let (g, l) = (i / 4, i % 4);
         Node {
             bounds: [
-                [self.min[0][i], self.min[1][i], self.min[2][i]],
-                [self.max[0][i], self.max[1][i], self.max[2][i]],
+                [self.min[0][g][l], self.min[1][g][l], self.min[2][g][l]],
+                [self.max[0][g][l], self.max[1][g][l], self.max[2][g][l]],
             ],
             offset: self.child[i],
             count: self.count[i],
@@ -50,9 +58,10 @@ impl WideNode {
     }
 
     fn set(&mut self, i: usize, node: &Node) {
+        let (g, l) = (i / 4, i % 4);
         for a in 0..3 {
-            self.min[a][i] = node.bounds[0][a];
-            self.max[a][i] = node.bounds[1][a];
+            self.min[a][g][l] = node.bounds[0][a];
+            self.max[a][g][l] = node.bounds[1][a];
         }
         self.count[i] = node.count;
         self.child[i] = node.offset;
