@@ -1,5 +1,6 @@
 //! Traversal and intersection kernels: Embree against our BVH, closest hit and
-//! occlusion, on a seeded triangle soup with seeded rays (`snell::accel::workload`).
+//! occlusion, on a seeded triangle soup with seeded rays (`snell::accel::workload`),
+//! and each backend's build of the same soup.
 //!
 //! `cargo bench --bench accel`. For whole-scene numbers on real meshes use `snell bench`.
 
@@ -22,6 +23,7 @@ fn kernels(c: &mut Criterion) {
         let shadow = workload::shadow_rays(&bounds, &points);
         let incoherent = workload::incoherent_rays(&points, 7);
         let mut group = c.benchmark_group(format!("accel/{backend}"));
+        group.bench_function("build", |b| b.iter(|| accel::build(black_box(&shapes), &options).expect("build")));
         group.bench_function("closest_hit_primary", |b| {
             b.iter(|| camera.iter().filter(|r| accel.intersect(black_box(r)).is_some()).count())
         });
