@@ -1,8 +1,10 @@
 //! Stack-based traversal: closest hit and any hit.
 //!
-//! An interior node's two children are tested together (they share a cache line);
-//! the nearer one by entry distance is visited first and the other pushed with its
-//! entry distance, so popped nodes beyond the current closest hit are skipped.
+//! All children of a wide node are tested together, four boxes per SIMD
+//! operation. For closest hits the nearest hit child by entry distance is visited
+//! next and the others are pushed with their entry distances (farthest deepest),
+//! so popped nodes beyond the current closest hit are skipped; occlusion rays take
+//! them in slot order and stop at the first hit.
 //!
 //! The slab test is pbrt-v4's conservative one (Pharr, Jakob, Humphreys,
 //! "Physically Based Rendering", 4th ed., §6.8.2 and §7.3.3): each axis's distances
@@ -13,11 +15,12 @@
 //! is NaN, and the comparisons below ignore it, leaving that slab unbounded.
 //! No distance is compared against a fixed epsilon: only the ray's own range.
 
-use glam::{Vec3, Vec4};
+use glam::Vec4;
 
-use super::intersect::{Watertight, sphere, sphere_normal};
-use super::wide::{WIDTH, WideNode};
-use super::{Bvh, MAX_DEPTH, Prim, PrimKind};
+use super::intersect::{Watertight, Watertight4, sphere, sphere_normal};
+use super::leaf::{self, Block, LANES};
+use super::wide::{GROUPS, WIDTH, WideNode};
+use super::{Bvh, MAX_DEPTH};
 use crate::accel::{Hit, triangle_normal};
 use crate::geom::Ray;
 use crate::geom::float::gamma;
@@ -49,22 +52,30 @@ impl Slab {
         }
     }
 
-    /// Tests the four boxes of `node` against `[t_min, t_max]`: bit `i` of the mask
-    /// is set when child `i` is hit, and lane `i` of the vector is its entry
-    /// distance. An unused slot (min = +∞, max = −∞) is never hit.
+    /// Tests the boxes of `node` against `[t_min, t_max]`: bit `i` of the mask is
+    /// set when child `i` is hit, and entry `i` of the array is its entry distance.
+    /// An unused slot (min = +∞, max = −∞) is never hit.
     #[inline(always)]
-    fn enter(&self, node: &WideNode, t_max: f32) -> (u32, Vec4) {
-        let mut lo = Vec4::splat(self.t_min);
-        let mut hi = Vec4::splat(t_max);
-        for a in 0..3 {
-            let (near, far) = if self.neg[a] { (node.max[a], node.min[a]) } else { (node.min[a], node.max[a]) };
-            let tn = (near - self.o[a]) * self.inv_near[a];
-            let tf = (far - self.o[a]) * self.inv_far[a];
-            // Written so that a NaN lane (0·∞) leaves the bound as it is.
-            lo = Vec4::select(tn.cmpgt(lo), tn, lo);
-            hi = Vec4::select(tf.cmplt(hi), tf, hi);
+    fn enter(&self, node: &WideNode, t_max: f32) -> (u32, [f32; WIDTH]) {
+        let mut mask = 0;
+        let mut entry = [0.0; WIDTH];
+        for (g, out) in entry.chunks_exact_mut(4).enumerate().take(GROUPS) {
+            let mut lo = Vec4::splat(self.t_min);
+            let mut hi = Vec4::splat(t_max);
+            for a in 0..3 {
+                let (near, far) =
+                    if self.neg[a] { (node.max[a][g], node.min[a][g]) } else { (node.min[a][g], node.max[a][g]) };
+                let tn = (near - self.o[a]) * self.inv_near[a];
+                let tf = (far - self.o[a]) * self.inv_far[a];
+                // `max`/`min` return their argument when `self` is NaN (SSE `maxps`/`minps`
+                // and the scalar fallback alike), so a NaN lane (0·∞) leaves the bound as it is.
+                lo = tn.max(lo);
+                hi = tf.min(hi);
+            }
+            mask |= lo.cmple(hi).bitmask() << (4 * g);
+            out.copy_from_slice(&lo.to_array());
         }
-        (lo.cmple(hi).bitmask(), lo)
+        (mask, entry)
     }
 }
 
@@ -72,111 +83,175 @@ impl Slab {
 /// primitive count (0 for interior nodes) and its entry distance.
 type Entry = (u32, u32, f32);
 
+/// The entry of the lowest child set in `mask`, which loses that bit.
+#[inline(always)]
+fn take(node: &WideNode, mask: &mut u32, t: &[f32; WIDTH]) -> Entry {
+    let i = mask.trailing_zeros() as usize & (WIDTH - 1);
+    *mask &= *mask - 1;
+    (node.child[i], node.count[i], t[i])
+}
+
 /// Traversal stack size: at most three entries per wide level, and the wide tree
 /// is no deeper than the binary one.
 const STACK: usize = (WIDTH - 1) * MAX_DEPTH + WIDTH;
 
+/// Traversal stack kept on the thread's stack, enough for wide trees up to
+/// `SMALL_STACK / (WIDTH − 1)` levels deep.
+const SMALL_STACK: usize = 192;
+
 impl Bvh {
     /// The closest hit along `ray` (see [`crate::accel::Accel::intersect`]).
     pub(super) fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
-        if !ray.is_valid() || self.prims.is_empty() {
+        if !ray.is_valid() || self.primitives == 0 {
             return None;
         }
         let slab = Slab::new(ray);
         let wt = Watertight::new(ray.o, ray.d);
+        let wt4 = Watertight4::new(&wt);
         let dd = ray.d.dot(ray.d);
         let t_min = ray.t_min;
         let mut t_best = ray.t_max.min(f32::MAX);
-        let mut best: Option<(usize, f32, f32)> = None;
-        self.walk::<true>(&slab, &mut t_best, |first, prims, t_best| {
-            for (i, p) in prims.iter().enumerate() {
-                match p.kind {
-                    PrimKind::Triangle => {
-                        if let Some((t, u, v)) = wt.triangle(&p.v, t_min, *t_best) {
-                            *t_best = t;
-                            best = Some((first + i, u, v));
+        // (block, lane, u, v, sphere)
+        let mut best: Option<(usize, usize, f32, f32, bool)> = None;
+        self.walk::<true>(&slab, &mut t_best, |first, triangles, spheres, t_best| {
+            for (i, block) in triangles.iter().enumerate() {
+                let hits = wt4.block(block, t_min, *t_best);
+                if hits.mask != 0 {
+                    let t = hits.t.to_array();
+                    let mut lane = hits.mask.trailing_zeros() as usize;
+                    for l in lane + 1..LANES {
+                        if hits.mask & (1 << l) != 0 && t[l] < t[lane] {
+                            lane = l;
                         }
                     }
-                    PrimKind::Sphere => {
-                        let center = Vec3::from_array(p.v[0]);
-                        if let Some(t) = sphere(ray.o, ray.d, dd, center, p.v[1][0], t_min, *t_best) {
-                            *t_best = t;
-                            best = Some((first + i, 0.0, 0.0));
-                        }
+                    *t_best = t[lane];
+                    let det = hits.det.to_array()[lane];
+                    best = Some((first + i, lane, hits.v.to_array()[lane] / det, hits.w.to_array()[lane] / det, false));
+                }
+            }
+            for (i, block) in spheres.iter().enumerate() {
+                for lane in 0..LANES {
+                    let (center, radius) = block.sphere(lane);
+                    if let Some(t) = sphere(ray.o, ray.d, dd, center, radius, t_min, *t_best) {
+                        *t_best = t;
+                        best = Some((first + triangles.len() + i, lane, 0.0, 0.0, true));
                     }
                 }
             }
             false
         });
-        let (i, u, v) = best?;
-        let p = &self.prims[i];
-        let ng = match p.kind {
-            PrimKind::Triangle => triangle_normal(p.v[0].into(), p.v[1].into(), p.v[2].into()),
-            PrimKind::Sphere => sphere_normal(ray.o, ray.d, t_best, p.v[0].into()),
+        let (b, lane, u, v, is_sphere) = best?;
+        let block = &self.blocks[b];
+        let ng = if is_sphere {
+            sphere_normal(ray.o, ray.d, t_best, block.sphere(lane).0)
+        } else {
+            let [p0, p1, p2] = block.triangle(lane);
+            triangle_normal(p0.into(), p1.into(), p2.into())
         };
-        Some(Hit { t: t_best, u, v, ng, geom_id: p.geom_id, prim_id: p.prim_id })
+        Some(Hit { t: t_best, u, v, ng, geom_id: block.geom_id[lane], prim_id: block.prim_id[lane] })
     }
 
     /// True when anything lies along `ray` (see [`crate::accel::Accel::occluded`]).
     pub(super) fn any_hit(&self, ray: &Ray) -> bool {
-        if !ray.is_valid() || self.prims.is_empty() {
+        if !ray.is_valid() || self.primitives == 0 {
             return false;
         }
         let slab = Slab::new(ray);
         let wt = Watertight::new(ray.o, ray.d);
+        let wt4 = Watertight4::new(&wt);
         let dd = ray.d.dot(ray.d);
         let (t_min, t_max) = (ray.t_min, ray.t_max.min(f32::MAX));
         let mut occluded = false;
         let mut t = t_max;
-        self.walk::<false>(&slab, &mut t, |_, prims, _| {
-            occluded = prims.iter().any(|p| match p.kind {
-                PrimKind::Triangle => wt.triangle(&p.v, t_min, t_max).is_some(),
-                PrimKind::Sphere => sphere(ray.o, ray.d, dd, p.v[0].into(), p.v[1][0], t_min, t_max).is_some(),
-            });
+        self.walk::<false>(&slab, &mut t, |_, triangles, spheres, _| {
+            occluded = triangles.iter().any(|b| wt4.block(b, t_min, t_max).mask != 0)
+                || spheres.iter().any(|b| {
+                    (0..LANES).any(|lane| {
+                        let (center, radius) = b.sphere(lane);
+                        sphere(ray.o, ray.d, dd, center, radius, t_min, t_max).is_some()
+                    })
+                });
             occluded
         });
         occluded
     }
 
     /// Visits the leaves that the ray may hit within `[t_min, *t_max]`, calling
-    /// `leaf(first, prims, t_max)`; the callback shortens `*t_max` as it finds hits
-    /// and returns true to stop. `ORDERED` visits nearer children first.
+    /// `leaf(first, triangles, spheres, t_max)` with the leaf's first block index and
+    /// its triangle and sphere blocks; the callback shortens `*t_max` as it finds
+    /// hits and returns true to stop. `ORDERED` visits nearer children first.
     #[inline(always)]
     fn walk<const ORDERED: bool>(
         &self,
         slab: &Slab,
         t_max: &mut f32,
-        mut leaf: impl FnMut(usize, &[Prim], &mut f32) -> bool,
+        leaf: impl FnMut(usize, &[Block], &[Block], &mut f32) -> bool,
     ) {
         if self.nodes.is_empty() {
             return;
         }
-        let mut stack: [Entry; STACK] = [(0, 0, 0.0); STACK];
+        // A stack on the thread's stack for the usual tree; only pathologically deep
+        // trees pay for an allocation (the array is zeroed per ray, so small pays).
+        if (WIDTH - 1) * self.wide_depth < SMALL_STACK {
+            let mut stack = [(0, 0, 0.0); SMALL_STACK];
+            self.walk_in::<ORDERED>(&mut stack, slab, t_max, leaf);
+        } else {
+            let mut stack = vec![(0, 0, 0.0); STACK];
+            self.walk_in::<ORDERED>(&mut stack, slab, t_max, leaf);
+        }
+    }
+
+    /// [`Bvh::walk`] with `stack` long enough for the tree: `(WIDTH − 1)·depth + 1`
+    /// entries for a wide tree `depth` levels deep (each level pushes all but one
+    /// of its hit children).
+    #[inline(always)]
+    fn walk_in<const ORDERED: bool>(
+        &self,
+        stack: &mut [Entry],
+        slab: &Slab,
+        t_max: &mut f32,
+        mut leaf: impl FnMut(usize, &[Block], &[Block], &mut f32) -> bool,
+    ) {
         let mut sp = 0;
         let mut cur: Entry = (0, 0, 0.0);
         loop {
-            let (offset, count) = (cur.0 as usize, cur.1 as usize);
+            let (offset, count) = (cur.0 as usize, cur.1);
             if count > 0 {
-                if leaf(offset, &self.prims[offset..offset + count], t_max) {
+                let (triangles, spheres) = leaf::parts(count);
+                let (tri, sph) = self.blocks[offset..offset + triangles + spheres].split_at(triangles);
+                if leaf(offset, tri, sph, t_max) {
                     return;
                 }
             } else {
                 let node = &self.nodes[offset];
-                let (mask, t) = slab.enter(node, *t_max);
+                let (mut mask, t) = slab.enter(node, *t_max);
                 if mask != 0 {
-                    let t = t.to_array();
-                    let mut hits: [Entry; WIDTH] = [(0, 0, 0.0); WIDTH];
-                    let mut k = 0;
-                    for (i, ((&child, &count), &t)) in node.child.iter().zip(&node.count).zip(&t).enumerate() {
-                        if mask & (1 << i) != 0 {
-                            hits[k] = (child, count, t);
-                            k += 1;
-                        }
+                    // One child hit (the common case): visit it; two: the nearer
+                    // first; more: sort them on the stack, farthest deepest.
+                    let a = take(node, &mut mask, &t);
+                    if mask == 0 {
+                        cur = a;
+                        continue;
+                    }
+                    let b = take(node, &mut mask, &t);
+                    if mask == 0 {
+                        let (near, far) = if ORDERED && b.2 < a.2 { (b, a) } else { (a, b) };
+                        stack[sp] = far;
+                        sp += 1;
+                        cur = near;
+                        continue;
+                    }
+                    let base = sp;
+                    stack[sp] = a;
+                    stack[sp + 1] = b;
+                    sp += 2;
+                    while mask != 0 {
+                        stack[sp] = take(node, &mut mask, &t);
+                        sp += 1;
                     }
                     if ORDERED {
-                        // Farthest first, so that the nearest is visited next and
-                        // the others are popped nearest first.
-                        for i in 1..k {
+                        let hits = &mut stack[base..sp];
+                        for i in 1..hits.len() {
                             let mut j = i;
                             while j > 0 && hits[j - 1].2 < hits[j].2 {
                                 hits.swap(j - 1, j);
@@ -184,9 +259,8 @@ impl Bvh {
                             }
                         }
                     }
-                    stack[sp..sp + k - 1].copy_from_slice(&hits[..k - 1]);
-                    sp += k - 1;
-                    cur = hits[k - 1];
+                    sp -= 1;
+                    cur = stack[sp];
                     continue;
                 }
             }
