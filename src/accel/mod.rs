@@ -8,6 +8,7 @@ pub mod bvh;
 #[cfg(feature = "embree")]
 #[allow(unsafe_code)]
 pub mod embree;
+pub mod two_level;
 pub mod workload;
 
 use std::fmt;
@@ -16,7 +17,7 @@ use std::str::FromStr;
 use glam::Vec3;
 
 use crate::geom::Ray;
-use crate::scene::Shape;
+use crate::scene::{Instance, Shape};
 use crate::{Error, Result};
 
 /// A ray's closest intersection.
@@ -29,11 +30,14 @@ pub struct Hit {
     pub u: f32,
     /// Barycentric coordinate of vertex 2. Zero for spheres.
     pub v: f32,
-    /// Unit geometric normal: `normalize((p1 − p0) × (p2 − p0))` for triangles, outward for spheres.
+    /// Unit geometric normal in world space: `normalize((p1 − p0) × (p2 − p0))` for
+    /// triangles, outward for spheres; on an instance, the object-space normal by the
+    /// inverse transpose of its transform.
     pub ng: Vec3,
-    /// Index of the shape in the scene's shape list.
+    /// Geometry id: the index of the shape in the shape list, or for a hit on
+    /// instance k, `shapes.len() + k` (see [`crate::scene::Scene`]).
     pub geom_id: u32,
-    /// Index of the triangle or sphere within its shape.
+    /// Index of the triangle or sphere within its shape (the prototype's, on an instance).
     pub prim_id: u32,
 }
 
@@ -189,10 +193,26 @@ impl Default for AccelOptions {
 /// [`Error::BackendUnavailable`] when Embree is asked for in a build without it;
 /// [`Error::Embree`] when Embree fails.
 pub fn build(shapes: &[Shape], options: &AccelOptions) -> Result<Box<dyn Accel>> {
+    build_instanced(shapes, &[], options)
+}
+
+/// Builds the chosen backend over `shapes` and `instances` (a scene's
+/// [`crate::scene::Scene::shapes`] and [`crate::scene::Scene::instances`]): shapes
+/// some instance points to are drawn only through their instances, each stored once.
+/// Without instances this is [`build`]'s single-level structure.
+///
+/// Embree: one child scene per prototype, instanced by `RTC_GEOMETRY_TYPE_INSTANCE`
+/// geometries. BVH: [`two_level::TwoLevel`], a top-level tree over the instances'
+/// world bounds above one shared [`bvh::Bvh`] per prototype.
+///
+/// # Errors
+/// As [`build`].
+pub fn build_instanced(shapes: &[Shape], instances: &[Instance], options: &AccelOptions) -> Result<Box<dyn Accel>> {
     match options.backend {
-        Backend::Bvh => Ok(Box::new(bvh::Bvh::build(shapes, &options.bvh))),
+        Backend::Bvh if instances.is_empty() => Ok(Box::new(bvh::Bvh::build(shapes, &options.bvh))),
+        Backend::Bvh => Ok(Box::new(two_level::TwoLevel::build(shapes, instances, &options.bvh))),
         #[cfg(feature = "embree")]
-        Backend::Embree => Ok(Box::new(embree::EmbreeAccel::build(shapes, options)?)),
+        Backend::Embree => Ok(Box::new(embree::EmbreeAccel::build_instanced(shapes, instances, options)?)),
         #[cfg(not(feature = "embree"))]
         Backend::Embree => Err(Error::BackendUnavailable("embree".into())),
     }

@@ -171,14 +171,16 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Render> {
     validate(&scene.settings)?;
     let pool = accel::thread_pool(scene.settings.threads)?;
     let start = Instant::now();
-    let accel = pool.install(|| accel::build(&scene.shapes, &accel_options(&scene.settings)))?;
+    let accel =
+        pool.install(|| accel::build_instanced(&scene.shapes, &scene.instances, &accel_options(&scene.settings)))?;
     let build_seconds = start.elapsed().as_secs_f64();
     let mut render = render_on(&pool, scene, accel.as_ref(), options)?;
     render.stats.build_seconds = build_seconds;
     Ok(render)
 }
 
-/// Renders `scene` with an accelerator already built over `scene.shapes` (on a new
+/// Renders `scene` with an accelerator already built over `scene.shapes` and
+/// `scene.instances` ([`accel::build_instanced`]; on a new
 /// [`accel::thread_pool`]); `build_seconds` stays 0.
 ///
 /// # Errors

@@ -35,6 +35,13 @@ impl SurfacePoint {
     /// The surface point of `hit` on `ray` in `scene`.
     #[must_use]
     pub fn new(scene: &Scene, ray: &Ray, hit: &Hit) -> Self {
+        if let Some(instance) = scene.instance(hit.geom_id) {
+            // On an instance: the point of the prototype in object space, then placed.
+            let local = Hit { geom_id: instance.shape(), ng: instance.normal_to_object(hit.ng), ..*hit };
+            let sp = SurfacePoint::new(scene, &instance.ray_to_object(ray), &local);
+            let (p, p_error) = instance.point_to_world(sp.p, sp.p_error);
+            return SurfacePoint { p, p_error, ng: hit.ng, ns: instance.normal_to_world(sp.ns) };
+        }
         let p = ray.at(hit.t);
         // o + t·d: pbrt's bound for a point from the ray, γ₇·(|o| + |t·d|) with slack.
         let p_error = gamma(7) * (ray.o.abs() + (hit.t * ray.d).abs());

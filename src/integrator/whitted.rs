@@ -71,10 +71,10 @@ impl<'a> Whitted<'a> {
     pub(super) fn new(scene: &'a Scene, accel: &'a dyn Accel) -> Result<Self> {
         let count = scene.materials.len();
         let default_id = u32::try_from(count).map_err(|_| Error::Invalid("more than 2³² materials".into()))?;
-        let material_of = (0..scene.shapes.len())
+        let material_of = (0..scene.geometry_count())
             .map(|g| {
-                let m = scene.surfaces.get(g).map_or(default_id, |s| s.material);
-                if scene.surfaces.get(g).is_some() && m as usize >= count {
+                let m = scene.surface(g as u32).map_or(default_id, |s| s.material);
+                if scene.surface(g as u32).is_some() && m as usize >= count {
                     Err(Error::Invalid(format!("shape {g} uses material {m}, but the scene has {count} materials")))
                 } else {
                     Ok(m)

@@ -3,12 +3,17 @@
 //! material, and the scene's cameras and `KHR_lights_punctual` lights.
 //!
 //! # Geometry
-//! One [`Shape`](super::Shape) per primitive and node, in world space: node matrices
-//! and TRS hierarchies are applied to positions, the inverse transpose to normals, the
-//! linear part to tangents, and the winding flips under a mirroring transform (negative
-//! determinant). Triangle strips and fans become triangle lists; points and lines are
-//! skipped with a warning. A mesh under several nodes is copied once per node (no
-//! instancing yet). Normals are kept only when the file has them; UV sets only when a
+//! A mesh under one node: one [`Shape`](super::Shape) per primitive, in world space:
+//! node matrices and TRS hierarchies are applied to positions, the inverse transpose to
+//! normals, the linear part to tangents, and the winding flips under a mirroring
+//! transform (negative determinant). A mesh under several nodes is instanced, not
+//! copied: each primitive becomes one prototype shape in the mesh's own space, and each
+//! node one [`Instance`](super::Instance) per primitive with the node's world transform
+//! (the accelerators transform rays instead of triangles). A node whose transform
+//! cannot be inverted (determinant 0, or an inverse that overflows) is skipped with a
+//! warning naming it; NaN or infinite transforms are an error.
+//! Triangle strips and fans become triangle lists; points and lines are
+//! skipped with a warning. Normals are kept only when the file has them; UV sets only when a
 //! texture reads them; tangents only for normal maps, generated with MikkTSpace when
 //! the file has none. Triangles with NaN/infinite vertices or zero area are dropped
 //! and counted in one warning. Cycles in the node graph are an error; a node with two
@@ -55,7 +60,7 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use glam::{Mat4, Vec2, Vec3, Vec4};
+use glam::{Affine3A, Mat4, Vec2, Vec3, Vec4};
 use gltf::mesh::{Mode, Semantic};
 use serde::Deserialize;
 
@@ -64,7 +69,7 @@ use super::gltf_doc::{self, Doc, extension};
 use super::gltf_material::{Materials, Needs};
 use super::load::{Model, NamedCamera};
 use super::meshdata::{Dropped, MeshData};
-use super::{Camera, Fov, Light, Projection, Scene, TriangleMesh, tangents};
+use super::{Camera, Fov, Instance, Light, Projection, Scene, TriangleMesh, tangents};
 use crate::{Error, Result};
 
 /// Deepest node hierarchy followed; deeper graphs are an error.
@@ -116,25 +121,60 @@ pub(crate) fn load_model(path: &Path, warnings: &mut Warnings) -> Result<Model> 
             uses[m.index()] += 1;
         }
     }
-    let mut cache: HashMap<(usize, usize), Option<MeshData>> = HashMap::new();
+    // Prototype shapes of meshes under several nodes, per (mesh, primitive); `None`
+    // for primitives without a surface.
+    let mut prototypes: HashMap<(usize, usize), Option<u32>> = HashMap::new();
     let mut skinned = false;
     walk(&doc, warnings, &mut |node, world, warnings| {
         if let Some(m) = node.mesh() {
             skinned |= node.skin().is_some() || m.primitives().any(|p| p.morph_targets().len() > 0);
+            let instanced = uses[m.index()] > 1;
+            let placement = if instanced {
+                let p = Instance::new(0, Affine3A::from_mat4(world));
+                if p.is_none() {
+                    let i = node.index();
+                    warnings.add(
+                        &doc.path,
+                        format!(
+                            "node {i}: transform is singular (determinant 0) or overflows; mesh {} skipped",
+                            m.index()
+                        ),
+                    );
+                }
+                p
+            } else {
+                None
+            };
             for prim in m.primitives() {
+                if instanced && placement.is_none() {
+                    break;
+                }
                 let (material, needs) = materials.get(prim.material().index(), warnings)?;
                 let key = (m.index(), prim.index());
-                let data = match cache.get(&key) {
-                    Some(d) => d.clone(),
-                    None => {
-                        let d = primitive(&doc, &m, &prim, Some(&needs), warnings)?;
-                        if uses[m.index()] > 1 {
-                            cache.insert(key, d.clone());
+                if let Some(place) = placement {
+                    let shape = match prototypes.get(&key) {
+                        Some(&shape) => shape,
+                        None => {
+                            let mut shape = None;
+                            if let Some(mut data) = primitive(&doc, &m, &prim, Some(&needs), warnings)? {
+                                data.clean(&mut dropped);
+                                if !data.indices.is_empty() {
+                                    let (s, surface) = data.into_shape(material);
+                                    shape = Some(scene.shapes.len() as u32);
+                                    scene.shapes.push(s);
+                                    scene.surfaces.push(surface);
+                                }
+                            }
+                            prototypes.insert(key, shape);
+                            shape
                         }
-                        d
+                    };
+                    if let Some(shape) = shape {
+                        scene.instances.extend(Instance::new(shape, place.to_world()));
                     }
-                };
-                let Some(mut data) = data else { continue };
+                    continue;
+                }
+                let Some(mut data) = primitive(&doc, &m, &prim, Some(&needs), warnings)? else { continue };
                 data.transform(world);
                 data.clean(&mut dropped);
                 if data.indices.is_empty() {

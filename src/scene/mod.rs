@@ -24,15 +24,16 @@ mod tangents;
 mod uri;
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 pub use camera::{Camera, Fov, Projection};
 pub use light::Light;
 pub use load::{load, load_with_warnings};
 pub use material::{Material, Model, Rgb};
 pub use settings::RenderSettings;
-pub use shape::{Shape, Sphere, TriangleMesh};
+pub use shape::{Instance, Shape, Sphere, TriangleMesh};
 
-use glam::{Vec2, Vec3, Vec4};
+use glam::{Mat4, Vec2, Vec3, Vec4};
 
 use crate::geom::Aabb;
 
@@ -51,12 +52,22 @@ pub struct Surface {
 }
 
 /// A scene ready to render.
+///
+/// # Geometry ids
+/// Hits name what they hit by a geometry id ([`crate::accel::Hit::geom_id`]):
+/// `0..shapes.len()` are the shapes themselves, `shapes.len() + k` is
+/// `instances[k]`. A shape some instance points to is a prototype, in object space,
+/// drawn only through its instances; every other shape is in world space.
+/// [`Scene::placement`] resolves an id, [`Scene::surface`] finds its shading attributes.
 #[derive(Clone, Debug, Default)]
 pub struct Scene {
-    /// Geometry; a shape's index is the geometry id hits report.
+    /// Geometry, in world space except for the prototypes of `instances`.
     pub shapes: Vec<Shape>,
-    /// Shading attributes, one per shape.
+    /// Shading attributes, one per shape (instances share their prototype's).
     pub surfaces: Vec<Surface>,
+    /// Shapes placed by transforms (glTF meshes used by several nodes); empty for
+    /// scenes without instancing.
+    pub instances: Vec<Instance>,
     /// Materials, indexed by [`Surface::material`].
     pub materials: Vec<Material>,
     /// Light sources.
@@ -70,9 +81,138 @@ pub struct Scene {
 }
 
 impl Scene {
-    /// Bounds of all valid geometry.
+    /// Bounds of all valid geometry, in world space (the same as the flattened scene's
+    /// for triangles; around the transformed box of the spheres for instanced spheres).
     #[must_use]
     pub fn bounds(&self) -> Aabb {
-        self.shapes.iter().fold(Aabb::EMPTY, |b, s| b.union(s.bounds()))
+        let prototype = self.prototypes();
+        let shapes = self.shapes.iter().zip(&prototype).filter(|(_, p)| !**p).map(|(s, _)| s.bounds());
+        let instances = self.instances.iter().filter_map(|i| match self.shapes.get(i.shape() as usize)? {
+            Shape::Triangles(m) => Some(
+                (0..m.len())
+                    .filter(|&k| m.is_valid_triangle(k))
+                    .filter_map(|k| m.triangle(k))
+                    .flatten()
+                    .fold(Aabb::EMPTY, |b, p| b.grow(i.to_world().transform_point3(p))),
+            ),
+            s @ Shape::Spheres(_) => Some(i.world_bounds(s.bounds())),
+        });
+        shapes.chain(instances).fold(Aabb::EMPTY, Aabb::union)
+    }
+
+    /// Per shape, whether it is a prototype of some instance (drawn only through them).
+    #[must_use]
+    pub fn prototypes(&self) -> Vec<bool> {
+        prototype_mask(self.shapes.len(), &self.instances)
+    }
+
+    /// Number of geometry ids: shapes and instances.
+    #[must_use]
+    pub fn geometry_count(&self) -> usize {
+        self.shapes.len() + self.instances.len()
+    }
+
+    /// The shape index and instance (if any) of geometry id `geom_id`, or `None` for
+    /// ids out of range.
+    #[inline]
+    #[must_use]
+    pub fn placement(&self, geom_id: u32) -> Option<(u32, Option<&Instance>)> {
+        let g = geom_id as usize;
+        if g < self.shapes.len() {
+            return Some((geom_id, None));
+        }
+        let instance = self.instances.get(g - self.shapes.len())?;
+        Some((instance.shape(), Some(instance)))
+    }
+
+    /// The instance geometry id `geom_id` names, if it names one.
+    #[inline]
+    #[must_use]
+    pub fn instance(&self, geom_id: u32) -> Option<&Instance> {
+        (geom_id as usize).checked_sub(self.shapes.len()).and_then(|k| self.instances.get(k))
+    }
+
+    /// The shading attributes of geometry id `geom_id` (an instance's are its prototype's).
+    #[inline]
+    #[must_use]
+    pub fn surface(&self, geom_id: u32) -> Option<&Surface> {
+        self.placement(geom_id).and_then(|(s, _)| self.surfaces.get(s as usize))
+    }
+
+    /// Triangles stored (each prototype once) and triangles drawn (each prototype once
+    /// per instance), counting every triangle of the meshes.
+    #[must_use]
+    pub fn triangle_counts(&self) -> (usize, usize) {
+        let tris = |s: &Shape| if let Shape::Triangles(m) = s { m.len() } else { 0 };
+        let prototype = self.prototypes();
+        let stored: usize = self.shapes.iter().map(tris).sum();
+        let flat: usize = self.shapes.iter().zip(&prototype).filter(|(_, p)| !**p).map(|(s, _)| tris(s)).sum();
+        let placed: usize = self.instances.iter().filter_map(|i| self.shapes.get(i.shape() as usize)).map(tris).sum();
+        (stored, flat + placed)
+    }
+
+    /// Removes the instances: each becomes a world-space copy of its prototype
+    /// (positions, normals and tangents transformed, winding flipped under mirroring),
+    /// placed after the other shapes, and the prototypes are dropped. Geometry ids change.
+    pub fn flatten(&mut self) {
+        if self.instances.is_empty() {
+            return;
+        }
+        let prototype = self.prototypes();
+        let shapes = std::mem::take(&mut self.shapes);
+        let surfaces = std::mem::take(&mut self.surfaces);
+        let mut copies: Vec<(Shape, Surface)> = Vec::new();
+        for instance in std::mem::take(&mut self.instances) {
+            let k = instance.shape() as usize;
+            if let (Some(shape), Some(surface)) = (shapes.get(k), surfaces.get(k)) {
+                copies.push(placed(shape, surface, &instance));
+            }
+        }
+        for ((shape, surface), p) in shapes.into_iter().zip(surfaces).zip(prototype) {
+            if !p {
+                self.shapes.push(shape);
+                self.surfaces.push(surface);
+            }
+        }
+        for (shape, surface) in copies {
+            self.shapes.push(shape);
+            self.surfaces.push(surface);
+        }
+    }
+}
+
+/// Per shape of `count`, whether some instance points to it.
+pub(crate) fn prototype_mask(count: usize, instances: &[Instance]) -> Vec<bool> {
+    let mut mask = vec![false; count];
+    for i in instances {
+        if let Some(m) = mask.get_mut(i.shape() as usize) {
+            *m = true;
+        }
+    }
+    mask
+}
+
+/// A world-space copy of `shape` (with `surface`) placed by `instance`. Spheres keep
+/// their shape only under similarity transforms (the radius scales by |det|^⅓).
+fn placed(shape: &Shape, surface: &Surface, instance: &Instance) -> (Shape, Surface) {
+    let m = Mat4::from(instance.to_world());
+    match shape {
+        Shape::Triangles(mesh) => {
+            let mut data = meshdata::MeshData {
+                positions: mesh.positions.clone(),
+                indices: mesh.indices.clone(),
+                normals: surface.normals.clone(),
+                uvs: surface.uvs.clone(),
+                tangents: surface.tangents.clone(),
+            };
+            data.transform(m);
+            data.into_shape(surface.material)
+        }
+        Shape::Spheres(spheres) => {
+            let scale = instance.to_world().matrix3.determinant().abs().cbrt();
+            let moved =
+                spheres.iter().map(|s| Sphere { center: m.transform_point3(s.center), radius: s.radius * scale });
+            (Shape::Spheres(Arc::new(moved.collect())), surface.clone())
+        }
     }
 }

@@ -202,6 +202,7 @@ impl Builder<'_> {
     /// Adds a model's shapes and materials (placed by `m`, materials overridden by
     /// `material`), and with `extras` its lights and cameras.
     fn add_model(&mut self, mut model: Model, m: Mat4, material: Option<u32>, extras: (bool, bool)) {
+        model.scene.flatten(); // scene files copy instanced meshes
         place(&mut model, m);
         let offset = self.scene.materials.len() as u32;
         for (shape, mut surface) in model.scene.shapes.into_iter().zip(model.scene.surfaces) {

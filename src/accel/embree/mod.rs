@@ -19,7 +19,7 @@ use glam::Vec3;
 
 use super::{Accel, AccelInfo, AccelOptions, Backend, BuildQuality, Hit, shadow_t_max};
 use crate::geom::Ray;
-use crate::scene::Shape;
+use crate::scene::{Instance, Shape};
 use crate::{Error, Result};
 
 #[allow(
@@ -254,11 +254,24 @@ impl Drop for Scene {
 
 /// Embree behind the [`Accel`] trait: one device and one scene, each shape a geometry
 /// attached under its index.
+///
+/// Instanced scenes: each prototype shape gets a child scene of its own (the shape as
+/// geometry 0), and instance k an `RTC_GEOMETRY_TYPE_INSTANCE` geometry attached under
+/// `shapes.len() + k`, its transform as a column-major 3×4 matrix. A hit on an instance
+/// reports that id in `instID[0]`, which becomes [`Hit::geom_id`]. Embree returns `Ng`
+/// in object space for instanced geometry (RTCHit(3): "the unnormalized geometric
+/// normal in object space"), so it is brought to world space by the instance's inverse
+/// transpose here, as the BVH does.
 pub struct EmbreeAccel {
-    // Field order matters: the scene is dropped before the device.
+    // Field order matters: the scenes are dropped before the device.
     scene: Scene,
+    /// The prototypes' scenes, held for as long as the instances that use them.
+    _children: Vec<Scene>,
     device: Device,
     packet_width: usize,
+    /// The instances, indexed by `instID[0] − first_instance`.
+    instances: Vec<Instance>,
+    first_instance: u32,
     info: AccelInfo,
 }
 
@@ -275,6 +288,15 @@ impl EmbreeAccel {
     /// # Errors
     /// [`Error::Embree`] when Embree reports an error while building.
     pub fn build(shapes: &[Shape], options: &AccelOptions) -> Result<EmbreeAccel> {
+        Self::build_instanced(shapes, &[], options)
+    }
+
+    /// Builds a scene over `shapes` and `instances` on a new device: shapes some
+    /// instance points to go into child scenes, drawn only through their instances.
+    ///
+    /// # Errors
+    /// [`Error::Embree`] when Embree reports an error while building.
+    pub fn build_instanced(shapes: &[Shape], instances: &[Instance], options: &AccelOptions) -> Result<EmbreeAccel> {
         let start = Instant::now();
         let device = Device::new("verbose=0")?;
         // SAFETY: `device.raw` is live.
@@ -286,15 +308,51 @@ impl EmbreeAccel {
             BuildQuality::Medium => sys::RTC_BUILD_QUALITY_MEDIUM,
             BuildQuality::High => sys::RTC_BUILD_QUALITY_HIGH,
         };
-        // SAFETY: `scene.raw` is a live, uncommitted scene.
-        unsafe {
-            sys::rtcSetSceneFlags(scene.raw, flags);
-            sys::rtcSetSceneBuildQuality(scene.raw, quality);
-        }
+        let configure = |scene: &Scene| {
+            // SAFETY: `scene.raw` is a live, uncommitted scene.
+            unsafe {
+                sys::rtcSetSceneFlags(scene.raw, flags);
+                sys::rtcSetSceneBuildQuality(scene.raw, quality);
+            }
+        };
+        configure(&scene);
+        let first_instance = u32::try_from(shapes.len())
+            .ok()
+            .filter(|n| n.checked_add(instances.len() as u32).is_some() && instances.len() <= u32::MAX as usize)
+            .ok_or_else(|| Error::Invalid("more than 2³² shapes and instances".into()))?;
+        let prototype = crate::scene::prototype_mask(shapes.len(), instances);
         let mut primitives = 0;
         for (id, shape) in shapes.iter().enumerate() {
-            let id = u32::try_from(id).map_err(|_| Error::Invalid("more than 2³² shapes".into()))?;
-            primitives += attach(&device, &scene, id, shape, quality)?;
+            if !prototype[id] {
+                primitives += attach(&device, &scene, id as u32, shape, quality)?;
+            }
+        }
+        // Child scenes, one per prototype in order of first use (`None`: nothing to hit).
+        let mut child_of: Vec<Option<Option<usize>>> = vec![None; shapes.len()];
+        let mut children = Vec::new();
+        for (k, instance) in instances.iter().enumerate() {
+            let Some(slot) = child_of.get_mut(instance.shape() as usize) else { continue };
+            let child = match *slot {
+                Some(c) => c,
+                None => {
+                    // SAFETY: `device.raw` is live.
+                    let child = Scene { raw: unsafe { sys::rtcNewScene(device.raw) } };
+                    device.check("rtcNewScene")?;
+                    configure(&child);
+                    let valid = attach(&device, &child, 0, &shapes[instance.shape() as usize], quality)?;
+                    // SAFETY: `child.raw` is live; its geometry is committed.
+                    unsafe { sys::rtcCommitScene(child.raw) };
+                    device.check("rtcCommitScene (instanced)")?;
+                    primitives += valid;
+                    let c = (valid > 0).then_some(children.len());
+                    children.push(child);
+                    *slot = Some(c);
+                    c
+                }
+            };
+            if let Some(c) = child {
+                attach_instance(&device, &scene, &children[c], first_instance + k as u32, instance)?;
+            }
         }
         // SAFETY: `scene.raw` is live; all attached geometries are committed.
         unsafe { sys::rtcCommitScene(scene.raw) };
@@ -320,7 +378,15 @@ impl EmbreeAccel {
             memory_bytes: device.memory_bytes(),
             build_seconds: start.elapsed().as_secs_f64(),
         };
-        Ok(EmbreeAccel { scene, device, packet_width, info })
+        Ok(EmbreeAccel {
+            scene,
+            _children: children,
+            device,
+            packet_width,
+            instances: instances.to_vec(),
+            first_instance,
+            info,
+        })
     }
 
     /// The device this scene lives on.
@@ -414,6 +480,44 @@ fn attach(device: &Device, scene: &Scene, id: u32, shape: &Shape, quality: sys::
     result.map(|()| valid)
 }
 
+/// Attaches an instance of the committed scene `child` to `scene` as geometry `id`.
+fn attach_instance(device: &Device, scene: &Scene, child: &Scene, id: u32, instance: &Instance) -> Result<()> {
+    // SAFETY: `device.raw` is live.
+    let geom = unsafe { sys::rtcNewGeometry(device.raw, sys::RTC_GEOMETRY_TYPE_INSTANCE) };
+    device.check("rtcNewGeometry (instance)")?;
+    if geom.is_null() {
+        return Err(Error::Embree { code: 0, message: "rtcNewGeometry returned null".into() });
+    }
+    let m = instance.to_world();
+    let columns: [f32; 12] = [
+        m.matrix3.x_axis.x,
+        m.matrix3.x_axis.y,
+        m.matrix3.x_axis.z,
+        m.matrix3.y_axis.x,
+        m.matrix3.y_axis.y,
+        m.matrix3.y_axis.z,
+        m.matrix3.z_axis.x,
+        m.matrix3.z_axis.y,
+        m.matrix3.z_axis.z,
+        m.translation.x,
+        m.translation.y,
+        m.translation.z,
+    ];
+    // SAFETY: `geom` is a live instance geometry; `child.raw` is a committed scene on the
+    // same device; `columns` holds the 12 floats of RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR and
+    // is copied by the call; `scene.raw` is uncommitted.
+    unsafe {
+        sys::rtcSetGeometryInstancedScene(geom, child.raw);
+        sys::rtcSetGeometryTransform(geom, 0, sys::RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, columns.as_ptr().cast());
+        sys::rtcCommitGeometry(geom);
+        sys::rtcAttachGeometryByID(scene.raw, geom, id);
+    }
+    let result = device.check("attach instance");
+    // SAFETY: the scene holds its own reference after attaching; this drops ours.
+    unsafe { sys::rtcReleaseGeometry(geom) };
+    result
+}
+
 /// A new Embree-owned buffer of `count` items of `T`, as a mutable slice.
 fn new_buffer<'g, T: Copy>(
     device: &Device,
@@ -468,6 +572,22 @@ fn to_hit(t: f32, u: f32, v: f32, ng: Vec3, geom_id: u32, prim_id: u32) -> Hit {
     Hit { t, u, v, ng: ng.normalize_or_zero(), geom_id, prim_id }
 }
 
+impl EmbreeAccel {
+    /// `hit` (from [`to_hit`]) placed by `instID[0]` = `inst_id`: on an instance, the
+    /// instance's geometry id and the object-space normal brought to world space.
+    #[inline]
+    fn placed(&self, hit: Hit, inst_id: u32) -> Hit {
+        if inst_id == sys::RTC_INVALID_GEOMETRY_ID {
+            return hit;
+        }
+        let ng = match self.instances.get(inst_id.wrapping_sub(self.first_instance) as usize) {
+            Some(instance) => instance.normal_to_world(hit.ng),
+            None => hit.ng,
+        };
+        Hit { ng, geom_id: inst_id, ..hit }
+    }
+}
+
 /// Embree 3's `rtcInitIntersectContext` is an inline header function, so bindgen
 /// cannot bind it: this is its body, in Rust.
 #[cfg(embree3)]
@@ -513,8 +633,10 @@ impl EmbreeAccel {
             unsafe { sys::rtcIntersect1(self.scene.raw, &mut rayhit, &mut args) };
         }
         let h = &rayhit.hit;
-        (h.geomID != sys::RTC_INVALID_GEOMETRY_ID)
-            .then(|| to_hit(rayhit.ray.tfar, h.u, h.v, Vec3::new(h.Ng_x, h.Ng_y, h.Ng_z), h.geomID, h.primID))
+        (h.geomID != sys::RTC_INVALID_GEOMETRY_ID).then(|| {
+            let ng = Vec3::new(h.Ng_x, h.Ng_y, h.Ng_z);
+            self.placed(to_hit(rayhit.ray.tfar, h.u, h.v, ng, h.geomID, h.primID), h.instID[0])
+        })
     }
 }
 

@@ -54,7 +54,7 @@ macro_rules! packet_intersect {
                 for (i, out) in hits.iter_mut().enumerate() {
                     *out = (valid.0[i] != 0 && h.geomID[i] != sys::RTC_INVALID_GEOMETRY_ID).then(|| {
                         let ng = Vec3::new(h.Ng_x[i], h.Ng_y[i], h.Ng_z[i]);
-                        to_hit(r.tfar[i], h.u[i], h.v[i], ng, h.geomID[i], h.primID[i])
+                        self.placed(to_hit(r.tfar[i], h.u[i], h.v[i], ng, h.geomID[i], h.primID[i]), h.instID[0][i])
                     });
                 }
             }
