@@ -351,3 +351,41 @@ fn a_scene_file_including_an_instanced_model_copies_it() {
     let s = scene::load(&toml).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!((s.instances.len(), s.triangle_counts()), (0, (5122, 5122)));
 }
+
+#[test]
+fn emissive_instances_get_stand_in_lights_where_they_are() {
+    // An emissive quad (prototype at the origin) placed at x = −5 and x = +5, no lights:
+    // the stand-in point lights sit at the two placed quads, none at the origin.
+    let mesh = snell::scene::TriangleMesh::new(
+        vec![
+            Vec3::new(-1.0, 0.0, -1.0),
+            Vec3::new(1.0, 0.0, -1.0),
+            Vec3::new(1.0, 0.0, 1.0),
+            Vec3::new(-1.0, 0.0, 1.0),
+        ],
+        vec![[0, 2, 1], [0, 3, 2]],
+    );
+    let glow = snell::scene::Material { emission: Vec3::splat(2.0), ..snell::scene::Material::default() };
+    let mut s = Scene {
+        shapes: vec![snell::scene::Shape::Triangles(std::sync::Arc::new(mesh))],
+        surfaces: vec![snell::scene::Surface::default()],
+        materials: vec![glow],
+        ..Scene::default()
+    };
+    for x in [-5.0, 5.0] {
+        s.instances.push(Instance::new(0, Affine3A::from_translation(Vec3::new(x, 2.0, 0.0))).unwrap());
+    }
+    scene::defaults::add_defaults(&mut s);
+    let mut xs: Vec<(f32, f32)> = s
+        .lights
+        .iter()
+        .map(|l| match l {
+            Light::Point { position, .. } => (position.x, position.y),
+            other => panic!("{other:?}"),
+        })
+        .collect();
+    xs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    assert_eq!(xs.len(), 2, "{:?}", s.lights);
+    assert!((xs[0].0 + 5.0).abs() < 1e-5 && (xs[1].0 - 5.0).abs() < 1e-5, "{xs:?}");
+    assert!(xs.iter().all(|&(_, y)| (y - 2.0).abs() < 0.1), "{xs:?}");
+}

@@ -83,12 +83,21 @@ fn light_rig(camera: &Camera, center: Vec3, radius: f32) -> Vec<Light> {
 /// Point lights standing in for the brightest emissive meshes.
 fn emitter_lights(scene: &Scene, center: Vec3, radius: f32) -> Vec<Light> {
     let mut found: Vec<(f32, Light)> = Vec::new();
-    for (shape, surface) in scene.shapes.iter().zip(&scene.surfaces) {
+    let prototype = scene.prototypes();
+    for (shape, surface, instance) in (0..scene.geometry_count() as u32).filter_map(|g| {
+        let (s, instance) = scene.placement(g)?;
+        (instance.is_some() || !prototype[s as usize]).then_some((
+            &scene.shapes[s as usize],
+            scene.surface(g)?,
+            instance,
+        ))
+    }) {
         let Some(material) = scene.materials.get(surface.material as usize) else { continue };
         let (Shape::Triangles(mesh), true) = (shape, material.emission.max_element() > 0.0) else { continue };
+        let place = |p: Vec3| instance.map_or(p, |i| i.to_world().transform_point3(p));
         let (mut area, mut centroid, mut normal) = (0.0f32, Vec3::ZERO, Vec3::ZERO);
         for i in (0..mesh.len()).filter(|&i| mesh.is_valid_triangle(i)) {
-            let Some([a, b, c]) = mesh.triangle(i) else { continue };
+            let Some([a, b, c]) = mesh.triangle(i).map(|t| t.map(place)) else { continue };
             let n = (b - a).cross(c - a);
             let da = 0.5 * n.length();
             area += da;

@@ -34,6 +34,7 @@ pub use settings::RenderSettings;
 pub use shape::{Instance, Shape, Sphere, TriangleMesh};
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
+use rayon::prelude::*;
 
 use crate::geom::Aabb;
 
@@ -81,23 +82,48 @@ pub struct Scene {
 }
 
 impl Scene {
-    /// Bounds of all valid geometry, in world space (the same as the flattened scene's
-    /// for triangles; around the transformed box of the spheres for instanced spheres).
+    /// Bounds of all valid geometry, in world space: for instanced triangles, the box of
+    /// their transformed vertices (as the flattened scene's); for instanced spheres, of
+    /// the transformed corners of their box.
     #[must_use]
     pub fn bounds(&self) -> Aabb {
         let prototype = self.prototypes();
         let shapes = self.shapes.iter().zip(&prototype).filter(|(_, p)| !**p).map(|(s, _)| s.bounds());
-        let instances = self.instances.iter().filter_map(|i| match self.shapes.get(i.shape() as usize)? {
-            Shape::Triangles(m) => Some(
-                (0..m.len())
-                    .filter(|&k| m.is_valid_triangle(k))
-                    .filter_map(|k| m.triangle(k))
-                    .flatten()
-                    .fold(Aabb::EMPTY, |b, p| b.grow(i.to_world().transform_point3(p))),
-            ),
-            s @ Shape::Spheres(_) => Some(i.world_bounds(s.bounds())),
-        });
-        shapes.chain(instances).fold(Aabb::EMPTY, Aabb::union)
+        let world = shapes.fold(Aabb::EMPTY, Aabb::union);
+        if self.instances.is_empty() {
+            return world;
+        }
+        // Per prototype mesh, the vertices of its valid triangles, each once.
+        let vertices: Vec<Vec<Vec3>> = self
+            .shapes
+            .iter()
+            .zip(&prototype)
+            .map(|(s, &p)| match s {
+                Shape::Triangles(m) if p => {
+                    let mut used = vec![false; m.positions.len()];
+                    for k in (0..m.len()).filter(|&k| m.is_valid_triangle(k)) {
+                        for i in m.indices[k] {
+                            used[i as usize] = true;
+                        }
+                    }
+                    m.positions.iter().zip(used).filter(|(_, u)| *u).map(|(p, _)| *p).collect()
+                }
+                _ => Vec::new(),
+            })
+            .collect();
+        let placed = self
+            .instances
+            .par_iter()
+            .filter_map(|i| match self.shapes.get(i.shape() as usize)? {
+                Shape::Triangles(_) => Some(
+                    vertices[i.shape() as usize]
+                        .iter()
+                        .fold(Aabb::EMPTY, |b, p| b.grow(i.to_world().transform_point3(*p))),
+                ),
+                s @ Shape::Spheres(_) => Some(i.world_bounds(s.bounds())),
+            })
+            .reduce(|| Aabb::EMPTY, Aabb::union);
+        world.union(placed)
     }
 
     /// Per shape, whether it is a prototype of some instance (drawn only through them).

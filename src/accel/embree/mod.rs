@@ -318,7 +318,7 @@ impl EmbreeAccel {
         configure(&scene);
         let first_instance = u32::try_from(shapes.len())
             .ok()
-            .filter(|n| n.checked_add(instances.len() as u32).is_some() && instances.len() <= u32::MAX as usize)
+            .filter(|_| shapes.len().checked_add(instances.len()).is_some_and(|n| u32::try_from(n).is_ok()))
             .ok_or_else(|| Error::Invalid("more than 2³² shapes and instances".into()))?;
         let prototype = crate::scene::prototype_mask(shapes.len(), instances);
         let mut primitives = 0;
