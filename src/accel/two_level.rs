@@ -11,9 +11,9 @@
 //! bound are recomputed in object space and transformed by
 //! [`crate::integrator::surface::SurfacePoint`], so the robust offset holds.
 //!
-//! The top-level tree is binary, split at the median centroid along the widest axis
-//! (instances are few next to triangles; the bottom levels carry the SAH), leaves of
-//! up to [`TOP_LEAF_SIZE`] instances, traversed nearest child first.
+//! The top-level tree is binary, split by the surface area heuristic over the
+//! instances' sorted centroids, leaves of up to [`TOP_LEAF_SIZE`] instances,
+//! traversed nearest child first.
 
 use std::time::Instant;
 
@@ -28,6 +28,8 @@ use crate::scene::{Instance, Shape, TriangleMesh};
 
 /// Most instances in one top-level leaf.
 pub const TOP_LEAF_SIZE: usize = 2;
+/// Top-level levels split by the SAH; deeper ones split at the median.
+const SAH_DEPTH: usize = 48;
 
 /// A top-level node: a leaf over `order[first..first + count]`, or (count 0) an inner
 /// node whose children are the next node and node `first`, split along `axis`.
@@ -106,7 +108,7 @@ impl TwoLevel {
         let mut order: Vec<u32> = (0..placed.len() as u32).collect();
         let mut nodes = Vec::with_capacity(2 * placed.len());
         if !placed.is_empty() {
-            build_top(&mut nodes, &mut order, &world, 0);
+            build_top(&mut nodes, &mut order, &world, 0, 0);
         }
         let primitives = flat.as_ref().map_or(0, Bvh::primitives) + bottom.iter().map(Bvh::primitives).sum::<usize>();
         let memory_bytes = size_of::<TwoLevel>()
@@ -133,9 +135,9 @@ impl TwoLevel {
             return;
         }
         let inv_d = ray.d.recip();
-        // The median split halves every level: depth ≤ 33 for 2³² instances, and a
-        // depth-first stack holds at most one entry per level plus one.
-        let mut stack = [0u32; 64];
+        // At most SAH_DEPTH SAH levels, then median splits halve: depth ≤ 48 + 32, and
+        // a depth-first stack holds at most one entry per level plus one.
+        let mut stack = [0u32; 128];
         let mut top = 1;
         while top > 0 {
             top -= 1;
@@ -225,31 +227,58 @@ fn padded(b: Aabb) -> Aabb {
 }
 
 /// Appends the subtree over the instances `order` (a slice of the full order starting
-/// at `offset`), reordering them; its root is the first node appended.
-fn build_top(nodes: &mut Vec<TopNode>, order: &mut [u32], boxes: &[Aabb], offset: u32) {
+/// at `offset`), reordering them; its root is the first node appended. Splits by the
+/// surface area heuristic over every sorted position on each axis (instances are
+/// few), and at the median below [`SAH_DEPTH`] levels, so the depth stays bounded.
+fn build_top(nodes: &mut Vec<TopNode>, order: &mut [u32], boxes: &[Aabb], offset: u32, depth: usize) {
     let bounds = order.iter().fold(Aabb::EMPTY, |b, &k| b.union(boxes[k as usize]));
     let me = nodes.len();
     nodes.push(TopNode { bounds, first: offset, count: order.len() as u32, axis: 0 });
     if order.len() <= TOP_LEAF_SIZE {
         return;
     }
-    let centroids = order.iter().fold(Aabb::EMPTY, |b, &k| b.grow(boxes[k as usize].center()));
-    let extent = centroids.extent();
-    let axis = if extent.x >= extent.y && extent.x >= extent.z {
-        0
-    } else if extent.y >= extent.z {
-        1
-    } else {
-        2
+    let centroid = |k: u32, axis: usize| boxes[k as usize].center()[axis];
+    let sort = |order: &mut [u32], axis: usize| {
+        order.sort_unstable_by(|&a, &b| centroid(a, axis).total_cmp(&centroid(b, axis)))
     };
-    let mid = order.len() / 2;
-    order.select_nth_unstable_by(mid, |&a, &b| {
-        boxes[a as usize].center()[axis].total_cmp(&boxes[b as usize].center()[axis])
-    });
+    let n = order.len();
+    let (axis, mid) = if depth < SAH_DEPTH {
+        // Cost of a split after i instances: area(left)·i + area(right)·(n − i).
+        let mut best = (f32::INFINITY, 0, n / 2);
+        let mut right = vec![0.0f32; n];
+        for a in 0..3 {
+            sort(order, a);
+            let mut b = Aabb::EMPTY;
+            for i in (1..n).rev() {
+                b = b.union(boxes[order[i] as usize]);
+                right[i] = b.half_area();
+            }
+            let mut b = Aabb::EMPTY;
+            for i in 1..n {
+                b = b.union(boxes[order[i - 1] as usize]);
+                let cost = b.half_area() * i as f32 + right[i] * (n - i) as f32;
+                if cost < best.0 {
+                    best = (cost, a, i);
+                }
+            }
+        }
+        (best.1, best.2)
+    } else {
+        let extent = order.iter().fold(Aabb::EMPTY, |b, &k| b.grow(boxes[k as usize].center())).extent();
+        let axis = if extent.x >= extent.y && extent.x >= extent.z {
+            0
+        } else if extent.y >= extent.z {
+            1
+        } else {
+            2
+        };
+        (axis, n / 2)
+    };
+    sort(order, axis);
     let (left, right) = order.split_at_mut(mid);
-    build_top(nodes, left, boxes, offset);
+    build_top(nodes, left, boxes, offset, depth + 1);
     let right_root = nodes.len() as u32;
-    build_top(nodes, right, boxes, offset + mid as u32);
+    build_top(nodes, right, boxes, offset + mid as u32, depth + 1);
     nodes[me] = TopNode { bounds, first: right_root, count: 0, axis: axis as u8 };
 }
 
