@@ -154,12 +154,12 @@ impl TwoLevel {
                 }
                 continue;
             }
-            let near = stack[top] + 1;
-            let far = node.first;
-            // Push the far child first so the near one is visited first.
-            let (first, second) = if ray.d[node.axis as usize] < 0.0 { (near, far) } else { (far, near) };
-            stack[top] = first;
-            stack[top + 1] = second;
+            // The left child (lower coordinates along `axis`) is the next node. The
+            // child the ray reaches first is pushed last, so it is popped first.
+            let (left, right) = (stack[top] + 1, node.first);
+            let (later, sooner) = if ray.d[node.axis as usize] < 0.0 { (left, right) } else { (right, left) };
+            stack[top] = later;
+            stack[top + 1] = sooner;
             top += 2;
         }
     }
