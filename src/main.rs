@@ -14,6 +14,7 @@ use snell::integrator::{self, RenderOptions};
 use snell::scene::settings::{AcneMethod, FresnelModel, SpectralMode};
 
 mod bench;
+mod tradeoff;
 
 /// snell: a Whitted ray tracer for real scenes (Embree or a pure-Rust BVH).
 ///
@@ -34,6 +35,9 @@ enum Command {
     Render(RenderArgs),
     /// Measure both backends side by side: build time and Mrays/s per workload.
     Bench(bench::BenchArgs),
+    /// Sweep each quality knob alone against a reference render: time against error
+    /// (RMSE, relative MSE, ꟻLIP), as CSV, SVG plots and a markdown summary.
+    Tradeoff(tradeoff::TradeoffArgs),
 }
 
 #[derive(clap::Args)]
@@ -149,6 +153,7 @@ fn main() -> ExitCode {
         Some(Command::Info) => info(),
         Some(Command::Render(args)) => render(&args),
         Some(Command::Bench(args)) => bench::run(&args),
+        Some(Command::Tradeoff(args)) => tradeoff::run(&args),
         None => render(&RenderArgs::showcase()),
     };
     match result {

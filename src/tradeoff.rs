@@ -1,0 +1,811 @@
+//! `snell tradeoff`: what each quality knob costs in time and buys in accuracy.
+//!
+//! For each scene, every knob is swept alone, all other settings held at the
+//! reference's, and each render is compared with a reference render made by this same
+//! program ([`snell::film::metrics`]: RMSE and relative MSE of linear radiance, mean
+//! ꟻLIP, fraction of pixels with visible error).
+//!
+//! The reference: max depth 16, exact Fresnel, the robust offset, throughput cutoff 0,
+//! 64 wavelengths on dispersive scenes (RGB on others, where `auto` renders RGB),
+//! Embree at medium quality with its robust flag (our BVH with default options in a
+//! build without Embree), at `--spp` samples per pixel. Renders are deterministic per
+//! pixel, so a knob's render and the reference share their samples and the difference
+//! is the knob's alone; only the spp knob is compared with a reference at
+//! `--reference-spp`.
+//!
+//! Times: medians of `--reps` renders; for the Embree and BVH knobs, build plus
+//! render (the structure changes), for the others render only (the structure is built
+//! once and shared). Output in `--out`: `KNOB.csv` and `KNOB.svg` (mean ꟻLIP against
+//! time relative to the reference, one series per scene) for each knob, and
+//! `summary.md`, which names per scene and knob the cheapest setting within `--budget`.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use anyhow::{Context, bail};
+use glam::{Mat4, Vec3};
+
+use snell::accel::bvh::BvhOptions;
+use snell::accel::{self, Accel, AccelOptions, Backend, BuildQuality};
+use snell::film::Film;
+use snell::film::metrics::{self, ImageError};
+use snell::integrator::{self, RenderOptions};
+use snell::scene::settings::{AcneMethod, FresnelModel, SpectralMode};
+use snell::scene::{Light, RenderSettings, Scene, Shape, Sphere, TriangleMesh};
+
+#[derive(clap::Args)]
+pub struct TradeoffArgs {
+    /// Scene files (.toml, .gltf, .glb, .obj), `showcase`, or `showcase-far` (the
+    /// showcase moved 10⁴ units from the origin along each axis). Default:
+    /// showcase (all knobs but spectral), showcase-far (acne), scenes/glass-dragon.toml
+    /// (all but spectral; skipped when its mesh is missing) and scenes/prism.toml
+    /// (spectral, Fresnel, depth).
+    scenes: Vec<String>,
+    /// Output folder (created if missing).
+    #[arg(long, default_value = "tradeoff")]
+    out: PathBuf,
+    /// Image width; the height keeps the scene's aspect ratio.
+    #[arg(long, default_value_t = 160)]
+    width: u32,
+    /// Samples per pixel of every render but the spp sweep's.
+    #[arg(long, default_value_t = 16)]
+    spp: u32,
+    /// Samples per pixel of the spp sweep's reference.
+    #[arg(long, default_value_t = 256)]
+    reference_spp: u32,
+    /// Error budget: comma-separated METRIC=MAX, all of which a setting must meet
+    /// (metrics: rmse, relmse, flip (mean ꟻLIP), visible (fraction of pixels)).
+    #[arg(long, default_value = "flip=0.01,visible=0.01", value_parser = parse_budget)]
+    budget: Budget,
+    /// Knobs to sweep, comma-separated (default: all that apply).
+    #[arg(long, value_delimiter = ',', value_enum)]
+    knobs: Vec<Knob>,
+    /// Repetitions per timed render; the median is reported.
+    #[arg(long, default_value_t = 3)]
+    reps: usize,
+    /// Render threads (0: one per core).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Also write every render and reference as PNG to `--out` (SCENE-KNOB-SETTING.png).
+    #[arg(long)]
+    images: bool,
+}
+
+/// How far `showcase-far` is moved from the origin, along each axis.
+const FAR: f32 = 1e4;
+
+/// A quality knob.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum Knob {
+    /// RGB or N wavelengths per sample (dispersive scenes only).
+    Spectral,
+    /// Exact Fresnel or Schlick's approximation.
+    Fresnel,
+    /// Maximum recursion depth.
+    Depth,
+    /// Samples per pixel.
+    Spp,
+    /// Throughput cutoff.
+    Cutoff,
+    /// Robust offset or a fixed ε.
+    Acne,
+    /// Embree build quality and robust flag.
+    Embree,
+    /// Our BVH's build parameters.
+    Bvh,
+}
+
+impl Knob {
+    const ALL: [Knob; 8] =
+        [Knob::Spectral, Knob::Fresnel, Knob::Depth, Knob::Spp, Knob::Cutoff, Knob::Acne, Knob::Embree, Knob::Bvh];
+
+    fn name(self) -> &'static str {
+        match self {
+            Knob::Spectral => "spectral",
+            Knob::Fresnel => "fresnel",
+            Knob::Depth => "depth",
+            Knob::Spp => "spp",
+            Knob::Cutoff => "cutoff",
+            Knob::Acne => "acne",
+            Knob::Embree => "embree",
+            Knob::Bvh => "bvh",
+        }
+    }
+
+    fn title(self) -> &'static str {
+        match self {
+            Knob::Spectral => "Spectral samples (wavelengths per camera sample)",
+            Knob::Fresnel => "Fresnel equations",
+            Knob::Depth => "Maximum recursion depth",
+            Knob::Spp => "Samples per pixel",
+            Knob::Cutoff => "Throughput cutoff",
+            Knob::Acne => "Shadow-acne avoidance",
+            Knob::Embree => "Embree build quality and robust flag",
+            Knob::Bvh => "BVH build parameters",
+        }
+    }
+
+    /// Knobs that change the acceleration structure: timed with its build.
+    fn rebuilds(self) -> bool {
+        matches!(self, Knob::Embree | Knob::Bvh)
+    }
+}
+
+/// The most error a setting may have, per metric (`None`: no limit).
+#[derive(Clone, Debug, Default)]
+struct Budget {
+    rmse: Option<f64>,
+    rel_mse: Option<f64>,
+    flip: Option<f64>,
+    visible: Option<f64>,
+}
+
+impl Budget {
+    fn admits(&self, e: &ImageError) -> bool {
+        let ok = |limit: Option<f64>, value: f64| limit.is_none_or(|l| value <= l);
+        ok(self.rmse, e.rmse)
+            && ok(self.rel_mse, e.rel_mse)
+            && ok(self.flip, e.flip_mean)
+            && ok(self.visible, e.visible_fraction)
+    }
+}
+
+impl std::fmt::Display for Budget {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let parts: Vec<String> = [
+            ("RMSE", self.rmse),
+            ("relMSE", self.rel_mse),
+            ("mean ꟻLIP", self.flip),
+            ("visible-error pixels", self.visible.map(|v| v * 100.0)),
+        ]
+        .iter()
+        .filter_map(|(n, v)| {
+            v.map(|v| if *n == "visible-error pixels" { format!("{n} ≤ {v}%") } else { format!("{n} ≤ {v}") })
+        })
+        .collect();
+        if parts.is_empty() { f.write_str("none") } else { f.write_str(&parts.join(", ")) }
+    }
+}
+
+fn parse_budget(s: &str) -> Result<Budget, String> {
+    let mut b = Budget::default();
+    for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        let (name, value) =
+            part.split_once('=').ok_or_else(|| format!("'{part}': expected METRIC=MAX, e.g. flip=0.01"))?;
+        let value: f64 = value
+            .trim()
+            .parse()
+            .ok()
+            .filter(|v: &f64| *v >= 0.0 && v.is_finite())
+            .ok_or_else(|| format!("'{part}': the limit must be a finite number ≥ 0"))?;
+        let slot = match name.trim() {
+            "rmse" => &mut b.rmse,
+            "relmse" => &mut b.rel_mse,
+            "flip" => &mut b.flip,
+            "visible" => &mut b.visible,
+            other => return Err(format!("'{other}' is not a metric (expected rmse, relmse, flip or visible)")),
+        };
+        *slot = Some(value);
+    }
+    Ok(b)
+}
+
+/// A scene to sweep and the knobs to sweep on it.
+struct Job {
+    name: String,
+    scene: Scene,
+    knobs: Vec<Knob>,
+    /// The scene the references are rendered from, when not `scene` itself
+    /// (`showcase-far` is compared with the showcase at the origin).
+    reference_scene: Option<Scene>,
+}
+
+/// One setting of a knob: the settings and structure to render with.
+struct Variant {
+    label: String,
+    settings: RenderSettings,
+    accel: AccelOptions,
+}
+
+/// A render's image and median times.
+struct Measured {
+    film: Film,
+    build_s: f64,
+    render_s: f64,
+    rays: u64,
+}
+
+/// One row of a knob's CSV.
+struct Row {
+    scene: String,
+    knob: Knob,
+    setting: String,
+    reference: bool,
+    build_s: f64,
+    render_s: f64,
+    time_s: f64,
+    /// `time_s` over the knob's reference time on the same scene.
+    time_ratio: f64,
+    rays: u64,
+    error: ImageError,
+}
+
+pub fn run(args: &TradeoffArgs) -> anyhow::Result<()> {
+    if args.width == 0 || args.spp == 0 || args.reference_spp == 0 || args.reps == 0 {
+        bail!("--width, --spp, --reference-spp and --reps must be at least 1");
+    }
+    let jobs = jobs(args)?;
+    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    let mut rows = Vec::new();
+    for job in &jobs {
+        rows.extend(sweep(job, args)?);
+    }
+    let knobs: Vec<Knob> = Knob::ALL.into_iter().filter(|k| rows.iter().any(|r| r.knob == *k)).collect();
+    for &knob in &knobs {
+        let of: Vec<&Row> = rows.iter().filter(|r| r.knob == knob).collect();
+        let csv = args.out.join(format!("{}.csv", knob.name()));
+        std::fs::write(&csv, csv_text(&of)).with_context(|| format!("cannot write {}", csv.display()))?;
+        let svg = args.out.join(format!("{}.svg", knob.name()));
+        plot(&svg, knob, &of)?;
+    }
+    let summary = summary(&jobs, &rows, &knobs, args);
+    let path = args.out.join("summary.md");
+    std::fs::write(&path, &summary).with_context(|| format!("cannot write {}", path.display()))?;
+    crate::print_stdout(&format!("{summary}\nwrote {}\n", args.out.display()))
+}
+
+/// The scenes to sweep, with their knobs.
+fn jobs(args: &TradeoffArgs) -> anyhow::Result<Vec<Job>> {
+    let filter = |knobs: &[Knob]| -> Vec<Knob> {
+        knobs.iter().copied().filter(|k| args.knobs.is_empty() || args.knobs.contains(k)).collect()
+    };
+    let all_but_spectral: Vec<Knob> = Knob::ALL.into_iter().filter(|&k| k != Knob::Spectral).collect();
+    let mut jobs = Vec::new();
+    if args.scenes.is_empty() {
+        let plan: [(&str, Vec<Knob>); 4] = [
+            ("showcase", all_but_spectral.clone()),
+            ("showcase-far", vec![Knob::Acne]),
+            ("scenes/glass-dragon.toml", all_but_spectral),
+            ("scenes/prism.toml", vec![Knob::Spectral, Knob::Fresnel, Knob::Depth]),
+        ];
+        for (name, knobs) in plan {
+            let knobs = filter(&knobs);
+            if knobs.is_empty() {
+                continue;
+            }
+            if name.contains("glass-dragon") && !dragon_present() {
+                eprintln!("snell: tradeoff: skipping {name}: the dragon mesh is not in $SNELL_ASSETS");
+                continue;
+            }
+            jobs.push(job(name, knobs)?);
+        }
+    } else {
+        for name in &args.scenes {
+            jobs.push(job(name, filter(&Knob::ALL))?);
+        }
+    }
+    Ok(jobs)
+}
+
+fn job(name: &str, knobs: Vec<Knob>) -> anyhow::Result<Job> {
+    let reference_scene = (name == "showcase-far" && !Path::new(name).exists()).then(snell::scene::showcase::scene);
+    Ok(Job { name: name.into(), scene: load(name)?, knobs, reference_scene })
+}
+
+fn dragon_present() -> bool {
+    let dir = std::env::var_os("SNELL_ASSETS").map(PathBuf::from).unwrap_or_else(|| PathBuf::from("../shared/assets"));
+    dir.join("meshes/stanford_dragon_vrip.glb").is_file()
+}
+
+fn load(name: &str) -> anyhow::Result<Scene> {
+    match name {
+        "showcase" if !Path::new(name).exists() => Ok(snell::scene::showcase::scene()),
+        "showcase-far" if !Path::new(name).exists() => {
+            Ok(translated(snell::scene::showcase::scene(), Vec3::splat(FAR)))
+        }
+        _ => {
+            // The default scenes live in the repository: found from its root or, when
+            // run elsewhere, from the source tree.
+            let mut path = PathBuf::from(name);
+            if !path.exists() {
+                let in_tree = Path::new(env!("CARGO_MANIFEST_DIR")).join(name);
+                if in_tree.exists() {
+                    path = in_tree;
+                }
+            }
+            snell::scene::load(&path).with_context(|| format!("cannot load {name}"))
+        }
+    }
+}
+
+/// `scene` moved by `t`: geometry, lights and camera.
+fn translated(mut scene: Scene, t: Vec3) -> Scene {
+    for shape in &mut scene.shapes {
+        *shape = match shape {
+            Shape::Triangles(m) => Shape::Triangles(Arc::new(TriangleMesh::new(
+                m.positions.iter().map(|&p| p + t).collect(),
+                m.indices.clone(),
+            ))),
+            Shape::Spheres(s) => {
+                Shape::Spheres(Arc::new(s.iter().map(|s| Sphere { center: s.center + t, radius: s.radius }).collect()))
+            }
+        };
+    }
+    for light in &mut scene.lights {
+        match light {
+            Light::Point { position, .. } | Light::Spot { position, .. } => *position += t,
+            Light::Directional { .. } => {}
+        }
+    }
+    if let Some(c) = &mut scene.camera {
+        c.to_world = Mat4::from_translation(t) * c.to_world;
+    }
+    scene
+}
+
+/// True when `auto` renders the scene spectrally (a dispersive material).
+fn dispersive(scene: &Scene) -> bool {
+    let mut s = scene.clone();
+    s.settings.spectral = SpectralMode::Auto;
+    integrator::transport(&s).0 > 0
+}
+
+/// The reference's settings and structure for `scene` at `args`' size and spp.
+fn reference(scene: &Scene, args: &TradeoffArgs) -> (RenderSettings, AccelOptions) {
+    let mut s = scene.settings.clone();
+    let aspect = f64::from(s.height) / f64::from(s.width);
+    s.width = args.width;
+    s.height = ((f64::from(args.width) * aspect).round() as u32).max(1);
+    s.spp = args.spp;
+    s.max_depth = 16;
+    s.fresnel = FresnelModel::Exact;
+    s.acne = AcneMethod::Robust;
+    s.throughput_cutoff = 0.0;
+    s.spectral = if dispersive(scene) { SpectralMode::Wavelengths(64) } else { SpectralMode::Rgb };
+    s.threads = args.threads;
+    let backend = Backend::default_for_build();
+    s.accel = Some(backend);
+    s.quality = BuildQuality::Medium;
+    let a = AccelOptions { backend, quality: BuildQuality::Medium, robust: true, ..AccelOptions::default() };
+    (s, a)
+}
+
+/// The settings of `knob`, the reference's first when it is one of them.
+fn variants(knob: Knob, base: &RenderSettings, base_accel: &AccelOptions) -> Vec<Variant> {
+    let with = |label: String, f: &dyn Fn(&mut RenderSettings, &mut AccelOptions)| {
+        let (mut settings, mut accel) = (base.clone(), base_accel.clone());
+        f(&mut settings, &mut accel);
+        Variant { label, settings, accel }
+    };
+    match knob {
+        Knob::Spectral => {
+            let mut v = vec![with("rgb".into(), &|s, _| s.spectral = SpectralMode::Rgb)];
+            for n in [4, 8, 16, 32, 64] {
+                v.push(with(n.to_string(), &|s, _| s.spectral = SpectralMode::Wavelengths(n)));
+            }
+            v
+        }
+        Knob::Fresnel => vec![
+            with("exact".into(), &|s, _| s.fresnel = FresnelModel::Exact),
+            with("schlick".into(), &|s, _| s.fresnel = FresnelModel::Schlick),
+        ],
+        Knob::Depth => {
+            [1, 2, 3, 4, 6, 8, 12, 16].into_iter().map(|d| with(d.to_string(), &|s, _| s.max_depth = d)).collect()
+        }
+        Knob::Spp => [1, 4, 9, 16, 36, 64].into_iter().map(|n| with(n.to_string(), &|s, _| s.spp = n)).collect(),
+        Knob::Cutoff => [0.0, 1e-4, 1e-3, 1e-2, 3e-2, 1e-1]
+            .into_iter()
+            .map(|c| with(format!("{c:e}"), &|s, _| s.throughput_cutoff = c))
+            .collect(),
+        Knob::Acne => {
+            let mut v = vec![with("robust".into(), &|s, _| s.acne = AcneMethod::Robust)];
+            for e in [1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7] {
+                v.push(with(format!("ε={e:e}"), &|s, _| s.acne = AcneMethod::Epsilon(e)));
+            }
+            v
+        }
+        Knob::Embree => {
+            let mut v = Vec::new();
+            for (q, name) in
+                [(BuildQuality::Low, "low"), (BuildQuality::Medium, "medium"), (BuildQuality::High, "high")]
+            {
+                for robust in [true, false] {
+                    let label = format!("{name}{}", if robust { " robust" } else { "" });
+                    v.push(with(label, &|s, a| {
+                        (s.accel, s.quality) = (Some(Backend::Embree), q);
+                        (a.backend, a.quality, a.robust) = (Backend::Embree, q, robust);
+                    }));
+                }
+            }
+            v
+        }
+        Knob::Bvh => {
+            let d = BvhOptions::default();
+            let mut options: Vec<BvhOptions> =
+                [4, 8, 16, 32].into_iter().map(|bins| BvhOptions { bins, ..d.clone() }).collect();
+            for leaf in [1, 2, 8, 16] {
+                options.push(BvhOptions { max_leaf_size: leaf, ..d.clone() });
+            }
+            options.sort_by_key(|o| (o.max_leaf_size, o.bins));
+            options.dedup();
+            options
+                .into_iter()
+                .map(|o| {
+                    let label = format!("bins {} leaf {}", o.bins, o.max_leaf_size);
+                    with(label, &|s, a| {
+                        s.accel = Some(Backend::Bvh);
+                        (a.backend, a.bvh) = (Backend::Bvh, o.clone());
+                    })
+                })
+                .collect()
+        }
+    }
+}
+
+/// Renders `scene` with `settings`, `reps` times, on `shared` when the structure is
+/// the shared one, else on a structure built (and timed) for each repetition.
+fn measure(
+    scene: &Scene,
+    settings: &RenderSettings,
+    accel_options: &AccelOptions,
+    shared: (&AccelOptions, &dyn Accel),
+    reps: usize,
+) -> anyhow::Result<Measured> {
+    let mut scene = scene.clone();
+    scene.settings = settings.clone();
+    let options = RenderOptions { progress: false, ..RenderOptions::default() };
+    let pool = accel::thread_pool(settings.threads)?;
+    let (mut builds, mut renders) = (Vec::new(), Vec::new());
+    let mut last = None;
+    for _ in 0..reps {
+        let render = if accel_options == shared.0 {
+            integrator::render_with(&scene, shared.1, &options)?
+        } else {
+            let start = std::time::Instant::now();
+            let built = pool.install(|| accel::build(&scene.shapes, accel_options))?;
+            builds.push(start.elapsed().as_secs_f64());
+            integrator::render_with(&scene, built.as_ref(), &options)?
+        };
+        renders.push(render.stats.render_seconds);
+        last = Some(render);
+    }
+    let render = last.expect("at least one repetition");
+    Ok(Measured {
+        film: render.film,
+        build_s: if builds.is_empty() { 0.0 } else { median(&mut builds) },
+        render_s: median(&mut renders),
+        rays: render.stats.total_rays(),
+    })
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Sweeps every knob of `job`.
+fn sweep(job: &Job, args: &TradeoffArgs) -> anyhow::Result<Vec<Row>> {
+    let (base, base_accel) = reference(&job.scene, args);
+    integrator::validate(&base)?;
+    eprintln!(
+        "snell: tradeoff: {}: {}×{}, reference at {} spp ({} for the spp sweep), {}",
+        job.name, base.width, base.height, base.spp, args.reference_spp, base_accel.backend
+    );
+    let pool = accel::thread_pool(base.threads)?;
+    let start = std::time::Instant::now();
+    let shared = pool.install(|| accel::build(&job.scene.shapes, &base_accel))?;
+    let shared_build_s = start.elapsed().as_secs_f64();
+    let shared = (&base_accel, shared.as_ref());
+    // Renders already made, by their settings and structure.
+    let mut cache: Vec<(RenderSettings, AccelOptions, Arc<Measured>)> = Vec::new();
+    let mut get = |settings: &RenderSettings, accel: &AccelOptions, reps: usize| -> anyhow::Result<Arc<Measured>> {
+        if let Some((_, _, m)) = cache.iter().find(|(s, a, _)| s == settings && a == accel) {
+            return Ok(Arc::clone(m));
+        }
+        let mut m = measure(&job.scene, settings, accel, shared, reps)?;
+        if accel == shared.0 {
+            m.build_s = shared_build_s;
+        }
+        let m = Arc::new(m);
+        cache.push((settings.clone(), accel.clone(), Arc::clone(&m)));
+        Ok(m)
+    };
+    // The references of a job compared with another scene: rendered from it, on its own structure.
+    let other = match &job.reference_scene {
+        Some(scene) => {
+            let accel = pool.install(|| accel::build(&scene.shapes, &base_accel))?;
+            Some((scene, accel))
+        }
+        None => None,
+    };
+    let mut other_cache: Vec<(RenderSettings, Arc<Measured>)> = Vec::new();
+    let mut rows = Vec::new();
+    for &knob in &job.knobs {
+        if knob == Knob::Spectral && !dispersive(&job.scene) {
+            eprintln!("snell: tradeoff: {}: no dispersive material, so no spectral sweep (auto renders RGB)", job.name);
+            continue;
+        }
+        if knob == Knob::Embree && !Backend::available().contains(&Backend::Embree) {
+            eprintln!("snell: tradeoff: {}: Embree is not built in, so no Embree sweep", job.name);
+            continue;
+        }
+        let mut reference_settings = base.clone();
+        if knob == Knob::Spp {
+            reference_settings.spp = args.reference_spp;
+        }
+        // The spp sweep's reference is rendered once: it is only a reference.
+        let reps = if knob == Knob::Spp { 1 } else { args.reps };
+        let reference = match &other {
+            None => get(&reference_settings, &base_accel, reps)?,
+            Some((scene, accel)) => match other_cache.iter().find(|(s, _)| *s == reference_settings) {
+                Some((_, m)) => Arc::clone(m),
+                None => {
+                    let m = Arc::new(measure(
+                        scene,
+                        &reference_settings,
+                        &base_accel,
+                        (&base_accel, accel.as_ref()),
+                        reps,
+                    )?);
+                    other_cache.push((reference_settings.clone(), Arc::clone(&m)));
+                    m
+                }
+            },
+        };
+        if args.images {
+            write_image(args, &job.name, knob, "reference", &reference.film)?;
+        }
+        let time = |m: &Measured| if knob.rebuilds() { m.build_s + m.render_s } else { m.render_s };
+        let reference_time = time(&reference);
+        for v in variants(knob, &base, &base_accel) {
+            let m = get(&v.settings, &v.accel, args.reps)?;
+            let error = metrics::compare(&m.film, &reference.film)?;
+            if args.images {
+                write_image(args, &job.name, knob, &v.label, &m.film)?;
+            }
+            let row = Row {
+                scene: job.name.clone(),
+                knob,
+                setting: v.label,
+                reference: other.is_none() && v.settings == reference_settings && v.accel == base_accel,
+                build_s: m.build_s,
+                render_s: m.render_s,
+                time_s: time(&m),
+                time_ratio: time(&m) / reference_time,
+                rays: m.rays,
+                error,
+            };
+            eprintln!(
+                "  {:<8} {:<18} {:>8.3} s  ×{:<6.3} mean ꟻLIP {:.5}  visible {:.3}%  RMSE {:.4}",
+                knob.name(),
+                row.setting,
+                row.time_s,
+                row.time_ratio,
+                error.flip_mean,
+                100.0 * error.visible_fraction,
+                error.rmse
+            );
+            rows.push(row);
+        }
+    }
+    Ok(rows)
+}
+
+/// Writes `film` as `--out`/SCENE-KNOB-SETTING.png, the name reduced to `[A-Za-z0-9.-]`.
+fn write_image(args: &TradeoffArgs, scene: &str, knob: Knob, setting: &str, film: &Film) -> anyhow::Result<()> {
+    let scene = Path::new(scene).file_stem().map_or_else(|| scene.into(), |s| s.to_string_lossy());
+    let name: String = format!("{scene}-{}-{setting}", knob.name())
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() || c == '.' || c == '-' { c } else { '_' })
+        .collect();
+    Ok(film.write(&args.out.join(format!("{name}.png")))?)
+}
+
+fn csv_text(rows: &[&Row]) -> String {
+    let mut s = String::from(
+        "scene,knob,setting,reference,build_s,render_s,time_s,time_vs_reference,rays,rmse,rel_mse,flip_mean,visible_fraction\n",
+    );
+    for r in rows {
+        let e = &r.error;
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{:.6},{:.6},{:.6},{:.4},{},{:.6e},{:.6e},{:.6e},{:.6e}",
+            r.scene,
+            r.knob.name(),
+            r.setting,
+            r.reference,
+            r.build_s,
+            r.render_s,
+            r.time_s,
+            r.time_ratio,
+            r.rays,
+            e.rmse,
+            e.rel_mse,
+            e.flip_mean,
+            e.visible_fraction
+        );
+    }
+    s
+}
+
+/// Mean ꟻLIP against relative time, one series per scene, each point labelled.
+fn plot(path: &Path, knob: Knob, rows: &[&Row]) -> anyhow::Result<()> {
+    use plotters::prelude::*;
+    let fail = |e: &dyn std::fmt::Display| anyhow::anyhow!("{}: cannot draw the plot: {e}", path.display());
+    let x_max = rows.iter().map(|r| r.time_ratio).fold(1.0, f64::max) * 1.15;
+    let y_max = rows.iter().map(|r| r.error.flip_mean).fold(1e-3, f64::max) * 1.15;
+    let root = SVGBackend::new(path, (800, 520)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| fail(&e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(knob.title(), ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(44)
+        .y_label_area_size(64)
+        .build_cartesian_2d(0.0..x_max, 0.0..y_max)
+        .map_err(|e| fail(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc(if knob.rebuilds() { "build + render time / reference" } else { "render time / reference" })
+        .y_desc("mean FLIP against the reference")
+        .draw()
+        .map_err(|e| fail(&e))?;
+    let colors = [BLUE, RED, GREEN, MAGENTA, CYAN, BLACK];
+    let mut scenes: Vec<&str> = rows.iter().map(|r| r.scene.as_str()).collect();
+    scenes.dedup();
+    for (i, scene) in scenes.iter().enumerate() {
+        let color = colors[i % colors.len()];
+        let points: Vec<(f64, f64, &str)> = rows
+            .iter()
+            .filter(|r| r.scene == *scene)
+            .map(|r| (r.time_ratio, r.error.flip_mean, r.setting.as_str()))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(points.iter().map(|p| (p.0, p.1)), color.stroke_width(1)))
+            .map_err(|e| fail(&e))?
+            .label(*scene)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+        chart.draw_series(points.iter().map(|p| Circle::new((p.0, p.1), 3, color.filled()))).map_err(|e| fail(&e))?;
+        chart
+            .draw_series(points.iter().map(|p| {
+                EmptyElement::at((p.0, p.1)) + Text::new(p.2.to_string(), (5, -12), ("sans-serif", 11).into_font())
+            }))
+            .map_err(|e| fail(&e))?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| fail(&e))?;
+    root.present().map_err(|e| fail(&e))?;
+    Ok(())
+}
+
+fn summary(jobs: &[Job], rows: &[Row], knobs: &[Knob], args: &TradeoffArgs) -> String {
+    let mut s = String::from("# Speed against accuracy, per knob\n\n");
+    let _ = writeln!(
+        s,
+        "Made by `snell tradeoff` (snell {}): each knob swept alone against a reference render \
+         by the same program (for `showcase-far`, the showcase at the origin): max depth 16, exact Fresnel, robust offset, throughput cutoff 0, \
+         64 wavelengths on dispersive scenes (RGB on the others), {} at medium quality with \
+         the robust flag, {} spp ({} spp for the spp sweep). Width {} pixels, {} thread(s) \
+         (0: one per core), median of {} renders. Times are render times, build included \
+         for the Embree and BVH knobs; ×t is the time over the reference's.\n",
+        snell::VERSION,
+        Backend::default_for_build(),
+        args.spp,
+        args.reference_spp,
+        args.width,
+        args.threads,
+        args.reps
+    );
+    let _ = writeln!(
+        s,
+        "Metrics: RMSE and relative MSE (ε = {}) of linear radiance; ꟻLIP (LDR, on the sRGB \
+         8-bit images, {:.1} pixels per degree), its mean and the share of pixels with ꟻLIP ≥ {} \
+         (\"visible\").\n\nBudget: {}.\n",
+        metrics::REL_MSE_EPSILON,
+        metrics::FLIP_PIXELS_PER_DEGREE,
+        metrics::VISIBLE_FLIP,
+        args.budget
+    );
+    let scenes: Vec<&str> = jobs.iter().map(|j| j.name.as_str()).collect();
+    for &knob in knobs {
+        let _ = writeln!(s, "## {} (`{}`)\n\n![{}]({}.svg)\n", knob.title(), knob.name(), knob.name(), knob.name());
+        for scene in &scenes {
+            let of: Vec<&Row> = rows.iter().filter(|r| r.knob == knob && r.scene == *scene).collect();
+            if of.is_empty() {
+                continue;
+            }
+            let _ = writeln!(s, "**{scene}**\n");
+            s.push_str("| setting | time (s) | ×t | RMSE | relMSE | mean ꟻLIP | visible |\n");
+            s.push_str("|---|--:|--:|--:|--:|--:|--:|\n");
+            for r in &of {
+                let e = &r.error;
+                let _ = writeln!(
+                    s,
+                    "| {}{} | {:.3} | {:.3} | {:.2e} | {:.2e} | {:.5} | {:.3}% |",
+                    r.setting,
+                    if r.reference { " (reference)" } else { "" },
+                    r.time_s,
+                    r.time_ratio,
+                    e.rmse,
+                    e.rel_mse,
+                    e.flip_mean,
+                    100.0 * e.visible_fraction
+                );
+            }
+            let best = of.iter().filter(|r| args.budget.admits(&r.error)).min_by(|a, b| a.time_s.total_cmp(&b.time_s));
+            let _ = match best {
+                Some(b) => writeln!(
+                    s,
+                    "\nCheapest within budget: **{}** ({:.3} s, ×{:.3}, mean ꟻLIP {:.5}, {:.3}% visible).\n",
+                    b.setting,
+                    b.time_s,
+                    b.time_ratio,
+                    b.error.flip_mean,
+                    100.0 * b.error.visible_fraction
+                ),
+                None => writeln!(s, "\nNo setting is within budget.\n"),
+            };
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn budgets_parse_and_admit() {
+        let b = parse_budget("flip=0.01, visible=0.02").unwrap();
+        let e = |flip, visible| ImageError { rmse: 9.0, rel_mse: 9.0, flip_mean: flip, visible_fraction: visible };
+        assert!(b.admits(&e(0.01, 0.02)));
+        assert!(!b.admits(&e(0.011, 0.0)));
+        assert!(!b.admits(&e(0.0, 0.03)));
+        assert!(parse_budget("flip").unwrap_err().contains("METRIC=MAX"));
+        assert!(parse_budget("psnr=3").unwrap_err().contains("'psnr'"));
+        assert!(parse_budget("rmse=-1").unwrap_err().contains("≥ 0"));
+    }
+
+    #[test]
+    fn translation_moves_geometry_lights_and_camera() {
+        let s = snell::scene::showcase::scene();
+        let t = Vec3::new(10.0, -20.0, 30.0);
+        let m = translated(s.clone(), t);
+        let d = m.bounds().center() - s.bounds().center();
+        assert!((d - t).abs().max_element() < 1e-3, "{d}");
+        let eye = |s: &Scene| s.camera.as_ref().unwrap().to_world.w_axis.truncate();
+        assert!((eye(&m) - eye(&s) - t).abs().max_element() < 1e-4);
+        let Light::Point { position: p, .. } = m.lights[0] else { panic!("the showcase has point lights") };
+        let Light::Point { position: q, .. } = s.lights[0] else { panic!("the showcase has point lights") };
+        assert!((p - q - t).abs().max_element() < 1e-4);
+    }
+
+    #[test]
+    fn the_reference_is_one_setting_of_each_knob_but_bvh() {
+        let base = RenderSettings {
+            spp: 16,
+            max_depth: 16,
+            throughput_cutoff: 0.0,
+            spectral: SpectralMode::Wavelengths(64),
+            accel: Some(Backend::default_for_build()),
+            ..RenderSettings::default()
+        };
+        let accel = AccelOptions::default();
+        for knob in Knob::ALL {
+            let v = variants(knob, &base, &accel);
+            let same = v.iter().filter(|v| v.settings == base && v.accel == accel).count();
+            let expected = match knob {
+                Knob::Bvh => 0,
+                Knob::Embree => usize::from(cfg!(feature = "embree")),
+                _ => 1,
+            };
+            assert!(v.len() >= 2, "{knob:?}");
+            assert_eq!(same, expected, "{knob:?}");
+        }
+    }
+}
