@@ -13,9 +13,11 @@
 //! is the knob's alone; only the spp knob is compared with a reference at
 //! `--reference-spp`.
 //!
-//! Times: medians of `--reps` renders; for the Embree and BVH knobs, build plus
-//! render (the structure changes), for the others render only (the structure is built
-//! once and shared). Output in `--out`: `KNOB.csv` and `KNOB.svg` (mean ꟻLIP against
+//! Times: for the Embree and BVH knobs, build plus render (the structure changes), for
+//! the others render only (the structure is built once and shared). Each setting runs
+//! `--reps` times, each right after a render of the base (the reference's settings at
+//! `--spp`); its time ratio is the median of the pairs' ratios, so that the load of a
+//! shared machine cancels, and its time the median of its own runs. Output in `--out`: `KNOB.csv` and `KNOB.svg` (mean ꟻLIP against
 //! time relative to the reference, one series per scene) for each knob, and
 //! `summary.md`, which names per scene and knob the cheapest setting within `--budget`.
 
@@ -39,8 +41,8 @@ pub struct TradeoffArgs {
     /// Scene files (.toml, .gltf, .glb, .obj), `showcase`, or `showcase-far` (the
     /// showcase moved 10⁴ units from the origin along each axis). Default:
     /// showcase (all knobs but spectral), showcase-far (acne), scenes/glass-dragon.toml
-    /// (all but spectral; skipped when its mesh is missing) and scenes/prism.toml
-    /// (spectral, Fresnel, depth).
+    /// (Fresnel, depth, cutoff, Embree, BVH, at 2/5 of the width and 1/4 of the spp;
+    /// skipped when its mesh is missing) and scenes/prism.toml (spectral, Fresnel, depth).
     scenes: Vec<String>,
     /// Output folder (created if missing).
     #[arg(long, default_value = "tradeoff")]
@@ -199,6 +201,9 @@ struct Job {
     /// The scene the references are rendered from, when not `scene` itself
     /// (`showcase-far` is compared with the showcase at the origin).
     reference_scene: Option<Scene>,
+    /// Image width and samples per pixel of the base render.
+    width: u32,
+    spp: u32,
 }
 
 /// One setting of a knob: the settings and structure to render with.
@@ -206,14 +211,6 @@ struct Variant {
     label: String,
     settings: RenderSettings,
     accel: AccelOptions,
-}
-
-/// A render's image and median times.
-struct Measured {
-    film: Film,
-    build_s: f64,
-    render_s: f64,
-    rays: u64,
 }
 
 /// One row of a knob's CSV.
@@ -264,9 +261,9 @@ fn jobs(args: &TradeoffArgs) -> anyhow::Result<Vec<Job>> {
     let mut jobs = Vec::new();
     if args.scenes.is_empty() {
         let plan: [(&str, Vec<Knob>); 4] = [
-            ("showcase", all_but_spectral.clone()),
+            ("showcase", all_but_spectral),
             ("showcase-far", vec![Knob::Acne]),
-            ("scenes/glass-dragon.toml", all_but_spectral),
+            ("scenes/glass-dragon.toml", vec![Knob::Fresnel, Knob::Depth, Knob::Cutoff, Knob::Embree, Knob::Bvh]),
             ("scenes/prism.toml", vec![Knob::Spectral, Knob::Fresnel, Knob::Depth]),
         ];
         for (name, knobs) in plan {
@@ -278,19 +275,25 @@ fn jobs(args: &TradeoffArgs) -> anyhow::Result<Vec<Job>> {
                 eprintln!("snell: tradeoff: skipping {name}: the dragon mesh is not in $SNELL_ASSETS");
                 continue;
             }
-            jobs.push(job(name, knobs)?);
+            let mut job = job(name, knobs, args)?;
+            if name.contains("glass-dragon") {
+                // 871k triangles of glass, depth 16 and no cutoff: tens of rays per
+                // sample; a smaller image keeps the default run to minutes.
+                (job.width, job.spp) = ((args.width * 2 / 5).max(1), (args.spp / 4).max(1));
+            }
+            jobs.push(job);
         }
     } else {
         for name in &args.scenes {
-            jobs.push(job(name, filter(&Knob::ALL))?);
+            jobs.push(job(name, filter(&Knob::ALL), args)?);
         }
     }
     Ok(jobs)
 }
 
-fn job(name: &str, knobs: Vec<Knob>) -> anyhow::Result<Job> {
+fn job(name: &str, knobs: Vec<Knob>, args: &TradeoffArgs) -> anyhow::Result<Job> {
     let reference_scene = (name == "showcase-far" && !Path::new(name).exists()).then(snell::scene::showcase::scene);
-    Ok(Job { name: name.into(), scene: load(name)?, knobs, reference_scene })
+    Ok(Job { name: name.into(), scene: load(name)?, knobs, reference_scene, width: args.width, spp: args.spp })
 }
 
 fn dragon_present() -> bool {
@@ -352,12 +355,12 @@ fn dispersive(scene: &Scene) -> bool {
 }
 
 /// The reference's settings and structure for `scene` at `args`' size and spp.
-fn reference(scene: &Scene, args: &TradeoffArgs) -> (RenderSettings, AccelOptions) {
+fn reference(scene: &Scene, args: &TradeoffArgs, width: u32, spp: u32) -> (RenderSettings, AccelOptions) {
     let mut s = scene.settings.clone();
     let aspect = f64::from(s.height) / f64::from(s.width);
-    s.width = args.width;
-    s.height = ((f64::from(args.width) * aspect).round() as u32).max(1);
-    s.spp = args.spp;
+    s.width = width;
+    s.height = ((f64::from(width) * aspect).round() as u32).max(1);
+    s.spp = spp;
     s.max_depth = 16;
     s.fresnel = FresnelModel::Exact;
     s.acne = AcneMethod::Robust;
@@ -443,40 +446,27 @@ fn variants(knob: Knob, base: &RenderSettings, base_accel: &AccelOptions) -> Vec
     }
 }
 
-/// Renders `scene` with `settings`, `reps` times, on `shared` when the structure is
-/// the shared one, else on a structure built (and timed) for each repetition.
-fn measure(
+/// One render of `scene` with `settings`: on `shared` when `accel_options` are its
+/// options and `rebuild` is false, else on a structure built for it (and timed).
+/// Returns the build's seconds (0 on the shared structure) and the render.
+fn render_once(
     scene: &Scene,
     settings: &RenderSettings,
     accel_options: &AccelOptions,
     shared: (&AccelOptions, &dyn Accel),
-    reps: usize,
-) -> anyhow::Result<Measured> {
+    rebuild: bool,
+    pool: &rayon::ThreadPool,
+) -> anyhow::Result<(f64, integrator::Render)> {
     let mut scene = scene.clone();
     scene.settings = settings.clone();
     let options = RenderOptions { progress: false, ..RenderOptions::default() };
-    let pool = accel::thread_pool(settings.threads)?;
-    let (mut builds, mut renders) = (Vec::new(), Vec::new());
-    let mut last = None;
-    for _ in 0..reps {
-        let render = if accel_options == shared.0 {
-            integrator::render_with(&scene, shared.1, &options)?
-        } else {
-            let start = std::time::Instant::now();
-            let built = pool.install(|| accel::build(&scene.shapes, accel_options))?;
-            builds.push(start.elapsed().as_secs_f64());
-            integrator::render_with(&scene, built.as_ref(), &options)?
-        };
-        renders.push(render.stats.render_seconds);
-        last = Some(render);
+    if accel_options == shared.0 && !rebuild {
+        return Ok((0.0, integrator::render_with(&scene, shared.1, &options)?));
     }
-    let render = last.expect("at least one repetition");
-    Ok(Measured {
-        film: render.film,
-        build_s: if builds.is_empty() { 0.0 } else { median(&mut builds) },
-        render_s: median(&mut renders),
-        rays: render.stats.total_rays(),
-    })
+    let start = std::time::Instant::now();
+    let built = pool.install(|| accel::build(&scene.shapes, accel_options))?;
+    let build_s = start.elapsed().as_secs_f64();
+    Ok((build_s, integrator::render_with(&scene, built.as_ref(), &options)?))
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -484,9 +474,11 @@ fn median(v: &mut [f64]) -> f64 {
     v[v.len() / 2]
 }
 
-/// Sweeps every knob of `job`.
+/// Sweeps every knob of `job`. Each setting's time is measured in `--reps` pairs with
+/// the base render (the reference's settings at `--spp`), run back to back, and its
+/// ratio to the base is the median of the pairs' ratios: the machine's load cancels.
 fn sweep(job: &Job, args: &TradeoffArgs) -> anyhow::Result<Vec<Row>> {
-    let (base, base_accel) = reference(&job.scene, args);
+    let (base, base_accel) = reference(&job.scene, args, job.width, job.spp);
     integrator::validate(&base)?;
     eprintln!(
         "snell: tradeoff: {}: {}×{}, reference at {} spp ({} for the spp sweep), {}",
@@ -494,32 +486,22 @@ fn sweep(job: &Job, args: &TradeoffArgs) -> anyhow::Result<Vec<Row>> {
     );
     let pool = accel::thread_pool(base.threads)?;
     let start = std::time::Instant::now();
-    let shared = pool.install(|| accel::build(&job.scene.shapes, &base_accel))?;
+    let shared_accel = pool.install(|| accel::build(&job.scene.shapes, &base_accel))?;
     let shared_build_s = start.elapsed().as_secs_f64();
-    let shared = (&base_accel, shared.as_ref());
-    // Renders already made, by their settings and structure.
-    let mut cache: Vec<(RenderSettings, AccelOptions, Arc<Measured>)> = Vec::new();
-    let mut get = |settings: &RenderSettings, accel: &AccelOptions, reps: usize| -> anyhow::Result<Arc<Measured>> {
-        if let Some((_, _, m)) = cache.iter().find(|(s, a, _)| s == settings && a == accel) {
-            return Ok(Arc::clone(m));
-        }
-        let mut m = measure(&job.scene, settings, accel, shared, reps)?;
-        if accel == shared.0 {
-            m.build_s = shared_build_s;
-        }
-        let m = Arc::new(m);
-        cache.push((settings.clone(), accel.clone(), Arc::clone(&m)));
-        Ok(m)
-    };
-    // The references of a job compared with another scene: rendered from it, on its own structure.
-    let other = match &job.reference_scene {
-        Some(scene) => {
-            let accel = pool.install(|| accel::build(&scene.shapes, &base_accel))?;
-            Some((scene, accel))
-        }
+    let shared = (&base_accel, shared_accel.as_ref());
+    // The references come from `reference_scene` when there is one, on its own structure.
+    let other_accel = match &job.reference_scene {
+        Some(scene) => Some(pool.install(|| accel::build(&scene.shapes, &base_accel))?),
         None => None,
     };
-    let mut other_cache: Vec<(RenderSettings, Arc<Measured>)> = Vec::new();
+    let (ref_scene, ref_shared) = match (&job.reference_scene, &other_accel) {
+        (Some(scene), Some(accel)) => (scene, (&base_accel, accel.as_ref())),
+        _ => (&job.scene, shared),
+    };
+    let base_film = render_once(ref_scene, &base, &base_accel, ref_shared, false, &pool)?.1.film;
+    // Times of the base render (shared structure) from every pair so far.
+    let mut base_times: Vec<f64> = Vec::new();
+    let mut base_rays = 0;
     let mut rows = Vec::new();
     for &knob in &job.knobs {
         if knob == Knob::Spectral && !dispersive(&job.scene) {
@@ -530,50 +512,67 @@ fn sweep(job: &Job, args: &TradeoffArgs) -> anyhow::Result<Vec<Row>> {
             eprintln!("snell: tradeoff: {}: Embree is not built in, so no Embree sweep", job.name);
             continue;
         }
-        let mut reference_settings = base.clone();
-        if knob == Knob::Spp {
-            reference_settings.spp = args.reference_spp;
-        }
-        // The spp sweep's reference is rendered once: it is only a reference.
-        let reps = if knob == Knob::Spp { 1 } else { args.reps };
-        let reference = match &other {
-            None => get(&reference_settings, &base_accel, reps)?,
-            Some((scene, accel)) => match other_cache.iter().find(|(s, _)| *s == reference_settings) {
-                Some((_, m)) => Arc::clone(m),
-                None => {
-                    let m = Arc::new(measure(
-                        scene,
-                        &reference_settings,
-                        &base_accel,
-                        (&base_accel, accel.as_ref()),
-                        reps,
-                    )?);
-                    other_cache.push((reference_settings.clone(), Arc::clone(&m)));
-                    m
-                }
-            },
+        let spp_reference;
+        let reference = if knob == Knob::Spp {
+            let settings = RenderSettings { spp: args.reference_spp, ..base.clone() };
+            spp_reference = render_once(ref_scene, &settings, &base_accel, ref_shared, false, &pool)?.1.film;
+            &spp_reference
+        } else {
+            &base_film
         };
         if args.images {
-            write_image(args, &job.name, knob, "reference", &reference.film)?;
+            write_image(args, &job.name, knob, "reference", reference)?;
         }
-        let time = |m: &Measured| if knob.rebuilds() { m.build_s + m.render_s } else { m.render_s };
-        let reference_time = time(&reference);
+        let rebuild = knob.rebuilds();
         for v in variants(knob, &base, &base_accel) {
-            let m = get(&v.settings, &v.accel, args.reps)?;
-            let error = metrics::compare(&m.film, &reference.film)?;
+            let is_base = v.settings == base && v.accel == base_accel;
+            let (mut ratios, mut times, mut builds, mut renders) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+            let mut last = None;
+            if is_base && !rebuild && !base_times.is_empty() {
+                // Already timed in the pairs; the image is the same (renders are deterministic).
+                times.push(median(&mut base_times.clone()));
+                ratios.push(1.0);
+                renders.push(times[0]);
+                builds.push(shared_build_s);
+            } else {
+                for _ in 0..args.reps {
+                    let (b0, r0) = render_once(&job.scene, &base, &base_accel, shared, rebuild, &pool)?;
+                    let t0 = b0 + r0.stats.render_seconds;
+                    base_rays = r0.stats.total_rays();
+                    if !rebuild {
+                        base_times.push(t0);
+                    }
+                    let (b, r) = if is_base {
+                        (b0, r0)
+                    } else {
+                        render_once(&job.scene, &v.settings, &v.accel, shared, rebuild, &pool)?
+                    };
+                    let t = b + r.stats.render_seconds;
+                    ratios.push(t / t0);
+                    times.push(t);
+                    builds.push(if rebuild { b } else { shared_build_s });
+                    renders.push(r.stats.render_seconds);
+                    last = Some(r);
+                }
+            }
+            let (film, rays) = match &last {
+                Some(r) => (&r.film, r.stats.total_rays()),
+                None => (&base_film, base_rays),
+            };
+            let error = metrics::compare(film, reference)?;
             if args.images {
-                write_image(args, &job.name, knob, &v.label, &m.film)?;
+                write_image(args, &job.name, knob, &v.label, film)?;
             }
             let row = Row {
                 scene: job.name.clone(),
                 knob,
                 setting: v.label,
-                reference: other.is_none() && v.settings == reference_settings && v.accel == base_accel,
-                build_s: m.build_s,
-                render_s: m.render_s,
-                time_s: time(&m),
-                time_ratio: time(&m) / reference_time,
-                rays: m.rays,
+                reference: job.reference_scene.is_none() && is_base && knob != Knob::Spp,
+                build_s: median(&mut builds),
+                render_s: median(&mut renders),
+                time_s: median(&mut times),
+                time_ratio: median(&mut ratios),
+                rays,
                 error,
             };
             eprintln!(
@@ -691,15 +690,19 @@ fn summary(jobs: &[Job], rows: &[Row], knobs: &[Knob], args: &TradeoffArgs) -> S
          by the same program (for `showcase-far`, the showcase at the origin): max depth 16, exact Fresnel, robust offset, throughput cutoff 0, \
          64 wavelengths on dispersive scenes (RGB on the others), {} at medium quality with \
          the robust flag, {} spp ({} spp for the spp sweep). Width {} pixels, {} thread(s) \
-         (0: one per core), median of {} renders. Times are render times, build included \
-         for the Embree and BVH knobs; ×t is the time over the reference's.\n",
+         (0: one per core). Times are render times, build included for the Embree and BVH \
+         knobs, medians of {} runs; ×t is the median of the ratios of {} runs, each timed right \
+         after a run of the base render (the reference's settings at {} spp, so for the spp \
+         sweep too), and is the figure to compare: the machine's load cancels in it.\n",
         snell::VERSION,
         Backend::default_for_build(),
         args.spp,
         args.reference_spp,
         args.width,
         args.threads,
-        args.reps
+        args.reps,
+        args.reps,
+        args.spp
     );
     let _ = writeln!(
         s,
@@ -719,7 +722,8 @@ fn summary(jobs: &[Job], rows: &[Row], knobs: &[Knob], args: &TradeoffArgs) -> S
             if of.is_empty() {
                 continue;
             }
-            let _ = writeln!(s, "**{scene}**\n");
+            let size = jobs.iter().find(|j| j.name == *scene).map(|j| (j.width, j.spp)).unwrap_or_default();
+            let _ = writeln!(s, "**{scene}** ({} pixels wide, base {} spp)\n", size.0, size.1);
             s.push_str("| setting | time (s) | ×t | RMSE | relMSE | mean ꟻLIP | visible |\n");
             s.push_str("|---|--:|--:|--:|--:|--:|--:|\n");
             for r in &of {
