@@ -19,7 +19,8 @@
 //! `--spp`); its time ratio is the median of the pairs' ratios, so that the load of a
 //! shared machine cancels, and its time the median of its own runs. Output in `--out`: `KNOB.csv` and `KNOB.svg` (mean ꟻLIP against
 //! time relative to the reference, one series per scene) for each knob, and
-//! `summary.md`, which names per scene and knob the cheapest setting within `--budget`.
+//! `summary.md`, which names per scene and knob the cheapest setting (lowest ×t) within
+//! `--budget`.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -741,7 +742,8 @@ fn summary(jobs: &[Job], rows: &[Row], knobs: &[Knob], args: &TradeoffArgs) -> S
                     100.0 * e.visible_fraction
                 );
             }
-            let best = of.iter().filter(|r| args.budget.admits(&r.error)).min_by(|a, b| a.time_s.total_cmp(&b.time_s));
+            let best =
+                of.iter().filter(|r| args.budget.admits(&r.error)).min_by(|a, b| a.time_ratio.total_cmp(&b.time_ratio));
             let _ = match best {
                 Some(b) => writeln!(
                     s,
