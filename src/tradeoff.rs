@@ -64,7 +64,8 @@ pub struct TradeoffArgs {
     /// Knobs to sweep, comma-separated (default: all that apply).
     #[arg(long, value_delimiter = ',', value_enum)]
     knobs: Vec<Knob>,
-    /// Repetitions per timed render; the median is reported.
+    /// Timed runs per setting, each right after a run of the base render; medians are
+    /// reported.
     #[arg(long, default_value_t = 3)]
     reps: usize,
     /// Render threads (0: one per core).
