@@ -793,7 +793,7 @@ mod tests {
     }
 
     #[test]
-    fn the_reference_is_one_setting_of_each_knob_but_bvh() {
+    fn the_reference_is_one_setting_of_each_knob_of_its_backend() {
         let base = RenderSettings {
             spp: 16,
             max_depth: 16,
@@ -807,7 +807,8 @@ mod tests {
             let v = variants(knob, &base, &accel);
             let same = v.iter().filter(|v| v.settings == base && v.accel == accel).count();
             let expected = match knob {
-                Knob::Bvh => 0,
+                // Without Embree, the reference is the BVH with default options.
+                Knob::Bvh => usize::from(!cfg!(feature = "embree")),
                 Knob::Embree => usize::from(cfg!(feature = "embree")),
                 _ => 1,
             };
