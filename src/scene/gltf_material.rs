@@ -323,6 +323,7 @@ impl<'a> Materials<'a> {
             wrap: [wrap(sampler.wrap_s()), wrap(sampler.wrap_t())],
             nearest,
             transform,
+            procedural: None,
         })
     }
 

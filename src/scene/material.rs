@@ -190,6 +190,88 @@ pub struct TextureRef {
     pub nearest: bool,
     /// `KHR_texture_transform` (or OBJ `-o`/`-s`): uv' = offset + R(rotation)·(scale ⊙ uv).
     pub transform: UvTransform,
+    /// A procedural pattern instead of an image (`path` is then only a name for
+    /// messages and `embedded` is `None`).
+    pub procedural: Option<Box<Procedural>>,
+}
+
+impl TextureRef {
+    /// A procedural texture named `name` (for messages).
+    #[must_use]
+    pub fn procedural(name: &str, procedural: Procedural) -> Self {
+        TextureRef {
+            path: PathBuf::from(name),
+            embedded: None,
+            uv_set: 0,
+            srgb: false,
+            wrap: [Wrap::Repeat; 2],
+            nearest: false,
+            transform: UvTransform::default(),
+            procedural: Some(Box::new(procedural)),
+        }
+    }
+
+    /// True when looking the texture up needs the hit's texture coordinates (images and
+    /// UV-space procedurals; 3D procedurals only need the position).
+    #[must_use]
+    pub fn uses_uv(&self) -> bool {
+        self.procedural.as_ref().is_none_or(|p| p.space == TexSpace::Uv)
+    }
+}
+
+/// A procedural texture: a pattern value f ∈ [0, 1] at a point, as the colour
+/// (1 − f)·`colors[0]` + f·`colors[1]`, as a bump height f, or as a mix factor.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Procedural {
+    /// What f is.
+    pub pattern: Pattern,
+    /// The colours f mixes (f = 0 gives the first).
+    pub colors: [Rgb; 2],
+    /// Where the pattern lives.
+    pub space: TexSpace,
+    /// Multiplies the coordinates first (the pattern's frequency: features per unit).
+    pub frequency: f32,
+}
+
+/// Procedural patterns (see [`crate::shading::texture::procedural`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Pattern {
+    /// Alternating unit cells (squares in UV, cubes in 3D).
+    Checker,
+    /// Perlin's improved noise remapped to [0, 1].
+    Noise,
+    /// Fractional Brownian motion: Σ 2⁻ⁱ·noise(2ⁱ·p) over `octaves`, remapped to [0, 1].
+    Fbm {
+        /// Number of octaves (1 to 16).
+        octaves: u32,
+    },
+    /// Perlin's turbulence: Σ 2⁻ⁱ·|noise(2ⁱ·p)|.
+    Turbulence {
+        /// Number of octaves (1 to 16).
+        octaves: u32,
+    },
+    /// Marble: ½ + ½·sin(x + `strength`·turbulence(p)), veins across x.
+    Marble {
+        /// Turbulence octaves.
+        octaves: u32,
+        /// How far the veins are pushed around.
+        strength: f32,
+    },
+    /// Wood: rings around the y axis, fract(r + `strength`·noise(p)), r = √(x² + z²).
+    Wood {
+        /// How much the rings wobble.
+        strength: f32,
+    },
+}
+
+/// Where a procedural texture is evaluated.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TexSpace {
+    /// The texture coordinates (u, v, 0) (after the UV transform).
+    Uv,
+    /// The 3D position of the hit in the scene's (object) space.
+    #[default]
+    Object,
 }
 
 /// Encoded image bytes stored inside a model file, shared by every texture using them.
@@ -248,11 +330,37 @@ pub struct NormalMap {
     pub scale: f32,
 }
 
-/// A bump (height) map.
+/// A bump (height) map: the surface is displaced along its normal by h·`scale`, with
+/// h the map's first channel (or a procedural's value), in scene units per unit h.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Bump {
     /// The height map (linear data).
     pub texture: TextureRef,
     /// Height multiplier (OBJ `-bm`).
     pub scale: f32,
+}
+
+impl Material {
+    /// True when the material reads any texture (its hits then get texture coordinates).
+    #[must_use]
+    pub fn is_textured(&self) -> bool {
+        self.textures().next().is_some()
+    }
+
+    /// Every texture the material reads.
+    pub fn textures(&self) -> impl Iterator<Item = &TextureRef> {
+        let (d, s) = match &self.model {
+            Model::Phong(p) => (p.diffuse_texture.as_ref(), p.specular_texture.as_ref()),
+            _ => (None, None),
+        };
+        [
+            d,
+            s,
+            self.emission_texture.as_ref(),
+            self.normal_map.as_ref().map(|n| &n.texture),
+            self.bump.as_ref().map(|b| &b.texture),
+        ]
+        .into_iter()
+        .flatten()
+    }
 }

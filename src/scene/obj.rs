@@ -316,6 +316,7 @@ fn texture_ref(mtl_path: &Path, spec: &TexSpec, srgb: bool, warnings: &mut Warni
         wrap: [wrap; 2],
         nearest: false,
         transform: UvTransform { offset: Vec2::from(spec.offset), rotation: 0.0, scale: Vec2::from(spec.scale) },
+        procedural: None,
     })
 }
 

@@ -5,6 +5,7 @@
 //! geometric and shading normals), [`light`] (irradiance from each light), and one file
 //! per material model: [`phong`], [`mirror`], [`dielectric`]. Spectral transport:
 //! [`spectrum`] (sampled wavelengths), [`rgb_to_spectrum`] (Smits), [`cie`] (CMFs, D65, sRGB).
+//! Textures, normal and bump maps, Perlin noise: [`texture`].
 
 pub mod cie;
 pub mod dielectric;
@@ -18,6 +19,7 @@ pub mod phong;
 pub mod refraction;
 pub mod rgb_to_spectrum;
 pub mod spectrum;
+pub mod texture;
 
 pub use dielectric::Scatter;
 pub use fresnel::{fresnel, fresnel_dielectric, fresnel_schlick};
