@@ -8,12 +8,44 @@
 //!   unless given); the ray leaves (s_x, s_y, 0) along −Z.
 //!
 //! Both are mapped to the world by the camera's `to_world`.
+//!
+//! Each camera ray also starts a ray cone ([`Cone`], for texture filtering): a
+//! perspective camera's spread angle is one pixel's, β = atan(2·h_y/H), from width 0;
+//! an orthographic camera's rays are beams one pixel wide, 2·h_x/W, that do not spread.
 
 use glam::{Mat4, Vec3};
 
 use crate::geom::Ray;
 use crate::scene::{Camera, Fov, Projection};
 use crate::{Error, Result};
+
+/// A ray cone (Akenine-Möller et al., Ray Tracing Gems, ch. 20): its width is
+/// w(t) = `width` + `spread`·t at distance t along the ray. A reflected or refracted
+/// child continues from the width at the hit with the same spread (the surface's
+/// curvature is not added: flat mirrors and glass are exact, curved ones under-blur).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Cone {
+    /// Width at the ray's origin (scene units).
+    pub width: f32,
+    /// Spread angle (radians; width grows by this per unit distance).
+    pub spread: f32,
+}
+
+impl Cone {
+    /// The width at distance `t`.
+    #[inline]
+    #[must_use]
+    pub fn width_at(&self, t: f32) -> f32 {
+        (self.width + self.spread * t).abs()
+    }
+
+    /// The cone of a child ray leaving the hit at distance `t`.
+    #[inline]
+    #[must_use]
+    pub fn continued(&self, t: f32) -> Cone {
+        Cone { width: self.width_at(t), spread: self.spread }
+    }
+}
 
 /// Generates camera rays for an image of a given size.
 #[derive(Clone, Debug)]
@@ -77,6 +109,16 @@ impl CameraRays {
         })
     }
 
+    /// The ray cone every camera ray starts (one pixel's footprint).
+    #[must_use]
+    pub fn cone(&self) -> Cone {
+        if self.orthographic {
+            Cone { width: 2.0 * self.half.0 / self.size.0, spread: 0.0 }
+        } else {
+            Cone { width: 0.0, spread: (2.0 * self.half.1 / self.size.1).atan() }
+        }
+    }
+
     /// The ray through film position (`x`, `y`) in pixels (continuous; pixel (i, j)
     /// covers [i, i+1) × [j, j+1)). Unit direction, `[0, ∞)`.
     #[inline]
@@ -108,6 +150,22 @@ mod tests {
         assert!((r.d - Vec3::new(1.0, 0.0, -1.0).normalize()).length() < 1e-6);
         let t = rays.ray(100.0, 0.0);
         assert!((t.d - Vec3::new(0.0, 0.5, -1.0).normalize()).length() < 1e-6);
+    }
+
+    #[test]
+    fn cones_cover_one_pixel() {
+        let cam = Camera::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 90.0);
+        let rays = CameraRays::new(&cam, 200, 100).unwrap();
+        let c = rays.cone();
+        // Neighbouring pixels' centre rays are one spread angle apart near the axis.
+        let (a, b) = (rays.ray(100.5, 50.5).d, rays.ray(101.5, 50.5).d);
+        assert!((a.cross(b).length().atan2(a.dot(b)) - c.spread).abs() < 1e-3 * c.spread);
+        assert_eq!(c.width, 0.0);
+        assert!((c.width_at(10.0) - 10.0 * c.spread).abs() < 1e-6);
+        let mut cam = cam;
+        cam.projection = Projection::Orthographic { half_width: 2.0, half_height: None };
+        let c = CameraRays::new(&cam, 4, 2).unwrap().cone();
+        assert_eq!((c.width, c.spread, c.continued(3.0).width), (1.0, 0.0, 1.0));
     }
 
     #[test]

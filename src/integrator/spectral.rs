@@ -17,9 +17,13 @@
 //!   the pixel's samples, whose heroes are stratified over the spectrum.
 //! * thin-walled dispersive sheets do not bend light: all wavelengths go on, with
 //!   per-wavelength weights.
+//!
+//! Textures act as in RGB transport: the looked-up RGB colours are upsampled like the
+//! material's own (`wl.reflectance`, `wl.illuminant` for emission).
 
 use glam::Vec3;
 
+use super::camera::Cone;
 use super::stats::{RayKind, RenderStats};
 use super::surface::SurfacePoint;
 use super::whitted::{MAX_SHADOW_SURFACES, Whitted};
@@ -41,6 +45,8 @@ pub(super) struct SpectralBranch {
     /// Only the hero wavelength is alive (the path has been refracted by a dispersive
     /// interface).
     hero: bool,
+    /// The ray's cone (texture footprints).
+    cone: Cone,
 }
 
 /// A child about to be queued.
@@ -53,12 +59,13 @@ struct Child {
 }
 
 impl Whitted<'_> {
-    /// The spectral radiance arriving along the camera ray `ray` (closest hit `hit`) at
-    /// the wavelengths `wl`. `stack` is scratch space.
+    /// The spectral radiance arriving along the camera ray `ray` (closest hit `hit`,
+    /// ray cone `cone`) at the wavelengths `wl`. `stack` is scratch space.
     pub(super) fn radiance_spectral(
         &self,
         ray: &Ray,
         hit: Option<Hit>,
+        cone: Cone,
         wl: &Wavelengths,
         stack: &mut Vec<SpectralBranch>,
         stats: &mut RenderStats,
@@ -72,6 +79,7 @@ impl Whitted<'_> {
             media: IorStack::VACUUM,
             depth: 0,
             hero: wl.len() == 1,
+            cone,
         };
         self.shade_spectral(&camera, hit, wl, &mut l, stack, stats);
         while let Some(branch) = stack.pop() {
@@ -92,21 +100,35 @@ impl Whitted<'_> {
     ) {
         stats.max_depth_reached = stats.max_depth_reached.max(b.depth);
         let Some(hit) = hit else { return };
-        let sp = SurfacePoint::new(self.scene, &b.ray, &hit);
+        let mut sp = SurfacePoint::new(self.scene, &b.ray, &hit);
         let mut throughput = b.throughput;
-        self.absorb(&b.media, (sp.p - b.from).length(), wl, &mut throughput);
+        let dist = (sp.p - b.from).length();
+        self.absorb(&b.media, dist, wl, &mut throughput);
         if throughput.is_black() {
             return;
         }
         let d = b.ray.d.normalize();
-        let normals = Normals::new(sp.ng, sp.ns, d);
         let id = self.material_id(&hit);
         let material = self.material(id);
+        let textured = self.textured(id, &mut sp, &hit, d, b.cone.width_at(dist));
+        let normals = Normals::new(sp.ng, sp.ns, d);
         let mut children: [Option<Child>; 2] = [None, None];
         let keep = |kind, dir, throughput, media, hero| Some(Child { dir, throughput, media, kind, hero });
-        let mut local = if material.emission == Rgb::ZERO { None } else { Some(wl.illuminant(material.emission)) };
+        let emission = match &textured {
+            Some((t, q)) => t.emission(material.emission, q),
+            None => material.emission,
+        };
+        let mut local = if emission == Rgb::ZERO { None } else { Some(wl.illuminant(emission)) };
         match &material.model {
             Model::Phong(phong) => {
+                let texturedp;
+                let phong = match &textured {
+                    Some((t, q)) if t.colors_phong() => {
+                        texturedp = t.phong(phong, q);
+                        &texturedp
+                    }
+                    _ => phong,
+                };
                 if phong.is_lit() {
                     let direct = self.direct_spectral(phong, &sp, &normals, -d, wl, stats);
                     local = Some(match local {
@@ -133,8 +155,9 @@ impl Whitted<'_> {
         if let Some(e) = local {
             *l += throughput * e;
         }
+        let cone = b.cone.continued(dist);
         for c in children.into_iter().flatten() {
-            self.push_spectral(&sp, c, b.depth, stack, stats);
+            self.push_spectral(&sp, c, (b.depth, cone), stack, stats);
         }
     }
 
@@ -213,7 +236,7 @@ impl Whitted<'_> {
         &self,
         sp: &SurfacePoint,
         c: Child,
-        depth: u32,
+        (depth, cone): (u32, Cone),
         stack: &mut Vec<SpectralBranch>,
         stats: &mut RenderStats,
     ) {
@@ -238,6 +261,7 @@ impl Whitted<'_> {
             media: c.media,
             depth: depth + 1,
             hero: c.hero,
+            cone,
         });
     }
 

@@ -9,14 +9,23 @@
 //! Shading normals: the vertex normals of [`crate::scene::Surface::normals`]
 //! interpolated with the same barycentrics, n_s = normalize((1 − u − v)·n₀ + u·n₁ + v·n₂),
 //! when the surface has them; the geometric normal otherwise; (p − c)/r on spheres.
+//!
+//! Texture coordinates ([`SurfacePoint::tex_point`]) are only computed for hits on
+//! textured materials: the UVs interpolated with the barycentrics, ∂p/∂u and ∂p/∂v of
+//! the triangle's UV set 0 (a fallback frame about n_s for zero-area UV triangles), the
+//! interpolated tangent, and the footprint. Spheres get u = φ/2π, v = θ/π, with θ from
+//! +y (the top of the image at the north pole) and φ = atan2(−z, x).
 
-use glam::Vec3;
+use std::f32::consts::{PI, TAU};
+
+use glam::{Vec2, Vec3};
 
 use crate::accel::Hit;
 use crate::geom::Ray;
 use crate::geom::float::gamma;
 use crate::geom::offset::{sphere_point_error, triangle_point_error};
 use crate::scene::{Scene, Shape};
+use crate::shading::texture::{MAX_UV_SETS, TexPoint, fallback_frame, triangle_frame};
 
 /// Where a ray hit, ready to shade.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -75,6 +84,63 @@ impl SurfacePoint {
             }
             None => fallback,
         }
+    }
+}
+
+impl SurfacePoint {
+    /// The texture-space data of `hit` for a ray of unit direction `d` whose cone is
+    /// `width` wide there (scene units).
+    #[must_use]
+    pub fn tex_point(&self, scene: &Scene, hit: &Hit, d: Vec3, width: f32) -> TexPoint {
+        let mut q = TexPoint::at(self.p, self.ns);
+        // The footprint on the surface stretches by 1/|cos θ| (bounded at grazing angles).
+        let width = width / d.dot(self.ng).abs().max(0.01);
+        match scene.shapes.get(hit.geom_id as usize) {
+            Some(Shape::Triangles(mesh)) => {
+                let i = hit.prim_id as usize;
+                let (Some(&idx), Some(p)) = (mesh.indices.get(i), mesh.triangle(i)) else { return q };
+                let Some(surface) = scene.surfaces.get(hit.geom_id as usize) else { return q };
+                let b = [1.0 - hit.u - hit.v, hit.u, hit.v];
+                let corners = |set: &[Vec2]| idx.map(|k| set.get(k as usize).copied().unwrap_or(Vec2::ZERO));
+                for (slot, set) in q.uv.iter_mut().zip(surface.uvs.iter().take(MAX_UV_SETS)) {
+                    if !set.is_empty() {
+                        let [a, c, e] = corners(set);
+                        *slot = b[0] * a + b[1] * c + b[2] * e;
+                    }
+                }
+                if let Some(set) = surface.uvs.first().filter(|s| !s.is_empty())
+                    && let Some((dpdu, dpdv, scale)) = triangle_frame(p, corners(set))
+                {
+                    (q.dpdu, q.dpdv) = (dpdu, dpdv);
+                    q.footprint = width * scale;
+                }
+                q.tangent = surface.tangents.as_ref().and_then(|t| {
+                    let [a, c, e] = idx.map(|k| t.get(k as usize).copied());
+                    let (a, c, e) = (a?, c?, e?);
+                    let xyz = (b[0] * a + b[1] * c + b[2] * e).truncate();
+                    (xyz.is_finite() && xyz != Vec3::ZERO).then(|| xyz.normalize().extend(a.w))
+                });
+            }
+            Some(Shape::Spheres(spheres)) => {
+                let Some(s) = spheres.get(hit.prim_id as usize) else { return q };
+                let n = (self.p - s.center) / s.radius;
+                let theta = n.y.clamp(-1.0, 1.0).acos();
+                let phi = (-n.z).atan2(n.x);
+                let u = phi / TAU;
+                q.uv = [Vec2::new(u - u.floor(), theta / PI); MAX_UV_SETS];
+                let (st, ct, sp, cp) = (theta.sin(), theta.cos(), phi.sin(), phi.cos());
+                let dpdu = TAU * s.radius * Vec3::new(-st * sp, 0.0, -st * cp);
+                let dpdv = PI * s.radius * Vec3::new(ct * cp, -st, -ct * sp);
+                if dpdu.length_squared() > 1e-12 * s.radius * s.radius {
+                    (q.dpdu, q.dpdv) = (dpdu, dpdv);
+                } else {
+                    (q.dpdu, q.dpdv) = fallback_frame(n);
+                }
+                q.footprint = width / (PI * s.radius);
+            }
+            None => {}
+        }
+        q
     }
 }
 

@@ -104,12 +104,13 @@ impl Job<'_> {
         stats.camera_rays += scratch.rays.len() as u64;
         scratch.pixels.clear();
         let inv = 1.0 / n2 as f32;
+        let cone = self.camera.cone();
         let pixels = (tile.y0..tile.y1).flat_map(|y| (tile.x0..tile.x1).map(move |x| (x, y)));
         for ((rays, hits), (x, y)) in scratch.rays.chunks(n2).zip(scratch.hits.chunks(n2)).zip(pixels) {
             let mut sum = Rgb::ZERO;
             if self.wavelengths == 0 {
                 for (ray, hit) in rays.iter().zip(hits) {
-                    sum += self.whitted.radiance(ray, *hit, &mut scratch.branches, stats);
+                    sum += self.whitted.radiance(ray, *hit, cone, &mut scratch.branches, stats);
                 }
                 scratch.pixels.push(sum * inv);
                 continue;
@@ -128,7 +129,7 @@ impl Job<'_> {
                 let hero = (first_hero + k) % n;
                 let u = (base + hero as f32 / n as f32).min(1.0 - f32::EPSILON);
                 let wl = Wavelengths::sample(n, u);
-                let l = self.whitted.radiance_spectral(ray, *hit, &wl, &mut scratch.spectral, stats);
+                let l = self.whitted.radiance_spectral(ray, *hit, cone, &wl, &mut scratch.spectral, stats);
                 sum += wl.to_rgb(&l);
             }
             scratch.pixels.push(clamp_gamut(sum * inv));

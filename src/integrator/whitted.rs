@@ -19,9 +19,16 @@
 //! What a scene does not need costs nothing: no Fresnel or media work on opaque
 //! materials, no shadow rays for lights behind the surface or for materials that
 //! reflect no light (ρ = kₛ = 0), no recursion from materials with no mirror term.
+//!
+//! Textures ([`crate::shading::texture`]) are decoded when the integrator is set up;
+//! a hit on a textured material gets its texture coordinates and footprint (from the
+//! ray cone each branch carries), its shading normal from the normal and bump maps,
+//! and its diffuse, specular and emission multiplied by their textures. Hits on
+//! untextured materials do none of this.
 
 use glam::Vec3;
 
+use super::camera::Cone;
 use super::stats::{RayKind, RenderStats};
 use super::surface::SurfacePoint;
 use crate::accel::{Accel, Hit};
@@ -30,6 +37,7 @@ use crate::scene::material::Phong;
 use crate::scene::settings::{AcneMethod, FresnelModel};
 use crate::scene::{Material, Model, Rgb, Scene};
 use crate::shading::mirror::mirror;
+use crate::shading::texture::{MaterialTextures, TexPoint, TextureSet};
 use crate::shading::{IorStack, LightSample, Lobe, Normals};
 use crate::{Error, Result};
 
@@ -46,6 +54,8 @@ pub(super) struct Branch {
     throughput: Rgb,
     media: IorStack,
     depth: u32,
+    /// The ray's cone (texture footprints).
+    cone: Cone,
 }
 
 /// The integrator over one scene and its accelerator.
@@ -60,14 +70,20 @@ pub(super) struct Whitted<'a> {
     pub(super) acne: AcneMethod,
     pub(super) fresnel: FresnelModel,
     pub(super) transmissive_shadows: bool,
+    /// Decoded textures per material.
+    pub(super) textures: TextureSet,
 }
+
+/// The textures of a hit and its texture-space data.
+pub(super) type Textured<'t> = Option<(&'t MaterialTextures, TexPoint)>;
 
 impl<'a> Whitted<'a> {
     /// Sets up the integrator. Shapes without a [`crate::scene::Surface`] get a grey
     /// Lambertian material.
     ///
     /// # Errors
-    /// [`Error::Invalid`] when a surface names a material that does not exist.
+    /// [`Error::Invalid`] when a surface names a material that does not exist;
+    /// [`Error::Load`] for a texture image that cannot be read or decoded.
     pub(super) fn new(scene: &'a Scene, accel: &'a dyn Accel) -> Result<Self> {
         let count = scene.materials.len();
         let default_id = u32::try_from(count).map_err(|_| Error::Invalid("more than 2³² materials".into()))?;
@@ -92,6 +108,7 @@ impl<'a> Whitted<'a> {
             acne: s.acne,
             fresnel: s.fresnel,
             transmissive_shadows: s.transmissive_shadows,
+            textures: TextureSet::load(&scene.materials)?,
         })
     }
 
@@ -105,18 +122,31 @@ impl<'a> Whitted<'a> {
         self.scene.materials.get(id as usize).unwrap_or(&self.default)
     }
 
-    /// The radiance arriving along the camera ray `ray`, whose closest hit is `hit`.
-    /// `stack` is scratch space, reused across calls.
+    /// The textures of material `id` at the hit `sp` of a ray of unit direction `d`
+    /// whose cone is `width` wide there, with the shading normal of `sp` replaced by
+    /// the normal or bump map's; `None` (and no work) for untextured materials.
+    pub(super) fn textured(&self, id: u32, sp: &mut SurfacePoint, hit: &Hit, d: Vec3, width: f32) -> Textured<'_> {
+        let t = self.textures.get(id)?;
+        let q = sp.tex_point(self.scene, hit, d, width);
+        if t.perturbs_normal() {
+            sp.ns = t.shading_normal(&q);
+        }
+        Some((t, q))
+    }
+
+    /// The radiance arriving along the camera ray `ray`, whose closest hit is `hit`,
+    /// with the camera's ray `cone`. `stack` is scratch space, reused across calls.
     pub(super) fn radiance(
         &self,
         ray: &Ray,
         hit: Option<Hit>,
+        cone: Cone,
         stack: &mut Vec<Branch>,
         stats: &mut RenderStats,
     ) -> Rgb {
         stack.clear();
         let mut l = Rgb::ZERO;
-        let camera = Branch { ray: *ray, from: ray.o, throughput: Rgb::ONE, media: IorStack::VACUUM, depth: 0 };
+        let camera = Branch { ray: *ray, from: ray.o, throughput: Rgb::ONE, media: IorStack::VACUUM, depth: 0, cone };
         self.shade(&camera, hit, &mut l, stack, stats);
         while let Some(branch) = stack.pop() {
             let hit = self.accel.intersect(&branch.ray);
@@ -129,22 +159,36 @@ impl<'a> Whitted<'a> {
     fn shade(&self, b: &Branch, hit: Option<Hit>, l: &mut Rgb, stack: &mut Vec<Branch>, stats: &mut RenderStats) {
         stats.max_depth_reached = stats.max_depth_reached.max(b.depth);
         let Some(hit) = hit else { return };
-        let sp = SurfacePoint::new(self.scene, &b.ray, &hit);
+        let mut sp = SurfacePoint::new(self.scene, &b.ray, &hit);
         // Beer–Lambert over the segment travelled inside the current medium.
-        let throughput = b.throughput * self.absorption(&b.media, (sp.p - b.from).length());
+        let dist = (sp.p - b.from).length();
+        let throughput = b.throughput * self.absorption(&b.media, dist);
         if throughput == Rgb::ZERO {
             return;
         }
         let d = b.ray.d.normalize();
-        let normals = Normals::new(sp.ng, sp.ns, d);
         let id = self.material_id(&hit);
         let material = self.material(id);
+        let textured = self.textured(id, &mut sp, &hit, d, b.cone.width_at(dist));
+        let normals = Normals::new(sp.ng, sp.ns, d);
         let mut local = material.emission;
+        if let Some((t, q)) = &textured {
+            local = t.emission(local, q);
+        }
+        let cone = b.cone.continued(dist);
         let mut push = |lobe: Lobe, kind: RayKind, media: IorStack, stats: &mut RenderStats| {
-            self.push(&sp, lobe, kind, throughput, media, b.depth, stack, stats);
+            self.push(&sp, lobe, kind, throughput, media, (b.depth, cone), stack, stats);
         };
         match &material.model {
             Model::Phong(phong) => {
+                let texturedp;
+                let phong = match &textured {
+                    Some((t, q)) if t.colors_phong() => {
+                        texturedp = t.phong(phong, q);
+                        &texturedp
+                    }
+                    _ => phong,
+                };
                 if phong.is_lit() {
                     local += self.direct(phong, &sp, &normals, -d, stats);
                 }
@@ -177,7 +221,7 @@ impl<'a> Whitted<'a> {
         kind: RayKind,
         throughput: Rgb,
         media: IorStack,
-        depth: u32,
+        (depth, cone): (u32, Cone),
         stack: &mut Vec<Branch>,
         stats: &mut RenderStats,
     ) {
@@ -196,7 +240,7 @@ impl<'a> Whitted<'a> {
         }
         stats.count(kind);
         let ray = spawn_ray(sp.p, sp.p_error, sp.ng, lobe.dir, self.acne);
-        stack.push(Branch { ray, from: sp.p, throughput, media, depth: depth + 1 });
+        stack.push(Branch { ray, from: sp.p, throughput, media, depth: depth + 1, cone });
     }
 
     /// exp(−σ·ℓ) of the innermost medium over length `length`; 1 outside absorbers.
