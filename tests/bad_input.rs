@@ -431,8 +431,8 @@ fn bad_input_scene_file_errors() {
         "s.toml:7:12: unknown material `glas` (defined: glass)"
     );
     assert_eq!(
-        toml_error(d, "[material.wood]\ntype = \"phong\"\ntexture = \"wood.png\"\n"),
-        "s.toml:3:11: material `wood`: texture: textures in scene files are not supported yet"
+        toml_error(d, "[material.wood]\ntype = \"mirror\"\ntexture = { file = \"wood.png\" }\n"),
+        "s.toml:3:11: material `wood`: texture: only phong materials take a colour texture"
     );
     assert_eq!(
         toml_error(d, "[lights]\nx = 1\n"),

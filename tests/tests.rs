@@ -8,4 +8,5 @@ mod loaders;
 mod render;
 mod spectral;
 mod stability;
+mod textures;
 mod watertight;

@@ -281,7 +281,34 @@ pub(crate) struct PhongDef {
     pub shininess: Option<Spanned<f32>>,
     pub mirror: Option<Triple>,
     pub emission: Option<Triple>,
-    pub texture: Option<Spanned<IgnoredAny>>,
+    /// Multiplies `diffuse`.
+    pub texture: Option<Spanned<TexDef>>,
+    /// Multiplies `specular`.
+    pub specular_texture: Option<Spanned<TexDef>>,
+    pub bump: Option<Spanned<TexDef>>,
+    pub normal_map: Option<Spanned<TexDef>>,
+}
+
+/// A texture: an image `file`, or a procedural `pattern`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct TexDef {
+    pub file: Option<Spanned<String>>,
+    pub pattern: Option<Spanned<String>>,
+    /// The two colours a pattern mixes.
+    pub colors: Option<[Triple; 2]>,
+    /// A pattern's frequency; an image's UV scale.
+    pub scale: Option<Spanned<f32>>,
+    pub octaves: Option<Spanned<u32>>,
+    pub strength: Option<Spanned<f32>>,
+    /// "uv" or "object".
+    pub space: Option<Spanned<String>>,
+    /// "repeat", "clamp" or "mirror".
+    pub wrap: Option<Spanned<String>>,
+    /// "linear" or "nearest".
+    pub filter: Option<Spanned<String>>,
+    /// Bump maps: scene units per unit of height.
+    pub height: Option<Spanned<f32>>,
 }
 
 /// `[material.NAME] type = "mirror"`.
@@ -291,6 +318,8 @@ pub(crate) struct MirrorDef {
     pub reflectance: Option<Triple>,
     pub emission: Option<Triple>,
     pub texture: Option<Spanned<IgnoredAny>>,
+    pub bump: Option<Spanned<TexDef>>,
+    pub normal_map: Option<Spanned<TexDef>>,
 }
 
 /// `[material.NAME] type = "dielectric"`.

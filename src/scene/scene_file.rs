@@ -26,6 +26,14 @@
 //! ior = "bk7"                    # a number, a preset (bk7, fused_silica, water, diamond),
 //!                                # { cauchy = { a, b, c } }, { sellmeier = { b = [..], c = [..] } }, { abbe = { n_d, v_d } }
 //!
+//! [material.marble]              # textures (phong: texture, specular_texture; all but dielectrics: bump, normal_map)
+//! type = "phong"
+//! texture = { pattern = "marble", scale = 2, octaves = 5, strength = 6, colors = [[0.9, 0.9, 0.85], [0.2, 0.2, 0.3]] }
+//! bump = { pattern = "fbm", scale = 8, height = 0.02 }    # height: scene units per unit of the pattern (default 0.01)
+//! # pattern: checker | noise | fbm | turbulence | marble | wood (octaves 1-16, default 4; strength: marble 5, wood 1);
+//! # space = "object" (3D, default) or "uv"; scale = frequency (patterns) or UV scale (images);
+//! # or an image: { file = "wood.png", wrap = "repeat" | "clamp" | "mirror", filter = "linear" | "nearest" }
+//!
 //! [[light]]
 //! type = "point"                 # point (position, intensity W/sr, color, range) | spot (+ direction or
 //! position = [2, 4, 3]           # target, inner_cone, outer_cone in degrees) | directional (direction,
@@ -60,7 +68,7 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use glam::{Mat3, Mat4, Vec3};
+use glam::{Mat3, Mat4, Vec2, Vec3};
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
@@ -169,7 +177,7 @@ impl Builder<'_> {
 
     /// Resolves a path from the file: `${SNELL_ASSETS}` first, then relative to the
     /// scene file's folder.
-    fn resolve(&self, p: &Spanned<String>) -> Result<PathBuf> {
+    pub(super) fn resolve(&self, p: &Spanned<String>) -> Result<PathBuf> {
         let s = p.get_ref().as_str();
         let resolved = if let Some(rest) = s.strip_prefix("${SNELL_ASSETS}") {
             let assets = assets_dir(&self.dir).ok_or_else(|| {
@@ -339,6 +347,13 @@ impl Builder<'_> {
         let indices =
             (0..quads.len() as u32).flat_map(|q| [[4 * q, 4 * q + 1, 4 * q + 2], [4 * q, 4 * q + 2, 4 * q + 3]]);
         self.push(Shape::Triangles(Arc::new(TriangleMesh::new(positions, indices.collect()))), material);
+        // UVs (0, 0), (1, 0), (1, 1), (0, 1) per quad, only for materials whose textures read them.
+        if self.scene.materials.get(material as usize).is_some_and(|m| m.textures().any(|t| t.uses_uv()))
+            && let Some(surface) = self.scene.surfaces.last_mut()
+        {
+            let corners = [Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y];
+            surface.uvs = vec![quads.iter().flat_map(|_| corners).collect()];
+        }
     }
 }
 

@@ -4,12 +4,15 @@
 use std::f32::consts::PI;
 use std::ops::Range;
 
-use glam::{Mat3, Mat4, Quat, Vec3};
+use glam::{Mat3, Mat4, Quat, Vec2, Vec3};
 use toml::Spanned;
 use toml::de::DeValue;
 
 use super::defaults::DEFAULT_FOV_X_DEGREES;
-use super::material::{Attenuation, Dielectric, Ior, Material, Model as Shading, Phong};
+use super::material::{
+    Attenuation, Bump, Dielectric, Ior, Material, Model as Shading, NormalMap, Pattern, Phong, Procedural, TexSpace,
+    TextureRef, UvTransform, Wrap,
+};
 use super::scene_defs::*;
 use super::scene_file::Builder;
 use super::settings::{AcneMethod, FresnelModel, SpectralMode};
@@ -33,6 +36,8 @@ pub(crate) const IOR_PRESETS: &[(&str, Ior)] = &[
 ];
 
 const MATERIAL_TYPES: &[&str] = &["phong", "mirror", "dielectric"];
+/// Procedural texture patterns, in [`Pattern`]'s order.
+const PATTERNS: &[&str] = &["checker", "noise", "fbm", "turbulence", "marble", "wood"];
 const LIGHT_TYPES: &[&str] = &["point", "spot", "directional"];
 impl Builder<'_> {
     pub(super) fn color(&self, t: Option<Triple>, default: Vec3, span: Range<usize>, what: &str) -> Result<Vec3> {
@@ -53,16 +58,24 @@ impl Builder<'_> {
                 .map_err(|e| self.def_error(e))?;
             let span = tagged.span.clone();
             let what = |field: &str| format!("material `{}`: {field}", name.get_ref());
-            let no_texture =
-                |t: &Option<Spanned<serde::de::IgnoredAny>>| match t {
-                    Some(t) => Err(self
-                        .err(t.span(), format!("{}: textures in scene files are not supported yet", what("texture")))),
-                    None => Ok(()),
-                };
+            let no_texture = |t: &Option<Spanned<serde::de::IgnoredAny>>| match t {
+                Some(t) => {
+                    Err(self.err(t.span(), format!("{}: only phong materials take a colour texture", what("texture"))))
+                }
+                None => Ok(()),
+            };
+            let (mut normal_map, mut bump) = (None, None);
             let (model, emission) = match tagged.kind.as_str() {
                 "phong" => {
                     let d: PhongDef = tagged.parse().map_err(|e| self.toml_error(e))?;
-                    no_texture(&d.texture)?;
+                    let tex = |t: &Option<Spanned<TexDef>>, srgb, f: &str| {
+                        t.as_ref().map(|t| self.texture(t, srgb, &what(f))).transpose()
+                    };
+                    let (diffuse_texture, specular_texture) =
+                        (tex(&d.texture, true, "texture")?, tex(&d.specular_texture, true, "specular_texture")?);
+                    normal_map =
+                        tex(&d.normal_map, false, "normal_map")?.map(|texture| NormalMap { texture, scale: 1.0 });
+                    bump = self.bump(d.bump.as_ref(), &what("bump"))?;
                     let shininess = d.shininess.as_ref().map_or(32.0, |s| *s.get_ref());
                     if !(shininess.is_finite() && shininess > 0.0) {
                         let s = d.shininess.as_ref().map_or(span.clone(), Spanned::span);
@@ -73,13 +86,21 @@ impl Builder<'_> {
                         specular: self.color(d.specular, Vec3::ZERO, span.clone(), &what("specular"))?,
                         mirror: self.color(d.mirror, Vec3::ZERO, span.clone(), &what("mirror"))?,
                         shininess,
-                        ..Phong::default()
+                        diffuse_texture,
+                        specular_texture,
                     });
                     (model, d.emission)
                 }
                 "mirror" => {
                     let d: MirrorDef = tagged.parse().map_err(|e| self.toml_error(e))?;
                     no_texture(&d.texture)?;
+                    normal_map = match &d.normal_map {
+                        Some(t) => {
+                            Some(NormalMap { texture: self.texture(t, false, &what("normal_map"))?, scale: 1.0 })
+                        }
+                        None => None,
+                    };
+                    bump = self.bump(d.bump.as_ref(), &what("bump"))?;
                     let reflectance =
                         self.color(d.reflectance, Vec3::splat(0.9), span.clone(), &what("reflectance"))?;
                     (Shading::Mirror { reflectance }, d.emission)
@@ -119,11 +140,99 @@ impl Builder<'_> {
                 }
             };
             let emission = self.color(emission, Vec3::ZERO, span, &what("emission"))?;
-            let material = Material { name: name.get_ref().to_string(), model, emission, ..Material::default() };
+            let material =
+                Material { name: name.get_ref().to_string(), model, emission, normal_map, bump, ..Material::default() };
             self.scene.materials.push(material);
             self.names.insert(name.get_ref().to_string(), (self.scene.materials.len() - 1) as u32);
         }
         Ok(())
+    }
+
+    /// A `bump = { ..., height = h }` table.
+    fn bump(&self, def: Option<&Spanned<TexDef>>, what: &str) -> Result<Option<Bump>> {
+        let Some(def) = def else { return Ok(None) };
+        let scale = def.get_ref().height.as_ref().map_or(Ok(0.01), |h| {
+            let v = *h.get_ref();
+            if v.is_finite() { Ok(v) } else { Err(self.err(h.span(), format!("{what}: height must be finite"))) }
+        })?;
+        Ok(Some(Bump { texture: self.texture(def, false, what)?, scale }))
+    }
+
+    /// A texture table: `file` (an image, relative to the scene file) or `pattern`.
+    fn texture(&self, def: &Spanned<TexDef>, srgb: bool, what: &str) -> Result<TextureRef> {
+        let d = def.get_ref();
+        let bad = |span: Range<usize>, m: &str| self.err(span, format!("{what}: {m}"));
+        let word = |w: &Option<Spanned<String>>, options: &[&str]| -> Result<Option<usize>> {
+            let Some(w) = w else { return Ok(None) };
+            options
+                .iter()
+                .position(|o| o == w.get_ref())
+                .map(Some)
+                .ok_or_else(|| bad(w.span(), &format!("'{}' is not one of {}", w.get_ref(), options.join(", "))))
+        };
+        let scale = match &d.scale {
+            Some(s) if !(s.get_ref().is_finite() && *s.get_ref() > 0.0) => {
+                return Err(bad(s.span(), "scale must be positive"));
+            }
+            Some(s) => *s.get_ref(),
+            None => 1.0,
+        };
+        let wrap = match word(&d.wrap, &["repeat", "clamp", "mirror"])? {
+            Some(1) => Wrap::ClampToEdge,
+            Some(2) => Wrap::MirroredRepeat,
+            _ => Wrap::Repeat,
+        };
+        let nearest = word(&d.filter, &["linear", "nearest"])? == Some(1);
+        let space = match word(&d.space, &["uv", "object"])? {
+            Some(0) => TexSpace::Uv,
+            _ => TexSpace::Object,
+        };
+        let octaves = match &d.octaves {
+            Some(o) if !(1..=16).contains(o.get_ref()) => return Err(bad(o.span(), "octaves must be 1 to 16")),
+            Some(o) => *o.get_ref(),
+            None => 4,
+        };
+        let strength = d.strength.as_ref().map_or(Ok(None), |s| {
+            if s.get_ref().is_finite() { Ok(Some(*s.get_ref())) } else { Err(bad(s.span(), "strength must be finite")) }
+        })?;
+        match (&d.file, &d.pattern) {
+            (Some(file), None) => {
+                let path = self.resolve(file)?;
+                if !path.is_file() {
+                    return Err(bad(file.span(), &format!("'{}' not found", file.get_ref())));
+                }
+                Ok(TextureRef {
+                    path,
+                    embedded: None,
+                    uv_set: 0,
+                    srgb,
+                    wrap: [wrap; 2],
+                    nearest,
+                    transform: UvTransform { scale: Vec2::splat(scale), ..UvTransform::default() },
+                    procedural: None,
+                })
+            }
+            (None, Some(p)) => {
+                let pattern = match word(&d.pattern, PATTERNS)? {
+                    Some(0) => Pattern::Checker,
+                    Some(1) => Pattern::Noise,
+                    Some(2) => Pattern::Fbm { octaves },
+                    Some(3) => Pattern::Turbulence { octaves },
+                    Some(4) => Pattern::Marble { octaves, strength: strength.unwrap_or(5.0) },
+                    _ => Pattern::Wood { strength: strength.unwrap_or(1.0) },
+                };
+                let colors = match d.colors {
+                    Some([a, b]) => [
+                        self.color(Some(a), Vec3::ZERO, def.span(), &format!("{what}: colors"))?,
+                        self.color(Some(b), Vec3::ZERO, def.span(), &format!("{what}: colors"))?,
+                    ],
+                    None => [Vec3::ZERO, Vec3::ONE],
+                };
+                let procedural = Procedural { pattern, colors, space, frequency: scale };
+                Ok(TextureRef::procedural(p.get_ref(), procedural))
+            }
+            _ => Err(bad(def.span(), "give either `file` (an image) or `pattern`")),
+        }
     }
 
     pub(super) fn ior(&self, def: &Spanned<IorDef>, what: &str) -> Result<Ior> {
