@@ -142,7 +142,9 @@ impl Texture {
         }
     }
 
-    /// uv' = offset + R(rotation)·(scale ⊙ uv) (KHR_texture_transform's matrix).
+    /// uv' = offset + R·(scale ⊙ uv), R = [cos r, sin r; −sin r, cos r]: with v pointing
+    /// down, this turns the image counter-clockwise on screen, as KHR_texture_transform's
+    /// TextureTransformTest checks (its arrow then points at the green marker).
     fn transformed(&self, uv: Vec2) -> Vec2 {
         let t = &self.transform;
         let s = uv * t.scale;
@@ -150,7 +152,7 @@ impl Texture {
             s
         } else {
             let (sin, cos) = t.rotation.sin_cos();
-            Vec2::new(cos * s.x - sin * s.y, sin * s.x + cos * s.y)
+            Vec2::new(cos * s.x + sin * s.y, cos * s.y - sin * s.x)
         };
         t.offset + s
     }
@@ -460,6 +462,23 @@ mod tests {
 
     fn dummy() -> Procedural {
         Procedural { pattern: Pattern::Checker, colors: [Rgb::ZERO; 2], space: TexSpace::Uv, frequency: 1.0 }
+    }
+
+    #[test]
+    fn uv_transform_scales_rotates_then_offsets() {
+        let r = TextureRef {
+            transform: UvTransform {
+                offset: Vec2::new(0.5, 0.25),
+                rotation: std::f32::consts::FRAC_PI_2,
+                scale: Vec2::new(2.0, 3.0),
+            },
+            ..TextureRef::procedural("t", dummy())
+        };
+        let t = Texture::procedural(dummy(), &r);
+        // (1, 0) → scale (2, 0) → rotate (0, −2) → offset (0.5, −1.75).
+        assert!((t.transformed(Vec2::X) - Vec2::new(0.5, -1.75)).length() < 1e-6);
+        // (0, 1) → (0, 3) → (3, 0) → (3.5, 0.25).
+        assert!((t.transformed(Vec2::Y) - Vec2::new(3.5, 0.25)).length() < 1e-6);
     }
 
     #[test]
