@@ -9,4 +9,5 @@ mod loaders;
 mod render;
 mod spectral;
 mod stability;
+mod textures;
 mod watertight;
