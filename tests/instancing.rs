@@ -389,3 +389,93 @@ fn emissive_instances_get_stand_in_lights_where_they_are() {
     assert!((xs[0].0 + 5.0).abs() < 1e-5 && (xs[1].0 - 5.0).abs() < 1e-5, "{xs:?}");
     assert!(xs.iter().all(|&(_, y)| (y - 2.0).abs() < 0.1), "{xs:?}");
 }
+
+/// A grid of `n`×`n` quads over the unit square in xz, with UVs = (x, z) and normals +y.
+fn uv_grid(n: u32) -> (snell::scene::TriangleMesh, snell::scene::Surface) {
+    let mut positions = Vec::new();
+    let mut uvs = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            let (u, v) = (i as f32 / n as f32, j as f32 / n as f32);
+            positions.push(Vec3::new(u - 0.5, 0.0, v - 0.5));
+            uvs.push(glam::Vec2::new(u, v));
+        }
+    }
+    let mut indices = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let k = j * (n + 1) + i;
+            indices.push([k, k + n + 1, k + 1]);
+            indices.push([k + 1, k + n + 1, k + n + 2]);
+        }
+    }
+    let normals = vec![Vec3::Y; positions.len()];
+    let surface = snell::scene::Surface { material: 0, normals: Some(normals), uvs: vec![uvs], tangents: None };
+    (snell::scene::TriangleMesh::new(positions, indices), surface)
+}
+
+#[test]
+fn textured_instances_render_as_their_flattened_copies() {
+    // A UV checker (colour) with a UV bump on a grid placed three times: rotated and
+    // scaled, mirrored, and tilted. UVs, ∂p/∂u and ∂p/∂v and the bumped normal of an
+    // instanced hit must be those of the world-space copy.
+    use snell::scene::material::{Bump, Pattern, Phong, Procedural, TexSpace, TextureRef};
+    use snell::scene::{Material, Model, Rgb, Shape};
+    let (mesh, surface) = uv_grid(4);
+    let checker = Procedural {
+        pattern: Pattern::Checker,
+        colors: [Rgb::new(0.9, 0.2, 0.1), Rgb::new(0.1, 0.3, 0.9)],
+        space: TexSpace::Uv,
+        frequency: 6.0,
+    };
+    let bumps = Procedural { pattern: Pattern::Noise, space: TexSpace::Uv, frequency: 5.0, ..checker.clone() };
+    let material = Material {
+        model: Model::Phong(Phong {
+            diffuse: Rgb::ONE,
+            diffuse_texture: Some(TextureRef::procedural("checker", checker)),
+            ..Phong::default()
+        }),
+        bump: Some(Bump { texture: TextureRef::procedural("bumps", bumps), scale: 0.05 }),
+        ..Material::default()
+    };
+    let mut s = Scene {
+        shapes: vec![Shape::Triangles(std::sync::Arc::new(mesh))],
+        surfaces: vec![surface],
+        materials: vec![material],
+        camera: Some(Camera::look_at(Vec3::new(0.0, 4.0, 4.0), Vec3::ZERO, Vec3::Y, 60.0)),
+        lights: vec![Light::Point { position: Vec3::new(1.0, 5.0, 2.0), intensity: Vec3::splat(40.0), range: None }],
+        ..Scene::default()
+    };
+    (s.settings.width, s.settings.height, s.settings.spp, s.settings.threads) = (64, 48, 1, 2);
+    let placements = [
+        Affine3A::from_scale_rotation_translation(
+            Vec3::splat(1.5),
+            glam::Quat::from_rotation_y(0.7),
+            Vec3::new(-1.2, 0.0, 0.0),
+        ),
+        Affine3A::from_scale_rotation_translation(
+            Vec3::new(-1.2, 1.0, 1.2),
+            glam::Quat::IDENTITY,
+            Vec3::new(1.2, 0.0, 0.3),
+        ),
+        Affine3A::from_scale_rotation_translation(
+            Vec3::ONE,
+            glam::Quat::from_rotation_x(0.4),
+            Vec3::new(0.0, 0.3, -1.3),
+        ),
+    ];
+    s.instances = placements.iter().map(|&m| Instance::new(0, m).unwrap()).collect();
+    let f = flattened(&s);
+    assert_eq!(f.shapes.len(), 3);
+    for &backend in Backend::available() {
+        let render = |scene: &Scene| {
+            let a = build(scene, backend);
+            integrator::render_with(scene, a.as_ref(), &RenderOptions::default()).unwrap().film
+        };
+        let (reference, instanced) = (render(&f), render(&s));
+        let coloured = reference.pixels().iter().filter(|p| (p.x - p.z).abs() > 0.05).count();
+        assert!(coloured > 250, "{backend}: the checker is visible ({coloured} pixels)");
+        let (rmse, off) = compare(&reference, &instanced);
+        assert!(rmse < 1e-4 && off < 0.002, "{backend}: instanced vs flattened: RMSE {rmse:e}, {off:e} of pixels off");
+    }
+}

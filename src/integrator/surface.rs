@@ -99,6 +99,31 @@ impl SurfacePoint {
     /// `width` wide there (scene units).
     #[must_use]
     pub fn tex_point(&self, scene: &Scene, hit: &Hit, d: Vec3, width: f32) -> TexPoint {
+        if let Some(instance) = scene.instance(hit.geom_id) {
+            // On an instance: the prototype's texture data in object space (3D textures
+            // follow the instance), the frame and normal then placed in world space.
+            let to_object = instance.to_object();
+            let local = Hit { geom_id: instance.shape(), ng: instance.normal_to_object(hit.ng), ..*hit };
+            let object = SurfacePoint {
+                p: to_object.transform_point3(self.p),
+                p_error: Vec3::ZERO,
+                ng: local.ng,
+                ns: instance.normal_to_object(self.ns),
+            };
+            let d_object = to_object.transform_vector3(d);
+            let stretch = d_object.length();
+            let mut q = object.tex_point(scene, &local, d_object / stretch, width * stretch);
+            let to_world = instance.to_world();
+            (q.dpdu, q.dpdv) = (to_world.transform_vector3(q.dpdu), to_world.transform_vector3(q.dpdv));
+            q.n = self.ns;
+            q.tangent = q.tangent.and_then(|t| {
+                let xyz = to_world.transform_vector3(t.truncate()).normalize_or_zero();
+                // A mirroring placement flips the bitangent's handedness.
+                let w = if instance.mirrors() { -t.w } else { t.w };
+                (xyz != Vec3::ZERO).then(|| xyz.extend(w))
+            });
+            return q;
+        }
         let mut q = TexPoint::at(self.p, self.ns);
         // The footprint on the surface stretches by 1/|cos θ| (bounded at grazing angles).
         let width = width / d.dot(self.ng).abs().max(0.01);
