@@ -22,7 +22,7 @@ fn main() -> anyhow::Result<()> {
     for &backend in Backend::available() {
         let options = AccelOptions { backend, ..integrator::accel_options(&scene.settings) };
         let start = Instant::now();
-        let accel = accel::build(&scene.shapes, &options)?;
+        let accel = accel::build_instanced(&scene.shapes, &scene.instances, &options)?;
         let build = start.elapsed().as_secs_f64();
         let packet_modes: &[bool] = if backend == Backend::Embree { &[true, false] } else { &[true] };
         for &packets in packet_modes {
@@ -57,7 +57,11 @@ fn camera_packets(scene: &Scene) -> anyhow::Result<()> {
     let mut s = scene.clone();
     s.lights.clear();
     s.settings.max_depth = 0;
-    let accel = accel::build(&s.shapes, &AccelOptions { backend: Backend::Embree, ..AccelOptions::default() })?;
+    let accel = accel::build_instanced(
+        &s.shapes,
+        &s.instances,
+        &AccelOptions { backend: Backend::Embree, ..AccelOptions::default() },
+    )?;
     let mut times = [Vec::new(), Vec::new()];
     for _ in 0..3 {
         for (i, packets) in [true, false].into_iter().enumerate() {

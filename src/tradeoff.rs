@@ -466,7 +466,7 @@ fn render_once(
         return Ok((0.0, integrator::render_with(&scene, shared.1, &options)?));
     }
     let start = std::time::Instant::now();
-    let built = pool.install(|| accel::build(&scene.shapes, accel_options))?;
+    let built = pool.install(|| accel::build_instanced(&scene.shapes, &scene.instances, accel_options))?;
     let build_s = start.elapsed().as_secs_f64();
     Ok((build_s, integrator::render_with(&scene, built.as_ref(), &options)?))
 }
@@ -488,12 +488,12 @@ fn sweep(job: &Job, args: &TradeoffArgs) -> anyhow::Result<Vec<Row>> {
     );
     let pool = accel::thread_pool(base.threads)?;
     let start = std::time::Instant::now();
-    let shared_accel = pool.install(|| accel::build(&job.scene.shapes, &base_accel))?;
+    let shared_accel = pool.install(|| accel::build_instanced(&job.scene.shapes, &job.scene.instances, &base_accel))?;
     let shared_build_s = start.elapsed().as_secs_f64();
     let shared = (&base_accel, shared_accel.as_ref());
     // The references come from `reference_scene` when there is one, on its own structure.
     let other_accel = match &job.reference_scene {
-        Some(scene) => Some(pool.install(|| accel::build(&scene.shapes, &base_accel))?),
+        Some(scene) => Some(pool.install(|| accel::build_instanced(&scene.shapes, &scene.instances, &base_accel))?),
         None => None,
     };
     let (ref_scene, ref_shared) = match (&job.reference_scene, &other_accel) {
