@@ -11,7 +11,6 @@ use std::path::{Path, PathBuf};
 
 use glam::{Affine3A, Vec3};
 use snell::accel::{self, Accel, AccelOptions, Backend, Hit};
-use snell::film::Film;
 use snell::geom::{Ray, SplitMix64};
 use snell::integrator::{self, RenderOptions};
 use snell::scene::{self, Camera, Instance, Light, Scene, generate};
@@ -111,18 +110,6 @@ fn flattened(s: &Scene) -> Scene {
 fn build(s: &Scene, backend: Backend) -> Box<dyn Accel> {
     let options = AccelOptions { backend, ..integrator::accel_options(&s.settings) };
     accel::build_instanced(&s.shapes, &s.instances, &options).unwrap_or_else(|e| panic!("{backend}: {e}"))
-}
-
-/// Relative RMSE and the share of pixels whose 8-bit sRGB value differs by more than 1.
-fn compare(a: &Film, b: &Film) -> (f64, f64) {
-    let (mut se, mut sum) = (0.0f64, 0.0f64);
-    for (x, y) in a.pixels().iter().zip(b.pixels()) {
-        se += f64::from((*x - *y).length_squared());
-        sum += f64::from(x.length_squared());
-    }
-    let (sa, sb) = (a.to_srgb8(), b.to_srgb8());
-    let off = sa.chunks(3).zip(sb.chunks(3)).filter(|(p, q)| p.iter().zip(*q).any(|(u, v)| u.abs_diff(*v) > 1)).count();
-    ((se / sum.max(1e-30)).sqrt(), off as f64 / a.pixels().len() as f64)
 }
 
 #[test]
@@ -305,7 +292,7 @@ fn instanced_renders_equal_flattened_renders_on_both_backends() {
         assert!(lit > reference.pixels().len() / 2, "the scene is visible ({lit} lit pixels)");
         let mut results = Vec::new();
         for &backend in Backend::available() {
-            let (rmse, off) = compare(&reference, &render(&s, backend));
+            let (rmse, off) = util::compare(&reference, &render(&s, backend));
             eprintln!("{backend} instanced vs bvh flattened: relative RMSE {rmse:.2e}, {:.3}% pixels off", 100.0 * off);
             results.push((backend, rmse, off));
         }
@@ -313,7 +300,7 @@ fn instanced_renders_equal_flattened_renders_on_both_backends() {
             assert!(rmse <= max_rmse && off == 0.0, "{backend}: RMSE {rmse:e}, {off:e} of pixels off");
         }
         // And through the ordinary entry point (which builds with the instances).
-        let (rmse, _) = compare(&reference, &integrator::render(&s, &RenderOptions::default()).unwrap().film);
+        let (rmse, _) = util::compare(&reference, &integrator::render(&s, &RenderOptions::default()).unwrap().film);
         assert!(rmse <= max_rmse, "render(): RMSE {rmse:e}");
     }
 }
@@ -475,7 +462,7 @@ fn textured_instances_render_as_their_flattened_copies() {
         let (reference, instanced) = (render(&f), render(&s));
         let coloured = reference.pixels().iter().filter(|p| (p.x - p.z).abs() > 0.05).count();
         assert!(coloured > 250, "{backend}: the checker is visible ({coloured} pixels)");
-        let (rmse, off) = compare(&reference, &instanced);
+        let (rmse, off) = util::compare(&reference, &instanced);
         assert!(rmse < 1e-4 && off < 0.002, "{backend}: instanced vs flattened: RMSE {rmse:e}, {off:e} of pixels off");
     }
 }

@@ -447,7 +447,7 @@ fn renders_are_deterministic_whatever_the_threads_and_tiles() {
     // Embree's packet kernels round differently from its single-ray kernel (the BVH
     // has no packets: identical there), so camera rays one by one agree only closely.
     let single = integrator::render(&s, &RenderOptions { camera_packets: false, ..RenderOptions::default() }).unwrap();
-    let (rmse, off) = compare(&a.film, &single.film);
+    let (rmse, off) = crate::util::compare(&a.film, &single.film);
     eprintln!("packets vs single camera rays: relative RMSE {rmse:.2e}, {:.3}% pixels off", 100.0 * off);
     assert!(rmse <= 1e-4 && off <= 0.005, "packets vs single rays: RMSE {rmse:e}, {off:e} of pixels off");
     if Backend::default_for_build() == Backend::Bvh {
@@ -484,18 +484,6 @@ fn invalid_settings_are_refused() {
     assert!(e.contains("material 99"), "{e}");
 }
 
-/// Relative RMSE and the share of pixels whose 8-bit sRGB value differs by more than 1.
-fn compare(a: &Film, b: &Film) -> (f64, f64) {
-    let (mut se, mut sum) = (0.0f64, 0.0f64);
-    for (x, y) in a.pixels().iter().zip(b.pixels()) {
-        se += f64::from((*x - *y).length_squared());
-        sum += f64::from(x.length_squared());
-    }
-    let (sa, sb) = (a.to_srgb8(), b.to_srgb8());
-    let off = sa.chunks(3).zip(sb.chunks(3)).filter(|(p, q)| p.iter().zip(*q).any(|(u, v)| u.abs_diff(*v) > 1)).count();
-    ((se / sum.max(1e-30)).sqrt(), off as f64 / a.pixels().len() as f64)
-}
-
 #[test]
 fn backends_render_the_same_image() {
     // Tolerance: relative RMSE ≤ 1e-4 and ≤ 0.1% of pixels off by more than 1/255 in
@@ -514,7 +502,7 @@ fn backends_render_the_same_image() {
         }
         for pair in renders.windows(2) {
             let ((ba, a), (bb, b)) = (&pair[0], &pair[1]);
-            let (rmse, off) = compare(&a.film, &b.film);
+            let (rmse, off) = crate::util::compare(&a.film, &b.film);
             eprintln!("{name}: {ba} vs {bb}: relative RMSE {rmse:.2e}, {:.3}% pixels off by > 1/255", 100.0 * off);
             assert!(rmse <= 1e-4 && off <= 0.001, "{name}: {ba} vs {bb}: RMSE {rmse:e}, {off:e} of pixels off");
         }

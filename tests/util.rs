@@ -4,6 +4,7 @@ use std::path::PathBuf;
 use std::sync::{Arc, OnceLock};
 
 use snell::accel::{self, Accel, AccelOptions, Backend};
+use snell::film::Film;
 use snell::scene::{Shape, TriangleMesh, gltf};
 
 /// The third-party asset folder (`SNELL_ASSETS`, default `../shared/assets`).
@@ -50,4 +51,16 @@ pub fn backends(shapes: &[Shape], robust: bool) -> Vec<Box<dyn Accel>> {
 /// Runs `f` on a render thread pool (FTZ/DAZ set, as for rendering).
 pub fn on_render_threads<R: Send>(f: impl FnOnce() -> R + Send) -> R {
     accel::thread_pool(0).expect("thread pool").install(f)
+}
+
+/// Relative RMSE and the share of pixels whose 8-bit sRGB value differs by more than 1.
+pub fn compare(a: &Film, b: &Film) -> (f64, f64) {
+    let (mut se, mut sum) = (0.0f64, 0.0f64);
+    for (x, y) in a.pixels().iter().zip(b.pixels()) {
+        se += f64::from((*x - *y).length_squared());
+        sum += f64::from(x.length_squared());
+    }
+    let (sa, sb) = (a.to_srgb8(), b.to_srgb8());
+    let off = sa.chunks(3).zip(sb.chunks(3)).filter(|(p, q)| p.iter().zip(*q).any(|(u, v)| u.abs_diff(*v) > 1)).count();
+    ((se / sum.max(1e-30)).sqrt(), off as f64 / a.pixels().len() as f64)
 }

@@ -121,14 +121,11 @@ impl Whitted<'_> {
         let mut local = if emission == Rgb::ZERO { None } else { Some(wl.illuminant(emission)) };
         match &material.model {
             Model::Phong(phong) => {
-                let texturedp;
                 let phong = match &textured {
-                    Some((t, q)) if t.colors_phong() => {
-                        texturedp = t.phong(phong, q);
-                        &texturedp
-                    }
-                    _ => phong,
+                    Some((t, q)) => t.phong_at(phong, q),
+                    None => std::borrow::Cow::Borrowed(phong),
                 };
+                let phong = phong.as_ref();
                 if phong.is_lit() {
                     let direct = self.direct_spectral(phong, &sp, &normals, -d, wl, stats);
                     local = Some(match local {

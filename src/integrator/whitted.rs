@@ -181,14 +181,11 @@ impl<'a> Whitted<'a> {
         };
         match &material.model {
             Model::Phong(phong) => {
-                let texturedp;
                 let phong = match &textured {
-                    Some((t, q)) if t.colors_phong() => {
-                        texturedp = t.phong(phong, q);
-                        &texturedp
-                    }
-                    _ => phong,
+                    Some((t, q)) => t.phong_at(phong, q),
+                    None => std::borrow::Cow::Borrowed(phong),
                 };
+                let phong = phong.as_ref();
                 if phong.is_lit() {
                     local += self.direct(phong, &sp, &normals, -d, stats);
                 }

@@ -279,6 +279,13 @@ impl MaterialTextures {
         self.diffuse.is_some() || self.specular.is_some()
     }
 
+    /// `p` as seen at `q`: borrowed unchanged when no texture colours it, else
+    /// [`Self::phong`].
+    #[must_use]
+    pub fn phong_at<'a>(&self, p: &'a Phong, q: &TexPoint) -> std::borrow::Cow<'a, Phong> {
+        if self.colors_phong() { std::borrow::Cow::Owned(self.phong(p, q)) } else { std::borrow::Cow::Borrowed(p) }
+    }
+
     /// `p` with its diffuse and specular multiplied by their textures at `q`.
     #[must_use]
     pub fn phong(&self, p: &Phong, q: &TexPoint) -> Phong {
