@@ -49,7 +49,7 @@ shopt -s nullglob
 export LC_ALL=C
 
 readonly SUITE=trixie
-readonly PACKAGES=(libembree-dev libclang-dev pkg-config gcc libc6-dev ca-certificates)
+readonly PACKAGES=(libembree-dev libclang-dev pkg-config gcc g++ libc6-dev ca-certificates)
 # Bump when the way the chroot is built changes, so old chroots are rebuilt.
 readonly STAMP_FORMAT=1
 readonly STAMP_NAME=.snell-embree4-complete

@@ -3,10 +3,11 @@
 #   libembree-dev   Intel Embree (3.13 on Debian 12, 4.x on Debian 13 / Ubuntu 24.04)
 #   libclang-dev    for bindgen, which reads Embree's headers
 #   pkg-config      to find Embree 4's .pc file where there is one
+#   g++             the image-error metric (nv-flip) builds NVIDIA's FLIP from C++
 #   assimp-testmodels, debootstrap   only for the test suite (pass --test)
 set -euo pipefail
 
-packages=(libembree-dev libclang-dev pkg-config)
+packages=(libembree-dev libclang-dev pkg-config g++)
 if [[ "${1:-}" == "--test" ]]; then
     packages+=(assimp-testmodels debootstrap)
 fi
