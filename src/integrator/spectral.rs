@@ -237,19 +237,9 @@ impl Whitted<'_> {
         stack: &mut Vec<SpectralBranch>,
         stats: &mut RenderStats,
     ) {
-        let m = c.throughput.max_value();
-        if m.is_nan() || m <= 0.0 {
+        if !self.admit(c.throughput.max_value(), depth, c.kind, stats) {
             return;
         }
-        if depth >= self.max_depth {
-            stats.depth_limited += 1;
-            return;
-        }
-        if m < self.cutoff {
-            stats.cut_branches += 1;
-            return;
-        }
-        stats.count(c.kind);
         let ray = spawn_ray(sp.p, sp.p_error, sp.ng, c.dir, self.acne);
         stack.push(SpectralBranch {
             ray,

@@ -223,21 +223,31 @@ impl<'a> Whitted<'a> {
         stats: &mut RenderStats,
     ) {
         let throughput = throughput * lobe.weight;
-        let m = throughput.max_element();
-        if m.is_nan() || m <= 0.0 {
+        if !self.admit(throughput.max_element(), depth, kind, stats) {
             return;
+        }
+        let ray = spawn_ray(sp.p, sp.p_error, sp.ng, lobe.dir, self.acne);
+        stack.push(Branch { ray, from: sp.p, throughput, media, depth: depth + 1, cone });
+    }
+
+    /// Whether a child of a branch at `depth`, with largest throughput component `m`,
+    /// is traced: not when `m` is zero or NaN, past `max_depth` or under the cutoff
+    /// (each counted in `stats`); an admitted child is counted as a ray of `kind`.
+    /// Shared by RGB and spectral transport.
+    pub(super) fn admit(&self, m: f32, depth: u32, kind: RayKind, stats: &mut RenderStats) -> bool {
+        if m.is_nan() || m <= 0.0 {
+            return false;
         }
         if depth >= self.max_depth {
             stats.depth_limited += 1;
-            return;
+            return false;
         }
         if m < self.cutoff {
             stats.cut_branches += 1;
-            return;
+            return false;
         }
         stats.count(kind);
-        let ray = spawn_ray(sp.p, sp.p_error, sp.ng, lobe.dir, self.acne);
-        stack.push(Branch { ray, from: sp.p, throughput, media, depth: depth + 1, cone });
+        true
     }
 
     /// exp(−σ·ℓ) of the innermost medium over length `length`; 1 outside absorbers.

@@ -207,8 +207,9 @@ impl Wavelengths {
 
     /// [`Self::sample`] evaluating every function exactly at each wavelength instead of
     /// interpolating the table (for tests of the table).
+    #[cfg(test)]
     #[must_use]
-    pub fn sample_exact(n: usize, u: f32) -> Self {
+    fn sample_exact(n: usize, u: f32) -> Self {
         let mut w = Self::sample(n, u);
         for i in 0..w.n {
             let e = table_entry(w.lambda[i]);
