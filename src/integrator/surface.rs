@@ -24,7 +24,7 @@ use crate::accel::Hit;
 use crate::geom::Ray;
 use crate::geom::float::gamma;
 use crate::geom::offset::{sphere_point_error, triangle_point_error};
-use crate::scene::{Scene, Shape};
+use crate::scene::{Instance, Scene, Shape};
 use crate::shading::texture::{MAX_UV_SETS, TexPoint, fallback_frame, triangle_frame};
 
 /// Where a ray hit, ready to shade.
@@ -46,7 +46,7 @@ impl SurfacePoint {
     pub fn new(scene: &Scene, ray: &Ray, hit: &Hit) -> Self {
         if let Some(instance) = scene.instance(hit.geom_id) {
             // On an instance: the point of the prototype in object space, then placed.
-            let local = Hit { geom_id: instance.shape(), ng: instance.normal_to_object(hit.ng), ..*hit };
+            let local = object_hit(instance, hit);
             let sp = SurfacePoint::new(scene, &instance.ray_to_object(ray), &local);
             let (p, p_error) = instance.point_to_world(sp.p, sp.p_error);
             return SurfacePoint { p, p_error, ng: hit.ng, ns: instance.normal_to_world(sp.ns) };
@@ -103,7 +103,7 @@ impl SurfacePoint {
             // On an instance: the prototype's texture data in object space (3D textures
             // follow the instance), the frame and normal then placed in world space.
             let to_object = instance.to_object();
-            let local = Hit { geom_id: instance.shape(), ng: instance.normal_to_object(hit.ng), ..*hit };
+            let local = object_hit(instance, hit);
             let object = SurfacePoint {
                 p: to_object.transform_point3(self.p),
                 p_error: Vec3::ZERO,
@@ -174,6 +174,11 @@ impl SurfacePoint {
         }
         q
     }
+}
+
+/// `hit` on `instance` as a hit on its prototype, in object space.
+fn object_hit(instance: &Instance, hit: &Hit) -> Hit {
+    Hit { geom_id: instance.shape(), ng: instance.normal_to_object(hit.ng), ..*hit }
 }
 
 #[cfg(test)]
