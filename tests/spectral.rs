@@ -279,7 +279,7 @@ fn smits_and_cie_round_trip_white() {
     for n in [4, 16, 64] {
         let mut sum = Rgb::ZERO;
         for k in 0..m {
-            let wl = Wavelengths::sample(n, (k as f32 + 0.5) / m as f32);
+            let wl = Wavelengths::<64>::sample(n, (k as f32 + 0.5) / m as f32);
             let l = wl.illuminant(Rgb::ONE) * wl.reflectance(Rgb::ONE);
             sum += wl.to_rgb(&l);
         }

@@ -36,10 +36,10 @@ use crate::shading::{IorStack, LightSample, Normals};
 
 /// A branch of the spectral ray tree waiting to be traced.
 #[derive(Clone, Copy, Debug)]
-pub(super) struct SpectralBranch {
+pub(super) struct SpectralBranch<const C: usize> {
     ray: Ray,
     from: Vec3,
-    throughput: Spectrum,
+    throughput: Spectrum<C>,
     media: IorStack,
     depth: u32,
     /// Only the hero wavelength is alive (the path has been refracted by a dispersive
@@ -50,9 +50,9 @@ pub(super) struct SpectralBranch {
 }
 
 /// A child about to be queued.
-struct Child {
+struct Child<const C: usize> {
     dir: Vec3,
-    throughput: Spectrum,
+    throughput: Spectrum<C>,
     media: IorStack,
     kind: RayKind,
     hero: bool,
@@ -61,15 +61,15 @@ struct Child {
 impl Whitted<'_> {
     /// The spectral radiance arriving along the camera ray `ray` (closest hit `hit`,
     /// ray cone `cone`) at the wavelengths `wl`. `stack` is scratch space.
-    pub(super) fn radiance_spectral(
+    pub(super) fn radiance_spectral<const C: usize>(
         &self,
         ray: &Ray,
         hit: Option<Hit>,
         cone: Cone,
-        wl: &Wavelengths,
-        stack: &mut Vec<SpectralBranch>,
+        wl: &Wavelengths<C>,
+        stack: &mut Vec<SpectralBranch<C>>,
         stats: &mut RenderStats,
-    ) -> Spectrum {
+    ) -> Spectrum<C> {
         stack.clear();
         let mut l = Spectrum::zero(wl.len());
         let camera = SpectralBranch {
@@ -89,13 +89,13 @@ impl Whitted<'_> {
         l
     }
 
-    fn shade_spectral(
+    fn shade_spectral<const C: usize>(
         &self,
-        b: &SpectralBranch,
+        b: &SpectralBranch<C>,
         hit: Option<Hit>,
-        wl: &Wavelengths,
-        l: &mut Spectrum,
-        stack: &mut Vec<SpectralBranch>,
+        wl: &Wavelengths<C>,
+        l: &mut Spectrum<C>,
+        stack: &mut Vec<SpectralBranch<C>>,
         stats: &mut RenderStats,
     ) {
         stats.max_depth_reached = stats.max_depth_reached.max(b.depth);
@@ -112,7 +112,7 @@ impl Whitted<'_> {
         let material = self.material(id);
         let textured = self.textured(id, &mut sp, &hit, d, b.cone.width_at(dist));
         let normals = Normals::new(sp.ng, sp.ns, d);
-        let mut children: [Option<Child>; 2] = [None, None];
+        let mut children: [Option<Child<C>>; 2] = [None, None];
         let keep = |kind, dir, throughput, media, hero| Some(Child { dir, throughput, media, kind, hero });
         let emission = match &textured {
             Some((t, q)) => t.emission(material.emission, q),
@@ -160,30 +160,30 @@ impl Whitted<'_> {
 
     /// The reflected and refracted children at a dielectric (see the module's scheme).
     #[allow(clippy::too_many_arguments)]
-    fn dielectric(
+    fn dielectric<const C: usize>(
         &self,
         dl: &Dielectric,
         id: u32,
         normals: &Normals,
         d: Vec3,
-        b: &SpectralBranch,
-        throughput: Spectrum,
-        wl: &Wavelengths,
+        b: &SpectralBranch<C>,
+        throughput: Spectrum<C>,
+        wl: &Wavelengths<C>,
         stats: &mut RenderStats,
-    ) -> [Option<Child>; 2] {
+    ) -> [Option<Child<C>>; 2] {
         let tint = |rgb: Rgb| if rgb == Rgb::ONE { None } else { Some(wl.reflectance(rgb)) };
-        let tinted = |t: Spectrum, rgb: Rgb| match tint(rgb) {
+        let tinted = |t: Spectrum<C>, rgb: Rgb| match tint(rgb) {
             Some(s) => t * s,
             None => t,
         };
-        let reflect = |t: Spectrum, hero| Child {
+        let reflect = |t: Spectrum<C>, hero| Child {
             dir: normals.reflect(d),
             throughput: tinted(t, dl.reflection_tint),
             media: b.media,
             kind: RayKind::Reflection,
             hero,
         };
-        let refract = |t: Spectrum, dir, media, hero| Child {
+        let refract = |t: Spectrum<C>, dir, media, hero| Child {
             dir,
             throughput: tinted(t, dl.transmission_tint),
             media,
@@ -229,12 +229,12 @@ impl Whitted<'_> {
 
     /// Queues `c` unless its throughput is zero, it would exceed `max_depth` or its
     /// throughput (max over wavelengths) falls under the cutoff.
-    fn push_spectral(
+    fn push_spectral<const C: usize>(
         &self,
         sp: &SurfacePoint,
-        c: Child,
+        c: Child<C>,
         (depth, cone): (u32, Cone),
-        stack: &mut Vec<SpectralBranch>,
+        stack: &mut Vec<SpectralBranch<C>>,
         stats: &mut RenderStats,
     ) {
         if !self.admit(c.throughput.max_value(), depth, c.kind, stats) {
@@ -254,7 +254,7 @@ impl Whitted<'_> {
 
     /// Multiplies `t` by exp(−σ(λ)·ℓ) of the innermost medium: with c(λ) the upsampled
     /// attenuation colour (clamped to [0, 1]) and d its distance, c(λ)^(ℓ/d).
-    fn absorb(&self, media: &IorStack, length: f32, wl: &Wavelengths, t: &mut Spectrum) {
+    fn absorb<const C: usize>(&self, media: &IorStack, length: f32, wl: &Wavelengths<C>, t: &mut Spectrum<C>) {
         let Some(id) = media.top_material() else { return };
         let Model::Dielectric(d) = &self.material(id).model else { return };
         let Some(a) = d.attenuation else { return };
@@ -269,17 +269,17 @@ impl Whitted<'_> {
     }
 
     /// Σ over lights of f_r(λ)·E⊥(λ)·cosθ·V(λ).
-    fn direct_spectral(
+    fn direct_spectral<const C: usize>(
         &self,
         phong: &Phong,
         sp: &SurfacePoint,
         normals: &Normals,
         wo: Vec3,
-        wl: &Wavelengths,
+        wl: &Wavelengths<C>,
         stats: &mut RenderStats,
-    ) -> Spectrum {
+    ) -> Spectrum<C> {
         let mut l = Spectrum::zero(wl.len());
-        let mut albedo: Option<(Spectrum, Spectrum)> = None;
+        let mut albedo: Option<(Spectrum<C>, Spectrum<C>)> = None;
         for light in &self.scene.lights {
             let Some(sample) = light.sample(sp.p) else { continue };
             if normals.ng.dot(sample.wi) <= 0.0 || normals.ns.dot(sample.wi) <= 0.0 {
@@ -306,13 +306,13 @@ impl Whitted<'_> {
     /// V(λ): `None` when blocked, `Some(None)` when fully visible, else the
     /// transmittance through dielectrics (with transmissive shadows: per-wavelength
     /// (1 − F(λ))·tint(λ), and Beer–Lambert inside absorbers).
-    fn visibility_spectral(
+    fn visibility_spectral<const C: usize>(
         &self,
         sp: &SurfacePoint,
         light: &LightSample,
-        wl: &Wavelengths,
+        wl: &Wavelengths<C>,
         stats: &mut RenderStats,
-    ) -> Option<Option<Spectrum>> {
+    ) -> Option<Option<Spectrum<C>>> {
         let Some(mut ray) = self.shadow_ray(sp, light) else { return Some(None) };
         if !self.transmissive_shadows {
             stats.count(RayKind::Shadow);

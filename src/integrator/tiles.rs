@@ -30,7 +30,7 @@ use crate::film::Film;
 use crate::geom::{Ray, SplitMix64};
 use crate::scene::Rgb;
 use crate::shading::cie::clamp_gamut;
-use crate::shading::spectrum::Wavelengths;
+use crate::shading::spectrum::{Wavelengths, capacity};
 
 /// A rectangle of pixels, `[x0, x1) × [y0, y1)`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -59,16 +59,29 @@ pub fn tiles(width: u32, height: u32, size: u32) -> Vec<Tile> {
     out
 }
 
-/// Scratch buffers of one render thread.
-#[derive(Default)]
-struct Scratch {
+/// Scratch buffers of one render thread, for spectra of capacity `C`
+/// ([`capacity`]).
+struct Scratch<const C: usize> {
     rays: Vec<Ray>,
     hits: Vec<Option<Hit>>,
     branches: Vec<super::whitted::Branch>,
-    spectral: Vec<super::spectral::SpectralBranch>,
+    spectral: Vec<super::spectral::SpectralBranch<C>>,
     /// The current camera sample's wavelengths (spectral transport).
-    wavelengths: Option<Box<Wavelengths>>,
+    wavelengths: Option<Box<Wavelengths<C>>>,
     pixels: Vec<Rgb>,
+}
+
+impl<const C: usize> Default for Scratch<C> {
+    fn default() -> Self {
+        Scratch {
+            rays: Vec::new(),
+            hits: Vec::new(),
+            branches: Vec::new(),
+            spectral: Vec::new(),
+            wavelengths: None,
+            pixels: Vec::new(),
+        }
+    }
 }
 
 /// What every tile of one render shares.
@@ -85,7 +98,7 @@ struct Job<'a> {
 
 impl Job<'_> {
     /// Renders `tile` of the image into `scratch.pixels` (row-major within the tile).
-    fn render_tile(&self, tile: Tile, scratch: &mut Scratch, stats: &mut RenderStats) {
+    fn render_tile<const C: usize>(&self, tile: Tile, scratch: &mut Scratch<C>, stats: &mut RenderStats) {
         let n2 = (self.strata * self.strata) as usize;
         scratch.rays.clear();
         for y in tile.y0..tile.y1 {
@@ -159,17 +172,41 @@ pub(super) fn render_tiles(
     options: &RenderOptions,
     on_tile: &(dyn Fn() + Sync),
 ) -> RenderStats {
+    let Sampling { spp, wavelengths } = sampling;
+    let job = Job {
+        whitted,
+        accel,
+        camera,
+        width: film.width(),
+        strata: strata(spp),
+        packets: options.camera_packets,
+        wavelengths,
+    };
+    match capacity(wavelengths) {
+        4 => render_job::<4>(&job, film, options, on_tile),
+        8 => render_job::<8>(&job, film, options, on_tile),
+        16 => render_job::<16>(&job, film, options, on_tile),
+        32 => render_job::<32>(&job, film, options, on_tile),
+        _ => render_job::<{ crate::shading::spectrum::MAX_WAVELENGTHS }>(&job, film, options, on_tile),
+    }
+}
+
+/// [`render_tiles`] with spectra of capacity `C` (any, for RGB transport).
+fn render_job<const C: usize>(
+    job: &Job,
+    film: &mut Film,
+    options: &RenderOptions,
+    on_tile: &(dyn Fn() + Sync),
+) -> RenderStats {
     let (width, height) = (film.width(), film.height());
     let all = tiles(width, height, options.tile_size);
-    let Sampling { spp, wavelengths } = sampling;
-    let job = Job { whitted, accel, camera, width, strata: strata(spp), packets: options.camera_packets, wavelengths };
     let next = AtomicUsize::new(0);
     let shared_film = Mutex::new(std::mem::replace(film, Film::new(0, 0)));
     let total = Mutex::new(RenderStats { tiles_total: all.len() as u64, ..RenderStats::default() });
     let cancelled = || options.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
     let start = Instant::now();
     rayon::broadcast(|_| {
-        let mut scratch = Scratch::default();
+        let mut scratch = Scratch::<C>::default();
         let mut stats = RenderStats::default();
         while !cancelled() {
             let Some(&tile) = all.get(next.fetch_add(1, Ordering::Relaxed)) else { break };

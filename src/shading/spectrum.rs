@@ -45,19 +45,37 @@ fn table_entry(lambda: f32) -> [f32; TABLE_WIDTH] {
 static TABLE: std::sync::LazyLock<Vec<[f32; TABLE_WIDTH]>> =
     std::sync::LazyLock::new(|| (0..TABLE_LEN).map(|j| table_entry(LAMBDA_MIN + TABLE_STEP_NM * j as f32)).collect());
 
-/// Radiance or a weight at the N wavelengths of a [`Wavelengths`]; entries past N are 0.
+/// The capacity of spectra for `n` wavelengths: the smallest of 4, 8, 16, 32 and
+/// [`MAX_WAVELENGTHS`] that holds them. Transport is compiled once per capacity, so
+/// that a sample's spectra are no larger than its N needs: with one 64-slot size for
+/// all, copying spectra (throughputs, the branch stack) took a quarter of the
+/// instructions at N = 4.
+#[must_use]
+pub fn capacity(n: usize) -> usize {
+    match n {
+        0..=4 => 4,
+        5..=8 => 8,
+        9..=16 => 16,
+        17..=32 => 32,
+        _ => MAX_WAVELENGTHS,
+    }
+}
+
+/// Radiance or a weight at the N wavelengths of a [`Wavelengths`], in `C` ≥ N slots.
+/// Slots past N carry no meaning: arithmetic runs over all `C` (fixed-length loops
+/// the compiler vectorises) and everything that reads a spectrum reads the first N.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Spectrum {
-    v: [f32; MAX_WAVELENGTHS],
+pub struct Spectrum<const C: usize> {
+    v: [f32; C],
     n: u8,
 }
 
-impl Spectrum {
-    /// Zero at `n` wavelengths.
+impl<const C: usize> Spectrum<C> {
+    /// Zero at `n` wavelengths (at most `C`).
     #[inline]
     #[must_use]
     pub fn zero(n: usize) -> Self {
-        Spectrum { v: [0.0; MAX_WAVELENGTHS], n: n.min(MAX_WAVELENGTHS) as u8 }
+        Spectrum { v: [0.0; C], n: n.min(C) as u8 }
     }
 
     /// `x` at every one of `n` wavelengths.
@@ -115,7 +133,7 @@ impl Spectrum {
     #[inline]
     #[must_use]
     pub fn scaled(mut self, k: f32) -> Self {
-        self.values_mut().iter_mut().for_each(|x| *x *= k);
+        self.v.iter_mut().for_each(|x| *x *= k);
         self
     }
 
@@ -133,52 +151,48 @@ impl Spectrum {
     }
 }
 
-impl std::ops::Mul for Spectrum {
-    type Output = Spectrum;
+impl<const C: usize> std::ops::Mul for Spectrum<C> {
+    type Output = Spectrum<C>;
     #[inline]
-    fn mul(mut self, o: Spectrum) -> Spectrum {
-        self.values_mut().iter_mut().zip(o.values()).for_each(|(a, b)| *a *= b);
+    fn mul(mut self, o: Spectrum<C>) -> Spectrum<C> {
+        self.v.iter_mut().zip(&o.v).for_each(|(a, b)| *a *= b);
         self
     }
 }
 
-impl std::ops::MulAssign for Spectrum {
+impl<const C: usize> std::ops::MulAssign for Spectrum<C> {
     #[inline]
-    fn mul_assign(&mut self, o: Spectrum) {
+    fn mul_assign(&mut self, o: Spectrum<C>) {
         *self = *self * o;
     }
 }
 
-impl std::ops::AddAssign for Spectrum {
+impl<const C: usize> std::ops::AddAssign for Spectrum<C> {
     #[inline]
-    fn add_assign(&mut self, o: Spectrum) {
-        self.values_mut().iter_mut().zip(o.values()).for_each(|(a, b)| *a += b);
+    fn add_assign(&mut self, o: Spectrum<C>) {
+        self.v.iter_mut().zip(&o.v).for_each(|(a, b)| *a += b);
     }
 }
 
 /// The wavelengths of one camera sample, with what shading needs at each precomputed:
 /// Smits' basis, the normalised D65 and the colour matching functions.
+/// `C` is the capacity ([`capacity`]) of the spectra it gives.
 #[derive(Clone, Debug)]
-pub struct Wavelengths {
+pub struct Wavelengths<const C: usize> {
     n: usize,
-    lambda: [f32; MAX_WAVELENGTHS],
-    basis: [[f32; 7]; MAX_WAVELENGTHS],
-    illuminant: [f32; MAX_WAVELENGTHS],
-    cmf: [Vec3; MAX_WAVELENGTHS],
+    lambda: [f32; C],
+    basis: [[f32; 7]; C],
+    illuminant: [f32; C],
+    cmf: [Vec3; C],
 }
 
-impl Wavelengths {
-    /// `n` (1 to [`MAX_WAVELENGTHS`]) wavelengths from `u` in [0, 1): hero
+impl<const C: usize> Wavelengths<C> {
+    /// `n` (1 to `C`) wavelengths from `u` in [0, 1): hero
     /// λ₀ = 360 + 470·u, λᵢ = 360 + 470·frac(u + i/n).
     #[must_use]
     pub fn sample(n: usize, u: f32) -> Self {
-        let mut w = Wavelengths {
-            n: 0,
-            lambda: [0.0; MAX_WAVELENGTHS],
-            basis: [[0.0; 7]; MAX_WAVELENGTHS],
-            illuminant: [0.0; MAX_WAVELENGTHS],
-            cmf: [Vec3::ZERO; MAX_WAVELENGTHS],
-        };
+        let mut w =
+            Wavelengths { n: 0, lambda: [0.0; C], basis: [[0.0; 7]; C], illuminant: [0.0; C], cmf: [Vec3::ZERO; C] };
         w.resample(n, u);
         w
     }
@@ -186,7 +200,7 @@ impl Wavelengths {
     /// [`Self::sample`] in place (the set is a few kilobytes: the renderer keeps one per
     /// thread and refills it for every camera sample).
     pub fn resample(&mut self, n: usize, u: f32) {
-        let n = n.clamp(1, MAX_WAVELENGTHS);
+        let n = n.clamp(1, C);
         let w = self;
         w.n = n;
         let table = &*TABLE;
@@ -243,7 +257,7 @@ impl Wavelengths {
     /// A reflectance `rgb` upsampled (Smits) at these wavelengths.
     #[inline]
     #[must_use]
-    pub fn reflectance(&self, rgb: Rgb) -> Spectrum {
+    pub fn reflectance(&self, rgb: Rgb) -> Spectrum<C> {
         let mut s = Spectrum::zero(self.n);
         if rgb == Rgb::ONE {
             s.values_mut().fill(1.0);
@@ -259,7 +273,7 @@ impl Wavelengths {
     /// A light colour or emitted radiance `rgb`: Smits(rgb)(λ)·k·D65(λ).
     #[inline]
     #[must_use]
-    pub fn illuminant(&self, rgb: Rgb) -> Spectrum {
+    pub fn illuminant(&self, rgb: Rgb) -> Spectrum<C> {
         let mut s = self.reflectance(rgb);
         s.values_mut().iter_mut().zip(&self.illuminant).for_each(|(x, d)| *x *= d);
         s
@@ -267,14 +281,14 @@ impl Wavelengths {
 
     /// XYZ = (470/N)·Σᵢ cmf(λᵢ)·L(λᵢ).
     #[must_use]
-    pub fn to_xyz(&self, l: &Spectrum) -> Vec3 {
+    pub fn to_xyz(&self, l: &Spectrum<C>) -> Vec3 {
         let sum: Vec3 = l.values().iter().zip(&self.cmf).map(|(&x, c)| *c * x).sum();
         sum * ((LAMBDA_MAX - LAMBDA_MIN) / self.n as f32)
     }
 
     /// The sample's white-balanced linear sRGB, unclamped (see [`super::cie`]).
     #[must_use]
-    pub fn to_rgb(&self, l: &Spectrum) -> Rgb {
+    pub fn to_rgb(&self, l: &Spectrum<C>) -> Rgb {
         xyz_to_linear_srgb(self.to_xyz(l))
     }
 }
@@ -285,12 +299,12 @@ mod tests {
 
     #[test]
     fn wavelengths_are_stratified_around_the_hero() {
-        let w = Wavelengths::sample(4, 0.1);
+        let w = Wavelengths::<4>::sample(4, 0.1);
         let l = w.lambdas();
         assert!((l[0] - (360.0 + 47.0)).abs() < 1e-3);
         assert!((l[1] - (360.0 + 470.0 * 0.35)).abs() < 1e-3);
         assert!((l[3] - (360.0 + 470.0 * 0.85)).abs() < 1e-3);
-        let w = Wavelengths::sample(4, 0.9);
+        let w = Wavelengths::<4>::sample(4, 0.9);
         assert!((w.lambdas()[1] - (360.0 + 470.0 * 0.15)).abs() < 1e-2, "wraps around");
     }
 
@@ -301,7 +315,7 @@ mod tests {
             let m = 64;
             let mut sum = Rgb::ZERO;
             for k in 0..m {
-                let w = Wavelengths::sample(n, (k as f32 + 0.5) / m as f32);
+                let w = Wavelengths::<16>::sample(n, (k as f32 + 0.5) / m as f32);
                 sum += w.to_rgb(&w.illuminant(Rgb::ONE));
             }
             let mean = sum / m as f32;
@@ -313,7 +327,7 @@ mod tests {
     fn the_table_matches_the_functions() {
         for k in 0..997 {
             let u = (k as f32 + 0.37) / 997.0;
-            let (fast, exact) = (Wavelengths::sample(4, u), Wavelengths::sample_exact(4, u));
+            let (fast, exact) = (Wavelengths::<4>::sample(4, u), Wavelengths::<4>::sample_exact(4, u));
             for i in 0..4 {
                 let rel = |a: f32, b: f32| (a - b).abs() / b.abs();
                 assert!(rel(fast.illuminant[i], exact.illuminant[i]) < 1e-5, "D65 at {}", fast.lambda[i]);
@@ -327,11 +341,11 @@ mod tests {
 
     #[test]
     fn hero_only_keeps_the_estimate_unbiased() {
-        let s = Spectrum::splat(4, 2.0).hero_only();
+        let s = Spectrum::<4>::splat(4, 2.0).hero_only();
         assert_eq!(s.values(), &[8.0, 0.0, 0.0, 0.0]);
         assert_eq!(s.max_value(), 8.0);
-        let mut t = Spectrum::splat(2, 1.0);
-        t += Spectrum::splat(2, 0.5);
-        assert_eq!((t * Spectrum::splat(2, 2.0)).values(), &[3.0, 3.0]);
+        let mut t = Spectrum::<4>::splat(2, 1.0);
+        t += Spectrum::<4>::splat(2, 0.5);
+        assert_eq!((t * Spectrum::<4>::splat(2, 2.0)).values(), &[3.0, 3.0]);
     }
 }
