@@ -1,17 +1,8 @@
 //! Colorimetry for spectral rendering: the CIE 1931 2° colour matching functions, the
 //! CIE standard illuminant D65, and XYZ → linear sRGB.
 //!
-//! * Colour matching functions x̄, ȳ, z̄: the multi-lobe piecewise-Gaussian fit of
-//!   C. Wyman, P.-P. Sloan, P. Shirley, "Simple Analytic Approximations to the CIE XYZ
-//!   Color Matching Functions", JCGT 2(2), 2013 (their eq. 2), with
-//!   g(λ; μ, σ₁, σ₂) = exp(−½((λ − μ)/σ)²), σ = σ₁ for λ < μ, σ₂ otherwise:
-//!
-//!   x̄ = 1.056 g(599.8, 37.9, 31.0) + 0.362 g(442.0, 16.0, 26.7) − 0.065 g(501.1, 20.4, 26.2),
-//!   ȳ = 0.821 g(568.8, 46.9, 40.5) + 0.286 g(530.9, 16.3, 31.1),
-//!   z̄ = 1.217 g(437.0, 11.8, 36.0) + 0.681 g(459.0, 26.0, 13.8).
-//!
-//!   The fit is within a few percent of the tabulated 1931 data at their peaks; we
-//!   chose it over the 5 nm table to keep the file small and free of transcription errors.
+//! * Colour matching functions x̄, ȳ, z̄: the CIE 1931 2° table at 1 nm
+//!   ([`super::cie_1931`]), linearly interpolated between its samples.
 //! * D65: the CIE relative spectral power distribution (ISO 11664-2), 360–830 nm at
 //!   10 nm, linearly interpolated.
 //! * XYZ → linear sRGB (IEC 61966-2-1, D65 white): the standard matrix
@@ -23,27 +14,27 @@ use std::sync::LazyLock;
 
 use glam::{Mat3, Vec3};
 
+use super::cie_1931::CMF_1931;
+
 /// Shortest wavelength sampled (nm).
 pub const LAMBDA_MIN: f32 = 360.0;
 /// Longest wavelength sampled (nm).
 pub const LAMBDA_MAX: f32 = 830.0;
 
-/// One Wyman–Sloan–Shirley lobe g(λ; μ, σ₁, σ₂).
-#[inline]
-fn lobe(lambda: f32, mu: f32, s1: f32, s2: f32) -> f32 {
-    let t = (lambda - mu) / if lambda < mu { s1 } else { s2 };
-    (-0.5 * t * t).exp()
-}
-
-/// The CIE 1931 2° colour matching functions (x̄, ȳ, z̄) at `lambda` nm (WSS 2013 fit).
+/// The CIE 1931 2° colour matching functions (x̄, ȳ, z̄) at `lambda` nm: the 1 nm
+/// table, linear between samples, 0 outside 360–830 nm (NaN gives 0).
 #[inline]
 #[must_use]
 pub fn cmf(lambda: f32) -> Vec3 {
-    let x = 1.056 * lobe(lambda, 599.8, 37.9, 31.0) + 0.362 * lobe(lambda, 442.0, 16.0, 26.7)
-        - 0.065 * lobe(lambda, 501.1, 20.4, 26.2);
-    let y = 0.821 * lobe(lambda, 568.8, 46.9, 40.5) + 0.286 * lobe(lambda, 530.9, 16.3, 31.1);
-    let z = 1.217 * lobe(lambda, 437.0, 11.8, 36.0) + 0.681 * lobe(lambda, 459.0, 26.0, 13.8);
-    Vec3::new(x, y, z)
+    let x = lambda - LAMBDA_MIN;
+    if !(0.0..=LAMBDA_MAX - LAMBDA_MIN).contains(&x) {
+        return Vec3::ZERO;
+    }
+    let last = CMF_1931.len() - 1;
+    let i = (x as usize).min(last - 1);
+    let t = x - i as f32;
+    let (a, b) = (Vec3::from_array(CMF_1931[i]), Vec3::from_array(CMF_1931[i + 1]));
+    a + (b - a) * t
 }
 
 /// CIE D65 relative spectral power, 360 to 830 nm every 10 nm (CIE 15:2004, table T.1).
@@ -82,9 +73,10 @@ pub const XYZ_TO_SRGB: Mat3 = Mat3::from_cols(
 /// illuminant spectrum k·D65 has luminance Y = 1.
 pub static D65_SCALE: LazyLock<f32> = LazyLock::new(|| 1.0 / integrate(|l| cmf(l) * d65(l)).y);
 
-/// Per-channel white balance: 1/(linear sRGB of k·D65). With exact tables this is
-/// (1, 1, 1); with the WSS fit it corrects a sub-percent tint, so that the white
-/// light of an RGB scene stays exactly white in spectral mode.
+/// Per-channel white balance: 1/(linear sRGB of k·D65). The sRGB matrix is rounded
+/// to seven digits and D65 is tabulated, so this is (1, 1, 1) to within 10⁻³; it
+/// removes that residue, so that the white light of an RGB scene stays exactly white
+/// in spectral mode.
 pub static WHITE_BALANCE: LazyLock<Vec3> =
     LazyLock::new(|| Vec3::ONE / (XYZ_TO_SRGB * integrate(|l| cmf(l) * d65(l) * *D65_SCALE)));
 
@@ -116,14 +108,26 @@ mod tests {
     use super::*;
 
     #[test]
-    fn cmf_fit_matches_the_1931_table_at_its_peaks() {
-        // CIE 1931 2° table: x̄(600) = 1.0622, ȳ(555) = 1.0000 (ȳ(560) = 0.995), z̄(445) = 1.7826,
-        // x̄(445) = 0.3481.
-        assert!((cmf(600.0).x - 1.0622).abs() < 0.03, "{}", cmf(600.0).x);
-        assert!((cmf(555.0).y - 1.0).abs() < 0.02, "{}", cmf(555.0).y);
-        assert!((cmf(445.0).z - 1.7826).abs() < 0.06, "{}", cmf(445.0).z);
-        assert!((cmf(445.0).x - 0.3481).abs() < 0.03, "{}", cmf(445.0).x);
-        assert!(cmf(830.0).max_element() < 1e-3 && cmf(360.0).max_element() < 0.01);
+    fn cmf_is_the_1931_table() {
+        // Table values at its peaks and ends, reproduced at whole nanometres.
+        let near = |a: f32, b: f32| (a - b).abs() < 1e-6;
+        assert!(near(cmf(599.0).x, 1.06291), "{}", cmf(599.0).x);
+        assert_eq!(cmf(555.0).y, 1.0);
+        assert!(near(cmf(446.0).z, 1.782968), "{}", cmf(446.0).z);
+        assert_eq!(cmf(360.0), Vec3::new(0.0001299, 3.917e-6, 0.0006061));
+        assert_eq!(cmf(830.0), Vec3::new(1.251141e-6, 4.5181e-7, 0.0));
+        // Linear between samples; zero outside the table.
+        assert!((cmf(554.5).y - (0.9997482 + 1.0) / 2.0).abs() < 1e-6, "{}", cmf(554.5).y);
+        assert_eq!(cmf(359.9), Vec3::ZERO);
+        assert_eq!(cmf(830.1), Vec3::ZERO);
+        assert_eq!(cmf(f32::NAN), Vec3::ZERO);
+        // Equal-energy white sums to (nearly) equal X, Y, Z; Σȳ·1 nm = 106.857 (the
+        // luminous normalisation pbrt-v4 calls CIE_Y_integral).
+        let sum: Vec3 = CMF_1931.iter().map(|&c| Vec3::from_array(c)).sum();
+        assert!((sum.y - 106.856_895).abs() < 1e-3, "{sum}");
+        assert!((sum.x - 106.8654).abs() < 1e-3 && (sum.z - 106.8922).abs() < 1e-3, "{sum}");
+        let (x, y) = chromaticity(sum);
+        assert!((x - 1.0 / 3.0).abs() < 1e-4 && (y - 1.0 / 3.0).abs() < 1e-4, "({x}, {y})");
     }
 
     #[test]
@@ -131,10 +135,11 @@ mod tests {
         assert_eq!(d65(560.0), 100.0);
         assert!((d65(565.0) - 98.1671).abs() < 1e-3);
         let (x, y) = chromaticity(integrate(|l| cmf(l) * d65(l)));
-        // D65 white: (0.3127, 0.3290); the fit moves it by a few thousandths.
-        assert!((x - 0.3127).abs() < 0.004 && (y - 0.3290).abs() < 0.004, "({x}, {y})");
+        // The sRGB white (0.3127, 0.3290), to the precision of the table (D65's own
+        // 4-digit chromaticity is (0.31272, 0.32903)).
+        assert!((x - 0.31272).abs() < 2e-4 && (y - 0.32903).abs() < 2e-4, "({x}, {y})");
         let wb = *WHITE_BALANCE;
-        assert!((wb - Vec3::ONE).abs().max_element() < 0.05, "white balance {wb}");
+        assert!((wb - Vec3::ONE).abs().max_element() < 2e-3, "white balance {wb}");
         let white = xyz_to_linear_srgb(integrate(|l| cmf(l) * d65(l) * *D65_SCALE));
         assert!((white - Vec3::ONE).abs().max_element() < 1e-5);
     }

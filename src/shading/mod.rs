@@ -4,10 +4,11 @@
 //! Schlick), [`ior`] (n(λ)), [`ior_stack`] (nested media), [`normals`] (oriented
 //! geometric and shading normals), [`light`] (irradiance from each light), and one file
 //! per material model: [`phong`], [`mirror`], [`dielectric`]. Spectral transport:
-//! [`spectrum`] (sampled wavelengths), [`rgb_to_spectrum`] (Smits), [`cie`] (CMFs, D65, sRGB).
+//! [`spectrum`] (sampled wavelengths), [`rgb_to_spectrum`] (Smits), [`cie`] (CMFs, D65, sRGB; the CIE 1931 table in `cie_1931`).
 //! Textures, normal and bump maps, Perlin noise: [`texture`].
 
 pub mod cie;
+mod cie_1931;
 pub mod dielectric;
 pub mod fresnel;
 pub mod ior;

@@ -122,7 +122,7 @@ mod tests {
 
     #[test]
     fn colours_round_trip_within_a_few_percent() {
-        // Smits' basis was fitted for his CIE data; with the WSS fit and D65 the
+        // Smits' basis was fitted for his own CIE data; with the 1931 table and D65 the
         // saturated primaries come back within ~0.1 absolute, mixed colours closer.
         for (rgb, tol) in [
             ([1.0, 0.0, 0.0], 0.15),

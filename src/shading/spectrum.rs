@@ -24,9 +24,9 @@ use crate::scene::Rgb;
 pub const MAX_WAVELENGTHS: usize = 64;
 
 /// Spacing of the precomputed table of what shading needs per wavelength (nm).
-const TABLE_STEP_NM: f32 = 0.5;
+const TABLE_STEP_NM: f32 = 1.0;
 /// Entries of the table: 360 to 830 nm inclusive.
-const TABLE_LEN: usize = 941;
+const TABLE_LEN: usize = 471;
 /// Per entry: k·D65, and x̄, ȳ, z̄.
 const TABLE_WIDTH: usize = 4;
 
@@ -36,12 +36,11 @@ fn table_entry(lambda: f32) -> [f32; TABLE_WIDTH] {
     [*D65_SCALE * d65(lambda), c.x, c.y, c.z]
 }
 
-/// D65 and the colour matching functions every 0.5 nm, linearly interpolated by
-/// [`Wavelengths::sample`]: the fit's seven exponentials per wavelength were a third
-/// of the cost of spectral transport. D65 is itself linear between 10 nm samples, so
-/// it is reproduced exactly; the CMFs are off by < 3·10⁻⁴ (the narrowest lobe has
-/// σ = 11.8 nm). Smits' basis (linear on a grid not aligned with this one) is
-/// evaluated directly.
+/// k·D65 and the colour matching functions every 1 nm, interleaved so that one
+/// wavelength reads one cache line, linearly interpolated by [`Wavelengths::sample`].
+/// Both are themselves linear between samples on this grid (the CMF table is at 1 nm,
+/// D65 at 10 nm), so the interpolation reproduces them to rounding. Smits' basis
+/// (linear on a grid not aligned with this one) is evaluated directly.
 static TABLE: std::sync::LazyLock<Vec<[f32; TABLE_WIDTH]>> =
     std::sync::LazyLock::new(|| (0..TABLE_LEN).map(|j| table_entry(LAMBDA_MIN + TABLE_STEP_NM * j as f32)).collect());
 
@@ -333,7 +332,7 @@ mod tests {
                 assert!(rel(fast.illuminant[i], exact.illuminant[i]) < 1e-5, "D65 at {}", fast.lambda[i]);
                 for c in 0..3 {
                     // Absolute: the peaks of x̄, ȳ, z̄ are 1.06, 1.0 and 1.78.
-                    assert!((fast.cmf[i][c] - exact.cmf[i][c]).abs() < 3e-4, "cmf {c} at {}", fast.lambda[i]);
+                    assert!((fast.cmf[i][c] - exact.cmf[i][c]).abs() < 1e-6, "cmf {c} at {}", fast.lambda[i]);
                 }
             }
         }
