@@ -480,6 +480,20 @@ fn bad_input_scene_file_errors() {
         toml_error(d, &format!("{SPHERE}[[light]]\ntype = \"spot\"\nposition = [0, 1, 0]\nintensity = 1\n")),
         "s.toml:5:1: spot light: give either `direction` or `target`"
     );
+    assert_eq!(
+        toml_error(
+            d,
+            &format!("{SPHERE}[[light]]\ntype = \"point\"\nposition = [0, 1, 0]\nintensity = 1\ntemperature = 20\n")
+        ),
+        "s.toml:5:1: light temperature 20 K: give kelvin from 500 to 100000"
+    );
+    assert_eq!(
+        toml_error(
+            d,
+            &format!("{SPHERE}[[light]]\ntype = \"point\"\nposition = [0, 1, 0]\nintensity = 1\ntemperature = nan\n")
+        ),
+        "s.toml:5:1: light temperature NaN K: give kelvin from 500 to 100000"
+    );
 }
 
 #[test]

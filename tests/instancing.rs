@@ -13,7 +13,7 @@ use glam::{Affine3A, Vec3};
 use snell::accel::{self, Accel, AccelOptions, Backend, Hit};
 use snell::geom::{Ray, SplitMix64};
 use snell::integrator::{self, RenderOptions};
-use snell::scene::{self, Camera, Instance, Light, Scene, generate};
+use snell::scene::{self, Camera, Illuminant, Instance, Light, Scene, generate};
 
 use crate::util;
 
@@ -96,7 +96,12 @@ const ROOTS: &str = "[0,1,3,4,5]";
 fn scene(dir: &Path) -> Scene {
     let mut s = scene::load(&write_gltf(dir, NODES, ROOTS)).unwrap_or_else(|e| panic!("{e}"));
     s.camera = Some(Camera::look_at(Vec3::new(0.5, 3.0, 9.0), Vec3::new(0.0, -0.2, -0.8), Vec3::Y, 60.0));
-    s.lights = vec![Light::Point { position: Vec3::new(4.0, 8.0, 6.0), intensity: Vec3::splat(120.0), range: None }];
+    s.lights = vec![Light::Point {
+        position: Vec3::new(4.0, 8.0, 6.0),
+        intensity: Vec3::splat(120.0),
+        range: None,
+        illuminant: Illuminant::D65,
+    }];
     (s.settings.width, s.settings.height, s.settings.spp, s.settings.threads) = (96, 72, 1, 2);
     s
 }
@@ -430,7 +435,12 @@ fn textured_instances_render_as_their_flattened_copies() {
         surfaces: vec![surface],
         materials: vec![material],
         camera: Some(Camera::look_at(Vec3::new(0.0, 4.0, 4.0), Vec3::ZERO, Vec3::Y, 60.0)),
-        lights: vec![Light::Point { position: Vec3::new(1.0, 5.0, 2.0), intensity: Vec3::splat(40.0), range: None }],
+        lights: vec![Light::Point {
+            position: Vec3::new(1.0, 5.0, 2.0),
+            intensity: Vec3::splat(40.0),
+            range: None,
+            illuminant: Illuminant::D65,
+        }],
         ..Scene::default()
     };
     (s.settings.width, s.settings.height, s.settings.spp, s.settings.threads) = (64, 48, 1, 2);

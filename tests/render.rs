@@ -16,7 +16,9 @@ use snell::film::Film;
 use snell::integrator::{self, Render, RenderOptions};
 use snell::scene::material::{Attenuation, Dielectric, Ior, Phong};
 use snell::scene::settings::{AcneMethod, FresnelModel};
-use snell::scene::{Camera, Light, Material, Model, Projection, Rgb, Scene, Shape, Sphere, Surface, TriangleMesh};
+use snell::scene::{
+    Camera, Illuminant, Light, Material, Model, Projection, Rgb, Scene, Shape, Sphere, Surface, TriangleMesh,
+};
 use snell::scene::{generate, showcase};
 use snell::shading::fresnel::fresnel_dielectric;
 
@@ -157,7 +159,8 @@ fn diffuse_plane_equals_rho_over_pi_times_irradiance() {
     for (theta, d) in [(0f32, 2.0f32), (60.0, 2.0), (30.0, 7.5)] {
         let t = theta.to_radians();
         let position = d * Vec3::new(t.sin(), 0.0, t.cos());
-        let light = Light::Point { position, intensity: Rgb::new(3.0, 2.0, 1.0), range: None };
+        let light =
+            Light::Point { position, intensity: Rgb::new(3.0, 2.0, 1.0), range: None, illuminant: Illuminant::D65 };
         let want = 0.5 / PI * Rgb::new(3.0, 2.0, 1.0) * t.cos() / (d * d);
         for acne in [AcneMethod::Robust, AcneMethod::Epsilon(1e-4)] {
             let r = render(&lit_plane(light.clone(), acne));
@@ -175,6 +178,7 @@ fn diffuse_plane_equals_rho_over_pi_times_irradiance() {
         inner_cone: 0.2,
         outer_cone: 0.4,
         range: None,
+        illuminant: Illuminant::D65,
     };
     assert_close(
         center(&render(&lit_plane(spot, AcneMethod::Robust))),
@@ -182,13 +186,22 @@ fn diffuse_plane_equals_rho_over_pi_times_irradiance() {
         2e-5,
         "spot",
     );
-    let sun = Light::Directional { direction: -position.normalize(), irradiance: Rgb::splat(2.0) };
+    let sun = Light::Directional {
+        direction: -position.normalize(),
+        irradiance: Rgb::splat(2.0),
+        illuminant: Illuminant::D65,
+    };
     assert_close(center(&render(&lit_plane(sun, AcneMethod::Robust))), Rgb::splat(0.5 / PI * 2.0 * 0.5), 1e-5, "sun");
 }
 
 #[test]
 fn perspective_camera_sees_the_same_radiance() {
-    let light = Light::Point { position: Vec3::new(0.0, 0.0, 3.0), intensity: Rgb::ONE, range: None };
+    let light = Light::Point {
+        position: Vec3::new(0.0, 0.0, 3.0),
+        intensity: Rgb::ONE,
+        range: None,
+        illuminant: Illuminant::D65,
+    };
     let mut s = lit_plane(light, AcneMethod::Robust);
     s.camera = Some(Camera::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 1e-3));
     assert_close(center(&render(&s)), Rgb::splat(0.5 / PI / 9.0), 1e-5, "pinhole");
@@ -196,7 +209,12 @@ fn perspective_camera_sees_the_same_radiance() {
 
 #[test]
 fn occluded_and_backfacing_lights_give_nothing() {
-    let light = Light::Point { position: Vec3::new(0.0, 0.0, 3.0), intensity: Rgb::ONE, range: None };
+    let light = Light::Point {
+        position: Vec3::new(0.0, 0.0, 3.0),
+        intensity: Rgb::ONE,
+        range: None,
+        illuminant: Illuminant::D65,
+    };
     // Seen from behind, the light is on the plane's other side.
     let mut s = lit_plane(light.clone(), AcneMethod::Robust);
     s.camera = Some(ortho(Vec3::new(0.0, 0.0, -5.0), Vec3::Z, 1e-5));
@@ -211,7 +229,12 @@ fn occluded_and_backfacing_lights_give_nothing() {
 
 #[test]
 fn inverted_and_back_facing_shading_normals_shade_like_flat() {
-    let light = Light::Point { position: Vec3::new(1.0, 0.0, 2.0), intensity: Rgb::ONE, range: None };
+    let light = Light::Point {
+        position: Vec3::new(1.0, 0.0, 2.0),
+        intensity: Rgb::ONE,
+        range: None,
+        illuminant: Illuminant::D65,
+    };
     let flat = center(&render(&lit_plane(light.clone(), AcneMethod::Robust)));
     assert!(flat.x > 0.0);
     for normal in [-Vec3::Z, Vec3::X] {
@@ -226,7 +249,11 @@ fn inverted_and_back_facing_shading_normals_shade_like_flat() {
 #[test]
 fn mirror_plane_shows_ks_times_the_direct_view() {
     // A Lambertian wall x = −5 lit uniformly by a directional light from above and +X.
-    let sun = Light::Directional { direction: Vec3::new(-1.0, -1.0, 0.0).normalize(), irradiance: Rgb::splat(3.0) };
+    let sun = Light::Directional {
+        direction: Vec3::new(-1.0, -1.0, 0.0).normalize(),
+        irradiance: Rgb::splat(3.0),
+        illuminant: Illuminant::D65,
+    };
     let mut direct = base(ortho(Vec3::new(0.0, 0.0, 0.0), -Vec3::X, 0.1), 5, 4);
     add(&mut direct, mesh(square(Vec3::new(-5.0, 0.0, 0.0), Vec3::X, 3.0)), lambert(0.6));
     direct.lights.push(sun);
@@ -305,8 +332,18 @@ fn spheres_on_a_floor(glass_ior: Option<f32>) -> Scene {
     if let Some(n) = glass_ior {
         add(&mut s, sphere(Vec3::new(-0.3, 0.8, 0.8), 0.8), dielectric(glass(n)));
     }
-    s.lights.push(Light::Point { position: Vec3::new(-3.0, 5.0, 4.0), intensity: Rgb::splat(40.0), range: None });
-    s.lights.push(Light::Point { position: Vec3::new(4.0, 3.0, 1.0), intensity: Rgb::splat(10.0), range: None });
+    s.lights.push(Light::Point {
+        position: Vec3::new(-3.0, 5.0, 4.0),
+        intensity: Rgb::splat(40.0),
+        range: None,
+        illuminant: Illuminant::D65,
+    });
+    s.lights.push(Light::Point {
+        position: Vec3::new(4.0, 3.0, 1.0),
+        intensity: Rgb::splat(10.0),
+        range: None,
+        illuminant: Illuminant::D65,
+    });
     s.settings.transmissive_shadows = true;
     s
 }
@@ -420,7 +457,11 @@ fn shadows_through_glass_are_opaque_unless_transmissive() {
         add(&mut s, mesh(square(Vec3::ZERO, Vec3::Y, 10.0)), lambert(0.5));
         let d = Dielectric { attenuation: Some(Attenuation { color: Rgb::splat(0.5), distance: 0.5 }), ..glass(1.5) };
         add(&mut s, mesh(cuboid(Vec3::new(-2.0, 1.0, -2.0), Vec3::new(2.0, 1.5, 2.0))), dielectric(d));
-        s.lights.push(Light::Directional { direction: -Vec3::Y, irradiance: Rgb::splat(2.0) });
+        s.lights.push(Light::Directional {
+            direction: -Vec3::Y,
+            irradiance: Rgb::splat(2.0),
+            illuminant: Illuminant::D65,
+        });
         (s.settings.max_depth, s.settings.transmissive_shadows) = (2, transmissive);
         render(&s)
     };

@@ -12,7 +12,7 @@ use snell::integrator::surface::SurfacePoint;
 use snell::integrator::{self, Render, RenderOptions};
 use snell::scene::material::{Dielectric, Ior, Phong};
 use snell::scene::settings::{AcneMethod, FresnelModel, SpectralMode};
-use snell::scene::{Camera, Light, Material, Model, Rgb, Scene, Shape, Sphere, Surface, TriangleMesh};
+use snell::scene::{Camera, Illuminant, Light, Material, Model, Rgb, Scene, Shape, Sphere, Surface, TriangleMesh};
 use snell::shading::fresnel::fresnel_transmittance;
 use snell::shading::spectrum::Wavelengths;
 use snell::shading::{IorStack, Normals};
@@ -142,7 +142,12 @@ fn glass_scene(ior: Ior, size: u32) -> Scene {
     let wall =
         [Vec3::new(-4.0, 0.0, -2.0), Vec3::new(4.0, 0.0, -2.0), Vec3::new(4.0, 4.0, -2.0), Vec3::new(-4.0, 4.0, -2.0)];
     add(&mut s, quad(wall), lambert(Rgb::new(0.3, 0.5, 0.7)));
-    s.lights.push(Light::Point { position: Vec3::new(2.0, 4.0, 3.0), intensity: Rgb::splat(25.0), range: None });
+    s.lights.push(Light::Point {
+        position: Vec3::new(2.0, 4.0, 3.0),
+        intensity: Rgb::splat(25.0),
+        range: None,
+        illuminant: Illuminant::D65,
+    });
     s
 }
 
@@ -202,6 +207,7 @@ fn white_light_on_a_white_lambertian_plane_stays_neutral() {
         position: Vec3::new(0.0, 1.0, 0.0),
         intensity: Rgb::splat(std::f32::consts::PI),
         range: None,
+        illuminant: Illuminant::D65,
     });
     let r = render(&s);
     // Linear sRGB → XYZ (IEC 61966-2-1), chromaticity against D65 (0.3127, 0.3290).
@@ -231,6 +237,65 @@ fn white_light_on_a_white_lambertian_plane_stays_neutral() {
     let expected = (expected / (m * m) as f64) as f32;
     let c = r.film.pixel(4, 4);
     assert!((c - Rgb::splat(expected)).abs().max_element() < 0.01, "pixel (4, 4) {c}, analytic {expected}");
+}
+
+/// Linear sRGB → chromaticity (x, y) (IEC 61966-2-1 matrix).
+fn srgb_chromaticity(p: Rgb) -> (f32, f32) {
+    let to_xyz = Mat3::from_cols(
+        Vec3::new(0.4124, 0.2126, 0.0193),
+        Vec3::new(0.3576, 0.7152, 0.1192),
+        Vec3::new(0.1805, 0.0722, 0.9505),
+    );
+    let xyz = to_xyz * p;
+    let sum = xyz.x + xyz.y + xyz.z;
+    (xyz.x / sum, xyz.y / sum)
+}
+
+#[test]
+fn a_blackbody_light_has_the_planckian_colour_in_both_transports() {
+    // A white Lambertian plane under a 3200 K point light, seen from above. Spectral
+    // transport uses Planck's spectrum, RGB transport its linear sRGB: both must give
+    // the Planckian chromaticity at 3200 K, (0.4234, 0.3990) (CIE 1931, c₂ = 1.4388·10⁻²
+    // m·K), and the luminance of the same light in D65 white.
+    let mut s = Scene {
+        camera: Some(Camera::look_at(Vec3::new(0.0, 2.0, 0.0), Vec3::ZERO, Vec3::Z, 40.0)),
+        ..Scene::default()
+    };
+    (s.settings.width, s.settings.height, s.settings.spp, s.settings.threads) = (8, 8, 4, 2);
+    let floor =
+        [Vec3::new(-5.0, 0.0, 5.0), Vec3::new(5.0, 0.0, 5.0), Vec3::new(5.0, 0.0, -5.0), Vec3::new(-5.0, 0.0, -5.0)];
+    add(&mut s, quad(floor), lambert(Rgb::ONE));
+    let light = |illuminant| Light::Point {
+        position: Vec3::new(0.0, 1.0, 0.0),
+        intensity: Rgb::splat(std::f32::consts::PI),
+        range: None,
+        illuminant,
+    };
+    s.lights.push(light(Illuminant::D65));
+    s.settings.spectral = SpectralMode::Rgb;
+    let white = render(&s);
+    s.lights[0] = light(Illuminant::Blackbody(3200.0));
+    let rgb = render(&s);
+    s.settings.spectral = SpectralMode::Wavelengths(16);
+    let spectral = render(&s);
+    let luminance = |p: Rgb| p.dot(Vec3::new(0.2126, 0.7152, 0.0722));
+    for (i, ((w, a), b)) in white.film.pixels().iter().zip(rgb.film.pixels()).zip(spectral.film.pixels()).enumerate() {
+        for (what, p) in [("RGB", a), ("spectral", b)] {
+            let (x, y) = srgb_chromaticity(*p);
+            assert!((x - 0.4234).abs() < 3e-3 && (y - 0.3990).abs() < 3e-3, "{what} pixel {i} {p}: ({x}, {y})");
+            let (lw, l) = (luminance(*w), luminance(*p));
+            assert!((l - lw).abs() < 0.01 * lw, "{what} pixel {i}: luminance {l}, white light {lw}");
+        }
+    }
+    // Out of range temperatures are refused by the scene file (see bad_input); the
+    // extremes that are allowed stay finite.
+    for kelvin in [500.0, 100_000.0] {
+        s.lights[0] = light(Illuminant::Blackbody(kelvin));
+        for mode in [SpectralMode::Rgb, SpectralMode::Wavelengths(8)] {
+            s.settings.spectral = mode;
+            assert!(mean(&render(&s)).max_element() > 0.0, "{kelvin} K is black");
+        }
+    }
 }
 
 #[test]

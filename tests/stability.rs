@@ -18,7 +18,7 @@ use snell::integrator::camera::CameraRays;
 use snell::integrator::{self, RenderOptions};
 use snell::scene::material::Phong;
 use snell::scene::settings::AcneMethod;
-use snell::scene::{Camera, Light, Material, Model, Rgb, Scene, Shape, Sphere, Surface, TriangleMesh};
+use snell::scene::{Camera, Illuminant, Light, Material, Model, Rgb, Scene, Shape, Sphere, Surface, TriangleMesh};
 use snell::shading::fresnel::{fresnel_dielectric, fresnel_schlick, fresnel_transmittance};
 use snell::shading::refraction::{reflect, refract, sin2_theta_t};
 
@@ -62,7 +62,12 @@ fn sphere_on_plane(s: f64, t: DVec3, acne: AcneMethod) -> Scene {
         shapes: vec![Shape::Triangles(Arc::new(plane)), Shape::Spheres(Arc::new(vec![sphere]))],
         surfaces: vec![Surface { material: 0, ..Surface::default() }, Surface { material: 0, ..Surface::default() }],
         materials: vec![lambert()],
-        lights: vec![Light::Point { position: at(LIGHT), intensity: Rgb::splat((40.0 * s * s) as f32), range: None }],
+        lights: vec![Light::Point {
+            position: at(LIGHT),
+            intensity: Rgb::splat((40.0 * s * s) as f32),
+            range: None,
+            illuminant: Illuminant::D65,
+        }],
         camera: Some(Camera::look_at(at(EYE), at(TARGET), Vec3::Y, 50.0)),
         ..Scene::default()
     };

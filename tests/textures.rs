@@ -6,7 +6,7 @@ use std::path::Path;
 use glam::Vec3;
 use snell::film::Film;
 use snell::integrator::{self, RenderOptions};
-use snell::scene::{Camera, Light, Projection, Rgb, Scene};
+use snell::scene::{Camera, Illuminant, Light, Projection, Rgb, Scene};
 
 use crate::util;
 
@@ -50,7 +50,11 @@ fn textures_uv_orientation_matches_texture_coordinate_test() {
     let cam = front_camera(&scene, 1.05);
     scene.camera = Some(cam.clone());
     // E = π from the camera: a Lambertian surface shows its albedo.
-    scene.lights = vec![Light::Directional { direction: -Vec3::Z, irradiance: Rgb::splat(std::f32::consts::PI) }];
+    scene.lights = vec![Light::Directional {
+        direction: -Vec3::Z,
+        irradiance: Rgb::splat(std::f32::consts::PI),
+        illuminant: Illuminant::D65,
+    }];
     (scene.settings.width, scene.settings.height, scene.settings.spp) = (96, 96, 1);
     let film = render(&scene);
     let at = |x, y| pixel_at(&film, &scene, &cam, x, y);
@@ -109,7 +113,11 @@ fn check_normal_tangent_test(test: &str, file: &str) {
         let mut s = scene.clone();
         // Light arriving from `from`, tilted toward the camera: flat plates get the same
         // cosine from either side, so D = 0 on them; shadows stay short.
-        s.lights = vec![Light::Directional { direction: -(0.5 * from + Vec3::Z).normalize(), irradiance: Rgb::ONE }];
+        s.lights = vec![Light::Directional {
+            direction: -(0.5 * from + Vec3::Z).normalize(),
+            irradiance: Rgb::ONE,
+            illuminant: Illuminant::D65,
+        }];
         render(&s)
     };
     let (left, right, top, bottom) = (lit(-Vec3::X), lit(Vec3::X), lit(Vec3::Y), lit(-Vec3::Y));

@@ -3,7 +3,7 @@
 //!
 //! The same ray tree as [`super::whitted`], with every throughput a [`Spectrum`] over
 //! the camera sample's N [`Wavelengths`] instead of an RGB triple: reflectances and
-//! tints are upsampled by Smits, lights by Smits·D65, Beer–Lambert absorption is
+//! tints are upsampled by Smits, lights by Smits·D65 (or Smits·blackbody), Beer–Lambert absorption is
 //! exp(−σ(λ)·ℓ) with the attenuation colour upsampled. All N wavelengths share one ray
 //! as long as they would follow the same path:
 //!
@@ -280,7 +280,7 @@ impl Whitted<'_> {
     ) -> Spectrum<C> {
         let mut l = Spectrum::zero(wl.len());
         let mut albedo: Option<(Spectrum<C>, Spectrum<C>)> = None;
-        for light in &self.scene.lights {
+        for (light, color) in self.scene.lights.iter().zip(&self.light_colors) {
             let Some(sample) = light.sample(sp.p) else { continue };
             if normals.ng.dot(sample.wi) <= 0.0 || normals.ns.dot(sample.wi) <= 0.0 {
                 continue;
@@ -294,7 +294,7 @@ impl Whitted<'_> {
             if s > 0.0 {
                 f += ks.scaled(s * cos);
             }
-            let mut e = f * wl.illuminant(sample.irradiance);
+            let mut e = f * wl.light(sample.irradiance, color.blackbody.as_ref());
             if let Some(v) = v {
                 e *= v;
             }

@@ -38,7 +38,7 @@ use crate::scene::settings::{AcneMethod, FresnelModel};
 use crate::scene::{Material, Model, Rgb, Scene};
 use crate::shading::mirror::mirror;
 use crate::shading::texture::{MaterialTextures, TexPoint, TextureSet};
-use crate::shading::{IorStack, LightSample, Lobe, Normals};
+use crate::shading::{IorStack, LightColor, LightSample, Lobe, Normals};
 use crate::{Error, Result};
 
 /// Most surfaces one transmissive shadow ray passes before it counts as blocked.
@@ -72,6 +72,8 @@ pub(super) struct Whitted<'a> {
     pub(super) transmissive_shadows: bool,
     /// Decoded textures per material.
     pub(super) textures: TextureSet,
+    /// Per light of `scene.lights`, its colour.
+    pub(super) light_colors: Vec<LightColor>,
 }
 
 /// The textures of a hit and its texture-space data.
@@ -109,6 +111,7 @@ impl<'a> Whitted<'a> {
             fresnel: s.fresnel,
             transmissive_shadows: s.transmissive_shadows,
             textures: TextureSet::load(&scene.materials)?,
+            light_colors: scene.lights.iter().map(|l| LightColor::new(l.illuminant())).collect(),
         })
     }
 
@@ -262,13 +265,13 @@ impl<'a> Whitted<'a> {
     /// Σ over lights of f_r·E⊥·cosθ·V at `sp`, seen from `wo`.
     fn direct(&self, phong: &Phong, sp: &SurfacePoint, normals: &Normals, wo: Vec3, stats: &mut RenderStats) -> Rgb {
         let mut l = Rgb::ZERO;
-        for light in &self.scene.lights {
+        for (light, color) in self.scene.lights.iter().zip(&self.light_colors) {
             let Some(sample) = light.sample(sp.p) else { continue };
             // Lights behind the surface (geometric or shaded) give nothing.
             if normals.ng.dot(sample.wi) <= 0.0 || normals.ns.dot(sample.wi) <= 0.0 {
                 continue;
             }
-            let f = phong.reflected(normals.ns, wo, sample.wi, sample.irradiance);
+            let f = phong.reflected(normals.ns, wo, sample.wi, sample.irradiance * color.tint);
             if f == Rgb::ZERO {
                 continue;
             }

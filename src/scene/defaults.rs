@@ -13,7 +13,7 @@
 
 use glam::Vec3;
 
-use super::{Camera, Light, Projection, Scene, Shape};
+use super::{Camera, Illuminant, Light, Projection, Scene, Shape};
 
 /// Horizontal field of view of the default camera.
 pub const DEFAULT_FOV_X_DEGREES: f32 = 40.0;
@@ -75,7 +75,12 @@ fn light_rig(camera: &Camera, center: Vec3, radius: f32) -> Vec<Light> {
     };
     let place = |dir: Vec3, irradiance: f32| {
         let dir = dir.normalize_or(Vec3::Y);
-        Light::Point { position: center + dir * d, intensity: Vec3::splat(irradiance * d * d), range: None }
+        Light::Point {
+            position: center + dir * d,
+            intensity: Vec3::splat(irradiance * d * d),
+            range: None,
+            illuminant: Illuminant::D65,
+        }
     };
     vec![place(back + up + 0.7 * right, KEY_IRRADIANCE), place(back + 0.2 * up - right, FILL_IRRADIANCE)]
 }
@@ -114,7 +119,10 @@ fn emitter_lights(scene: &Scene, center: Vec3, radius: f32) -> Vec<Light> {
         }
         let intensity = material.emission * area;
         let position = centroid + n * (1e-3 * radius);
-        found.push((intensity.element_sum(), Light::Point { position, intensity, range: None }));
+        found.push((
+            intensity.element_sum(),
+            Light::Point { position, intensity, range: None, illuminant: Illuminant::D65 },
+        ));
     }
     found.sort_by(|a, b| b.0.total_cmp(&a.0));
     found.into_iter().take(MAX_EMITTER_LIGHTS).map(|(_, l)| l).collect()

@@ -69,7 +69,7 @@ use super::gltf_doc::{self, Doc, extension};
 use super::gltf_material::{Materials, Needs};
 use super::load::{Model, NamedCamera};
 use super::meshdata::{Dropped, MeshData};
-use super::{Camera, Fov, Instance, Light, Projection, Scene, TriangleMesh, tangents};
+use super::{Camera, Fov, Illuminant, Instance, Light, Projection, Scene, TriangleMesh, tangents};
 use crate::{Error, Result};
 
 /// Deepest node hierarchy followed; deeper graphs are an error.
@@ -450,7 +450,7 @@ impl LightDef {
             return None;
         }
         match self.kind.as_str() {
-            "point" => Some(Light::Point { position, intensity: power, range }),
+            "point" => Some(Light::Point { position, intensity: power, range, illuminant: Illuminant::D65 }),
             "spot" => {
                 let s = self.spot.as_ref().map_or((0.0, default_outer()), |s| (s.inner_cone_angle, s.outer_cone_angle));
                 let outer = s.1.clamp(0.0, std::f32::consts::FRAC_PI_2);
@@ -461,9 +461,10 @@ impl LightDef {
                     inner_cone: s.0.clamp(0.0, outer),
                     outer_cone: outer,
                     range,
+                    illuminant: Illuminant::D65,
                 })
             }
-            "directional" => Some(Light::Directional { direction, irradiance: power }),
+            "directional" => Some(Light::Directional { direction, irradiance: power, illuminant: Illuminant::D65 }),
             _ => None,
         }
     }

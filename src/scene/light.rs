@@ -6,6 +6,21 @@ use glam::Vec3;
 
 use super::material::Rgb;
 
+/// The spectral shape of a light's emission. Spectral transport multiplies it by the
+/// light's colour (upsampled); RGB transport multiplies the colour by its linear sRGB.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Illuminant {
+    /// CIE D65, the white of sRGB: a white light is (1, 1, 1) in RGB transport.
+    #[default]
+    D65,
+    /// Planck's law at this temperature (kelvin), normalised to the luminance of the D65
+    /// white, so that `intensity` keeps its meaning and only the colour changes.
+    Blackbody(f32),
+}
+
+/// Temperatures a blackbody light may have (kelvin): outside, a scene has a mistake.
+pub const BLACKBODY_KELVIN: std::ops::RangeInclusive<f32> = 500.0..=100_000.0;
+
 /// A light source.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Light {
@@ -17,6 +32,8 @@ pub enum Light {
         intensity: Rgb,
         /// glTF `range`: no light beyond this distance (`None`: unlimited).
         range: Option<f32>,
+        /// Spectral shape.
+        illuminant: Illuminant,
     },
     /// A point light limited to a cone, with a smooth falloff between the cones.
     Spot {
@@ -32,6 +49,8 @@ pub enum Light {
         outer_cone: f32,
         /// As for point lights.
         range: Option<f32>,
+        /// Spectral shape.
+        illuminant: Illuminant,
     },
     /// A light at infinity.
     Directional {
@@ -39,5 +58,19 @@ pub enum Light {
         direction: Vec3,
         /// Irradiance at normal incidence (W/m²).
         irradiance: Rgb,
+        /// Spectral shape.
+        illuminant: Illuminant,
     },
+}
+
+impl Light {
+    /// The light's spectral shape.
+    #[must_use]
+    pub fn illuminant(&self) -> Illuminant {
+        match *self {
+            Light::Point { illuminant, .. }
+            | Light::Spot { illuminant, .. }
+            | Light::Directional { illuminant, .. } => illuminant,
+        }
+    }
 }

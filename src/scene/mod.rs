@@ -27,7 +27,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 pub use camera::{Camera, Fov, Projection};
-pub use light::Light;
+pub use light::{Illuminant, Light};
 pub use load::{load, load_with_warnings};
 pub use material::{Material, Model, Rgb};
 pub use settings::RenderSettings;

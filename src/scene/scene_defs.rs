@@ -352,6 +352,8 @@ pub(crate) struct PointDef {
     /// W/sr.
     pub intensity: f32,
     pub color: Option<Triple>,
+    /// Kelvin: a blackbody instead of D65.
+    pub temperature: Option<f32>,
     pub range: Option<f32>,
 }
 
@@ -365,6 +367,8 @@ pub(crate) struct SpotDef {
     /// W/sr on the axis.
     pub intensity: f32,
     pub color: Option<Triple>,
+    /// Kelvin: a blackbody instead of D65.
+    pub temperature: Option<f32>,
     /// Degrees (half-angle).
     pub inner_cone: Option<f32>,
     /// Degrees (half-angle).
@@ -380,6 +384,8 @@ pub(crate) struct DirectionalDef {
     /// W/m².
     pub irradiance: f32,
     pub color: Option<Triple>,
+    /// Kelvin: a blackbody instead of D65.
+    pub temperature: Option<f32>,
 }
 
 /// `[[object]] type = "mesh"` and `[[include]]`.

@@ -9,6 +9,7 @@ use toml::Spanned;
 use toml::de::DeValue;
 
 use super::defaults::DEFAULT_FOV_X_DEGREES;
+use super::light::{BLACKBODY_KELVIN, Illuminant};
 use super::material::{
     Attenuation, Bump, Dielectric, Ior, Material, Model as Shading, NormalMap, Pattern, Phong, Procedural, TexSpace,
     TextureRef, UvTransform, Wrap,
@@ -379,10 +380,27 @@ impl Builder<'_> {
         let tagged = Tagged::split(item, "light", LIGHT_TYPES).map_err(|e| self.def_error(e))?;
         let span = tagged.span.clone();
         let color = |c: Option<Triple>| self.color(c, Vec3::ONE, span.clone(), "light color");
+        let illuminant = |t: Option<f32>| match t {
+            None => Ok(Illuminant::D65),
+            Some(k) if BLACKBODY_KELVIN.contains(&k) => Ok(Illuminant::Blackbody(k)),
+            Some(k) => Err(self.err(
+                span.clone(),
+                format!(
+                    "light temperature {k} K: give kelvin from {} to {}",
+                    BLACKBODY_KELVIN.start(),
+                    BLACKBODY_KELVIN.end()
+                ),
+            )),
+        };
         let light = match tagged.kind.as_str() {
             "point" => {
                 let d: PointDef = tagged.parse().map_err(|e| self.toml_error(e))?;
-                Light::Point { position: d.position.into(), intensity: color(d.color)? * d.intensity, range: d.range }
+                Light::Point {
+                    position: d.position.into(),
+                    intensity: color(d.color)? * d.intensity,
+                    range: d.range,
+                    illuminant: illuminant(d.temperature)?,
+                }
             }
             "spot" => {
                 let d: SpotDef = tagged.parse().map_err(|e| self.toml_error(e))?;
@@ -399,7 +417,15 @@ impl Builder<'_> {
                     return Err(self.err(span, "spot light: need a direction and 0 ≤ inner_cone ≤ outer_cone ≤ 90"));
                 }
                 let intensity = color(d.color)? * d.intensity;
-                Light::Spot { position, direction, intensity, inner_cone: inner, outer_cone: outer, range: d.range }
+                Light::Spot {
+                    position,
+                    direction,
+                    intensity,
+                    inner_cone: inner,
+                    outer_cone: outer,
+                    range: d.range,
+                    illuminant: illuminant(d.temperature)?,
+                }
             }
             _ => {
                 let d: DirectionalDef = tagged.parse().map_err(|e| self.toml_error(e))?;
@@ -407,7 +433,11 @@ impl Builder<'_> {
                 if direction == Vec3::ZERO {
                     return Err(self.err(span, "directional light: the direction must not be zero"));
                 }
-                Light::Directional { direction, irradiance: color(d.color)? * d.irradiance }
+                Light::Directional {
+                    direction,
+                    irradiance: color(d.color)? * d.irradiance,
+                    illuminant: illuminant(d.temperature)?,
+                }
             }
         };
         let ok = match &light {

@@ -12,7 +12,7 @@ use std::sync::Arc;
 use glam::Vec3;
 
 use super::material::{Attenuation, Dielectric, Ior, Phong};
-use super::{Camera, Light, Material, Model, Rgb, Scene, Shape, Sphere, Surface, TriangleMesh};
+use super::{Camera, Illuminant, Light, Material, Model, Rgb, Scene, Shape, Sphere, Surface, TriangleMesh};
 
 /// Squares per side of the floor.
 pub const FLOOR_SQUARES: i32 = 24;
@@ -68,8 +68,18 @@ pub fn scene() -> Scene {
         },
     );
     s.lights = vec![
-        Light::Point { position: Vec3::new(-4.0, 7.0, 5.0), intensity: Rgb::new(130.0, 125.0, 115.0), range: None },
-        Light::Point { position: Vec3::new(6.0, 4.5, 2.0), intensity: Rgb::new(30.0, 33.0, 40.0), range: None },
+        Light::Point {
+            position: Vec3::new(-4.0, 7.0, 5.0),
+            intensity: Rgb::new(130.0, 125.0, 115.0),
+            range: None,
+            illuminant: Illuminant::D65,
+        },
+        Light::Point {
+            position: Vec3::new(6.0, 4.5, 2.0),
+            intensity: Rgb::new(30.0, 33.0, 40.0),
+            range: None,
+            illuminant: Illuminant::D65,
+        },
     ];
     s.camera = Some(Camera::look_at(Vec3::new(0.0, 2.9, 8.2), Vec3::new(-0.6, 0.7, 0.0), Vec3::Y, 56.0));
     s

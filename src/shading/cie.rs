@@ -5,6 +5,9 @@
 //!   ([`super::cie_1931`]), linearly interpolated between its samples.
 //! * D65: the CIE relative spectral power distribution (ISO 11664-2), 360–830 nm at
 //!   10 nm, linearly interpolated.
+//! * Blackbody emitters: Planck's law B(λ, T) ∝ λ⁻⁵/(exp(c₂/(λT)) − 1), with
+//!   c₂ = hc/k = 1.438776877·10⁻² m·K (CODATA 2018), normalised to luminance Y = 1
+//!   like k·D65 ([`Blackbody`]).
 //! * XYZ → linear sRGB (IEC 61966-2-1, D65 white): the standard matrix
 //!   R = 3.2404542X − 1.5371385Y − 0.4985314Z, G = −0.9692660X + 1.8760108Y + 0.0415560Z,
 //!   B = 0.0556434X − 0.2040259Y + 1.0572252Z. Out-of-gamut colours come out with
@@ -87,6 +90,53 @@ pub fn xyz_to_linear_srgb(xyz: Vec3) -> Vec3 {
     (XYZ_TO_SRGB * xyz) * *WHITE_BALANCE
 }
 
+/// Planck's second radiation constant c₂ = hc/k (m·K).
+const C2: f64 = 1.438_776_877e-2;
+
+/// Planck's law without its constant factor: λ⁻⁵/(exp(c₂/(λT)) − 1), λ in metres,
+/// in f64 (at 500 K and 360 nm the exponent is 80, beyond f32's range of e⁸⁸ only a
+/// little, and the normalisation divides by such values).
+fn planck(lambda_nm: f64, kelvin: f64) -> f64 {
+    let l = lambda_nm * 1e-9;
+    1.0 / (l.powi(5) * (C2 / (l * kelvin)).exp_m1())
+}
+
+/// A blackbody emitter at a temperature: its spectrum normalised to luminance Y = 1
+/// (the white light's k·D65 has Y = 1 too, so a light's intensity keeps its meaning),
+/// and that spectrum's white-balanced linear sRGB for RGB transport.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Blackbody {
+    kelvin: f64,
+    /// 1/∫ȳ(λ)·B(λ, T) dλ.
+    scale: f64,
+    /// The linear sRGB of the normalised spectrum (components clamped to ≥ 0: below
+    /// about 1900 K the Planckian locus leaves the sRGB gamut).
+    pub rgb: Vec3,
+}
+
+impl Blackbody {
+    /// The emitter at `kelvin` (> 0).
+    #[must_use]
+    pub fn new(kelvin: f32) -> Self {
+        let kelvin = f64::from(kelvin);
+        // Scale to the peak first (Wien: λ_max = 2.897771955·10⁶ nm·K / T), so the
+        // integral is of numbers near 1.
+        let peak = (2.897_771_955e6 / kelvin).clamp(f64::from(LAMBDA_MIN), f64::from(LAMBDA_MAX));
+        let mut b = Blackbody { kelvin, scale: 1.0 / planck(peak, kelvin), rgb: Vec3::ZERO };
+        let y = integrate(|l| cmf(l) * b.at(l)).y;
+        b.scale /= f64::from(y);
+        b.rgb = clamp_gamut(xyz_to_linear_srgb(integrate(|l| cmf(l) * b.at(l))));
+        b
+    }
+
+    /// The normalised spectral radiance at `lambda` nm.
+    #[inline]
+    #[must_use]
+    pub fn at(&self, lambda: f32) -> f32 {
+        (planck(f64::from(lambda), self.kelvin) * self.scale) as f32
+    }
+}
+
 /// Out-of-gamut handling: negative components (colours outside the sRGB gamut, such as
 /// a single wavelength) are clamped to 0, NaN becomes 0. Applied to each pixel's mean.
 #[inline]
@@ -142,6 +192,33 @@ mod tests {
         assert!((wb - Vec3::ONE).abs().max_element() < 2e-3, "white balance {wb}");
         let white = xyz_to_linear_srgb(integrate(|l| cmf(l) * d65(l) * *D65_SCALE));
         assert!((white - Vec3::ONE).abs().max_element() < 1e-5);
+    }
+
+    #[test]
+    fn blackbody_follows_planck_and_has_unit_luminance() {
+        for kelvin in [500.0, 1000.0, 2856.0, 6504.0, 40_000.0, 100_000.0] {
+            let b = Blackbody::new(kelvin);
+            let xyz = integrate(|l| cmf(l) * b.at(l));
+            assert!((xyz.y - 1.0).abs() < 1e-4, "{kelvin} K: Y = {}", xyz.y);
+            assert!(b.rgb.is_finite() && b.rgb.min_element() >= 0.0, "{kelvin} K: {}", b.rgb);
+            assert!((360..=830).all(|l| b.at(l as f32).is_finite() && b.at(l as f32) >= 0.0));
+        }
+        // Wien's displacement law: the peak at 2.8978·10⁶/T nm.
+        let b = Blackbody::new(5000.0);
+        let peak = (360..=830).max_by(|&a, &c| b.at(a as f32).total_cmp(&b.at(c as f32))).unwrap();
+        assert!((peak as f32 - 579.55).abs() <= 1.0, "peak at {peak} nm");
+        // CIE illuminant A is a blackbody at 2856 K with c₂ = 1.4388·10⁻² m·K (CIE
+        // 015:2004), i.e. 2856·1.438776877/1.4388 K with ours; its chromaticity is
+        // (0.44757, 0.40745).
+        let a = Blackbody::new(2856.0 * 1.438_776_9 / 1.4388);
+        let (x, y) = chromaticity(integrate(|l| cmf(l) * a.at(l)));
+        assert!((x - 0.44757).abs() < 2e-4 && (y - 0.40745).abs() < 2e-4, "A at ({x}, {y})");
+        // Warm is red, hot is blue; 6504 K is near the D65 white.
+        let (warm, hot, d65ish) =
+            (Blackbody::new(3200.0).rgb, Blackbody::new(12_000.0).rgb, Blackbody::new(6504.0).rgb);
+        assert!(warm.x > warm.y && warm.y > warm.z, "{warm}");
+        assert!(hot.z > hot.y && hot.y > hot.x, "{hot}");
+        assert!((d65ish - Vec3::ONE).abs().max_element() < 0.1, "{d65ish}");
     }
 
     #[test]

@@ -7,7 +7,8 @@
 
 use glam::Vec3;
 
-use crate::scene::{Light, Rgb};
+use super::cie::Blackbody;
+use crate::scene::{Illuminant, Light, Rgb};
 
 /// Light arriving at a point from one light.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -18,6 +19,31 @@ pub struct LightSample {
     pub position: Option<Vec3>,
     /// Irradiance on a surface facing the light, E⊥ (W/m²); multiply by cosθ.
     pub irradiance: Rgb,
+}
+
+/// A light's colour as the renderer uses it, prepared once per render: the tint RGB
+/// transport multiplies its intensity by ((1, 1, 1) for D65, a blackbody's linear
+/// sRGB) and, for a blackbody, the spectrum spectral transport uses instead of D65.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightColor {
+    /// Multiplies the light's RGB intensity in RGB transport.
+    pub tint: Rgb,
+    /// The light's normalised spectrum, when it is not D65.
+    pub blackbody: Option<Blackbody>,
+}
+
+impl LightColor {
+    /// The colour of a light with spectral shape `illuminant`.
+    #[must_use]
+    pub fn new(illuminant: Illuminant) -> Self {
+        match illuminant {
+            Illuminant::D65 => LightColor { tint: Rgb::ONE, blackbody: None },
+            Illuminant::Blackbody(kelvin) => {
+                let b = Blackbody::new(kelvin);
+                LightColor { tint: b.rgb, blackbody: Some(b) }
+            }
+        }
+    }
 }
 
 /// Hermite smoothstep: 0 at x ≤ a, 1 at x ≥ b, t²(3 − 2t) with t = (x − a)/(b − a)
@@ -53,17 +79,17 @@ impl Light {
             Some((to / d, d, intensity / d2))
         };
         match *self {
-            Light::Point { position, intensity, range } => {
+            Light::Point { position, intensity, range, .. } => {
                 let (wi, _, e) = point(position, intensity, range)?;
                 Some(LightSample { wi, position: Some(position), irradiance: e })
             }
-            Light::Spot { position, direction, intensity, inner_cone, outer_cone, range } => {
+            Light::Spot { position, direction, intensity, inner_cone, outer_cone, range, .. } => {
                 let (wi, _, e) = point(position, intensity, range)?;
                 let cos_theta = (-wi).dot(direction.normalize_or_zero());
                 let falloff = smoothstep(outer_cone.cos(), inner_cone.cos(), cos_theta);
                 (falloff > 0.0).then(|| LightSample { wi, position: Some(position), irradiance: falloff * e })
             }
-            Light::Directional { direction, irradiance } => {
+            Light::Directional { direction, irradiance, .. } => {
                 let wi = -direction.normalize_or_zero();
                 (wi != Vec3::ZERO && irradiance != Rgb::ZERO).then_some(LightSample { wi, position: None, irradiance })
             }
@@ -77,12 +103,22 @@ mod tests {
 
     #[test]
     fn point_light_falls_off_with_the_square_of_distance() {
-        let light = Light::Point { position: Vec3::new(0.0, 4.0, 0.0), intensity: Rgb::splat(8.0), range: None };
+        let light = Light::Point {
+            position: Vec3::new(0.0, 4.0, 0.0),
+            intensity: Rgb::splat(8.0),
+            range: None,
+            illuminant: Illuminant::D65,
+        };
         let s = light.sample(Vec3::ZERO).unwrap();
         assert_eq!(s.wi, Vec3::Y);
         assert_eq!(s.irradiance, Rgb::splat(0.5));
         assert_eq!(s.position, Some(Vec3::new(0.0, 4.0, 0.0)));
-        let ranged = Light::Point { position: Vec3::new(0.0, 4.0, 0.0), intensity: Rgb::ONE, range: Some(3.0) };
+        let ranged = Light::Point {
+            position: Vec3::new(0.0, 4.0, 0.0),
+            intensity: Rgb::ONE,
+            range: Some(3.0),
+            illuminant: Illuminant::D65,
+        };
         assert!(ranged.sample(Vec3::ZERO).is_none());
         assert!(light.sample(Vec3::new(0.0, 4.0, 0.0)).is_none());
     }
@@ -96,6 +132,7 @@ mod tests {
             inner_cone: 20f32.to_radians(),
             outer_cone: 30f32.to_radians(),
             range: None,
+            illuminant: Illuminant::D65,
         };
         assert_eq!(spot.sample(Vec3::ZERO).unwrap().irradiance, Rgb::ONE);
         let at = |deg: f32| spot.sample(Vec3::new(2.0 * deg.to_radians().tan(), 0.0, 0.0));
@@ -109,7 +146,11 @@ mod tests {
 
     #[test]
     fn directional_light_gives_its_irradiance_everywhere() {
-        let sun = Light::Directional { direction: Vec3::new(0.0, -2.0, 0.0), irradiance: Rgb::new(1.0, 2.0, 3.0) };
+        let sun = Light::Directional {
+            direction: Vec3::new(0.0, -2.0, 0.0),
+            irradiance: Rgb::new(1.0, 2.0, 3.0),
+            illuminant: Illuminant::D65,
+        };
         let s = sun.sample(Vec3::new(100.0, -5.0, 3.0)).unwrap();
         assert_eq!((s.wi, s.position, s.irradiance), (Vec3::Y, None, Rgb::new(1.0, 2.0, 3.0)));
     }

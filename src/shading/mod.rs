@@ -25,7 +25,7 @@ pub mod texture;
 pub use dielectric::Scatter;
 pub use fresnel::{fresnel, fresnel_dielectric, fresnel_schlick};
 pub use ior_stack::IorStack;
-pub use light::LightSample;
+pub use light::{LightColor, LightSample};
 pub use mirror::Lobe;
 pub use normals::Normals;
 pub use refraction::{reflect, refract};

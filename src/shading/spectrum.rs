@@ -9,14 +9,15 @@
 //! * Estimate of a pixel sample's colour: XYZ = (470/N)·Σᵢ (x̄, ȳ, z̄)(λᵢ)·L(λᵢ).
 //! * Inputs: reflectances upsampled with Smits ([`super::rgb_to_spectrum`]); light
 //!   colours and emission as Smits(rgb)(λ)·k·D65(λ), k so that a white light has Y = 1
-//!   ([`super::cie::D65_SCALE`]).
+//!   ([`super::cie::D65_SCALE`]); a blackbody light's as Smits(rgb)(λ)·B̂(λ), with B̂
+//!   its Planck spectrum normalised the same way ([`super::cie::Blackbody`]).
 //! * Dispersion: where a dispersive interface refracts, the path keeps only the hero
 //!   wavelength, weighted ×N (pbrt-v4's `SampledWavelengths::TerminateSecondary`): an
 //!   unbiased estimate, since λ₀ is uniform over the whole range.
 
 use glam::Vec3;
 
-use super::cie::{D65_SCALE, LAMBDA_MAX, LAMBDA_MIN, cmf, d65, xyz_to_linear_srgb};
+use super::cie::{Blackbody, D65_SCALE, LAMBDA_MAX, LAMBDA_MIN, cmf, d65, xyz_to_linear_srgb};
 use super::rgb_to_spectrum::{basis_at, weights};
 use crate::scene::Rgb;
 
@@ -275,6 +276,17 @@ impl<const C: usize> Wavelengths<C> {
     pub fn illuminant(&self, rgb: Rgb) -> Spectrum<C> {
         let mut s = self.reflectance(rgb);
         s.values_mut().iter_mut().zip(&self.illuminant).for_each(|(x, d)| *x *= d);
+        s
+    }
+
+    /// A light's colour `rgb` with the spectral shape of `blackbody`, or of D65 when
+    /// there is none: Smits(rgb)(λ)·B̂(λ) (see [`Self::illuminant`]).
+    #[inline]
+    #[must_use]
+    pub fn light(&self, rgb: Rgb, blackbody: Option<&Blackbody>) -> Spectrum<C> {
+        let Some(b) = blackbody else { return self.illuminant(rgb) };
+        let mut s = self.reflectance(rgb);
+        s.values_mut().iter_mut().zip(&self.lambda).for_each(|(x, &l)| *x *= b.at(l));
         s
     }
 
