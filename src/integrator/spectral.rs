@@ -202,16 +202,13 @@ impl Whitted<'_> {
         // Dispersive, all wavelengths alive: F(λᵢ) per wavelength for the shared
         // reflection; the refraction continues with the hero alone.
         let mut f = Spectrum::zero(wl.len());
-        let mut hero = None;
-        for (i, (fi, &lambda)) in f.values_mut().iter_mut().zip(wl.lambdas()).enumerate() {
-            let s = dl.split(id, normals, d, &b.media, self.fresnel, dl.ior.at(lambda));
-            *fi = s.f;
-            if i == 0 {
-                hero = Some(s);
-            }
+        let f_at = dl.reflectance_at(id, normals, d, &b.media, self.fresnel);
+        for (fi, &lambda) in f.values_mut().iter_mut().zip(wl.lambdas()) {
+            *fi = f_at(dl.ior.at(lambda));
         }
         let r = Some(reflect(throughput * f, false));
-        let Some(s) = hero else { return [r, None] };
+        // The hero's refraction: its F is f's first entry.
+        let s = dl.split(id, normals, d, &b.media, self.fresnel, dl.ior.at(wl.lambdas()[0]));
         stats.tir_events += u64::from(s.tir);
         let t = s.transmitted.map(|(dir, media)| {
             let mut one_minus_f = f;

@@ -113,6 +113,30 @@ impl Dielectric {
         }
     }
 
+    /// F of [`Self::split`] as a function of the index n, for one hit: the same value
+    /// as `split(material, normals, d, stack, model, n).f` for every n, without the
+    /// directions and media that `split` builds. The outer medium's index is looked up
+    /// once; spectral transport calls it for each wavelength at a dispersive hit.
+    pub fn reflectance_at<'a>(
+        &self,
+        material: u32,
+        normals: &'a Normals,
+        d: Vec3,
+        stack: &IorStack,
+        model: FresnelModel,
+    ) -> impl Fn(f32) -> f32 + 'a {
+        let entering = self.thin_walled || normals.entering;
+        let outer = if entering { stack.ior() } else { stack.ior_outside(material) };
+        let cos_theta_1 = normals.cos_theta(d);
+        move |n: f32| {
+            if n.is_infinite() {
+                return 1.0;
+            }
+            let eta = if entering { n / outer } else { outer / n };
+            if normals.refract(d, eta).is_none() { 1.0 } else { fresnel(model, cos_theta_1, eta) }
+        }
+    }
+
     /// What a shadow ray keeps crossing this surface when shadows are transmissive:
     /// (1 − F)·transmission tint, F against vacuum (η = n entering, 1/n leaving; no
     /// refraction of the shadow ray). Zero for perfect reflectors and under TIR.
@@ -162,6 +186,32 @@ mod tests {
 
     fn glass(n: f32) -> Dielectric {
         Dielectric { ior: Ior::Constant(n), ..Dielectric::default() }
+    }
+
+    #[test]
+    fn reflectance_at_is_the_fresnel_weight_of_split() {
+        // Entering and leaving, thin and solid, with a shading normal off the geometric
+        // one, across and beyond the critical angle, both Fresnel models: bit-equal.
+        let stack = IorStack::VACUUM.entered(1, 1.33);
+        let mut rng = crate::geom::SplitMix64(7);
+        for k in 0..4000 {
+            let thin_walled = k % 4 == 3;
+            let dl = Dielectric { ior: Ior::Constant(1.5), thin_walled, ..Dielectric::default() };
+            let dir = |r: &mut crate::geom::SplitMix64| {
+                Vec3::new(r.next_f32() - 0.5, r.next_f32() - 0.5, r.next_f32() - 0.5).normalize_or(Vec3::Y)
+            };
+            let (d, ng) = (dir(&mut rng), dir(&mut rng));
+            let ns = (ng + 0.3 * dir(&mut rng)).normalize();
+            let normals = Normals::new(ng, ns, d);
+            let inside = if normals.entering { stack } else { stack.entered(2, 1.5) };
+            for model in [FresnelModel::Exact, FresnelModel::Schlick] {
+                let f = dl.reflectance_at(2, &normals, d, &inside, model);
+                for n in [1.0, 1.2, 1.5, 2.42, f32::INFINITY] {
+                    let split = dl.split(2, &normals, d, &inside, model, n);
+                    assert_eq!(f(n).to_bits(), split.f.to_bits(), "case {k}, n = {n}, {model:?}");
+                }
+            }
+        }
     }
 
     #[test]
