@@ -181,7 +181,9 @@ impl<const C: usize> std::ops::AddAssign for Spectrum<C> {
 pub struct Wavelengths<const C: usize> {
     n: usize,
     lambda: [f32; C],
-    basis: [[f32; 7]; C],
+    /// Smits' seven basis spectra, each over the wavelengths (so that upsampling a
+    /// colour is three multiply-adds over whole arrays).
+    basis: [[f32; C]; 7],
     illuminant: [f32; C],
     cmf: [Vec3; C],
 }
@@ -192,7 +194,7 @@ impl<const C: usize> Wavelengths<C> {
     #[must_use]
     pub fn sample(n: usize, u: f32) -> Self {
         let mut w =
-            Wavelengths { n: 0, lambda: [0.0; C], basis: [[0.0; 7]; C], illuminant: [0.0; C], cmf: [Vec3::ZERO; C] };
+            Wavelengths { n: 0, lambda: [0.0; C], basis: [[0.0; C]; 7], illuminant: [0.0; C], cmf: [Vec3::ZERO; C] };
         w.resample(n, u);
         w
     }
@@ -213,7 +215,9 @@ impl<const C: usize> Wavelengths<C> {
             let t = x - j as f32;
             let (a, b) = (&table[j], &table[j + 1]);
             let e: [f32; TABLE_WIDTH] = std::array::from_fn(|k| a[k] + (b[k] - a[k]) * t);
-            w.basis[i] = basis_at(l);
+            for (basis, b) in w.basis.iter_mut().zip(basis_at(l)) {
+                basis[i] = b;
+            }
             w.illuminant[i] = e[0];
             w.cmf[i] = Vec3::new(e[1], e[2], e[3]);
         }
@@ -254,7 +258,8 @@ impl<const C: usize> Wavelengths<C> {
         &self.lambda[..self.n]
     }
 
-    /// A reflectance `rgb` upsampled (Smits) at these wavelengths.
+    /// A reflectance `rgb` upsampled (Smits) at these wavelengths: Σₖ wₖ·basisₖ(λ) over
+    /// the (at most three) basis spectra with non-zero weight, in basis order.
     #[inline]
     #[must_use]
     pub fn reflectance(&self, rgb: Rgb) -> Spectrum<C> {
@@ -263,9 +268,10 @@ impl<const C: usize> Wavelengths<C> {
             s.values_mut().fill(1.0);
             return s;
         }
-        let w = weights(rgb.to_array());
-        for (x, b) in s.values_mut().iter_mut().zip(&self.basis) {
-            *x = w.iter().zip(b).map(|(w, b)| w * b).sum();
+        for (&w, basis) in weights(rgb.to_array()).iter().zip(&self.basis) {
+            if w != 0.0 {
+                s.v.iter_mut().zip(basis).for_each(|(x, b)| *x += w * b);
+            }
         }
         s
     }
