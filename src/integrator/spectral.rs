@@ -225,7 +225,12 @@ impl Whitted<'_> {
     }
 
     /// Queues `c` unless its throughput is zero, it would exceed `max_depth` or its
-    /// throughput (max over wavelengths) falls under the cutoff.
+    /// throughput falls under the cutoff. The cutoff compares what the branch adds to
+    /// the pixel with what an RGB branch would: the max over wavelengths, except on a
+    /// hero-only branch, whose single wavelength carries N times its share (×N from
+    /// [`Spectrum::hero_only`]) and is compared at 1/N of it. Compared at full weight,
+    /// hero paths ran past the cutoff and traced 19% more rays than RGB (prism, 16
+    /// wavelengths) for contributions RGB transport drops.
     fn push_spectral<const C: usize>(
         &self,
         sp: &SurfacePoint,
@@ -234,7 +239,9 @@ impl Whitted<'_> {
         stack: &mut Vec<SpectralBranch<C>>,
         stats: &mut RenderStats,
     ) {
-        if !self.admit(c.throughput.max_value(), depth, c.kind, stats) {
+        let m = c.throughput.max_value();
+        let share = if c.hero { m / c.throughput.len() as f32 } else { m };
+        if !self.admit(share, depth, c.kind, stats) {
             return;
         }
         let ray = spawn_ray(sp.p, sp.p_error, sp.ng, c.dir, self.acne);
