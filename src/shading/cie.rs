@@ -104,11 +104,11 @@ fn planck(lambda_nm: f64, kelvin: f64) -> f64 {
 /// A blackbody emitter at a temperature: its spectrum normalised to luminance Y = 1
 /// (the white light's k·D65 has Y = 1 too, so a light's intensity keeps its meaning),
 /// and that spectrum's white-balanced linear sRGB for RGB transport.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Blackbody {
-    kelvin: f64,
-    /// 1/∫ȳ(λ)·B(λ, T) dλ.
-    scale: f64,
+    /// The normalised spectrum every 1 nm from 360 nm, for [`Self::at`]: exp() per
+    /// wavelength per light sample was a tenth of spectral transport's instructions.
+    table: Box<[f32]>,
     /// The linear sRGB of the normalised spectrum (components clamped to ≥ 0: below
     /// about 1900 K the Planckian locus leaves the sRGB gamut).
     pub rgb: Vec3,
@@ -122,18 +122,29 @@ impl Blackbody {
         // Scale to the peak first (Wien: λ_max = 2.897771955·10⁶ nm·K / T), so the
         // integral is of numbers near 1.
         let peak = (2.897_771_955e6 / kelvin).clamp(f64::from(LAMBDA_MIN), f64::from(LAMBDA_MAX));
-        let mut b = Blackbody { kelvin, scale: 1.0 / planck(peak, kelvin), rgb: Vec3::ZERO };
+        let to_peak = 1.0 / planck(peak, kelvin);
+        let table = (0..CMF_1931.len()).map(|i| (planck(f64::from(LAMBDA_MIN) + i as f64, kelvin) * to_peak) as f32);
+        let mut b = Blackbody { table: table.collect(), rgb: Vec3::ZERO };
+        // Normalise what `at` gives (the interpolated spectrum) to Y = 1.
         let y = integrate(|l| cmf(l) * b.at(l)).y;
-        b.scale /= f64::from(y);
+        b.table.iter_mut().for_each(|v| *v /= y);
         b.rgb = clamp_gamut(xyz_to_linear_srgb(integrate(|l| cmf(l) * b.at(l))));
         b
     }
 
-    /// The normalised spectral radiance at `lambda` nm.
+    /// The normalised spectral radiance at `lambda` nm: linear between the 1 nm samples
+    /// of Planck's law (relative error below 10⁻³ from 1000 K, 2·10⁻⁴ from 2000 K;
+    /// 0 outside 360–830 nm).
     #[inline]
     #[must_use]
     pub fn at(&self, lambda: f32) -> f32 {
-        (planck(f64::from(lambda), self.kelvin) * self.scale) as f32
+        let x = lambda - LAMBDA_MIN;
+        if !(0.0..=LAMBDA_MAX - LAMBDA_MIN).contains(&x) {
+            return 0.0;
+        }
+        let i = (x as usize).min(self.table.len() - 2);
+        let (a, b) = (self.table[i], self.table[i + 1]);
+        a + (b - a) * (x - i as f32)
     }
 }
 
@@ -200,6 +211,16 @@ mod tests {
             let b = Blackbody::new(kelvin);
             let xyz = integrate(|l| cmf(l) * b.at(l));
             assert!((xyz.y - 1.0).abs() < 1e-4, "{kelvin} K: Y = {}", xyz.y);
+            // The 1 nm table against Planck's law between its samples.
+            if kelvin >= 1000.0 {
+                let k = f64::from(kelvin);
+                let ratio = f64::from(b.at(600.0)) / planck(600.0, k);
+                for l in (0..940).map(|i| 360.25 + 0.5 * i as f32) {
+                    let exact = planck(f64::from(l), k) * ratio;
+                    let rel = (f64::from(b.at(l)) - exact).abs() / exact;
+                    assert!(rel < if kelvin >= 2000.0 { 2e-4 } else { 1e-3 }, "{kelvin} K at {l} nm: {rel}");
+                }
+            }
             assert!(b.rgb.is_finite() && b.rgb.min_element() >= 0.0, "{kelvin} K: {}", b.rgb);
             assert!((360..=830).all(|l| b.at(l as f32).is_finite() && b.at(l as f32) >= 0.0));
         }

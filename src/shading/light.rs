@@ -24,7 +24,7 @@ pub struct LightSample {
 /// A light's colour as the renderer uses it, prepared once per render: the tint RGB
 /// transport multiplies its intensity by ((1, 1, 1) for D65, a blackbody's linear
 /// sRGB) and, for a blackbody, the spectrum spectral transport uses instead of D65.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct LightColor {
     /// Multiplies the light's RGB intensity in RGB transport.
     pub tint: Rgb,
