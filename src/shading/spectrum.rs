@@ -119,7 +119,13 @@ impl<const C: usize> Spectrum<C> {
     #[inline]
     #[must_use]
     pub fn max_value(&self) -> f32 {
-        self.values().iter().fold(f32::NEG_INFINITY, |m, &x| if x.is_nan() || m.is_nan() { f32::NAN } else { m.max(x) })
+        // Branch-free: the NaN test and the comparison per value, the NaN decided once.
+        let (mut m, mut nan) = (f32::NEG_INFINITY, false);
+        for &x in self.values() {
+            nan |= x.is_nan();
+            m = if x > m { x } else { m };
+        }
+        if nan { f32::NAN } else { m }
     }
 
     /// True when every value is 0.
