@@ -18,7 +18,7 @@ use super::leaf::Block;
 
 /// A coordinate axis, so that per-ray axis choices index arrays without bounds checks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Axis {
+pub(super) enum Axis {
     X,
     Y,
     Z,
@@ -26,7 +26,7 @@ enum Axis {
 
 impl Axis {
     #[inline(always)]
-    fn of<T: Copy>(self, v: &[T; 3]) -> T {
+    pub(super) fn of<T: Copy>(self, v: &[T; 3]) -> T {
         match self {
             Axis::X => v[0],
             Axis::Y => v[1],
@@ -84,6 +84,12 @@ impl Watertight {
             sy: ky.of(&d) / dz,
             sz: 1.0 / dz,
         }
+    }
+
+    /// The axis permutation `(kx, ky, kz)`, the permuted origin and the shear `(sx, sy, sz)`.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+    pub(super) fn parts(&self) -> (Axis, Axis, Axis, [f32; 3], [f32; 3]) {
+        (self.kx, self.ky, self.kz, self.o, [self.sx, self.sy, self.sz])
     }
 
     /// Intersects the triangle `p` (no culling). Returns `(t, u, v)` with

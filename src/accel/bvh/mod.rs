@@ -26,6 +26,11 @@
 //! face culling, hits with `t_min ≤ t ≤ t_max`, invalid primitives skipped at build
 //! and invalid rays missing.
 
+// Intrinsics that read and write memory (loads and stores) are unsafe; each such
+// block there is small and says why it is sound.
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+mod avx2;
 mod builder;
 mod intersect;
 mod leaf;
@@ -42,6 +47,7 @@ mod tests;
 mod tests_random;
 
 use std::collections::HashSet;
+use std::sync::OnceLock;
 use std::time::Instant;
 
 use glam::{Vec3, Vec4};
@@ -143,6 +149,46 @@ impl NodePair {
     }
 }
 
+/// The SIMD kernels that a [`Bvh`]'s queries run. Both give bit-identical
+/// results; [`Kernel::detect`] picks the fastest that the CPU supports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kernel {
+    /// Portable 4-lane code (glam: SSE2 on x86-64, scalar elsewhere).
+    Portable,
+    /// 8-lane AVX2 tests of a wide node's children and of two triangle blocks at
+    /// once (x86-64 CPUs with AVX2 and FMA).
+    Avx2,
+}
+
+impl Kernel {
+    /// The environment variable that, set to anything but `""` or `0`, makes
+    /// [`Kernel::detect`] choose [`Kernel::Portable`].
+    pub const DISABLE_ENV: &str = "SNELL_NO_SIMD";
+
+    /// The fastest kernel this CPU supports, unless [`Kernel::DISABLE_ENV`] is
+    /// set. Determined once per process.
+    #[must_use]
+    pub fn detect() -> Kernel {
+        static DETECTED: OnceLock<Kernel> = OnceLock::new();
+        *DETECTED.get_or_init(|| {
+            let disabled = std::env::var_os(Self::DISABLE_ENV).is_some_and(|v| !v.is_empty() && v != "0");
+            if !disabled && Kernel::Avx2.is_supported() { Kernel::Avx2 } else { Kernel::Portable }
+        })
+    }
+
+    /// True when this CPU can run the kernel.
+    #[must_use]
+    pub fn is_supported(self) -> bool {
+        match self {
+            Kernel::Portable => true,
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx2 => is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma"),
+            #[cfg(not(target_arch = "x86_64"))]
+            Kernel::Avx2 => false,
+        }
+    }
+}
+
 /// Deepest tree the traversal stack supports (the builder stays below it).
 pub const MAX_DEPTH: usize = 128;
 
@@ -159,6 +205,8 @@ pub struct Bvh {
     wide_depth: usize,
     options: BvhOptions,
     build_seconds: f64,
+    /// The kernels that queries run; only ever a supported one.
+    kernel: Kernel,
 }
 
 impl Bvh {
@@ -190,7 +238,24 @@ impl Bvh {
             wide_depth,
             options,
             build_seconds: start.elapsed().as_secs_f64(),
+            kernel: Kernel::detect(),
         }
+    }
+
+    /// The kernels that queries run (by default [`Kernel::detect`]'s).
+    #[must_use]
+    pub fn kernel(&self) -> Kernel {
+        self.kernel
+    }
+
+    /// Makes queries run `kernel` if this CPU supports it; returns whether it does
+    /// (if not, the kernel stays as it was).
+    pub fn set_kernel(&mut self, kernel: Kernel) -> bool {
+        let supported = kernel.is_supported();
+        if supported {
+            self.kernel = kernel;
+        }
+        supported
     }
 
     /// Number of primitives in the tree.

@@ -8,7 +8,7 @@ use rand_pcg::Pcg64Mcg;
 
 use super::intersect::{Watertight, sphere};
 use super::tests::{build_with, spheres};
-use super::{Bvh, BvhOptions};
+use super::{Bvh, BvhOptions, Kernel};
 use crate::accel::Accel;
 use crate::geom::Ray;
 use crate::scene::{Shape, TriangleMesh};
@@ -176,4 +176,65 @@ fn parallel_build_matches_brute_force() {
     // Deterministic: a second build gives the same tree.
     let again = Bvh::build(&shapes, &BvhOptions::default());
     assert_eq!((&again.nodes, &again.blocks), (&bvh.nodes, &bvh.blocks));
+}
+
+/// Every ray's closest hit and occlusion, as bits, under `kernel`.
+fn trace_bits(bvh: &Bvh, kernel: Kernel, rays: &[Ray]) -> Vec<(Option<[u32; 8]>, bool)> {
+    let mut bvh = bvh.clone();
+    assert!(bvh.set_kernel(kernel));
+    assert_eq!(bvh.kernel(), kernel);
+    rays.iter()
+        .map(|r| {
+            let hit = bvh.intersect(r).map(|h| {
+                let [x, y, z] = h.ng.to_array().map(f32::to_bits);
+                [h.t.to_bits(), h.u.to_bits(), h.v.to_bits(), x, y, z, h.geom_id, h.prim_id]
+            });
+            (hit, bvh.occluded(r))
+        })
+        .collect()
+}
+
+#[test]
+fn simd_kernels_match_the_portable_ones_bit_for_bit() {
+    if !Kernel::Avx2.is_supported() {
+        eprintln!("no AVX2 here: only the portable kernels run");
+        return;
+    }
+    let mut rng = Pcg64Mcg::seed_from_u64(0xa5_c2);
+    let shapes = random_scene(&mut rng, 4000, 100);
+    let mut rays: Vec<Ray> = (0..20_000).map(|_| random_ray(&mut rng, &shapes)).collect();
+    // Rays through the scene's vertices, where the exact f64 fallback and ties decide.
+    if let Shape::Triangles(m) = &shapes[0] {
+        for p in m.positions.iter().step_by(7) {
+            let o = vec3(&mut rng, -1.5, 1.5);
+            rays.push(Ray::new(o, *p - o));
+        }
+    }
+    // Leaves of one to eight blocks: odd block counts test a lone block in the 8-lane test.
+    for options in [
+        BvhOptions::default(),
+        BvhOptions { bins: 8, max_leaf_size: 4, traversal_cost: 1.0 },
+        BvhOptions { bins: 16, max_leaf_size: 12, traversal_cost: 4.0 },
+        BvhOptions { bins: 64, max_leaf_size: 32, traversal_cost: 16.0 },
+    ] {
+        let bvh = build_with(&shapes, &options);
+        let portable = trace_bits(&bvh, Kernel::Portable, &rays);
+        let simd = trace_bits(&bvh, Kernel::Avx2, &rays);
+        let hits = portable.iter().filter(|p| p.0.is_some()).count();
+        assert!(hits > rays.len() / 4, "only {hits} hits: the test would prove little");
+        for (k, (p, s)) in portable.iter().zip(&simd).enumerate() {
+            assert_eq!(p, s, "ray {k} {:?} with {options:?}", rays[k]);
+        }
+    }
+}
+
+#[test]
+fn portable_kernels_match_brute_force() {
+    // The default kernel is the CPU's best; this checks the portable one as well.
+    let mut rng = Pcg64Mcg::seed_from_u64(0x5eed_b1b1);
+    let shapes = random_scene(&mut rng, 3000, 200);
+    let rays: Vec<Ray> = (0..5_000).map(|_| random_ray(&mut rng, &shapes)).collect();
+    let mut bvh = build_with(&shapes, &BvhOptions::default());
+    assert!(bvh.set_kernel(Kernel::Portable));
+    assert!(compare(&bvh, &shapes, &rays) > 1500);
 }

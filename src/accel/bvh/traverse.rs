@@ -17,10 +17,12 @@
 
 use glam::Vec4;
 
+#[cfg(target_arch = "x86_64")]
+use super::avx2::{self, Slab8, Watertight8};
 use super::intersect::{Watertight, Watertight4, sphere, sphere_normal};
 use super::leaf::{self, Block, LANES};
 use super::wide::{GROUPS, WIDTH, WideNode};
-use super::{Bvh, MAX_DEPTH};
+use super::{Bvh, Kernel, MAX_DEPTH};
 use crate::accel::{Hit, triangle_normal};
 use crate::geom::Ray;
 use crate::geom::float::gamma;
@@ -99,42 +101,175 @@ const STACK: usize = (WIDTH - 1) * MAX_DEPTH + WIDTH;
 /// `SMALL_STACK / (WIDTH − 1)` levels deep.
 const SMALL_STACK: usize = 192;
 
+/// The lowest lane of `mask` (non-zero) among those with the smallest `t`.
+#[inline(always)]
+fn nearest(mask: u32, t: &[f32]) -> usize {
+    let mut lane = mask.trailing_zeros() as usize;
+    let mut rest = mask & (mask - 1);
+    while rest != 0 {
+        let l = rest.trailing_zeros() as usize;
+        rest &= rest - 1;
+        if t[l] < t[lane] {
+            lane = l;
+        }
+    }
+    lane
+}
+
+/// A leaf's nearest triangle hit: the lane's index in the leaf's triangle blocks
+/// (`LANES·block + lane`) and its barycentrics `(u, v)`; the hit distance is in
+/// the `t_best` that found it.
+type TriangleHit = (usize, f32, f32);
+
 impl Bvh {
     /// The closest hit along `ray` (see [`crate::accel::Accel::intersect`]).
+    #[allow(unsafe_code)] // calling the AVX2 kernel, on a CPU that has it
     pub(super) fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
         if !ray.is_valid() || self.primitives == 0 {
             return None;
         }
+        #[cfg(target_arch = "x86_64")]
+        if self.kernel == Kernel::Avx2 {
+            // SAFETY: `kernel` is only ever a supported one (`Kernel::detect`,
+            // `Bvh::set_kernel`), and `Avx2` is supported when the CPU has AVX2 and FMA.
+            return unsafe { self.closest_hit_avx2(ray) };
+        }
+        self.closest_hit_portable(ray)
+    }
+
+    /// True when anything lies along `ray` (see [`crate::accel::Accel::occluded`]).
+    #[allow(unsafe_code)] // calling the AVX2 kernel, on a CPU that has it
+    pub(super) fn any_hit(&self, ray: &Ray) -> bool {
+        if !ray.is_valid() || self.primitives == 0 {
+            return false;
+        }
+        #[cfg(target_arch = "x86_64")]
+        if self.kernel == Kernel::Avx2 {
+            // SAFETY: as in `closest_hit`: the CPU has AVX2 and FMA.
+            return unsafe { self.any_hit_avx2(ray) };
+        }
+        self.any_hit_portable(ray)
+    }
+
+    fn closest_hit_portable(&self, ray: &Ray) -> Option<Hit> {
         let slab = Slab::new(ray);
-        let wt = Watertight::new(ray.o, ray.d);
-        let wt4 = Watertight4::new(&wt);
+        let wt4 = Watertight4::new(&Watertight::new(ray.o, ray.d));
+        self.closest_with(
+            ray,
+            |node, t_max| slab.enter(node, t_max),
+            |triangles, t_min, t_best| {
+                let mut best = None;
+                for (i, block) in triangles.iter().enumerate() {
+                    let hits = wt4.block(block, t_min, *t_best);
+                    if hits.mask != 0 {
+                        let t = hits.t.to_array();
+                        let lane = nearest(hits.mask, &t);
+                        *t_best = t[lane];
+                        let det = hits.det.to_array()[lane];
+                        best = Some((LANES * i + lane, hits.v.to_array()[lane] / det, hits.w.to_array()[lane] / det));
+                    }
+                }
+                best
+            },
+        )
+    }
+
+    fn any_hit_portable(&self, ray: &Ray) -> bool {
+        let slab = Slab::new(ray);
+        let wt4 = Watertight4::new(&Watertight::new(ray.o, ray.d));
+        self.any_with(
+            ray,
+            |node, t_max| slab.enter(node, t_max),
+            |triangles, t_min, t_max| triangles.iter().any(|b| wt4.block(b, t_min, t_max).mask != 0),
+        )
+    }
+
+    /// [`Bvh::closest_hit`] with the AVX2 kernels: each node's eight children in one
+    /// test, a leaf's triangle blocks two at a time.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn closest_hit_avx2(&self, ray: &Ray) -> Option<Hit> {
+        let slab = Slab8::new(ray);
+        let wt8 = Watertight8::new(&Watertight::new(ray.o, ray.d));
+        self.closest_with(
+            ray,
+            |node, t_max| slab.enter(node, t_max),
+            |triangles, t_min, t_best| {
+                let mut best = None;
+                for (i, pair) in triangles.chunks(2).enumerate() {
+                    let (lo, hi) = (&pair[0], &pair[pair.len() - 1]);
+                    let hits = wt8.blocks(lo, hi, t_min, *t_best);
+                    let mask = if pair.len() == 2 { hits.mask } else { hits.mask & 0xf };
+                    if mask != 0 {
+                        let t = avx2::lanes(hits.t);
+                        // The one-block-at-a-time loop tests the second block up to the
+                        // first one's hit, inclusive: in a tie the second block wins.
+                        let first = nearest(mask & 0xf, &t);
+                        let second = nearest(mask & 0xf0, &t);
+                        let lane = match (mask & 0xf != 0, mask & 0xf0 != 0) {
+                            (true, true) => {
+                                if t[second] <= t[first] {
+                                    second
+                                } else {
+                                    first
+                                }
+                            }
+                            (true, false) => first,
+                            _ => second,
+                        };
+                        *t_best = t[lane];
+                        let det = avx2::lanes(hits.det)[lane];
+                        best = Some((8 * i + lane, avx2::lanes(hits.v)[lane] / det, avx2::lanes(hits.w)[lane] / det));
+                    }
+                }
+                best
+            },
+        )
+    }
+
+    /// [`Bvh::any_hit`] with the AVX2 kernels.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn any_hit_avx2(&self, ray: &Ray) -> bool {
+        let slab = Slab8::new(ray);
+        let wt8 = Watertight8::new(&Watertight::new(ray.o, ray.d));
+        self.any_with(
+            ray,
+            |node, t_max| slab.enter(node, t_max),
+            |triangles, t_min, t_max| {
+                triangles.chunks(2).any(|pair| {
+                    let hits = wt8.blocks(&pair[0], &pair[pair.len() - 1], t_min, t_max);
+                    hits.mask != 0
+                })
+            },
+        )
+    }
+
+    /// The closest hit of a valid ray in a non-empty tree, with `enter` as the
+    /// node test and `triangles(blocks, t_min, t_best)` as a leaf's triangle test
+    /// (which shortens `t_best` to its nearest hit).
+    #[inline(always)]
+    fn closest_with(
+        &self,
+        ray: &Ray,
+        enter: impl Fn(&WideNode, f32) -> (u32, [f32; WIDTH]),
+        triangles: impl Fn(&[Block], f32, &mut f32) -> Option<TriangleHit>,
+    ) -> Option<Hit> {
         let dd = ray.d.dot(ray.d);
         let t_min = ray.t_min;
         let mut t_best = ray.t_max.min(f32::MAX);
         // (block, lane, u, v, sphere)
         let mut best: Option<(usize, usize, f32, f32, bool)> = None;
-        self.walk::<true>(&slab, &mut t_best, |first, triangles, spheres, t_best| {
-            for (i, block) in triangles.iter().enumerate() {
-                let hits = wt4.block(block, t_min, *t_best);
-                if hits.mask != 0 {
-                    let t = hits.t.to_array();
-                    let mut lane = hits.mask.trailing_zeros() as usize;
-                    for l in lane + 1..LANES {
-                        if hits.mask & (1 << l) != 0 && t[l] < t[lane] {
-                            lane = l;
-                        }
-                    }
-                    *t_best = t[lane];
-                    let det = hits.det.to_array()[lane];
-                    best = Some((first + i, lane, hits.v.to_array()[lane] / det, hits.w.to_array()[lane] / det, false));
-                }
+        self.walk::<true>(enter, &mut t_best, |first, tris, spheres, t_best| {
+            if let Some((i, u, v)) = triangles(tris, t_min, t_best) {
+                best = Some((first + i / LANES, i % LANES, u, v, false));
             }
             for (i, block) in spheres.iter().enumerate() {
                 for lane in 0..LANES {
                     let (center, radius) = block.sphere(lane);
                     if let Some(t) = sphere(ray.o, ray.d, dd, center, radius, t_min, *t_best) {
                         *t_best = t;
-                        best = Some((first + triangles.len() + i, lane, 0.0, 0.0, true));
+                        best = Some((first + tris.len() + i, lane, 0.0, 0.0, true));
                     }
                 }
             }
@@ -151,20 +286,21 @@ impl Bvh {
         Some(Hit { t: t_best, u, v, ng, geom_id: block.geom_id[lane], prim_id: block.prim_id[lane] })
     }
 
-    /// True when anything lies along `ray` (see [`crate::accel::Accel::occluded`]).
-    pub(super) fn any_hit(&self, ray: &Ray) -> bool {
-        if !ray.is_valid() || self.primitives == 0 {
-            return false;
-        }
-        let slab = Slab::new(ray);
-        let wt = Watertight::new(ray.o, ray.d);
-        let wt4 = Watertight4::new(&wt);
+    /// Occlusion of a valid ray in a non-empty tree, with `enter` as the node test
+    /// and `triangles(blocks, t_min, t_max)` as a leaf's triangle test.
+    #[inline(always)]
+    fn any_with(
+        &self,
+        ray: &Ray,
+        enter: impl Fn(&WideNode, f32) -> (u32, [f32; WIDTH]),
+        triangles: impl Fn(&[Block], f32, f32) -> bool,
+    ) -> bool {
         let dd = ray.d.dot(ray.d);
         let (t_min, t_max) = (ray.t_min, ray.t_max.min(f32::MAX));
         let mut occluded = false;
         let mut t = t_max;
-        self.walk::<false>(&slab, &mut t, |_, triangles, spheres, _| {
-            occluded = triangles.iter().any(|b| wt4.block(b, t_min, t_max).mask != 0)
+        self.walk::<false>(enter, &mut t, |_, tris, spheres, _| {
+            occluded = triangles(tris, t_min, t_max)
                 || spheres.iter().any(|b| {
                     (0..LANES).any(|lane| {
                         let (center, radius) = b.sphere(lane);
@@ -183,7 +319,7 @@ impl Bvh {
     #[inline(always)]
     fn walk<const ORDERED: bool>(
         &self,
-        slab: &Slab,
+        enter: impl Fn(&WideNode, f32) -> (u32, [f32; WIDTH]),
         t_max: &mut f32,
         leaf: impl FnMut(usize, &[Block], &[Block], &mut f32) -> bool,
     ) {
@@ -194,10 +330,10 @@ impl Bvh {
         // trees pay for an allocation (the array is zeroed per ray, so small pays).
         if (WIDTH - 1) * self.wide_depth < SMALL_STACK {
             let mut stack = [(0, 0, 0.0); SMALL_STACK];
-            self.walk_in::<ORDERED>(&mut stack, slab, t_max, leaf);
+            self.walk_in::<ORDERED>(&mut stack, &enter, t_max, leaf);
         } else {
             let mut stack = vec![(0, 0, 0.0); STACK];
-            self.walk_in::<ORDERED>(&mut stack, slab, t_max, leaf);
+            self.walk_in::<ORDERED>(&mut stack, &enter, t_max, leaf);
         }
     }
 
@@ -208,7 +344,7 @@ impl Bvh {
     fn walk_in<const ORDERED: bool>(
         &self,
         stack: &mut [Entry],
-        slab: &Slab,
+        enter: &impl Fn(&WideNode, f32) -> (u32, [f32; WIDTH]),
         t_max: &mut f32,
         mut leaf: impl FnMut(usize, &[Block], &[Block], &mut f32) -> bool,
     ) {
@@ -224,7 +360,7 @@ impl Bvh {
                 }
             } else {
                 let node = &self.nodes[offset];
-                let (mut mask, t) = slab.enter(node, *t_max);
+                let (mut mask, t) = enter(node, *t_max);
                 if mask != 0 {
                     // One child hit (the common case): visit it; two: the nearer
                     // first; more: sort them on the stack, farthest deepest.

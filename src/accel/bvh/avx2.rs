@@ -1,0 +1,204 @@
+//! AVX2 kernels (x86-64 only), chosen at run time (see [`super::Kernel`]): the
+//! slab test of all [`WIDTH`] = 8 children of a wide node in one 256-bit
+//! operation per plane, and the watertight test of two 4-triangle [`Block`]s as
+//! one 8-lane group.
+//!
+//! Both compute exactly what the portable kernels of [`super::traverse`] and
+//! [`super::intersect`] compute, lane by lane, in the same order of operations:
+//! subtract then multiply (no fused multiply-add, which would change the rounding
+//! that the conservative slab test and the watertight test rely on), `max`/`min`
+//! with the accumulated bound as the second operand (`vmaxps`/`vminps` return it
+//! when the new distance is NaN, as SSE does), and the same f64 fallback for edge
+//! functions that are exactly zero. The kernel tests check that both give
+//! bit-identical hits.
+//!
+//! Every function here is compiled with `avx2,fma` enabled and may only run on a
+//! CPU that has them; [`super::Kernel::detect`] checks that once.
+
+use std::arch::x86_64::{
+    __m128, __m256, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LE_OQ, _CMP_LT_OQ, _CMP_NEQ_UQ, _mm256_and_ps,
+    _mm256_andnot_ps, _mm256_cmp_ps, _mm256_div_ps, _mm256_loadu_ps, _mm256_max_ps, _mm256_min_ps, _mm256_movemask_ps,
+    _mm256_mul_ps, _mm256_or_ps, _mm256_set_m128, _mm256_set1_ps, _mm256_setzero_ps, _mm256_storeu_ps, _mm256_sub_ps,
+};
+
+use glam::Vec4;
+
+use super::intersect::{Axis, Watertight};
+use super::leaf::Block;
+use super::wide::{WIDTH, WideNode};
+use crate::geom::Ray;
+use crate::geom::float::gamma;
+
+// One plane of a wide node's boxes is eight contiguous `f32`s.
+const _: () = assert!(size_of::<[Vec4; 2]>() == 8 * size_of::<f32>());
+
+/// The eight floats of one plane of a wide node (`min[axis]` or `max[axis]`).
+#[inline(always)]
+fn load_plane(plane: &[Vec4; 2]) -> __m256 {
+    // SAFETY: `[Vec4; 2]` is 32 bytes holding eight `f32`s in lane order (glam's
+    // `Vec4` is four `f32`s, 16 bytes, asserted above), and `_mm256_loadu_ps` reads
+    // 32 bytes without alignment requirement; the callers run with AVX enabled.
+    unsafe { _mm256_loadu_ps(plane.as_ptr().cast::<f32>()) }
+}
+
+/// The eight lanes of `x`.
+#[inline(always)]
+pub(super) fn lanes(x: __m256) -> [f32; 8] {
+    let mut out = [0.0; 8];
+    // SAFETY: `out` is eight writable `f32`s, the 32 bytes `_mm256_storeu_ps` writes
+    // (no alignment needed); the callers run with AVX enabled.
+    unsafe { _mm256_storeu_ps(out.as_mut_ptr(), x) };
+    out
+}
+
+/// The eight floats of `x`, as a vector.
+#[inline(always)]
+fn from_lanes(x: &[f32; 8]) -> __m256 {
+    // SAFETY: `x` is eight readable `f32`s, the 32 bytes `_mm256_loadu_ps` reads (no
+    // alignment needed); the callers run with AVX enabled.
+    unsafe { _mm256_loadu_ps(x.as_ptr()) }
+}
+
+/// The per-ray constants of the 8-wide slab test (see `traverse::Slab`).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Slab8 {
+    o: [__m256; 3],
+    inv_near: [__m256; 3],
+    inv_far: [__m256; 3],
+    neg: [bool; 3],
+    t_min: __m256,
+}
+
+impl Slab8 {
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn new(ray: &Ray) -> Self {
+        let inv = ray.d.recip();
+        let (near, far) = (inv * (1.0 - 2.0 * gamma(4)), inv * (1.0 + 2.0 * gamma(4)));
+        Slab8 {
+            o: ray.o.to_array().map(|x| _mm256_set1_ps(x)),
+            inv_near: near.to_array().map(|x| _mm256_set1_ps(x)),
+            inv_far: far.to_array().map(|x| _mm256_set1_ps(x)),
+            neg: inv.to_array().map(|i| i < 0.0),
+            t_min: _mm256_set1_ps(ray.t_min),
+        }
+    }
+
+    /// `traverse::Slab::enter` on all eight children at once: the hit mask and
+    /// the entry distances.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    pub(super) fn enter(&self, node: &WideNode, t_max: f32) -> (u32, [f32; WIDTH]) {
+        let mut lo = self.t_min;
+        let mut hi = _mm256_set1_ps(t_max);
+        for a in 0..3 {
+            let (near, far) = if self.neg[a] { (&node.max[a], &node.min[a]) } else { (&node.min[a], &node.max[a]) };
+            let tn = _mm256_mul_ps(_mm256_sub_ps(load_plane(near), self.o[a]), self.inv_near[a]);
+            let tf = _mm256_mul_ps(_mm256_sub_ps(load_plane(far), self.o[a]), self.inv_far[a]);
+            // NaN in the first operand returns the second: a NaN lane keeps its bound.
+            lo = _mm256_max_ps(tn, lo);
+            hi = _mm256_min_ps(tf, hi);
+        }
+        let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(lo, hi)) as u32;
+        (mask, lanes(lo))
+    }
+}
+
+/// The watertight test on eight triangles: two blocks side by side.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Watertight8 {
+    kx: Axis,
+    ky: Axis,
+    kz: Axis,
+    o: [__m256; 3],
+    sx: __m256,
+    sy: __m256,
+    sz: __m256,
+}
+
+/// The lanes of two blocks that a ray hits (lanes 0–3: the first block, 4–7: the
+/// second), with what a closest hit needs from them.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Hits8 {
+    /// Bit `i` set when lane `i` is hit within the range.
+    pub mask: u32,
+    pub t: __m256,
+    pub v: __m256,
+    pub w: __m256,
+    pub det: __m256,
+}
+
+impl Watertight8 {
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn new(wt: &Watertight) -> Self {
+        let (kx, ky, kz, o, [sx, sy, sz]) = wt.parts();
+        Watertight8 {
+            kx,
+            ky,
+            kz,
+            o: o.map(|x| _mm256_set1_ps(x)),
+            sx: _mm256_set1_ps(sx),
+            sy: _mm256_set1_ps(sy),
+            sz: _mm256_set1_ps(sz),
+        }
+    }
+
+    /// Intersects the triangles of blocks `lo` (lanes 0–3) and `hi` (lanes 4–7)
+    /// within `[t_min, t_max]`, exactly as `Watertight4::block` does each.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    pub(super) fn blocks(&self, lo: &Block, hi: &Block, t_min: f32, t_max: f32) -> Hits8 {
+        let (kx, ky, kz) = (self.kx, self.ky, self.kz);
+        let pair = |k: usize, axis: Axis| -> __m256 {
+            let (l, h): (__m128, __m128) = (axis.of(&lo.v[k]).into(), axis.of(&hi.v[k]).into());
+            _mm256_set_m128(h, l)
+        };
+        let sub = |x, y| _mm256_sub_ps(x, y);
+        let mul = |x, y| _mm256_mul_ps(x, y);
+        let rel = |k: usize| [sub(pair(k, kx), self.o[0]), sub(pair(k, ky), self.o[1]), sub(pair(k, kz), self.o[2])];
+        let (a, b, c) = (rel(0), rel(1), rel(2));
+        let (ax, ay) = (sub(a[0], mul(self.sx, a[2])), sub(a[1], mul(self.sy, a[2])));
+        let (bx, by) = (sub(b[0], mul(self.sx, b[2])), sub(b[1], mul(self.sy, b[2])));
+        let (cx, cy) = (sub(c[0], mul(self.sx, c[2])), sub(c[1], mul(self.sy, c[2])));
+        let mut u = sub(mul(cx, by), mul(cy, bx));
+        let mut v = sub(mul(ax, cy), mul(ay, cx));
+        let mut w = sub(mul(bx, ay), mul(by, ax));
+        let zero = _mm256_setzero_ps();
+        let exact = _mm256_or_ps(
+            _mm256_or_ps(_mm256_cmp_ps::<_CMP_EQ_OQ>(u, zero), _mm256_cmp_ps::<_CMP_EQ_OQ>(v, zero)),
+            _mm256_cmp_ps::<_CMP_EQ_OQ>(w, zero),
+        );
+        let m = _mm256_movemask_ps(exact);
+        if m != 0 {
+            // The lanes on an edge or vertex, decided in f64 as in the one-triangle test.
+            let [ax, ay, bx, by, cx, cy] = [ax, ay, bx, by, cx, cy].map(|x| lanes(x).map(f64::from));
+            let (mut ua, mut va, mut wa) = (lanes(u), lanes(v), lanes(w));
+            for i in (0..8).filter(|i| m & (1 << i) != 0) {
+                ua[i] = (cx[i] * by[i] - cy[i] * bx[i]) as f32;
+                va[i] = (ax[i] * cy[i] - ay[i] * cx[i]) as f32;
+                wa[i] = (bx[i] * ay[i] - by[i] * ax[i]) as f32;
+            }
+            (u, v, w) = (from_lanes(&ua), from_lanes(&va), from_lanes(&wa));
+        }
+        let any = |p: [__m256; 3]| _mm256_or_ps(_mm256_or_ps(p[0], p[1]), p[2]);
+        let negative = any([u, v, w].map(|x| _mm256_cmp_ps::<_CMP_LT_OQ>(x, zero)));
+        let positive = any([u, v, w].map(|x| _mm256_cmp_ps::<_CMP_GT_OQ>(x, zero)));
+        let det = add3(u, v, w);
+        let dot = add3(mul(u, a[2]), mul(v, b[2]), mul(w, c[2]));
+        let t = _mm256_div_ps(mul(self.sz, dot), det);
+        let inside = _mm256_andnot_ps(_mm256_and_ps(negative, positive), _mm256_cmp_ps::<_CMP_NEQ_UQ>(det, zero));
+        let range = _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_GE_OQ>(t, _mm256_set1_ps(t_min)),
+            _mm256_cmp_ps::<_CMP_LE_OQ>(t, _mm256_set1_ps(t_max)),
+        );
+        let mask = _mm256_movemask_ps(_mm256_and_ps(inside, range)) as u32;
+        Hits8 { mask, t, v, w, det }
+    }
+}
+
+/// `(x + y) + z`, the order of the portable kernel.
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn add3(x: __m256, y: __m256, z: __m256) -> __m256 {
+    use std::arch::x86_64::_mm256_add_ps;
+    _mm256_add_ps(_mm256_add_ps(x, y), z)
+}
