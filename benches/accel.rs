@@ -3,12 +3,22 @@
 //! and each backend's build of the same soup.
 //!
 //! `cargo bench --bench accel`. For whole-scene numbers on real meshes use `snell bench`.
+//!
+//! `SNELL_BENCH_MESH=model.glb cargo bench --bench accel` instead measures Embree
+//! (medium, robust, single rays) and our BVH with each kernel it can run on that mesh,
+//! one thread, interleaved round by round so that a shared machine's load falls on
+//! all alike, and prints each one's median Mrays/s and its median ratio to Embree
+//! over the rounds.
 
 use std::hint::black_box;
 use std::sync::Arc;
 
-use criterion::{Criterion, criterion_group, criterion_main};
-use snell::accel::{self, AccelOptions, Backend, workload};
+use std::time::Instant;
+
+use criterion::{Criterion, criterion_group};
+use snell::accel::bvh::{Bvh, BvhOptions, Kernel};
+use snell::accel::workload::Workload;
+use snell::accel::{self, Accel, AccelOptions, Backend, workload};
 use snell::scene::{Shape, generate};
 
 fn kernels(c: &mut Criterion) {
@@ -42,4 +52,63 @@ criterion_group! {
     config = Criterion::default().sample_size(20).measurement_time(std::time::Duration::from_secs(2));
     targets = kernels
 }
-criterion_main!(benches);
+/// The interleaved comparison on a real mesh (see the module docs).
+fn interleaved(path: &std::path::Path) {
+    let rounds: usize = std::env::var("SNELL_BENCH_ROUNDS").ok().and_then(|r| r.parse().ok()).unwrap_or(11);
+    let width: usize = std::env::var("SNELL_BENCH_WIDTH").ok().and_then(|r| r.parse().ok()).unwrap_or(384);
+    let mesh = snell::scene::gltf::load_triangles(path).expect("load the mesh");
+    let shapes = vec![Shape::Triangles(Arc::new(mesh))];
+    let bounds = shapes[0].bounds();
+    let mut backends: Vec<(String, Box<dyn Accel>)> = Vec::new();
+    if Backend::available().contains(&Backend::Embree) {
+        let options = AccelOptions { backend: Backend::Embree, packet_width: Some(1), ..AccelOptions::default() };
+        backends.push(("embree-medium-robust".into(), accel::build(&shapes, &options).expect("build")));
+    }
+    let bvh = Bvh::build(&shapes, &BvhOptions::default());
+    for kernel in [Kernel::Portable, Kernel::Avx2] {
+        let mut b = bvh.clone();
+        if b.set_kernel(kernel) {
+            backends.push((format!("bvh-{kernel:?}").to_lowercase(), Box::new(b)));
+        }
+    }
+    let camera = workload::primary_rays(&bounds, width, width);
+    let points = workload::surface_points(backends[0].1.as_ref(), &camera);
+    let workloads = [
+        (Workload::Primary, camera.clone()),
+        (Workload::Shadow, workload::shadow_rays(&bounds, &points)),
+        (Workload::Incoherent, workload::incoherent_rays(&points, 7)),
+    ];
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
+    // rates[workload][backend][round]
+    let mut rates = vec![vec![Vec::with_capacity(rounds); backends.len()]; workloads.len()];
+    for _ in 0..rounds {
+        for (w, (kind, rays)) in workloads.iter().enumerate() {
+            for (b, (_, accel)) in backends.iter().enumerate() {
+                let start = Instant::now();
+                black_box(pool.install(|| workload::trace(accel.as_ref(), *kind, rays)));
+                rates[w][b].push(rays.len() as f64 / start.elapsed().as_secs_f64() / 1e6);
+            }
+        }
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    println!("{} triangles, {rounds} rounds, 1 thread", bvh.primitives());
+    println!("{:<22} {:<11} {:>8} {:>9}", "backend", "workload", "Mrays/s", "vs first");
+    for (w, (kind, _)) in workloads.iter().enumerate() {
+        for (b, (name, _)) in backends.iter().enumerate() {
+            let ratio = median((0..rounds).map(|r| rates[w][b][r] / rates[w][0][r]).collect());
+            println!("{name:<22} {:<11} {:>8.2} {ratio:>8.2}×", kind.name(), median(rates[w][b].clone()));
+        }
+    }
+}
+
+fn main() {
+    if let Some(mesh) = std::env::var_os("SNELL_BENCH_MESH") {
+        interleaved(std::path::Path::new(&mesh));
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

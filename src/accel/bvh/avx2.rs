@@ -144,9 +144,13 @@ impl Watertight8 {
 
     /// Intersects the triangles of blocks `lo` (lanes 0–3) and `hi` (lanes 4–7)
     /// within `[t_min, t_max]`, exactly as `Watertight4::block` does each.
+    ///
+    /// `CALLER` only makes one instance per call site (closest hit 0, any hit 1):
+    /// LLVM inlines a function with a single call whatever its size, and does not
+    /// inline this one otherwise.
     #[target_feature(enable = "avx2,fma")]
     #[inline]
-    pub(super) fn blocks(&self, lo: &Block, hi: &Block, t_min: f32, t_max: f32) -> Hits8 {
+    pub(super) fn blocks<const CALLER: u8>(&self, lo: &Block, hi: &Block, t_min: f32, t_max: f32) -> Hits8 {
         let (kx, ky, kz) = (self.kx, self.ky, self.kz);
         let pair = |k: usize, axis: Axis| -> __m256 {
             let (l, h): (__m128, __m128) = (axis.of(&lo.v[k]).into(), axis.of(&hi.v[k]).into());
@@ -169,15 +173,7 @@ impl Watertight8 {
         );
         let m = _mm256_movemask_ps(exact);
         if m != 0 {
-            // The lanes on an edge or vertex, decided in f64 as in the one-triangle test.
-            let [ax, ay, bx, by, cx, cy] = [ax, ay, bx, by, cx, cy].map(|x| lanes(x).map(f64::from));
-            let (mut ua, mut va, mut wa) = (lanes(u), lanes(v), lanes(w));
-            for i in (0..8).filter(|i| m & (1 << i) != 0) {
-                ua[i] = (cx[i] * by[i] - cy[i] * bx[i]) as f32;
-                va[i] = (ax[i] * cy[i] - ay[i] * cx[i]) as f32;
-                wa[i] = (bx[i] * ay[i] - by[i] * ax[i]) as f32;
-            }
-            (u, v, w) = (from_lanes(&ua), from_lanes(&va), from_lanes(&wa));
+            (u, v, w) = exact_edges(m as u32, [ax, ay, bx, by, cx, cy], [u, v, w]);
         }
         let any = |p: [__m256; 3]| _mm256_or_ps(_mm256_or_ps(p[0], p[1]), p[2]);
         let negative = any([u, v, w].map(|x| _mm256_cmp_ps::<_CMP_LT_OQ>(x, zero)));
@@ -193,6 +189,23 @@ impl Watertight8 {
         let mask = _mm256_movemask_ps(_mm256_and_ps(inside, range)) as u32;
         Hits8 { mask, t, v, w, det }
     }
+}
+
+/// The edge functions `uvw` with the lanes of `mask` recomputed from the sheared
+/// vertices `[ax, ay, bx, by, cx, cy]` in f64, as in the one-triangle test (rare:
+/// out of line so that the common path stays small).
+#[target_feature(enable = "avx2,fma")]
+#[cold]
+#[inline(never)]
+fn exact_edges(mask: u32, sheared: [__m256; 6], uvw: [__m256; 3]) -> (__m256, __m256, __m256) {
+    let [ax, ay, bx, by, cx, cy] = sheared.map(|x| lanes(x).map(f64::from));
+    let [mut ua, mut va, mut wa] = uvw.map(lanes);
+    for i in (0..8).filter(|i| mask & (1 << i) != 0) {
+        ua[i] = (cx[i] * by[i] - cy[i] * bx[i]) as f32;
+        va[i] = (ax[i] * cy[i] - ay[i] * cx[i]) as f32;
+        wa[i] = (bx[i] * ay[i] - by[i] * ax[i]) as f32;
+    }
+    (from_lanes(&ua), from_lanes(&va), from_lanes(&wa))
 }
 
 /// `(x + y) + z`, the order of the portable kernel.

@@ -156,7 +156,9 @@ impl Bvh {
         let wt4 = Watertight4::new(&Watertight::new(ray.o, ray.d));
         self.closest_with(
             ray,
+            #[inline(always)]
             |node, t_max| slab.enter(node, t_max),
+            #[inline(always)]
             |triangles, t_min, t_best| {
                 let mut best = None;
                 for (i, block) in triangles.iter().enumerate() {
@@ -179,6 +181,7 @@ impl Bvh {
         let wt4 = Watertight4::new(&Watertight::new(ray.o, ray.d));
         self.any_with(
             ray,
+            #[inline(always)]
             |node, t_max| slab.enter(node, t_max),
             |triangles, t_min, t_max| triangles.iter().any(|b| wt4.block(b, t_min, t_max).mask != 0),
         )
@@ -193,12 +196,14 @@ impl Bvh {
         let wt8 = Watertight8::new(&Watertight::new(ray.o, ray.d));
         self.closest_with(
             ray,
+            #[inline(always)]
             |node, t_max| slab.enter(node, t_max),
+            #[inline(always)]
             |triangles, t_min, t_best| {
                 let mut best = None;
                 for (i, pair) in triangles.chunks(2).enumerate() {
                     let (lo, hi) = (&pair[0], &pair[pair.len() - 1]);
-                    let hits = wt8.blocks(lo, hi, t_min, *t_best);
+                    let hits = wt8.blocks::<0>(lo, hi, t_min, *t_best);
                     let mask = if pair.len() == 2 { hits.mask } else { hits.mask & 0xf };
                     if mask != 0 {
                         let t = avx2::lanes(hits.t);
@@ -235,10 +240,12 @@ impl Bvh {
         let wt8 = Watertight8::new(&Watertight::new(ray.o, ray.d));
         self.any_with(
             ray,
+            #[inline(always)]
             |node, t_max| slab.enter(node, t_max),
+            #[inline(always)]
             |triangles, t_min, t_max| {
                 triangles.chunks(2).any(|pair| {
-                    let hits = wt8.blocks(&pair[0], &pair[pair.len() - 1], t_min, t_max);
+                    let hits = wt8.blocks::<1>(&pair[0], &pair[pair.len() - 1], t_min, t_max);
                     hits.mask != 0
                 })
             },
@@ -260,21 +267,26 @@ impl Bvh {
         let mut t_best = ray.t_max.min(f32::MAX);
         // (block, lane, u, v, sphere)
         let mut best: Option<(usize, usize, f32, f32, bool)> = None;
-        self.walk::<true>(enter, &mut t_best, |first, tris, spheres, t_best| {
-            if let Some((i, u, v)) = triangles(tris, t_min, t_best) {
-                best = Some((first + i / LANES, i % LANES, u, v, false));
-            }
-            for (i, block) in spheres.iter().enumerate() {
-                for lane in 0..LANES {
-                    let (center, radius) = block.sphere(lane);
-                    if let Some(t) = sphere(ray.o, ray.d, dd, center, radius, t_min, *t_best) {
-                        *t_best = t;
-                        best = Some((first + tris.len() + i, lane, 0.0, 0.0, true));
+        self.walk::<true>(
+            enter,
+            &mut t_best,
+            #[inline(always)]
+            |first, tris, spheres, t_best| {
+                if let Some((i, u, v)) = triangles(tris, t_min, t_best) {
+                    best = Some((first + i / LANES, i % LANES, u, v, false));
+                }
+                for (i, block) in spheres.iter().enumerate() {
+                    for lane in 0..LANES {
+                        let (center, radius) = block.sphere(lane);
+                        if let Some(t) = sphere(ray.o, ray.d, dd, center, radius, t_min, *t_best) {
+                            *t_best = t;
+                            best = Some((first + tris.len() + i, lane, 0.0, 0.0, true));
+                        }
                     }
                 }
-            }
-            false
-        });
+                false
+            },
+        );
         let (b, lane, u, v, is_sphere) = best?;
         let block = &self.blocks[b];
         let ng = if is_sphere {
@@ -299,16 +311,21 @@ impl Bvh {
         let (t_min, t_max) = (ray.t_min, ray.t_max.min(f32::MAX));
         let mut occluded = false;
         let mut t = t_max;
-        self.walk::<false>(enter, &mut t, |_, tris, spheres, _| {
-            occluded = triangles(tris, t_min, t_max)
-                || spheres.iter().any(|b| {
-                    (0..LANES).any(|lane| {
-                        let (center, radius) = b.sphere(lane);
-                        sphere(ray.o, ray.d, dd, center, radius, t_min, t_max).is_some()
-                    })
-                });
-            occluded
-        });
+        self.walk::<false>(
+            enter,
+            &mut t,
+            #[inline(always)]
+            |_, tris, spheres, _| {
+                occluded = triangles(tris, t_min, t_max)
+                    || spheres.iter().any(|b| {
+                        (0..LANES).any(|lane| {
+                            let (center, radius) = b.sphere(lane);
+                            sphere(ray.o, ray.d, dd, center, radius, t_min, t_max).is_some()
+                        })
+                    });
+                occluded
+            },
+        );
         occluded
     }
 
@@ -328,13 +345,17 @@ impl Bvh {
         }
         // A stack on the thread's stack for the usual tree; only pathologically deep
         // trees pay for an allocation (the array is zeroed per ray, so small pays).
-        if (WIDTH - 1) * self.wide_depth < SMALL_STACK {
-            let mut stack = [(0, 0, 0.0); SMALL_STACK];
-            self.walk_in::<ORDERED>(&mut stack, &enter, t_max, leaf);
+        // One call of `walk_in`, so that the traversal and its leaf test are compiled
+        // once (and inline).
+        let mut small = [(0, 0, 0.0); SMALL_STACK];
+        let mut large = Vec::new();
+        let stack: &mut [Entry] = if (WIDTH - 1) * self.wide_depth < SMALL_STACK {
+            &mut small
         } else {
-            let mut stack = vec![(0, 0, 0.0); STACK];
-            self.walk_in::<ORDERED>(&mut stack, &enter, t_max, leaf);
-        }
+            large.resize(STACK, (0, 0, 0.0));
+            &mut large
+        };
+        self.walk_in::<ORDERED>(stack, &enter, t_max, leaf);
     }
 
     /// [`Bvh::walk`] with `stack` long enough for the tree: `(WIDTH − 1)·depth + 1`
