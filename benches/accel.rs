@@ -8,7 +8,9 @@
 //! (medium, robust, single rays) and our BVH with each kernel it can run on that mesh,
 //! one thread, interleaved round by round so that a shared machine's load falls on
 //! all alike, and prints each one's median Mrays/s and its median ratio to Embree
-//! over the rounds.
+//! over the rounds. `SNELL_BENCH_ROUNDS` and `SNELL_BENCH_WIDTH` (camera rays per
+//! side) size the run; `SNELL_BENCH_BVH_BINS`, `_LEAF` and `_TRAVERSAL_COST` set the
+//! BVH's build options.
 
 use std::hint::black_box;
 use std::sync::Arc;
@@ -64,7 +66,14 @@ fn interleaved(path: &std::path::Path) {
         let options = AccelOptions { backend: Backend::Embree, packet_width: Some(1), ..AccelOptions::default() };
         backends.push(("embree-medium-robust".into(), accel::build(&shapes, &options).expect("build")));
     }
-    let bvh = Bvh::build(&shapes, &BvhOptions::default());
+    let env = |name: &str| std::env::var(name).ok().and_then(|v| v.parse::<f32>().ok());
+    let defaults = BvhOptions::default();
+    let options = BvhOptions {
+        bins: env("SNELL_BENCH_BVH_BINS").map_or(defaults.bins, |b| b as usize),
+        max_leaf_size: env("SNELL_BENCH_BVH_LEAF").map_or(defaults.max_leaf_size, |l| l as usize),
+        traversal_cost: env("SNELL_BENCH_BVH_TRAVERSAL_COST").unwrap_or(defaults.traversal_cost),
+    };
+    let bvh = Bvh::build(&shapes, &options);
     for kernel in [Kernel::Portable, Kernel::Avx2] {
         let mut b = bvh.clone();
         if b.set_kernel(kernel) {
@@ -94,7 +103,11 @@ fn interleaved(path: &std::path::Path) {
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
     };
-    println!("{} triangles, {rounds} rounds, 1 thread", bvh.primitives());
+    println!(
+        "{} triangles, {rounds} rounds, 1 thread, {options:?}, {:.1} B/tri",
+        bvh.primitives(),
+        bvh.memory_bytes() as f64 / bvh.primitives() as f64
+    );
     println!("{:<22} {:<11} {:>8} {:>9}", "backend", "workload", "Mrays/s", "vs first");
     for (w, (kind, _)) in workloads.iter().enumerate() {
         for (b, (name, _)) in backends.iter().enumerate() {

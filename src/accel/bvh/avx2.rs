@@ -41,6 +41,16 @@ fn load_plane(plane: &[Vec4; 2]) -> __m256 {
     unsafe { _mm256_loadu_ps(plane.as_ptr().cast::<f32>()) }
 }
 
+/// Asks for the cache line holding `p` (SSE, part of x86-64's baseline, so any
+/// kernel may call this). A hint only: any address is fine.
+#[inline(always)]
+pub(super) fn prefetch(p: *const u8) {
+    use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+    // SAFETY: `prefetcht0` reads nothing architecturally and never faults, whatever
+    // the address; SSE is always present on x86-64.
+    unsafe { _mm_prefetch::<_MM_HINT_T0>(p.cast::<i8>()) }
+}
+
 /// The eight lanes of `x`.
 #[inline(always)]
 pub(super) fn lanes(x: __m256) -> [f32; 8] {

@@ -93,6 +93,17 @@ fn take(node: &WideNode, mask: &mut u32, t: &[f32; WIDTH]) -> Entry {
     (node.child[i], node.count[i], t[i])
 }
 
+/// Asks for the cache lines of `bytes` bytes from `p` (a hint: nothing is read).
+#[inline(always)]
+fn prefetch(p: *const u8, bytes: usize) {
+    for line in (0..bytes).step_by(64) {
+        #[cfg(target_arch = "x86_64")]
+        avx2::prefetch(p.wrapping_add(line));
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = p;
+    }
+}
+
 /// Traversal stack size: at most three entries per wide level, and the wide tree
 /// is no deeper than the binary one.
 const STACK: usize = (WIDTH - 1) * MAX_DEPTH + WIDTH;
@@ -383,6 +394,21 @@ impl Bvh {
                 let node = &self.nodes[offset];
                 let (mut mask, t) = enter(node, *t_max);
                 if mask != 0 {
+                    // Start fetching every hit child now: the nearest is needed next,
+                    // the others overlap their misses with its subtree.
+                    let mut bits = mask;
+                    while bits != 0 {
+                        let i = bits.trailing_zeros() as usize & (WIDTH - 1);
+                        bits &= bits - 1;
+                        let (child, count) = (node.child[i] as usize, node.count[i]);
+                        if count == 0 {
+                            prefetch(self.nodes.as_ptr().wrapping_add(child).cast(), size_of::<WideNode>());
+                        } else {
+                            let (tb, sb) = leaf::parts(count);
+                            let bytes = (tb + sb).min(2) * size_of::<Block>();
+                            prefetch(self.blocks.as_ptr().wrapping_add(child).cast(), bytes);
+                        }
+                    }
                     // One child hit (the common case): visit it; two: the nearer
                     // first; more: sort them on the stack, farthest deepest.
                     let a = take(node, &mut mask, &t);
