@@ -109,7 +109,7 @@ fn prefetch(p: *const u8, bytes: usize) {
 const STACK: usize = (WIDTH - 1) * MAX_DEPTH + WIDTH;
 
 /// Traversal stack kept on the thread's stack, enough for wide trees up to
-/// `SMALL_STACK / (WIDTH − 1)` levels deep.
+/// `SMALL_STACK / (WIDTH − 1)` levels deep (and half of it for half as deep).
 const SMALL_STACK: usize = 192;
 
 /// The lowest lane of `mask` (non-zero) among those with the smallest `t`.
@@ -355,15 +355,21 @@ impl Bvh {
             return;
         }
         // A stack on the thread's stack for the usual tree; only pathologically deep
-        // trees pay for an allocation (the array is zeroed per ray, so small pays).
-        // One call of `walk_in`, so that the traversal and its leaf test are compiled
-        // once (and inline).
-        let mut small = [(0, 0, 0.0); SMALL_STACK];
-        let mut large = Vec::new();
-        let stack: &mut [Entry] = if (WIDTH - 1) * self.wide_depth < SMALL_STACK {
+        // trees pay for an allocation. The array is zeroed per ray, which costs as
+        // much as a good part of a coherent ray's traversal, so it is the smallest
+        // that the tree's depth fits (only the one chosen is zeroed). One call of
+        // `walk_in`, so that the traversal and its leaf test are compiled once (and
+        // inline).
+        let need = (WIDTH - 1) * self.wide_depth + 1;
+        let (mut small, mut medium, mut large);
+        let stack: &mut [Entry] = if need <= SMALL_STACK / 2 {
+            small = [(0, 0, 0.0); SMALL_STACK / 2];
             &mut small
+        } else if need <= SMALL_STACK {
+            medium = [(0, 0, 0.0); SMALL_STACK];
+            &mut medium
         } else {
-            large.resize(STACK, (0, 0, 0.0));
+            large = vec![(0, 0, 0.0); STACK];
             &mut large
         };
         self.walk_in::<ORDERED>(stack, &enter, t_max, leaf);
