@@ -12,7 +12,12 @@
 //!   order four to a [`Block`], coordinates lane by lane, so a leaf is a run of
 //!   blocks and one 4-wide watertight test covers four triangles; the SAH counts
 //!   leaf cost in blocks (Embree's triangle4 leaves).
-//! * Traversal: a stack, all children's boxes tested at their parent, nearest
+//! * Kernels ([`Kernel`]): portable 4-lane code, and on x86-64 CPUs with AVX2
+//!   (detected once at run time) all eight children of a wide node in one 8-lane
+//!   slab test and two blocks in one 8-lane triangle test, bit-identical to the
+//!   portable ones.
+//! * Traversal: a stack, all children's boxes tested at their parent (and
+//!   prefetched when hit), nearest
 //!   child first for closest hits, the conservative slab test of pbrt-v4 (M. Pharr, W. Jakob,
 //!   G. Humphreys, "Physically Based Rendering", 4th ed., §6.8 and §7.3).
 //! * Primitives: the watertight ray/triangle test (S. Woop, C. Benthin, I. Wald,
