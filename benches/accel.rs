@@ -6,7 +6,7 @@
 //!
 //! `SNELL_BENCH_MESH=model.glb cargo bench --bench accel` instead measures Embree
 //! (medium, robust, single rays) and our BVH with each kernel it can run on that mesh,
-//! one thread, interleaved round by round so that a shared machine's load falls on
+//! on one thread (`SNELL_BENCH_THREADS` for more), interleaved round by round so that a shared machine's load falls on
 //! all alike, and prints each one's median Mrays/s and its median ratio to Embree
 //! over the rounds. `SNELL_BENCH_ROUNDS` and `SNELL_BENCH_WIDTH` (camera rays per
 //! side) size the run; `SNELL_BENCH_BVH_BINS`, `_LEAF` and `_TRAVERSAL_COST` set the
@@ -58,6 +58,7 @@ criterion_group! {
 fn interleaved(path: &std::path::Path) {
     let rounds: usize = std::env::var("SNELL_BENCH_ROUNDS").ok().and_then(|r| r.parse().ok()).unwrap_or(11);
     let width: usize = std::env::var("SNELL_BENCH_WIDTH").ok().and_then(|r| r.parse().ok()).unwrap_or(384);
+    let threads: usize = std::env::var("SNELL_BENCH_THREADS").ok().and_then(|r| r.parse().ok()).unwrap_or(1);
     let mesh = snell::scene::gltf::load_triangles(path).expect("load the mesh");
     let shapes = vec![Shape::Triangles(Arc::new(mesh))];
     let bounds = shapes[0].bounds();
@@ -87,7 +88,7 @@ fn interleaved(path: &std::path::Path) {
         (Workload::Shadow, workload::shadow_rays(&bounds, &points)),
         (Workload::Incoherent, workload::incoherent_rays(&points, 7)),
     ];
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
     // rates[workload][backend][round]
     let mut rates = vec![vec![Vec::with_capacity(rounds); backends.len()]; workloads.len()];
     for _ in 0..rounds {
@@ -104,7 +105,7 @@ fn interleaved(path: &std::path::Path) {
         v[v.len() / 2]
     };
     println!(
-        "{} triangles, {rounds} rounds, 1 thread, {options:?}, {:.1} B/tri",
+        "{} triangles, {rounds} rounds, {threads} thread(s), {options:?}, {:.1} B/tri",
         bvh.primitives(),
         bvh.memory_bytes() as f64 / bvh.primitives() as f64
     );
