@@ -10,7 +10,8 @@
 //! all alike, and prints each one's median Mrays/s and its median ratio to Embree
 //! over the rounds. `SNELL_BENCH_ROUNDS` and `SNELL_BENCH_WIDTH` (camera rays per
 //! side) size the run; `SNELL_BENCH_BVH_BINS`, `_LEAF` and `_TRAVERSAL_COST` set the
-//! BVH's build options.
+//! BVH's build options; `SNELL_BENCH_BVH_SWEEP=8:1,16:2` adds trees of those
+//! leaf sizes and traversal costs.
 
 use std::hint::black_box;
 use std::sync::Arc;
@@ -80,6 +81,19 @@ fn interleaved(path: &std::path::Path) {
         if b.set_kernel(kernel) {
             backends.push((format!("bvh-{kernel:?}").to_lowercase(), Box::new(b)));
         }
+    }
+    // More build options to compare, with the default kernel: `LEAF:COST,...`.
+    let sweep = std::env::var("SNELL_BENCH_BVH_SWEEP").unwrap_or_default();
+    for spec in sweep.split(',').filter(|s| !s.is_empty()) {
+        let (leaf, cost) = spec.split_once(':').expect("LEAF:COST");
+        let o = BvhOptions {
+            max_leaf_size: leaf.parse().expect("leaf size"),
+            traversal_cost: cost.parse().expect("traversal cost"),
+            ..options.clone()
+        };
+        let b = Bvh::build(&shapes, &o);
+        let bytes = b.memory_bytes() as f64 / b.primitives() as f64;
+        backends.push((format!("bvh-{leaf}:{cost}-{bytes:.0}B"), Box::new(b)));
     }
     let camera = workload::primary_rays(&bounds, width, width);
     let points = workload::surface_points(backends[0].1.as_ref(), &camera);

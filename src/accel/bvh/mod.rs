@@ -76,7 +76,7 @@ pub struct BvhOptions {
 
 impl Default for BvhOptions {
     fn default() -> Self {
-        BvhOptions { bins: 32, max_leaf_size: 8, traversal_cost: 1.0 }
+        BvhOptions { bins: 32, max_leaf_size: 16, traversal_cost: 4.0 }
     }
 }
 

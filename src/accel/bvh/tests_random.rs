@@ -156,6 +156,7 @@ fn matches_brute_force_on_random_scenes() {
         BvhOptions::default(),
         BvhOptions { bins: 2, max_leaf_size: 1, traversal_cost: 0.1 },
         BvhOptions { bins: 64, max_leaf_size: 16, traversal_cost: 4.0 },
+        BvhOptions { bins: 32, max_leaf_size: 8, traversal_cost: 1.0 },
     ] {
         let bvh = build_with(&shapes, &options);
         assert_eq!(bvh.primitives(), 3200);
@@ -214,6 +215,7 @@ fn simd_kernels_match_the_portable_ones_bit_for_bit() {
     for options in [
         BvhOptions::default(),
         BvhOptions { bins: 8, max_leaf_size: 4, traversal_cost: 1.0 },
+        BvhOptions { bins: 32, max_leaf_size: 8, traversal_cost: 1.0 },
         BvhOptions { bins: 16, max_leaf_size: 12, traversal_cost: 4.0 },
         BvhOptions { bins: 64, max_leaf_size: 32, traversal_cost: 16.0 },
     ] {
