@@ -37,7 +37,7 @@ fn gltf_doc(positions: &[[f32; 3]], indices: &[u16]) -> (Value, Vec<u8>) {
     let pos_len = bin.len();
     bin.extend(indices.iter().flat_map(|i| i.to_le_bytes()));
     let idx_len = bin.len() - pos_len;
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let doc = json!({
@@ -71,7 +71,7 @@ fn write_gltf(dir: &Path, name: &str, doc: &Value, bin: &[u8]) -> PathBuf {
 fn glb(mut doc: Value, bin: &[u8]) -> Vec<u8> {
     doc["buffers"][0].as_object_mut().unwrap().remove("uri");
     let mut j = serde_json::to_vec(&doc).unwrap();
-    while j.len() % 4 != 0 {
+    while !j.len().is_multiple_of(4) {
         j.push(b' ');
     }
     let mut out = b"glTF".to_vec();

@@ -238,7 +238,7 @@ fn rewrite_glb(src: &Path, dst: &Path, edit: impl FnOnce(&mut serde_json::Value)
     let mut json: serde_json::Value = serde_json::from_slice(&bytes[20..20 + n]).unwrap();
     edit(&mut json);
     let mut j = serde_json::to_vec(&json).unwrap();
-    while j.len() % 4 != 0 {
+    while !j.len().is_multiple_of(4) {
         j.push(b' ');
     }
     let rest = &bytes[20 + n..];
