@@ -33,11 +33,12 @@ use crate::geom::float::gamma;
 const _: () = assert!(size_of::<[Vec4; 2]>() == 8 * size_of::<f32>());
 
 /// The eight floats of one plane of a wide node (`min[axis]` or `max[axis]`).
-#[inline(always)]
+#[inline]
+#[target_feature(enable = "avx2,fma")]
 fn load_plane(plane: &[Vec4; 2]) -> __m256 {
     // SAFETY: `[Vec4; 2]` is 32 bytes holding eight `f32`s in lane order (glam's
     // `Vec4` is four `f32`s, 16 bytes, asserted above), and `_mm256_loadu_ps` reads
-    // 32 bytes without alignment requirement; the callers run with AVX enabled.
+    // 32 bytes without alignment requirement; the function runs with AVX enabled.
     unsafe { _mm256_loadu_ps(plane.as_ptr().cast::<f32>()) }
 }
 
@@ -52,20 +53,22 @@ pub(super) fn prefetch(p: *const u8) {
 }
 
 /// The eight lanes of `x`.
-#[inline(always)]
+#[inline]
+#[target_feature(enable = "avx2,fma")]
 pub(super) fn lanes(x: __m256) -> [f32; 8] {
     let mut out = [0.0; 8];
     // SAFETY: `out` is eight writable `f32`s, the 32 bytes `_mm256_storeu_ps` writes
-    // (no alignment needed); the callers run with AVX enabled.
+    // (no alignment needed); the function runs with AVX enabled.
     unsafe { _mm256_storeu_ps(out.as_mut_ptr(), x) };
     out
 }
 
 /// The eight floats of `x`, as a vector.
-#[inline(always)]
+#[inline]
+#[target_feature(enable = "avx2,fma")]
 fn from_lanes(x: &[f32; 8]) -> __m256 {
     // SAFETY: `x` is eight readable `f32`s, the 32 bytes `_mm256_loadu_ps` reads (no
-    // alignment needed); the callers run with AVX enabled.
+    // alignment needed); the function runs with AVX enabled.
     unsafe { _mm256_loadu_ps(x.as_ptr()) }
 }
 
@@ -209,7 +212,7 @@ impl Watertight8 {
 #[inline(never)]
 fn exact_edges(mask: u32, sheared: [__m256; 6], uvw: [__m256; 3]) -> (__m256, __m256, __m256) {
     let [ax, ay, bx, by, cx, cy] = sheared.map(|x| lanes(x).map(f64::from));
-    let [mut ua, mut va, mut wa] = uvw.map(lanes);
+    let [mut ua, mut va, mut wa] = uvw.map(|x| lanes(x));
     for i in (0..8).filter(|i| mask & (1 << i) != 0) {
         ua[i] = (cx[i] * by[i] - cy[i] * bx[i]) as f32;
         va[i] = (ax[i] * cy[i] - ay[i] * cx[i]) as f32;
