@@ -32,9 +32,50 @@ pub fn pixel_samples(x: u32, y: u32, width: u32, n: u32) -> impl Iterator<Item =
     })
 }
 
+/// Which of its N wavelengths sample `k` of a pixel's `n2` samples makes its hero
+/// (the one a dispersive refraction keeps), from the pixel's random `first` in 0..N.
+///
+/// Sample k's wavelengths are the points m = k + n²·i (i = 0..N−1) of the pixel's
+/// n²·N stratified ones (see [`super::tiles`]). Its hero is i = (first + c_k) mod N,
+/// uniform over the N for every k, so each hero is uniform over the spectrum. The
+/// offsets c_k spread the pixel's heroes over the whole spectrum: c_k = k when N < n²
+/// (N strata of the spectrum, n²/N heroes each), c_k = ⌊k·N/n²⌋ when N ≥ n² (n²
+/// strata, one hero each). With c_k = k for all N, the heroes of 16 samples at 64
+/// wavelengths had stayed in one quarter of the spectrum, so the dispersed colours of
+/// a pixel came from a random quarter of it.
+#[must_use]
+pub fn hero_index(k: usize, n2: usize, n: usize, first: usize) -> usize {
+    let offset = if n < n2 { k } else { k * n / n2 };
+    (first + offset) % n
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn heroes_are_stratified_over_the_spectrum() {
+        // Position of sample k's hero in [0, 1): (k + n²·i)/(n²·N), up to the jitter.
+        for (n2, n) in [(1, 16), (4, 4), (4, 8), (9, 3), (16, 4), (16, 8), (16, 16), (16, 32), (16, 64), (4, 64)] {
+            for first in [0, 1, n / 2, n - 1] {
+                let strata = n2.min(n);
+                let mut count = vec![0; strata];
+                for k in 0..n2 {
+                    let i = hero_index(k, n2, n, first);
+                    assert!(i < n);
+                    let position = (k + n2 * i) as f64 / (n2 * n) as f64;
+                    count[(position * strata as f64) as usize] += 1;
+                }
+                assert!(count.iter().all(|&c| c == n2 / strata), "n² {n2}, N {n}, first {first}: {count:?}");
+            }
+        }
+        // Every index is a hero equally often over the random start.
+        for (n2, n, k) in [(16, 64, 5), (16, 4, 7)] {
+            let mut seen: Vec<usize> = (0..n).map(|f| hero_index(k, n2, n, f)).collect();
+            seen.sort_unstable();
+            assert_eq!(seen, (0..n).collect::<Vec<_>>());
+        }
+    }
 
     #[test]
     fn strata_round_up_to_a_square() {

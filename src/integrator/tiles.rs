@@ -11,10 +11,11 @@
 //! per pixel), so the pixel's n²N wavelengths are stratified over the spectrum (an
 //! offset b_k = (k + ξ)/n² instead would make samples repeat each other's
 //! wavelengths whenever n² and N share a factor). The hero, the wavelength a
-//! dispersive refraction keeps, rotates through the N from a random start, so that
-//! it is uniform over 360–830 nm; the sample's
-//! spectrum is converted to XYZ and then linear sRGB, and the pixel mean is clamped to
-//! non-negative values (out-of-gamut colours; [`crate::shading::cie::clamp_gamut`]).
+//! dispersive refraction keeps, is uniform over 360–830 nm for every sample, and the
+//! pixel's heroes are stratified over that range ([`super::sampler::hero_index`]).
+//! The sample's spectrum is converted to XYZ and then linear sRGB, and the pixel mean
+//! is clamped to non-negative values (out-of-gamut colours;
+//! [`crate::shading::cie::clamp_gamut`]).
 
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -22,7 +23,7 @@ use std::time::Instant;
 
 use super::RenderOptions;
 use super::camera::CameraRays;
-use super::sampler::{pixel_samples, strata};
+use super::sampler::{hero_index, pixel_samples, strata};
 use super::stats::RenderStats;
 use super::whitted::Whitted;
 use crate::accel::{Accel, Hit};
@@ -138,10 +139,11 @@ impl Job<'_> {
             for (k, (ray, hit)) in rays.iter().zip(hits).enumerate() {
                 // The N wavelengths of sample k are {frac(b_k + i/N)} with
                 // b_k = (k + ξ)/(n²N): together, the pixel's n²N wavelengths are
-                // stratified over 360–830 nm. The hero is the ((k + j) mod N)-th of
-                // them, so every hero is uniform over the whole range.
+                // stratified over 360–830 nm. The hero is chosen so that every hero
+                // is uniform over the whole range and the pixel's heroes are
+                // stratified over it ([`hero_index`]).
                 let base = (k as f32 + xi) * inv / n as f32;
-                let hero = (first_hero + k) % n;
+                let hero = hero_index(k, n2, n, first_hero);
                 let u = (base + hero as f32 / n as f32).min(1.0 - f32::EPSILON);
                 let wl = scratch.wavelengths.get_or_insert_with(|| Box::new(Wavelengths::sample(n, u)));
                 wl.resample(n, u);
