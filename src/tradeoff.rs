@@ -10,8 +10,12 @@
 //! Embree at medium quality with its robust flag (our BVH with default options in a
 //! build without Embree), at `--spp` samples per pixel. Renders are deterministic per
 //! pixel, so a knob's render and the reference share their samples and the difference
-//! is the knob's alone; only the spp knob is compared with a reference at
-//! `--reference-spp`.
+//! is the knob's alone. The spp and spectral knobs change the sampling itself (the
+//! wavelengths of a sample depend on N), so their noise does not cancel: they are
+//! compared with a converged reference at `--reference-spp` (64 wavelengths for the
+//! spectral knob). At the same spp, a 32-wavelength render had shared half its
+//! wavelengths with the 64-wavelength reference and looked closer than 16 for that
+//! reason alone.
 //!
 //! Times: for the Embree and BVH knobs, build plus render (the structure changes), for
 //! the others render only (the structure is built once and shared). Each setting runs
@@ -54,7 +58,7 @@ pub struct TradeoffArgs {
     /// Samples per pixel of every render but the spp sweep's.
     #[arg(long, default_value_t = 16)]
     spp: u32,
-    /// Samples per pixel of the spp sweep's reference.
+    /// Samples per pixel of the spp and spectral sweeps' reference.
     #[arg(long, default_value_t = 256)]
     reference_spp: u32,
     /// Error budget: comma-separated METRIC=MAX, all of which a setting must meet
@@ -514,8 +518,11 @@ fn sweep(job: &Job, args: &TradeoffArgs) -> anyhow::Result<Vec<Row>> {
             eprintln!("snell: tradeoff: {}: Embree is not built in, so no Embree sweep", job.name);
             continue;
         }
+        // The spp and spectral sweeps change how pixels are sampled, so their noise does
+        // not cancel against a reference at the same spp: they are measured against a
+        // converged one, at `--reference-spp` (64 wavelengths for the spectral sweep).
         let spp_reference;
-        let reference = if knob == Knob::Spp {
+        let reference = if knob == Knob::Spp || knob == Knob::Spectral {
             let settings = RenderSettings { spp: args.reference_spp, ..base.clone() };
             spp_reference = render_once(ref_scene, &settings, &base_accel, ref_shared, false, &pool)?.1.film;
             &spp_reference
@@ -569,7 +576,7 @@ fn sweep(job: &Job, args: &TradeoffArgs) -> anyhow::Result<Vec<Row>> {
                 scene: job.name.clone(),
                 knob,
                 setting: v.label,
-                reference: job.reference_scene.is_none() && is_base && knob != Knob::Spp,
+                reference: job.reference_scene.is_none() && is_base && !matches!(knob, Knob::Spp | Knob::Spectral),
                 build_s: median(&mut builds),
                 render_s: median(&mut renders),
                 time_s: median(&mut times),
@@ -691,7 +698,7 @@ fn summary(jobs: &[Job], rows: &[Row], knobs: &[Knob], args: &TradeoffArgs) -> S
         "Made by `snell tradeoff` (snell {}): each knob swept alone against a reference render \
          by the same program (for `showcase-far`, the showcase at the origin): max depth 16, exact Fresnel, robust offset, throughput cutoff 0, \
          64 wavelengths on dispersive scenes (RGB on the others), {} at medium quality with \
-         the robust flag, {} spp ({} spp for the spp sweep). Width {} pixels, {} thread(s) \
+         the robust flag, {} spp ({} spp for the spp and spectral sweeps). Width {} pixels, {} thread(s) \
          (0: one per core). Times are render times, build included for the Embree and BVH \
          knobs, medians of {} runs; ×t is the median of the ratios of {} runs, each timed right \
          after a run of the base render (the reference's settings at {} spp, so for the spp \
