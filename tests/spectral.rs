@@ -192,34 +192,52 @@ fn non_dispersive_glass_renders_the_same_in_spectral_and_rgb() {
     assert!(close * 100 >= 95 * n, "only {close} of {n} pixels agree");
 }
 
-#[test]
-fn white_light_on_a_white_lambertian_plane_stays_neutral() {
+/// A white Lambertian plane seen from 2 units above (8×8 pixels, 4 spp), lit by a point
+/// light of intensity π with spectral shape `illuminant`, 1 unit above the point under
+/// the camera.
+fn white_plane(illuminant: Illuminant) -> Scene {
     let mut s = Scene {
         camera: Some(Camera::look_at(Vec3::new(0.0, 2.0, 0.0), Vec3::ZERO, Vec3::Z, 40.0)),
         ..Scene::default()
     };
     (s.settings.width, s.settings.height, s.settings.spp, s.settings.threads) = (8, 8, 4, 2);
-    s.settings.spectral = SpectralMode::Wavelengths(8);
     let floor =
         [Vec3::new(-5.0, 0.0, 5.0), Vec3::new(5.0, 0.0, 5.0), Vec3::new(5.0, 0.0, -5.0), Vec3::new(-5.0, 0.0, -5.0)];
     add(&mut s, quad(floor), lambert(Rgb::ONE));
-    s.lights.push(Light::Point {
+    s.lights.push(overhead_light(illuminant));
+    s
+}
+
+/// The light of [`white_plane`].
+fn overhead_light(illuminant: Illuminant) -> Light {
+    Light::Point {
         position: Vec3::new(0.0, 1.0, 0.0),
         intensity: Rgb::splat(std::f32::consts::PI),
         range: None,
-        illuminant: Illuminant::D65,
-    });
-    let r = render(&s);
-    // Linear sRGB → XYZ (IEC 61966-2-1), chromaticity against D65 (0.3127, 0.3290).
+        illuminant,
+    }
+}
+
+/// Linear sRGB → chromaticity (x, y) (IEC 61966-2-1 matrix).
+fn srgb_chromaticity(p: Rgb) -> (f32, f32) {
     let to_xyz = Mat3::from_cols(
         Vec3::new(0.4124, 0.2126, 0.0193),
         Vec3::new(0.3576, 0.7152, 0.1192),
         Vec3::new(0.1805, 0.0722, 0.9505),
     );
+    let xyz = to_xyz * p;
+    let sum = xyz.x + xyz.y + xyz.z;
+    (xyz.x / sum, xyz.y / sum)
+}
+
+#[test]
+fn white_light_on_a_white_lambertian_plane_stays_neutral() {
+    let mut s = white_plane(Illuminant::D65);
+    s.settings.spectral = SpectralMode::Wavelengths(8);
+    let r = render(&s);
+    // Chromaticity against D65 (0.3127, 0.3290).
     for p in r.film.pixels() {
-        let xyz = to_xyz * *p;
-        let sum = xyz.x + xyz.y + xyz.z;
-        let (x, y) = (xyz.x / sum, xyz.y / sum);
+        let (x, y) = srgb_chromaticity(*p);
         assert!((x - 0.3127).abs() < 2e-3 && (y - 0.3290).abs() < 2e-3, "pixel {p}: ({x}, {y})");
     }
     // L = ρ/π·I·cosθ/d² = (1 + r²)^(−3/2) at distance r from the point under the light
@@ -239,42 +257,16 @@ fn white_light_on_a_white_lambertian_plane_stays_neutral() {
     assert!((c - Rgb::splat(expected)).abs().max_element() < 0.01, "pixel (4, 4) {c}, analytic {expected}");
 }
 
-/// Linear sRGB → chromaticity (x, y) (IEC 61966-2-1 matrix).
-fn srgb_chromaticity(p: Rgb) -> (f32, f32) {
-    let to_xyz = Mat3::from_cols(
-        Vec3::new(0.4124, 0.2126, 0.0193),
-        Vec3::new(0.3576, 0.7152, 0.1192),
-        Vec3::new(0.1805, 0.0722, 0.9505),
-    );
-    let xyz = to_xyz * p;
-    let sum = xyz.x + xyz.y + xyz.z;
-    (xyz.x / sum, xyz.y / sum)
-}
-
 #[test]
 fn a_blackbody_light_has_the_planckian_colour_in_both_transports() {
     // A white Lambertian plane under a 3200 K point light, seen from above. Spectral
     // transport uses Planck's spectrum, RGB transport its linear sRGB: both must give
     // the Planckian chromaticity at 3200 K, (0.4234, 0.3990) (CIE 1931, c₂ = 1.4388·10⁻²
     // m·K), and the luminance of the same light in D65 white.
-    let mut s = Scene {
-        camera: Some(Camera::look_at(Vec3::new(0.0, 2.0, 0.0), Vec3::ZERO, Vec3::Z, 40.0)),
-        ..Scene::default()
-    };
-    (s.settings.width, s.settings.height, s.settings.spp, s.settings.threads) = (8, 8, 4, 2);
-    let floor =
-        [Vec3::new(-5.0, 0.0, 5.0), Vec3::new(5.0, 0.0, 5.0), Vec3::new(5.0, 0.0, -5.0), Vec3::new(-5.0, 0.0, -5.0)];
-    add(&mut s, quad(floor), lambert(Rgb::ONE));
-    let light = |illuminant| Light::Point {
-        position: Vec3::new(0.0, 1.0, 0.0),
-        intensity: Rgb::splat(std::f32::consts::PI),
-        range: None,
-        illuminant,
-    };
-    s.lights.push(light(Illuminant::D65));
+    let mut s = white_plane(Illuminant::D65);
     s.settings.spectral = SpectralMode::Rgb;
     let white = render(&s);
-    s.lights[0] = light(Illuminant::Blackbody(3200.0));
+    s.lights[0] = overhead_light(Illuminant::Blackbody(3200.0));
     let rgb = render(&s);
     s.settings.spectral = SpectralMode::Wavelengths(16);
     let spectral = render(&s);
@@ -290,7 +282,7 @@ fn a_blackbody_light_has_the_planckian_colour_in_both_transports() {
     // Out of range temperatures are refused by the scene file (see bad_input); the
     // extremes that are allowed stay finite.
     for kelvin in [500.0, 100_000.0] {
-        s.lights[0] = light(Illuminant::Blackbody(kelvin));
+        s.lights[0] = overhead_light(Illuminant::Blackbody(kelvin));
         for mode in [SpectralMode::Rgb, SpectralMode::Wavelengths(8)] {
             s.settings.spectral = mode;
             assert!(mean(&render(&s)).max_element() > 0.0, "{kelvin} K is black");
