@@ -29,15 +29,23 @@ pub const LAMBDA_MAX: f32 = 830.0;
 #[inline]
 #[must_use]
 pub fn cmf(lambda: f32) -> Vec3 {
-    let x = lambda - LAMBDA_MIN;
-    if !(0.0..=LAMBDA_MAX - LAMBDA_MIN).contains(&x) {
-        return Vec3::ZERO;
-    }
-    let last = CMF_1931.len() - 1;
-    let i = (x as usize).min(last - 1);
-    let t = x - i as f32;
+    let Some((i, t)) = on_1nm_grid(lambda) else { return Vec3::ZERO };
     let (a, b) = (Vec3::from_array(CMF_1931[i]), Vec3::from_array(CMF_1931[i + 1]));
     a + (b - a) * t
+}
+
+/// Where `lambda` nm falls on the 1 nm grid from 360 to 830 nm of the CMF and blackbody
+/// tables (and of the spectral lookup table of [`super::spectrum`]):
+/// the sample below it, `i` (at most the last but one), and the fraction `t` of the
+/// way to the next; `None` outside the grid and for NaN.
+#[inline]
+pub(super) fn on_1nm_grid(lambda: f32) -> Option<(usize, f32)> {
+    let x = lambda - LAMBDA_MIN;
+    if !(0.0..=LAMBDA_MAX - LAMBDA_MIN).contains(&x) {
+        return None;
+    }
+    let i = (x as usize).min(CMF_1931.len() - 2);
+    Some((i, x - i as f32))
 }
 
 /// CIE D65 relative spectral power, 360 to 830 nm every 10 nm (CIE 15:2004, table T.1).
@@ -138,13 +146,9 @@ impl Blackbody {
     #[inline]
     #[must_use]
     pub fn at(&self, lambda: f32) -> f32 {
-        let x = lambda - LAMBDA_MIN;
-        if !(0.0..=LAMBDA_MAX - LAMBDA_MIN).contains(&x) {
-            return 0.0;
-        }
-        let i = (x as usize).min(self.table.len() - 2);
+        let Some((i, t)) = on_1nm_grid(lambda) else { return 0.0 };
         let (a, b) = (self.table[i], self.table[i + 1]);
-        a + (b - a) * (x - i as f32)
+        a + (b - a) * t
     }
 }
 

@@ -17,16 +17,14 @@
 
 use glam::Vec3;
 
-use super::cie::{Blackbody, D65_SCALE, LAMBDA_MAX, LAMBDA_MIN, cmf, d65, xyz_to_linear_srgb};
+use super::cie::{Blackbody, D65_SCALE, LAMBDA_MAX, LAMBDA_MIN, cmf, d65, on_1nm_grid, xyz_to_linear_srgb};
 use super::rgb_to_spectrum::{basis_at, weights};
 use crate::scene::Rgb;
 
 /// Most wavelengths per camera sample.
 pub const MAX_WAVELENGTHS: usize = 64;
 
-/// Spacing of the precomputed table of what shading needs per wavelength (nm).
-const TABLE_STEP_NM: f32 = 1.0;
-/// Entries of the table: 360 to 830 nm inclusive.
+/// Entries of the table: 360 to 830 nm inclusive, every 1 nm.
 const TABLE_LEN: usize = 471;
 /// Per entry: k·D65, and x̄, ȳ, z̄.
 const TABLE_WIDTH: usize = 4;
@@ -43,7 +41,7 @@ fn table_entry(lambda: f32) -> [f32; TABLE_WIDTH] {
 /// D65 at 10 nm), so the interpolation reproduces them to rounding. Smits' basis
 /// (linear on a grid not aligned with this one) is evaluated directly.
 static TABLE: std::sync::LazyLock<Vec<[f32; TABLE_WIDTH]>> =
-    std::sync::LazyLock::new(|| (0..TABLE_LEN).map(|j| table_entry(LAMBDA_MIN + TABLE_STEP_NM * j as f32)).collect());
+    std::sync::LazyLock::new(|| (0..TABLE_LEN).map(|j| table_entry(LAMBDA_MIN + j as f32)).collect());
 
 /// The capacity of spectra for `n` wavelengths: the smallest of 4, 8, 16, 32 and
 /// [`MAX_WAVELENGTHS`] that holds them. Transport is compiled once per capacity, so
@@ -216,9 +214,8 @@ impl<const C: usize> Wavelengths<C> {
             let f = (u + i as f32 / n as f32).fract();
             let l = LAMBDA_MIN + (LAMBDA_MAX - LAMBDA_MIN) * f;
             w.lambda[i] = l;
-            let x = ((l - LAMBDA_MIN) / TABLE_STEP_NM).clamp(0.0, (TABLE_LEN - 1) as f32);
-            let j = (x as usize).min(TABLE_LEN - 2);
-            let t = x - j as f32;
+            // l is in [360, 830] nm, so on the grid.
+            let (j, t) = on_1nm_grid(l).unwrap_or((TABLE_LEN - 2, 1.0));
             let (a, b) = (&table[j], &table[j + 1]);
             let e: [f32; TABLE_WIDTH] = std::array::from_fn(|k| a[k] + (b[k] - a[k]) * t);
             for (basis, b) in w.basis.iter_mut().zip(basis_at(l)) {
