@@ -95,14 +95,15 @@ impl Dielectric {
         if n.is_infinite() {
             return Split { reflected, f: 1.0, transmitted: None, tir: false };
         }
-        let (n1, n2, inside) = if self.thin_walled {
-            (stack.ior(), n, *stack)
-        } else if normals.entering {
-            (stack.ior(), n, stack.entered(material, n))
+        let (into, outer) = self.side(material, normals, stack);
+        let inside = if self.thin_walled {
+            *stack
+        } else if into {
+            stack.entered(material, n)
         } else {
-            (n, stack.ior_outside(material), stack.left(material))
+            stack.left(material)
         };
-        let eta = n2 / n1;
+        let eta = eta(into, outer, n);
         let cos_theta_1 = normals.cos_theta(d);
         let refracted = if self.thin_walled { normals.refract(d, eta).map(|_| d) } else { normals.refract(d, eta) };
         match refracted {
@@ -125,16 +126,25 @@ impl Dielectric {
         stack: &IorStack,
         model: FresnelModel,
     ) -> impl Fn(f32) -> f32 + 'a {
-        let entering = self.thin_walled || normals.entering;
-        let outer = if entering { stack.ior() } else { stack.ior_outside(material) };
+        let (into, outer) = self.side(material, normals, stack);
         let cos_theta_1 = normals.cos_theta(d);
         move |n: f32| {
             if n.is_infinite() {
                 return 1.0;
             }
-            let eta = if entering { n / outer } else { outer / n };
+            let eta = eta(into, outer, n);
             if normals.refract(d, eta).is_none() { 1.0 } else { fresnel(model, cos_theta_1, eta) }
         }
+    }
+
+    /// Which way a hit crosses this material, for [`Self::split`] and
+    /// [`Self::reflectance_at`]: whether the ray goes into it (always, for a thin
+    /// sheet, which has no inside), and the index of the medium on the other side of
+    /// the interface from the material (the top of `stack` going in, the medium
+    /// around the material coming out).
+    fn side(&self, material: u32, normals: &Normals, stack: &IorStack) -> (bool, f32) {
+        let into = self.thin_walled || normals.entering;
+        (into, if into { stack.ior() } else { stack.ior_outside(material) })
     }
 
     /// What a shadow ray keeps crossing this surface when shadows are transmissive:
@@ -154,6 +164,13 @@ impl Dielectric {
         let eta = if entering || self.thin_walled { n } else { 1.0 / n };
         1.0 - fresnel(model, cos_theta_1, eta)
     }
+}
+
+/// η = n₂/n₁ across an interface between the material (index `n`) and the medium of
+/// index `outer`: n/outer going `into` the material, outer/n coming out.
+#[inline]
+fn eta(into: bool, outer: f32, n: f32) -> f32 {
+    if into { n / outer } else { outer / n }
 }
 
 impl Attenuation {
