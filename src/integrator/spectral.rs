@@ -3,9 +3,10 @@
 //!
 //! The same ray tree as [`super::whitted`], with every throughput a [`Spectrum`] over
 //! the camera sample's N [`Wavelengths`] instead of an RGB triple: reflectances and
-//! tints are upsampled by Smits, lights by Smits·D65 (or Smits·blackbody), Beer–Lambert absorption is
-//! exp(−σ(λ)·ℓ) with the attenuation colour upsampled. All N wavelengths share one ray
-//! as long as they would follow the same path:
+//! tints are upsampled by Smits, lights by Smits·D65 (Smits·Planck for blackbody
+//! lights), Beer–Lambert absorption is exp(−σ(λ)·ℓ) with the attenuation colour
+//! upsampled. All N wavelengths share one ray as long as they would follow the same
+//! path:
 //!
 //! * non-dispersive materials: one ray for all wavelengths, scalar Fresnel weights;
 //! * a dispersive interface *reflects* every wavelength into the same mirror direction,
