@@ -15,9 +15,9 @@
 //!   wavelength, weighted ×N (pbrt-v4's `SampledWavelengths::TerminateSecondary`): an
 //!   unbiased estimate, since λ₀ is uniform over the whole range.
 
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 
-use super::cie::{Blackbody, D65_SCALE, LAMBDA_MAX, LAMBDA_MIN, cmf, d65, on_1nm_grid, xyz_to_linear_srgb};
+use super::cie::{Blackbody, D65_SCALE, LAMBDA_MAX, LAMBDA_MIN, cmf, d65, xyz_to_linear_srgb};
 use super::rgb_to_spectrum::{basis_at, weights};
 use crate::scene::Rgb;
 
@@ -26,22 +26,34 @@ pub const MAX_WAVELENGTHS: usize = 64;
 
 /// Entries of the table: 360 to 830 nm inclusive, every 1 nm.
 const TABLE_LEN: usize = 471;
-/// Per entry: k·D65, and x̄, ȳ, z̄.
-const TABLE_WIDTH: usize = 4;
+/// Per entry: k·D65, x̄, ȳ, z̄, Smits' seven basis spectra, and one slot of padding.
+const TABLE_WIDTH: usize = 12;
 
 /// The functions behind one table entry, evaluated exactly at `lambda` nm.
 fn table_entry(lambda: f32) -> [f32; TABLE_WIDTH] {
     let c = cmf(lambda);
-    [*D65_SCALE * d65(lambda), c.x, c.y, c.z]
+    let b = basis_at(lambda);
+    [*D65_SCALE * d65(lambda), c.x, c.y, c.z, b[0], b[1], b[2], b[3], b[4], b[5], b[6], 0.0]
 }
 
-/// k·D65 and the colour matching functions every 1 nm, interleaved so that one
-/// wavelength reads one cache line, linearly interpolated by [`Wavelengths::sample`].
-/// Both are themselves linear between samples on this grid (the CMF table is at 1 nm,
-/// D65 at 10 nm), so the interpolation reproduces them to rounding. Smits' basis
-/// (linear on a grid not aligned with this one) is evaluated directly.
-static TABLE: std::sync::LazyLock<Vec<[f32; TABLE_WIDTH]>> =
-    std::sync::LazyLock::new(|| (0..TABLE_LEN).map(|j| table_entry(LAMBDA_MIN + j as f32)).collect());
+/// Everything a wavelength needs, every 1 nm: k·D65, the colour matching functions and
+/// Smits' basis, interleaved so that one wavelength reads two neighbouring entries, and
+/// linearly interpolated by [`Wavelengths::resample`]. D65 and the CMFs are themselves
+/// linear between samples on this grid (the CMF table is at 1 nm, D65 at 10 nm), so
+/// the interpolation reproduces them to rounding. Smits' basis is linear between
+/// knots 37.8 nm apart that do not fall on the grid: in the 1 nm cells that hold a
+/// knot the table's chord departs from it by at most 4.8·10⁻³ (a reflectance of 1 is
+/// 1), and nowhere else. That is the price of one lookup for all eleven functions
+/// instead of evaluating the basis per wavelength, which took 5% of a spectral
+/// render's instructions.
+/// Entries are three 4-lane vectors, so that interpolating one is three vector
+/// operations.
+static TABLE: std::sync::LazyLock<Box<[[Vec4; 3]; TABLE_LEN]>> = std::sync::LazyLock::new(|| {
+    Box::new(std::array::from_fn(|j| {
+        let e = table_entry(LAMBDA_MIN + j as f32);
+        std::array::from_fn(|q| Vec4::from_slice(&e[4 * q..4 * q + 4]))
+    }))
+});
 
 /// The capacity of spectra for `n` wavelengths: the smallest of 4, 8, 16, 32 and
 /// [`MAX_WAVELENGTHS`] that holds them. Transport is compiled once per capacity, so
@@ -209,20 +221,27 @@ impl<const C: usize> Wavelengths<C> {
         let n = n.clamp(1, C);
         let w = self;
         w.n = n;
-        let table = &*TABLE;
+        let table: &[[Vec4; 3]; TABLE_LEN] = &TABLE;
         for i in 0..n {
-            let f = (u + i as f32 / n as f32).fract();
+            // frac(u + i/n): the sum is below 2. (`f32::fract` is a library call on
+            // x86-64 without SSE4.1.)
+            let x = u + i as f32 / n as f32;
+            let f = if x >= 1.0 { x - 1.0 } else { x };
             let l = LAMBDA_MIN + (LAMBDA_MAX - LAMBDA_MIN) * f;
             w.lambda[i] = l;
-            // l is in [360, 830] nm, so on the grid.
-            let (j, t) = on_1nm_grid(l).unwrap_or((TABLE_LEN - 2, 1.0));
+            // l − 360 is in [0, 470], so on the grid: the entry below it (at most the
+            // last but one) and the fraction of the way to the next.
+            let x = l - LAMBDA_MIN;
+            let j = (x as i32).clamp(0, TABLE_LEN as i32 - 2) as usize;
+            let t = x - j as f32;
             let (a, b) = (&table[j], &table[j + 1]);
-            let e: [f32; TABLE_WIDTH] = std::array::from_fn(|k| a[k] + (b[k] - a[k]) * t);
-            for (basis, b) in w.basis.iter_mut().zip(basis_at(l)) {
+            let lerp = |q: usize| a[q] + (b[q] - a[q]) * t;
+            let (d, s, r) = (lerp(0), lerp(1), lerp(2));
+            w.illuminant[i] = d.x;
+            w.cmf[i] = Vec3::new(d.y, d.z, d.w);
+            for (basis, b) in w.basis.iter_mut().zip([s.x, s.y, s.z, s.w, r.x, r.y, r.z]) {
                 basis[i] = b;
             }
-            w.illuminant[i] = e[0];
-            w.cmf[i] = Vec3::new(e[1], e[2], e[3]);
         }
     }
 
@@ -236,6 +255,9 @@ impl<const C: usize> Wavelengths<C> {
             let e = table_entry(w.lambda[i]);
             w.illuminant[i] = e[0];
             w.cmf[i] = Vec3::new(e[1], e[2], e[3]);
+            for (basis, &b) in w.basis.iter_mut().zip(&e[4..11]) {
+                basis[i] = b;
+            }
         }
         w
     }
@@ -345,6 +367,8 @@ mod tests {
 
     #[test]
     fn the_table_matches_the_functions() {
+        // Smits' basis departs from the table's chords only in the cells that hold one of
+        // its knots (see `TABLE`), by at most 4.8·10⁻³.
         for k in 0..997 {
             let u = (k as f32 + 0.37) / 997.0;
             let (fast, exact) = (Wavelengths::<4>::sample(4, u), Wavelengths::<4>::sample_exact(4, u));
@@ -354,6 +378,10 @@ mod tests {
                 for c in 0..3 {
                     // Absolute: the peaks of x̄, ȳ, z̄ are 1.06, 1.0 and 1.78.
                     assert!((fast.cmf[i][c] - exact.cmf[i][c]).abs() < 1e-6, "cmf {c} at {}", fast.lambda[i]);
+                }
+                for (k, (f, e)) in fast.basis.iter().zip(&exact.basis).enumerate() {
+                    let err = (f[i] - e[i]).abs();
+                    assert!(err < 4.8e-3, "basis {k} at {}: {err}", fast.lambda[i]);
                 }
             }
         }
