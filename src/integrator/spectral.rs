@@ -202,14 +202,11 @@ impl Whitted<'_> {
         }
         // Dispersive, all wavelengths alive: F(λᵢ) per wavelength for the shared
         // reflection; the refraction continues with the hero alone.
-        let mut f = Spectrum::zero(wl.len());
-        let f_at = dl.reflectance_at(id, normals, d, &b.media, self.fresnel);
-        for (fi, &lambda) in f.values_mut().iter_mut().zip(wl.lambdas()) {
-            *fi = f_at(dl.ior.at(lambda));
-        }
+        let n = wl.lambda_slots().map(|lambda| dl.ior.at(lambda));
+        let f = Spectrum::from_slots(wl.len(), dl.reflectances(id, normals, d, &b.media, self.fresnel, &n));
         let r = Some(reflect(throughput * f, false));
         // The hero's refraction: its F is f's first entry.
-        let s = dl.split(id, normals, d, &b.media, self.fresnel, dl.ior.at(wl.lambdas()[0]));
+        let s = dl.split(id, normals, d, &b.media, self.fresnel, n[0]);
         stats.tir_events += u64::from(s.tir);
         let t = s.transmitted.map(|(dir, media)| {
             let mut one_minus_f = f;

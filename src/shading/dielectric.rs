@@ -137,6 +137,34 @@ impl Dielectric {
         }
     }
 
+    /// F of [`Self::reflectance_at`] at each of the indices `n` (one per wavelength), equal
+    /// to it bit for bit, in `n`'s order. Where the shading normal is the geometric one
+    /// (flat facets), refraction can fail only where F is 1 anyway, so F needs no
+    /// refracted direction and the wavelengths are computed side by side; elsewhere
+    /// each takes [`Self::reflectance_at`]'s path.
+    #[must_use]
+    pub fn reflectances<const C: usize>(
+        &self,
+        material: u32,
+        normals: &Normals,
+        d: Vec3,
+        stack: &IorStack,
+        model: FresnelModel,
+        n: &[f32; C],
+    ) -> [f32; C] {
+        let cos_theta_1 = normals.cos_theta(d);
+        if normals.ns != normals.ng || cos_theta_1.is_nan() {
+            return n.map(self.reflectance_at(material, normals, d, stack, model));
+        }
+        // With n_s = n_g, `Normals::refract` fails exactly when sin²θ₂ (from the same
+        // cosθ₁) is NaN or above 1, where `fresnel` gives 1.
+        let (into, outer) = self.side(material, normals, stack);
+        n.map(|n| {
+            let f = fresnel(model, cos_theta_1, eta(into, outer, n));
+            if n.is_infinite() { 1.0 } else { f }
+        })
+    }
+
     /// Which way a hit crosses this material, for [`Self::split`] and
     /// [`Self::reflectance_at`]: whether the ray goes into it (always, for a thin
     /// sheet, which has no inside), and the index of the medium on the other side of
@@ -208,7 +236,8 @@ mod tests {
     #[test]
     fn reflectance_at_is_the_fresnel_weight_of_split() {
         // Entering and leaving, thin and solid, with a shading normal off the geometric
-        // one, across and beyond the critical angle, both Fresnel models: bit-equal.
+        // one, across and beyond the critical angle, both Fresnel models: bit-equal,
+        // for one index at a time and for all at once.
         let stack = IorStack::VACUUM.entered(1, 1.33);
         let mut rng = crate::geom::SplitMix64(7);
         for k in 0..4000 {
@@ -222,10 +251,20 @@ mod tests {
             let normals = Normals::new(ng, ns, d);
             let inside = if normals.entering { stack } else { stack.entered(2, 1.5) };
             for model in [FresnelModel::Exact, FresnelModel::Schlick] {
-                let f = dl.reflectance_at(2, &normals, d, &inside, model);
-                for n in [1.0, 1.2, 1.5, 2.42, f32::INFINITY] {
-                    let split = dl.split(2, &normals, d, &inside, model, n);
-                    assert_eq!(f(n).to_bits(), split.f.to_bits(), "case {k}, n = {n}, {model:?}");
+                let indices = [1.0, 1.2, 1.5, 2.42, f32::INFINITY, 1.0 / 1.33, 1.33, 1.7];
+                // Also with n_s = n_g, where `reflectances` takes its shortcut.
+                for (normals, flat) in [(normals, false), (Normals { ns: normals.ng, ..normals }, true)] {
+                    let f = dl.reflectance_at(2, &normals, d, &inside, model);
+                    let all = dl.reflectances(2, &normals, d, &inside, model, &indices);
+                    for (&n, f_all) in indices.iter().zip(all) {
+                        let split = dl.split(2, &normals, d, &inside, model, n);
+                        assert_eq!(f(n).to_bits(), split.f.to_bits(), "case {k}, n = {n}, {model:?}, flat {flat}");
+                        assert_eq!(
+                            f_all.to_bits(),
+                            split.f.to_bits(),
+                            "all: case {k}, n = {n}, {model:?}, flat {flat}"
+                        );
+                    }
                 }
             }
         }

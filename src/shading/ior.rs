@@ -28,6 +28,7 @@ impl Ior {
     ///   A = n_d − B/λ_d² (glTF `KHR_materials_dispersion`, "Implementation").
     ///   V_d = 0 or ∞ means no dispersion. With λ in nm this is glTF's closed form
     ///   n(λ) = max(n_d + (n_d − 1)/V_d·(523655/λ² − 1.5168), 1), clamped to 1 as there.
+    #[inline]
     #[must_use]
     pub fn at(&self, lambda_nm: f32) -> f32 {
         let l = f64::from(lambda_nm) * 1e-3;

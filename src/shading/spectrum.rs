@@ -125,6 +125,14 @@ impl<const C: usize> Spectrum<C> {
         &mut self.v[..n]
     }
 
+    /// The spectrum at `n` wavelengths (at most `C`) with the values `v` (slots past `n`
+    /// mean nothing).
+    #[inline]
+    #[must_use]
+    pub fn from_slots(n: usize, v: [f32; C]) -> Self {
+        Spectrum { v, n: n.min(C) as u8 }
+    }
+
     /// Largest value (NaN if any is NaN).
     #[inline]
     #[must_use]
@@ -281,6 +289,14 @@ impl<const C: usize> Wavelengths<C> {
     #[must_use]
     pub fn lambdas(&self) -> &[f32] {
         &self.lambda[..self.n]
+    }
+
+    /// The wavelengths (nm) in all `C` slots, for functions of λ evaluated side by side
+    /// into a spectrum's slots; those past N are 0 and mean nothing.
+    #[inline]
+    #[must_use]
+    pub fn lambda_slots(&self) -> &[f32; C] {
+        &self.lambda
     }
 
     /// A reflectance `rgb` upsampled (Smits) at these wavelengths: Σₖ wₖ·basisₖ(λ) over
