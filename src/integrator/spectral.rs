@@ -202,7 +202,7 @@ impl Whitted<'_> {
         }
         // Dispersive, all wavelengths alive: F(λᵢ) per wavelength for the shared
         // reflection; the refraction continues with the hero alone.
-        let n = wl.lambda_slots().map(|lambda| dl.ior.at(lambda));
+        let n = dl.ior.at_each(wl.lambda_slots());
         let f = Spectrum::from_slots(wl.len(), dl.reflectances(id, normals, d, &b.media, self.fresnel, &n));
         let r = Some(reflect(throughput * f, false));
         // The hero's refraction: its F is f's first entry.

@@ -159,10 +159,12 @@ impl Dielectric {
         // With n_s = n_g, `Normals::refract` fails exactly when sin²θ₂ (from the same
         // cosθ₁) is NaN or above 1, where `fresnel` gives 1.
         let (into, outer) = self.side(material, normals, stack);
-        n.map(|n| {
-            let f = fresnel(model, cos_theta_1, eta(into, outer, n));
-            if n.is_infinite() { 1.0 } else { f }
-        })
+        let mut f = [0.0; C];
+        for (f, &n) in f.iter_mut().zip(n) {
+            let x = fresnel(model, cos_theta_1, eta(into, outer, n));
+            *f = if n.is_infinite() { 1.0 } else { x };
+        }
+        f
     }
 
     /// Which way a hit crosses this material, for [`Self::split`] and

@@ -40,16 +40,35 @@ impl Ior {
                 let sum: f64 = (0..3).map(|i| f64::from(b[i]) * l2 / (l2 - f64::from(c[i]))).sum();
                 (1.0 + sum).max(0.0).sqrt() as f32
             }
-            Ior::Abbe { n_d, v_d } => {
-                if v_d == 0.0 || !v_d.is_finite() {
-                    return n_d;
+            Ior::Abbe { n_d, v_d } => match abbe_cauchy(n_d, v_d) {
+                None => n_d,
+                Some((a, b)) => (a + b / l2).max(1.0) as f32,
+            },
+        }
+    }
+
+    /// [`Self::at`] at each of `lambdas_nm`, bit for bit, with the model's constants
+    /// worked out once: spectral transport evaluates all wavelengths of a hit together.
+    #[must_use]
+    pub fn at_each<const C: usize>(&self, lambdas_nm: &[f32; C]) -> [f32; C] {
+        let mut n = [0.0; C];
+        match *self {
+            Ior::Abbe { n_d, v_d } => match abbe_cauchy(n_d, v_d) {
+                None => n.fill(n_d),
+                Some((a, b)) => {
+                    for (n, &lambda) in n.iter_mut().zip(lambdas_nm) {
+                        let l = f64::from(lambda) * 1e-3;
+                        *n = (a + b / (l * l)).max(1.0) as f32;
+                    }
                 }
-                let inv2 = |nm: f32| 1.0 / (f64::from(nm) * 1e-3).powi(2);
-                let b = (f64::from(n_d) - 1.0) / (f64::from(v_d) * (inv2(F_LINE_NM) - inv2(C_LINE_NM)));
-                let a = f64::from(n_d) - b * inv2(D_LINE_NM);
-                (a + b / l2).max(1.0) as f32
+            },
+            _ => {
+                for (n, &lambda) in n.iter_mut().zip(lambdas_nm) {
+                    *n = self.at(lambda);
+                }
             }
         }
+        n
     }
 
     /// n for RGB rendering: [`Ior::at`] at [`RGB_WAVELENGTH_NM`] (exact for constants).
@@ -57,6 +76,19 @@ impl Ior {
     pub fn rgb(&self) -> f32 {
         self.at(RGB_WAVELENGTH_NM)
     }
+}
+
+/// The Cauchy coefficients (A, B), λ in µm, of the Abbe model (see [`Ior::at`]); `None`
+/// for no dispersion (V_d = 0 or not finite).
+#[inline]
+fn abbe_cauchy(n_d: f32, v_d: f32) -> Option<(f64, f64)> {
+    if v_d == 0.0 || !v_d.is_finite() {
+        return None;
+    }
+    let inv2 = |nm: f32| 1.0 / (f64::from(nm) * 1e-3).powi(2);
+    let b = (f64::from(n_d) - 1.0) / (f64::from(v_d) * (inv2(F_LINE_NM) - inv2(C_LINE_NM)));
+    let a = f64::from(n_d) - b * inv2(D_LINE_NM);
+    Some((a, b))
 }
 
 #[cfg(test)]
@@ -126,5 +158,25 @@ mod tests {
         assert_eq!(Ior::Constant(1.33).rgb(), 1.33);
         assert_eq!(Ior::Constant(f32::INFINITY).rgb(), f32::INFINITY);
         assert!((BK7.rgb() - BK7.at(589.3)).abs() == 0.0);
+    }
+
+    #[test]
+    fn at_each_is_at_bit_for_bit() {
+        let lambdas: [f32; 8] = [360.0, 400.5, 486.13, 555.0, 587.56, 656.27, 700.25, 830.0];
+        for ior in [
+            BK7,
+            Ior::Cauchy { a: 1.5046, b: 0.00420, c: 1e-4 },
+            Ior::Constant(1.5),
+            Ior::Constant(f32::INFINITY),
+            Ior::Abbe { n_d: 1.75, v_d: 20.0 },
+            Ior::Abbe { n_d: 1.01, v_d: 0.5 }, // clamped to 1 at the blue end
+            Ior::Abbe { n_d: 1.5, v_d: 0.0 },
+            Ior::Abbe { n_d: 1.5, v_d: f32::INFINITY },
+        ] {
+            let all = ior.at_each(&lambdas);
+            for (&l, n) in lambdas.iter().zip(all) {
+                assert_eq!(n.to_bits(), ior.at(l).to_bits(), "{ior:?} at {l} nm");
+            }
+        }
     }
 }
