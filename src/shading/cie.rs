@@ -44,8 +44,17 @@ pub(super) fn on_1nm_grid(lambda: f32) -> Option<(usize, f32)> {
     if !(0.0..=LAMBDA_MAX - LAMBDA_MIN).contains(&x) {
         return None;
     }
-    let i = (x as usize).min(CMF_1931.len() - 2);
-    Some((i, x - i as f32))
+    Some(within_1nm_grid(lambda))
+}
+
+/// [`on_1nm_grid`] of a wavelength known to lie in 360–830 nm, without the test: for
+/// the wavelengths of a sample, whose place on the grid is found once for every
+/// table that is looked up there.
+#[inline]
+pub(super) fn within_1nm_grid(lambda: f32) -> (usize, f32) {
+    let x = lambda - LAMBDA_MIN;
+    let i = (x as i32).clamp(0, CMF_1931.len() as i32 - 2) as usize;
+    (i, x - i as f32)
 }
 
 /// CIE D65 relative spectral power, 360 to 830 nm every 10 nm (CIE 15:2004, table T.1).
@@ -147,6 +156,14 @@ impl Blackbody {
     #[must_use]
     pub fn at(&self, lambda: f32) -> f32 {
         let Some((i, t)) = on_1nm_grid(lambda) else { return 0.0 };
+        self.on_grid(i, t)
+    }
+
+    /// [`Self::at`] at the place `(i, t)` on the 1 nm grid that [`within_1nm_grid`]
+    /// gives.
+    #[inline]
+    #[must_use]
+    pub(super) fn on_grid(&self, i: usize, t: f32) -> f32 {
         let (a, b) = (self.table[i], self.table[i + 1]);
         a + (b - a) * t
     }

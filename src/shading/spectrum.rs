@@ -17,7 +17,7 @@
 
 use glam::{Vec3, Vec4};
 
-use super::cie::{Blackbody, D65_SCALE, LAMBDA_MAX, LAMBDA_MIN, cmf, d65, xyz_to_linear_srgb};
+use super::cie::{Blackbody, D65_SCALE, LAMBDA_MAX, LAMBDA_MIN, cmf, d65, within_1nm_grid, xyz_to_linear_srgb};
 use super::rgb_to_spectrum::{basis_at, weights};
 use crate::scene::Rgb;
 
@@ -210,6 +210,10 @@ pub struct Wavelengths<const C: usize> {
     basis: [[f32; C]; 7],
     illuminant: [f32; C],
     cmf: [Vec3; C],
+    /// Where each wavelength falls on the 1 nm grid (see [`within_1nm_grid`]), for
+    /// the blackbody tables of the lights.
+    cell: [u16; C],
+    frac: [f32; C],
 }
 
 impl<const C: usize> Wavelengths<C> {
@@ -217,8 +221,15 @@ impl<const C: usize> Wavelengths<C> {
     /// λ₀ = 360 + 470·u, λᵢ = 360 + 470·frac(u + i/n).
     #[must_use]
     pub fn sample(n: usize, u: f32) -> Self {
-        let mut w =
-            Wavelengths { n: 0, lambda: [0.0; C], basis: [[0.0; C]; 7], illuminant: [0.0; C], cmf: [Vec3::ZERO; C] };
+        let mut w = Wavelengths {
+            n: 0,
+            lambda: [0.0; C],
+            basis: [[0.0; C]; 7],
+            illuminant: [0.0; C],
+            cmf: [Vec3::ZERO; C],
+            cell: [0; C],
+            frac: [0.0; C],
+        };
         w.resample(n, u);
         w
     }
@@ -237,11 +248,9 @@ impl<const C: usize> Wavelengths<C> {
             let f = if x >= 1.0 { x - 1.0 } else { x };
             let l = LAMBDA_MIN + (LAMBDA_MAX - LAMBDA_MIN) * f;
             w.lambda[i] = l;
-            // l − 360 is in [0, 470], so on the grid: the entry below it (at most the
-            // last but one) and the fraction of the way to the next.
-            let x = l - LAMBDA_MIN;
-            let j = (x as i32).clamp(0, TABLE_LEN as i32 - 2) as usize;
-            let t = x - j as f32;
+            // l is in [360, 830] nm, so on the grid.
+            let (j, t) = within_1nm_grid(l);
+            (w.cell[i], w.frac[i]) = (j as u16, t);
             let (a, b) = (&table[j], &table[j + 1]);
             let lerp = |q: usize| a[q] + (b[q] - a[q]) * t;
             let (d, s, r) = (lerp(0), lerp(1), lerp(2));
@@ -333,7 +342,9 @@ impl<const C: usize> Wavelengths<C> {
     pub fn light(&self, rgb: Rgb, blackbody: Option<&Blackbody>) -> Spectrum<C> {
         let Some(b) = blackbody else { return self.illuminant(rgb) };
         let mut s = self.reflectance(rgb);
-        s.values_mut().iter_mut().zip(&self.lambda).for_each(|(x, &l)| *x *= b.at(l));
+        for ((x, &i), &t) in s.values_mut().iter_mut().zip(&self.cell).zip(&self.frac) {
+            *x *= b.on_grid(usize::from(i), t);
+        }
         s
     }
 
