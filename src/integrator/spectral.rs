@@ -59,19 +59,42 @@ struct Child<const C: usize> {
     hero: bool,
 }
 
+impl<const C: usize> SpectralBranch<C> {
+    /// This hero-only branch with its spectra cut down to the hero's one slot.
+    fn to_hero(self) -> SpectralBranch<1> {
+        let SpectralBranch { ray, from, throughput, media, depth, hero, cone } = self;
+        SpectralBranch { ray, from, throughput: Spectrum::splat(1, throughput.values()[0]), media, depth, hero, cone }
+    }
+}
+
+/// The branches waiting to be traced: those with every wavelength alive, and those
+/// left with the hero alone, whose spectra have one slot.
+#[derive(Debug, Default)]
+pub(super) struct SpectralStacks<const C: usize> {
+    full: Vec<SpectralBranch<C>>,
+    hero: Vec<SpectralBranch<1>>,
+}
+
 impl Whitted<'_> {
     /// The spectral radiance arriving along the camera ray `ray` (closest hit `hit`,
-    /// ray cone `cone`) at the wavelengths `wl`. `stack` is scratch space.
+    /// ray cone `cone`) at the wavelengths `wl`. `stacks` is scratch space.
+    ///
+    /// A branch left with the hero wavelength alone is traced with spectra of one slot
+    /// ([`Wavelengths::hero`]), not with N − 1 zeros: the arithmetic is the same for
+    /// that slot, and so is the order in which branches are traced (a hero branch's
+    /// subtree before its full siblings), so the estimate is the same to the bit.
     pub(super) fn radiance_spectral<const C: usize>(
         &self,
         ray: &Ray,
         hit: Option<Hit>,
         cone: Cone,
         wl: &Wavelengths<C>,
-        stack: &mut Vec<SpectralBranch<C>>,
+        stacks: &mut SpectralStacks<C>,
         stats: &mut RenderStats,
     ) -> Spectrum<C> {
-        stack.clear();
+        let SpectralStacks { full, hero } = stacks;
+        full.clear();
+        hero.clear();
         let mut l = Spectrum::zero(wl.len());
         let camera = SpectralBranch {
             ray: *ray,
@@ -82,21 +105,36 @@ impl Whitted<'_> {
             hero: wl.len() == 1,
             cone,
         };
-        self.shade_spectral(&camera, hit, wl, &mut l, stack, stats);
-        while let Some(branch) = stack.pop() {
-            let hit = self.accel.intersect(&branch.ray);
-            self.shade_spectral(&branch, hit, wl, &mut l, stack, stats);
+        let route = |b: SpectralBranch<C>, full: &mut Vec<_>, hero: &mut Vec<_>| {
+            if b.hero { hero.push(b.to_hero()) } else { full.push(b) }
+        };
+        self.shade_spectral(&camera, hit, wl, &mut l, &mut |b| route(b, full, hero), stats);
+        let mut hero_wl = None;
+        loop {
+            if let Some(branch) = hero.pop() {
+                let wl = hero_wl.get_or_insert_with(|| wl.hero());
+                let hit = self.accel.intersect(&branch.ray);
+                let mut l0 = Spectrum::splat(1, l.values()[0]);
+                self.shade_spectral(&branch, hit, wl, &mut l0, &mut |b| hero.push(b), stats);
+                l.values_mut()[0] = l0.values()[0];
+            } else if let Some(branch) = full.pop() {
+                let hit = self.accel.intersect(&branch.ray);
+                self.shade_spectral(&branch, hit, wl, &mut l, &mut |b| route(b, full, hero), stats);
+            } else {
+                return l;
+            }
         }
-        l
     }
 
+    /// Shades the hit of branch `b` (none: nothing) at the wavelengths `wl`: adds what
+    /// it emits and reflects from the lights to `l`, and passes its children to `queue`.
     fn shade_spectral<const C: usize>(
         &self,
         b: &SpectralBranch<C>,
         hit: Option<Hit>,
         wl: &Wavelengths<C>,
         l: &mut Spectrum<C>,
-        stack: &mut Vec<SpectralBranch<C>>,
+        queue: &mut impl FnMut(SpectralBranch<C>),
         stats: &mut RenderStats,
     ) {
         stats.max_depth_reached = stats.max_depth_reached.max(b.depth);
@@ -155,7 +193,7 @@ impl Whitted<'_> {
         }
         let cone = b.cone.continued(dist);
         for c in children.into_iter().flatten() {
-            self.push_spectral(&sp, c, (b.depth, cone), stack, stats);
+            self.push_spectral(&sp, c, (b.depth, cone), wl, queue, stats);
         }
     }
 
@@ -234,16 +272,17 @@ impl Whitted<'_> {
         sp: &SurfacePoint,
         c: Child<C>,
         (depth, cone): (u32, Cone),
-        stack: &mut Vec<SpectralBranch<C>>,
+        wl: &Wavelengths<C>,
+        queue: &mut impl FnMut(SpectralBranch<C>),
         stats: &mut RenderStats,
     ) {
         let m = c.throughput.max_value();
-        let share = if c.hero { m / c.throughput.len() as f32 } else { m };
+        let share = if c.hero { m / wl.sampled() as f32 } else { m };
         if !self.admit(share, depth, c.kind, stats) {
             return;
         }
         let ray = spawn_ray(sp.p, sp.p_error, sp.ng, c.dir, self.acne);
-        stack.push(SpectralBranch {
+        queue(SpectralBranch {
             ray,
             from: sp.p,
             throughput: c.throughput,

@@ -66,7 +66,7 @@ struct Scratch<const C: usize> {
     rays: Vec<Ray>,
     hits: Vec<Option<Hit>>,
     branches: Vec<super::whitted::Branch>,
-    spectral: Vec<super::spectral::SpectralBranch<C>>,
+    spectral: super::spectral::SpectralStacks<C>,
     /// The current camera sample's wavelengths (spectral transport).
     wavelengths: Option<Box<Wavelengths<C>>>,
     pixels: Vec<Rgb>,
@@ -78,7 +78,7 @@ impl<const C: usize> Default for Scratch<C> {
             rays: Vec::new(),
             hits: Vec::new(),
             branches: Vec::new(),
-            spectral: Vec::new(),
+            spectral: super::spectral::SpectralStacks::default(),
             wavelengths: None,
             pixels: Vec::new(),
         }

@@ -204,6 +204,9 @@ impl<const C: usize> std::ops::AddAssign for Spectrum<C> {
 #[derive(Clone, Debug)]
 pub struct Wavelengths<const C: usize> {
     n: usize,
+    /// The sample's N: `n`, except in the hero's own set ([`Self::hero`]), where it
+    /// is the N of the set it was taken from.
+    sampled: usize,
     lambda: [f32; C],
     /// Smits' seven basis spectra, each over the wavelengths (so that upsampling a
     /// colour is three multiply-adds over whole arrays).
@@ -223,6 +226,7 @@ impl<const C: usize> Wavelengths<C> {
     pub fn sample(n: usize, u: f32) -> Self {
         let mut w = Wavelengths {
             n: 0,
+            sampled: 0,
             lambda: [0.0; C],
             basis: [[0.0; C]; 7],
             illuminant: [0.0; C],
@@ -239,7 +243,7 @@ impl<const C: usize> Wavelengths<C> {
     pub fn resample(&mut self, n: usize, u: f32) {
         let n = n.clamp(1, C);
         let w = self;
-        w.n = n;
+        (w.n, w.sampled) = (n, n);
         let table: &[[Vec4; 3]; TABLE_LEN] = &TABLE;
         for i in 0..n {
             // frac(u + i/n): the sum is below 2. (`f32::fract` is a library call on
@@ -284,6 +288,30 @@ impl<const C: usize> Wavelengths<C> {
     #[must_use]
     pub fn len(&self) -> usize {
         self.n
+    }
+
+    /// The N of the camera sample: [`Self::len`], or for the hero's set that of the set
+    /// it was taken from.
+    #[inline]
+    #[must_use]
+    pub fn sampled(&self) -> usize {
+        self.sampled
+    }
+
+    /// The hero wavelength alone, as a set of one with everything precomputed as here,
+    /// for the branches that only the hero follows.
+    #[must_use]
+    pub fn hero(&self) -> Wavelengths<1> {
+        Wavelengths {
+            n: 1,
+            sampled: self.sampled,
+            lambda: [self.lambda[0]],
+            basis: self.basis.map(|b| [b[0]]),
+            illuminant: [self.illuminant[0]],
+            cmf: [self.cmf[0]],
+            cell: [self.cell[0]],
+            frac: [self.frac[0]],
+        }
     }
 
     /// True for no wavelengths (never, for a sampled set).
