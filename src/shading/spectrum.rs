@@ -299,7 +299,9 @@ impl<const C: usize> Wavelengths<C> {
     }
 
     /// The hero wavelength alone, as a set of one with everything precomputed as here,
-    /// for the branches that only the hero follows.
+    /// for shading the branches that only the hero follows. Their radiance belongs in
+    /// slot 0 of the sample's own spectrum, which this set's [`Self::to_xyz`] (at 1
+    /// wavelength, not N) does not convert.
     #[must_use]
     pub fn hero(&self) -> Wavelengths<1> {
         Wavelengths {
@@ -450,5 +452,29 @@ mod tests {
         let mut t = Spectrum::<4>::splat(2, 1.0);
         t += Spectrum::<4>::splat(2, 0.5);
         assert_eq!((t * Spectrum::<4>::splat(2, 2.0)).values(), &[3.0, 3.0]);
+    }
+
+    #[test]
+    fn the_heros_own_set_is_slot_0_of_the_sample() {
+        // Hero-only branches are shaded with `hero()`: every function of λ it gives must
+        // be the full set's slot 0, bit for bit, and the cutoff's N the sample's.
+        let warm = Blackbody::new(3200.0);
+        for k in 0..200 {
+            let u = (k as f32 + 0.5) / 200.0;
+            let w = Wavelengths::<16>::sample(13, u);
+            let h = w.hero();
+            assert_eq!((h.len(), h.sampled(), w.sampled()), (1, 13, 13));
+            assert_eq!(h.lambdas()[0].to_bits(), w.lambdas()[0].to_bits());
+            for rgb in [Rgb::ONE, Rgb::new(0.8, 0.3, 0.1), Rgb::new(0.1, 0.5, 0.9), Rgb::splat(0.04)] {
+                let pairs = [
+                    (w.reflectance(rgb).values()[0], h.reflectance(rgb).values()[0]),
+                    (w.illuminant(rgb).values()[0], h.illuminant(rgb).values()[0]),
+                    (w.light(rgb, Some(&warm)).values()[0], h.light(rgb, Some(&warm)).values()[0]),
+                ];
+                for (full, hero) in pairs {
+                    assert_eq!(full.to_bits(), hero.to_bits(), "u = {u}, {rgb:?}");
+                }
+            }
+        }
     }
 }
