@@ -229,7 +229,7 @@ impl Bvh {
         };
         let mut refs = builder::collect_refs(shapes);
         let tree = builder::build_tree(&mut refs, &options);
-        let (mut nodes, wide_depth) = wide::collapse(tree.root, &tree.pairs);
+        let (mut nodes, wide_depth) = wide::collapse(tree.root, &tree.pairs, options.traversal_cost);
         let tree_depth = tree.depth;
         drop(tree);
         nodes.shrink_to_fit();
