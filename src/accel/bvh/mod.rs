@@ -206,8 +206,6 @@ pub struct Bvh {
     blocks: Vec<Block>,
     primitives: usize,
     depth: usize,
-    /// Levels of the wide tree (the root alone is 1), which sizes the traversal stack.
-    wide_depth: usize,
     options: BvhOptions,
     build_seconds: f64,
     /// The kernels that queries run; only ever a supported one.
@@ -229,7 +227,7 @@ impl Bvh {
         };
         let mut refs = builder::collect_refs(shapes);
         let tree = builder::build_tree(&mut refs, &options);
-        let (mut nodes, wide_depth) = wide::collapse(tree.root, &tree.pairs, options.traversal_cost);
+        let mut nodes = wide::collapse(tree.root, &tree.pairs, options.traversal_cost);
         let tree_depth = tree.depth;
         drop(tree);
         nodes.shrink_to_fit();
@@ -240,7 +238,6 @@ impl Bvh {
             blocks,
             primitives,
             depth: tree_depth,
-            wide_depth,
             options,
             build_seconds: start.elapsed().as_secs_f64(),
             kernel: Kernel::detect(),

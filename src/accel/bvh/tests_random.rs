@@ -240,3 +240,37 @@ fn portable_kernels_match_brute_force() {
     assert!(bvh.set_kernel(Kernel::Portable));
     assert!(compare(&bvh, &shapes, &rays) > 1500);
 }
+
+#[test]
+fn rays_that_overflow_the_short_stack_start_over_and_agree() {
+    // A stack of triangles all crossing the z axis: a ray along it hits every box of
+    // the tree, so each node pushes all its other children and the short stack
+    // overflows; the traversal starts over with the long one.
+    let n = 20_000;
+    let mut positions = Vec::with_capacity(3 * n);
+    let mut indices = Vec::with_capacity(n);
+    for i in 0..n {
+        let z = i as f32 / n as f32;
+        let s = 1.0 + (i % 7) as f32 * 0.1;
+        positions.extend([Vec3::new(-s, -s, z), Vec3::new(s, -s, z), Vec3::new(0.0, s, z)]);
+        indices.push([3 * i as u32, 3 * i as u32 + 1, 3 * i as u32 + 2]);
+    }
+    let shapes = vec![super::tests::mesh(positions, indices)];
+    let bvh = build_with(&shapes, &BvhOptions { max_leaf_size: 1, ..BvhOptions::default() });
+    let mut rng = Pcg64Mcg::seed_from_u64(0x57ac);
+    let mut rays = Vec::new();
+    for _ in 0..200 {
+        let (x, y) = (rng.random_range(-0.3..0.3), rng.random_range(-0.3..0.3));
+        rays.push(Ray::new(Vec3::new(x, y, -1.0), Vec3::new(0.01 * x, 0.01 * y, 1.0)));
+        rays.push(Ray::new(Vec3::new(x, y, 2.0), Vec3::new(-0.01 * y, 0.01 * x, -1.0)));
+    }
+    let before = super::traverse::RESTARTS.with(std::cell::Cell::get);
+    assert_eq!(compare(&bvh, &shapes, &rays), rays.len());
+    let restarts = super::traverse::RESTARTS.with(std::cell::Cell::get) - before;
+    assert!(restarts >= rays.len(), "only {restarts} restarts: the test would prove little");
+    let first = bvh.intersect(&rays[0]).expect("hit");
+    assert_eq!(first.prim_id, 0);
+    if Kernel::Avx2.is_supported() {
+        assert_eq!(trace_bits(&bvh, Kernel::Portable, &rays), trace_bits(&bvh, Kernel::Avx2, &rays));
+    }
+}

@@ -106,13 +106,22 @@ fn prefetch(p: *const u8, bytes: usize) {
     }
 }
 
-/// Traversal stack size: at most three entries per wide level, and the wide tree
-/// is no deeper than the binary one.
+/// Traversal stack size that any tree fits: at most `WIDTH − 1` entries per wide
+/// level, and the wide tree is no deeper than the binary one.
 const STACK: usize = (WIDTH - 1) * MAX_DEPTH + WIDTH;
 
-/// Traversal stack kept on the thread's stack, enough for wide trees up to
-/// `SMALL_STACK / (WIDTH − 1)` levels deep (and half of it for half as deep).
-const SMALL_STACK: usize = 192;
+/// Traversal stack kept on the thread's stack and zeroed per ray. Rays need far
+/// fewer entries than their tree's worst case (`(WIDTH − 1)·depth + 1`, 92 for the
+/// dragon): none of the bench's million primary, shadow or incoherent rays on the
+/// dragon overflows 32 (with 16, 46 of 147k incoherent rays did). A ray that
+/// would overflow it starts over with a [`STACK`]-long one.
+const SHORT_STACK: usize = 32;
+
+#[cfg(test)]
+thread_local! {
+    /// Traversals on this thread that overflowed the short stack and started over.
+    pub(super) static RESTARTS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
 
 /// The lowest lane of `mask` (non-zero) among those with the smallest `t`.
 #[inline(always)]
@@ -351,43 +360,44 @@ impl Bvh {
         &self,
         enter: impl Fn(&WideNode, f32) -> (u32, [f32; WIDTH]),
         t_max: &mut f32,
-        leaf: impl FnMut(usize, &[Block], &[Block], &mut f32) -> bool,
+        mut leaf: impl FnMut(usize, &[Block], &[Block], &mut f32) -> bool,
     ) {
         if self.nodes.is_empty() {
             return;
         }
-        // A stack on the thread's stack for the usual tree; only pathologically deep
-        // trees pay for an allocation. The array is zeroed per ray, which costs as
-        // much as a good part of a coherent ray's traversal, so it is the smallest
-        // that the tree's depth fits (only the one chosen is zeroed). One call of
-        // `walk_in`, so that the traversal and its leaf test are compiled once (and
-        // inline).
-        let need = (WIDTH - 1) * self.wide_depth + 1;
-        let (mut small, mut medium, mut large);
-        let stack: &mut [Entry] = if need <= SMALL_STACK / 2 {
-            small = [(0, 0, 0.0); SMALL_STACK / 2];
-            &mut small
-        } else if need <= SMALL_STACK {
-            medium = [(0, 0, 0.0); SMALL_STACK];
-            &mut medium
-        } else {
-            large = vec![(0, 0, 0.0); STACK];
-            &mut large
-        };
-        self.walk_in::<ORDERED>(stack, &enter, t_max, leaf);
+        // A short stack on the thread's stack, zeroed per ray (which costs as much as
+        // a good part of a coherent ray's traversal), enough for nearly every ray. A
+        // ray that would overflow it starts over with one that any tree fits,
+        // keeping what it found: a closest hit's range stays shortened (its leaves
+        // test again, finding the same hits, none nearer), and an occlusion ray that
+        // starts over has found nothing. One call of `walk_in`, so that the traversal
+        // and its leaf test are compiled once (and inline).
+        let mut short = [(0, 0, 0.0); SHORT_STACK];
+        let mut long: Vec<Entry> = Vec::new();
+        loop {
+            let stack: &mut [Entry] = if long.is_empty() { &mut short } else { &mut long };
+            if self.walk_in::<ORDERED>(stack, &enter, t_max, &mut leaf) {
+                return;
+            }
+            debug_assert!(long.is_empty(), "a tree deeper than MAX_DEPTH");
+            #[cfg(test)]
+            RESTARTS.with(|r| r.set(r.get() + 1));
+            long = vec![(0, 0, 0.0); STACK];
+        }
     }
 
-    /// [`Bvh::walk`] with `stack` long enough for the tree: `(WIDTH − 1)·depth + 1`
-    /// entries for a wide tree `depth` levels deep (each level pushes all but one
-    /// of its hit children).
+    /// [`Bvh::walk`] with `stack`: returns false, having stopped, when a node's hit
+    /// children might not fit in it. Never does so when `stack` is long enough for
+    /// the tree: `(WIDTH − 1)·depth + 1` entries for a wide tree `depth` levels deep
+    /// (each level pushes all but one of its hit children).
     #[inline(always)]
     fn walk_in<const ORDERED: bool>(
         &self,
         stack: &mut [Entry],
         enter: &impl Fn(&WideNode, f32) -> (u32, [f32; WIDTH]),
         t_max: &mut f32,
-        mut leaf: impl FnMut(usize, &[Block], &[Block], &mut f32) -> bool,
-    ) {
+        leaf: &mut impl FnMut(usize, &[Block], &[Block], &mut f32) -> bool,
+    ) -> bool {
         let mut sp = 0;
         let mut cur: Entry = (0, 0, 0.0);
         loop {
@@ -396,7 +406,7 @@ impl Bvh {
                 let (triangles, spheres) = leaf::parts(count);
                 let (tri, sph) = self.blocks[offset..offset + triangles + spheres].split_at(triangles);
                 if leaf(offset, tri, sph, t_max) {
-                    return;
+                    return true;
                 }
             } else {
                 let node = &self.nodes[offset];
@@ -423,6 +433,10 @@ impl Bvh {
                     if mask == 0 {
                         cur = a;
                         continue;
+                    }
+                    // All hit children go on the stack (and the nearest comes off).
+                    if sp + WIDTH > stack.len() {
+                        return false;
                     }
                     let b = take(node, &mut mask, &t);
                     if mask == 0 {
@@ -458,7 +472,7 @@ impl Bvh {
             // Pop the next node that may still hold a closer hit.
             loop {
                 if sp == 0 {
-                    return;
+                    return true;
                 }
                 sp -= 1;
                 cur = stack[sp];

@@ -173,19 +173,17 @@ impl Plan {
 /// Collapses the binary tree (`root`, `pairs`) into wide nodes, root first, with
 /// the SAH-optimal choice of children (see [`Plan`]) at `traversal_cost` per node.
 /// An empty tree gives no nodes; a root leaf gives one node with one used slot.
-/// Returns the nodes and the depth of the deepest wide leaf.
-pub(super) fn collapse(root: Node, pairs: &[NodePair], traversal_cost: f32) -> (Vec<WideNode>, usize) {
+pub(super) fn collapse(root: Node, pairs: &[NodePair], traversal_cost: f32) -> Vec<WideNode> {
     if !root.is_leaf() && pairs.is_empty() {
-        return (Vec::new(), 0);
+        return Vec::new();
     }
     let plan = Plan::new(pairs, traversal_cost);
     let mut nodes = Vec::with_capacity(pairs.len() / 4 + 1);
     nodes.push(WideNode::EMPTY);
-    // (wide node index to fill, binary node it stands for, depth)
-    let mut todo = vec![(0usize, root, 1usize)];
-    let mut max_depth = 0;
+    // (wide node index to fill, binary node it stands for)
+    let mut todo = vec![(0usize, root)];
     let mut kids = Vec::with_capacity(WIDTH);
-    while let Some((index, node, depth)) = todo.pop() {
+    while let Some((index, node)) = todo.pop() {
         kids.clear();
         if node.is_leaf() {
             // Only the root can be a leaf here.
@@ -196,18 +194,17 @@ pub(super) fn collapse(root: Node, pairs: &[NodePair], traversal_cost: f32) -> (
         let mut wide = WideNode::EMPTY;
         for (i, kid) in kids.iter().enumerate() {
             if kid.is_leaf() {
-                max_depth = max_depth.max(depth);
                 wide.set(i, kid);
             } else {
                 let child = nodes.len();
                 nodes.push(WideNode::EMPTY);
                 wide.set(i, &Node { offset: child as u32, ..*kid });
-                todo.push((child, *kid, depth + 1));
+                todo.push((child, *kid));
             }
         }
         nodes[index] = wide;
     }
-    (nodes, max_depth)
+    nodes
 }
 
 #[cfg(test)]
@@ -276,7 +273,7 @@ mod tests {
             let options = BvhOptions { max_leaf_size: leaf, traversal_cost, ..BvhOptions::default() };
             let tree = build_tree(&mut refs, &options);
             let plan = Plan::new(&tree.pairs, traversal_cost);
-            let (nodes, _) = collapse(tree.root, &tree.pairs, traversal_cost);
+            let nodes = collapse(tree.root, &tree.pairs, traversal_cost);
             let optimal = cost(&nodes, 0, traversal_cost);
             let planned =
                 f64::from(plan.cost[tree.root.offset as usize][0]) - f64::from(half_area(&tree.root) * traversal_cost);
