@@ -8,17 +8,19 @@
 //! * Layout: 32-byte nodes; the two children of an interior node are adjacent
 //!   and share one 64-byte, cache-line-aligned [`NodePair`], stored plane by
 //!   plane so one 4-wide SIMD test covers both boxes; the binary tree is then
-//!   collapsed into 8-wide nodes ([`WideNode`]), tested four children at a time. Primitives are copied into leaf
-//!   order four to a [`Block`], coordinates lane by lane, so a leaf is a run of
+//!   collapsed into 8-wide nodes ([`WideNode`]) with the children that minimise
+//!   the wide tree's SAH (a dynamic program over the binary tree, H. Ylitie, T.
+//!   Karras, S. Laine, HPG 2017), tested four children at a time. Primitives are
+//!   copied into leaf order four to a [`Block`], coordinates lane by lane, so a leaf is a run of
 //!   blocks and one 4-wide watertight test covers four triangles; the SAH counts
 //!   leaf cost in blocks (Embree's triangle4 leaves).
 //! * Kernels ([`Kernel`]): portable 4-lane code, and on x86-64 CPUs with AVX2
 //!   (detected once at run time) all eight children of a wide node in one 8-lane
 //!   slab test and two blocks in one 8-lane triangle test, bit-identical to the
 //!   portable ones.
-//! * Traversal: a stack, all children's boxes tested at their parent (and
-//!   prefetched when hit), nearest
-//!   child first for closest hits, the conservative slab test of pbrt-v4 (M. Pharr, W. Jakob,
+//! * Traversal: a short stack (a ray that would overflow it starts over with
+//!   one that any tree fits), all children's boxes tested at their parent (and
+//!   prefetched when hit), nearest child first for closest hits, the conservative slab test of pbrt-v4 (M. Pharr, W. Jakob,
 //!   G. Humphreys, "Physically Based Rendering", 4th ed., §6.8 and §7.3).
 //! * Primitives: the watertight ray/triangle test (S. Woop, C. Benthin, I. Wald,
 //!   "Watertight Ray/Triangle Intersection", JCGT 2(1), 2013) and the
