@@ -11,7 +11,8 @@
 //! over the rounds. `SNELL_BENCH_ROUNDS` and `SNELL_BENCH_WIDTH` (camera rays per
 //! side) size the run; `SNELL_BENCH_BVH_BINS`, `_LEAF` and `_TRAVERSAL_COST` set the
 //! BVH's build options; `SNELL_BENCH_BVH_SWEEP=8:1,16:2` adds trees of those
-//! leaf sizes and traversal costs.
+//! leaf sizes and traversal costs; `SNELL_BENCH_BVH_SPATIAL=1e-5:0.3` adds trees with
+//! spatial splits of those `α` and duplication budgets.
 
 use std::hint::black_box;
 use std::sync::Arc;
@@ -19,7 +20,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use criterion::{Criterion, criterion_group};
-use snell::accel::bvh::{Bvh, BvhOptions, Kernel};
+use snell::accel::bvh::{Bvh, BvhOptions, Kernel, SpatialSplits};
 use snell::accel::workload::Workload;
 use snell::accel::{self, Accel, AccelOptions, Backend, workload};
 use snell::scene::{Shape, generate};
@@ -94,6 +95,24 @@ fn interleaved(path: &std::path::Path) {
         let b = Bvh::build(&shapes, &o);
         let bytes = b.memory_bytes() as f64 / b.primitives() as f64;
         backends.push((format!("bvh-{leaf}:{cost}-{bytes:.0}B"), Box::new(b)));
+    }
+    // Trees with spatial splits to compare, with the default kernel: `ALPHA:DUPLICATION,...`.
+    let spatial = std::env::var("SNELL_BENCH_BVH_SPATIAL").unwrap_or_default();
+    for spec in spatial.split(',').filter(|s| !s.is_empty()) {
+        let (alpha, dup) = spec.split_once(':').expect("ALPHA:DUPLICATION");
+        let split =
+            SpatialSplits { alpha: alpha.parse().expect("alpha"), duplication: dup.parse().expect("duplication") };
+        let b = Bvh::build_spatial(&shapes, &options, &split);
+        let bytes = b.memory_bytes() as f64 / b.primitives() as f64;
+        backends.push((format!("sbvh-{alpha}:{dup}-{bytes:.0}B"), Box::new(b)));
+    }
+    for (name, accel) in &backends {
+        let info = accel.info();
+        println!(
+            "{name:<22} build {:>6.3} s, {:.1} B/tri",
+            info.build_seconds,
+            info.memory_bytes as f64 / info.primitives as f64
+        );
     }
     let camera = workload::primary_rays(&bounds, width, width);
     let points = workload::surface_points(backends[0].1.as_ref(), &camera);

@@ -24,35 +24,35 @@ use crate::scene::Shape;
 pub const MAX_BINS: usize = 32;
 
 /// Subtrees with at least this many references build their halves in parallel.
-const PARALLEL_THRESHOLD: usize = 8 * 1024;
+pub(super) const PARALLEL_THRESHOLD: usize = 8 * 1024;
 
 /// Nodes this deep split at the object median, not by the SAH. Median splits halve
 /// the count, so at most 32 more levels follow: the tree stays under [`MAX_DEPTH`].
-const SAH_DEPTH_LIMIT: usize = MAX_DEPTH - 40;
+pub(super) const SAH_DEPTH_LIMIT: usize = MAX_DEPTH - 40;
 
 /// An axis-aligned box in SIMD registers, for the build.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct BoxA {
-    min: Vec3A,
-    max: Vec3A,
+pub(super) struct BoxA {
+    pub min: Vec3A,
+    pub max: Vec3A,
 }
 
 impl BoxA {
-    const EMPTY: BoxA = BoxA { min: Vec3A::INFINITY, max: Vec3A::NEG_INFINITY };
+    pub const EMPTY: BoxA = BoxA { min: Vec3A::INFINITY, max: Vec3A::NEG_INFINITY };
 
     #[inline(always)]
-    fn union(self, o: BoxA) -> BoxA {
+    pub fn union(self, o: BoxA) -> BoxA {
         BoxA { min: self.min.min(o.min), max: self.max.max(o.max) }
     }
 
     #[inline(always)]
-    fn grow(self, p: Vec3A) -> BoxA {
+    pub fn grow(self, p: Vec3A) -> BoxA {
         BoxA { min: self.min.min(p), max: self.max.max(p) }
     }
 
     /// Half the surface area; zero for an empty box.
     #[inline(always)]
-    fn half_area(&self) -> f32 {
+    pub fn half_area(&self) -> f32 {
         let e = (self.max - self.min).max(Vec3A::ZERO);
         e.x * e.y + e.y * e.z + e.z * e.x
     }
@@ -61,7 +61,7 @@ impl BoxA {
         (self.max - self.min).to_array()
     }
 
-    fn aabb(&self) -> Aabb {
+    pub fn aabb(&self) -> Aabb {
         Aabb { min: self.min.into(), max: self.max.into() }
     }
 }
@@ -70,7 +70,7 @@ impl BoxA {
 /// that binning and partitioning convert nothing, its ids and kind (48 bytes).
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Ref {
-    bounds: BoxA,
+    pub bounds: BoxA,
     pub geom_id: u32,
     pub prim_id: u32,
     /// A sphere (else a triangle).
@@ -92,7 +92,7 @@ impl Ref {
 
     /// Centroid of the bounds (halves first, so huge coordinates do not overflow).
     #[inline(always)]
-    fn centroid(&self) -> Vec3A {
+    pub fn centroid(&self) -> Vec3A {
         self.bounds.min * 0.5 + self.bounds.max * 0.5
     }
 }
@@ -138,25 +138,25 @@ pub(super) struct Tree {
 
 /// Bounds and centroid bounds of a set of references.
 #[derive(Clone, Copy, Debug)]
-struct Extent {
-    bounds: BoxA,
-    centroids: BoxA,
+pub(super) struct Extent {
+    pub bounds: BoxA,
+    pub centroids: BoxA,
 }
 
 impl Extent {
-    const EMPTY: Extent = Extent { bounds: BoxA::EMPTY, centroids: BoxA::EMPTY };
+    pub const EMPTY: Extent = Extent { bounds: BoxA::EMPTY, centroids: BoxA::EMPTY };
 
     #[inline(always)]
-    fn add(&mut self, r: &Ref) {
+    pub fn add(&mut self, r: &Ref) {
         self.bounds = self.bounds.union(r.bounds());
         self.centroids = self.centroids.grow(r.centroid());
     }
 
-    fn union(self, o: Extent) -> Extent {
+    pub fn union(self, o: Extent) -> Extent {
         Extent { bounds: self.bounds.union(o.bounds), centroids: self.centroids.union(o.centroids) }
     }
 
-    fn of(refs: &[Ref]) -> Extent {
+    pub fn of(refs: &[Ref]) -> Extent {
         let mut e = Extent::EMPTY;
         refs.iter().for_each(|r| e.add(r));
         e
@@ -164,10 +164,20 @@ impl Extent {
 }
 
 /// The SAH constants and limits, validated.
-struct Ctx {
-    bins: usize,
-    max_leaf: usize,
-    traversal_cost: f32,
+pub(super) struct Ctx {
+    pub bins: usize,
+    pub max_leaf: usize,
+    pub traversal_cost: f32,
+}
+
+impl Ctx {
+    pub fn new(options: &BvhOptions) -> Self {
+        Ctx {
+            bins: options.bins.clamp(2, MAX_BINS),
+            max_leaf: options.max_leaf_size.max(1),
+            traversal_cost: options.traversal_cost,
+        }
+    }
 }
 
 /// Builds the tree over `refs`, reordering them into leaf order.
@@ -175,11 +185,7 @@ pub(super) fn build_tree(refs: &mut [Ref], options: &BvhOptions) -> Tree {
     if refs.is_empty() {
         return Tree { root: Node::EMPTY, pairs: Vec::new(), depth: 0 };
     }
-    let ctx = Ctx {
-        bins: options.bins.clamp(2, MAX_BINS),
-        max_leaf: options.max_leaf_size.max(1),
-        traversal_cost: options.traversal_cost,
-    };
+    let ctx = Ctx::new(options);
     let ext = if refs.len() >= PARALLEL_THRESHOLD {
         refs.par_chunks(4096).map(Extent::of).reduce(|| Extent::EMPTY, Extent::union)
     } else {
@@ -194,7 +200,7 @@ pub(super) fn build_tree(refs: &mut [Ref], options: &BvhOptions) -> Tree {
 /// Builds the subtree over `refs` (which start at `first` in the whole array),
 /// appending its descendants to `out` in pairs. Returns the subtree's root node
 /// and the depth of its deepest leaf.
-fn build_node(
+pub(super) fn build_node(
     ctx: &Ctx,
     refs: &mut [Ref],
     first: usize,
@@ -258,20 +264,20 @@ fn build_node(
 /// The SAH cost of testing `n` primitives: the blocks of [`LANES`] they fill, as
 /// one block test costs about what one primitive test would.
 #[inline(always)]
-fn blocks(n: usize) -> f32 {
+pub(super) fn blocks(n: usize) -> f32 {
     n.div_ceil(LANES) as f32
 }
 
 /// `node` with its child-pair index moved by `base` (leaves unchanged).
 #[inline]
-fn relocate(node: Node, base: u32) -> Node {
+pub(super) fn relocate(node: Node, base: u32) -> Node {
     if node.is_leaf() { node } else { Node { offset: node.offset + base, ..node } }
 }
 
 /// Nodes of at most this many references evaluate the SAH exactly (every split
 /// between centroids sorted along each axis) instead of binning: cheaper for small
 /// nodes, which are most of them, and better.
-const SMALL: usize = 16;
+pub(super) const SMALL: usize = 16;
 
 /// The cheapest exact SAH split of at most [`SMALL`] references: `pos` counts the
 /// references going left once sorted by centroid along `axis` (see [`sort_small`]).
@@ -337,22 +343,22 @@ fn sort_small(refs: &mut [Ref], axis: usize) {
 
 /// A chosen SAH split: the references whose centroid falls in bins `< pos` of `axis` go left.
 #[derive(Clone, Copy, Debug)]
-struct Split {
-    axis: usize,
-    pos: usize,
+pub(super) struct Split {
+    pub axis: usize,
+    pub pos: usize,
     /// SAH cost of the split relative to the node's area, in primitive tests.
-    cost: f32,
+    pub cost: f32,
 }
 
 /// Maps centroids to bins over the centroid bounds.
-struct Binner {
+pub(super) struct Binner {
     min: [f32; 3],
     scale: [f32; 3],
     last: usize,
 }
 
 impl Binner {
-    fn new(centroids: &BoxA, bins: usize) -> Self {
+    pub fn new(centroids: &BoxA, bins: usize) -> Self {
         let scale = centroids.extent().map(|e| if e > 0.0 && e.is_finite() { bins as f32 / e } else { 0.0 });
         let m = centroids.min;
         Binner { min: [m.x, m.y, m.z], scale, last: bins - 1 }
@@ -361,7 +367,7 @@ impl Binner {
     /// The bin of `c` on `axis`. The cast saturates (NaN to 0), so any input gives a
     /// bin in range; the same function serves binning and partitioning, so both agree.
     #[inline]
-    fn bin(&self, c: f32, axis: usize) -> usize {
+    pub fn bin(&self, c: f32, axis: usize) -> usize {
         (((c - self.min[axis]) * self.scale[axis]) as usize).min(self.last)
     }
 }
@@ -379,7 +385,7 @@ impl Bin {
 /// The cheapest SAH split of `refs` over all three axes, or `None` when the
 /// centroids coincide (no plane separates them).
 #[inline(never)]
-fn find_split(ctx: &Ctx, refs: &[Ref], ext: &Extent) -> Option<Split> {
+pub(super) fn find_split(ctx: &Ctx, refs: &[Ref], ext: &Extent) -> Option<Split> {
     let nb = ctx.bins;
     let binner = Binner::new(&ext.centroids, nb);
     if binner.scale == [0.0; 3] {
@@ -429,7 +435,7 @@ fn find_split(ctx: &Ctx, refs: &[Ref], ext: &Extent) -> Option<Split> {
 }
 
 /// Partitions `refs` in place by `split`; returns the count going left and both sides' extents.
-fn partition(refs: &mut [Ref], ext: &Extent, bins: usize, split: &Split) -> (usize, Extent, Extent) {
+pub(super) fn partition(refs: &mut [Ref], ext: &Extent, bins: usize, split: &Split) -> (usize, Extent, Extent) {
     let binner = Binner::new(&ext.centroids, bins);
     let (mut l, mut r) = (0, refs.len());
     let (mut left, mut right) = (Extent::EMPTY, Extent::EMPTY);
@@ -452,7 +458,7 @@ fn partition(refs: &mut [Ref], ext: &Extent, bins: usize, split: &Split) -> (usi
 }
 
 /// Splits `refs` at the object median along the widest centroid axis.
-fn median_split(refs: &mut [Ref], ext: &Extent) -> (usize, Extent, Extent) {
+pub(super) fn median_split(refs: &mut [Ref], ext: &Extent) -> (usize, Extent, Extent) {
     let e = ext.centroids.extent();
     let axis = if e[0] >= e[1] && e[0] >= e[2] {
         0

@@ -98,7 +98,10 @@ pub fn parts(code: u32) -> (usize, usize) {
 /// order of `refs` (the builder's depth-first order), and rewrites each leaf slot
 /// from its range of `refs` to its first block and leaf [`code`]. Reorders each
 /// leaf's references so that triangles come first.
-pub(super) fn pack(shapes: &[Shape], refs: &mut [Ref], nodes: &mut [WideNode]) -> Vec<Block> {
+///
+/// With `dedup` (spatial splits), the pieces of one primitive in one leaf are
+/// merged: the leaf stores it once.
+pub(super) fn pack(shapes: &[Shape], refs: &mut [Ref], nodes: &mut [WideNode], dedup: bool) -> Vec<Block> {
     // (first reference, reference count, node, slot)
     let mut leaves: Vec<(u32, u32, u32, u32)> = Vec::new();
     for (n, node) in nodes.iter().enumerate() {
@@ -112,7 +115,10 @@ pub(super) fn pack(shapes: &[Shape], refs: &mut [Ref], nodes: &mut [WideNode]) -
     // Per block: its first reference and how many it holds.
     let mut blocks: Vec<(usize, usize)> = Vec::with_capacity(refs.len() / 2);
     for &(first, count, n, slot) in &leaves {
-        let (first, count) = (first as usize, count as usize);
+        let (first, mut count) = (first as usize, count as usize);
+        if dedup {
+            count = dedup_leaf(&mut refs[first..first + count]);
+        }
         let leaf = &mut refs[first..first + count];
         let triangles = leaf.iter().filter(|r| !r.sphere).count();
         if triangles != 0 && triangles != count {
@@ -130,4 +136,18 @@ pub(super) fn pack(shapes: &[Shape], refs: &mut [Ref], nodes: &mut [WideNode]) -
     }
     let refs = &*refs;
     blocks.par_iter().map(|&(s, n)| Block::new(shapes, &refs[s..s + n])).collect()
+}
+
+/// Moves the first reference to each primitive of `leaf` to its front, in order;
+/// returns how many there are.
+fn dedup_leaf(leaf: &mut [Ref]) -> usize {
+    let mut unique = 0;
+    for i in 0..leaf.len() {
+        let r = leaf[i];
+        if !leaf[..unique].iter().any(|u| u.geom_id == r.geom_id && u.prim_id == r.prim_id) {
+            leaf[unique] = r;
+            unique += 1;
+        }
+    }
+    unique
 }

@@ -41,19 +41,23 @@ mod avx2;
 mod builder;
 mod intersect;
 mod leaf;
+mod spatial;
 mod traverse;
 mod wide;
 
 pub use builder::MAX_BINS;
 pub use leaf::{Block, LANES};
+pub use spatial::SpatialSplits;
 pub use wide::{WIDTH, WideNode};
 
 #[cfg(test)]
 mod tests;
 #[cfg(test)]
 mod tests_random;
+#[cfg(test)]
+mod tests_spatial;
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::sync::OnceLock;
 use std::time::Instant;
 
@@ -212,6 +216,8 @@ pub struct Bvh {
     build_seconds: f64,
     /// The kernels that queries run; only ever a supported one.
     kernel: Kernel,
+    /// Built with spatial splits: a primitive may be in several leaves (never twice in one).
+    spatial: bool,
 }
 
 impl Bvh {
@@ -221,6 +227,12 @@ impl Bvh {
     /// scene gives an empty tree that every ray misses.
     #[must_use]
     pub fn build(shapes: &[Shape], options: &BvhOptions) -> Self {
+        Self::build_spatial(shapes, options, &SpatialSplits::OFF)
+    }
+
+    /// [`Bvh::build`] with the given spatial splits (see [`SpatialSplits`]).
+    #[must_use]
+    pub fn build_spatial(shapes: &[Shape], options: &BvhOptions, spatial: &SpatialSplits) -> Self {
         let start = Instant::now();
         let options = BvhOptions {
             bins: options.bins.clamp(2, builder::MAX_BINS),
@@ -228,13 +240,23 @@ impl Bvh {
             traversal_cost: if options.traversal_cost.is_finite() { options.traversal_cost.max(0.0) } else { 1.0 },
         };
         let mut refs = builder::collect_refs(shapes);
-        let tree = builder::build_tree(&mut refs, &options);
+        let primitives = refs.len();
+        let split = spatial;
+        let spatial = split.enabled();
+        let tree = if spatial {
+            let ctx = builder::Ctx::new(&options);
+            let (tree, leaf_refs) = spatial::build_tree(refs, &ctx, shapes, split);
+            refs = leaf_refs;
+            tree
+        } else {
+            builder::build_tree(&mut refs, &options)
+        };
         let mut nodes = wide::collapse(tree.root, &tree.pairs, options.traversal_cost);
         let tree_depth = tree.depth;
         drop(tree);
         nodes.shrink_to_fit();
-        let blocks = leaf::pack(shapes, &mut refs, &mut nodes);
-        let primitives = refs.len();
+        let blocks = leaf::pack(shapes, &mut refs, &mut nodes, spatial);
+        drop(refs);
         Bvh {
             nodes,
             blocks,
@@ -243,6 +265,7 @@ impl Bvh {
             options,
             build_seconds: start.elapsed().as_secs_f64(),
             kernel: Kernel::detect(),
+            spatial,
         }
     }
 
@@ -314,6 +337,8 @@ impl Bvh {
         let mut block_seen = vec![false; self.blocks.len()];
         let mut node_seen = vec![false; self.nodes.len()];
         let mut ids = HashSet::with_capacity(self.primitives);
+        // With spatial splits: per primitive, its box and the union of its leaves' boxes.
+        let mut covered: HashMap<(u32, u32), (Aabb, Aabb)> = HashMap::new();
         let mut max_depth = 0;
         // (node index, its box in the parent, or none for the root; depth)
         let mut stack: Vec<(usize, Option<Aabb>, usize)> = vec![(0, None, 1)];
@@ -351,6 +376,7 @@ impl Bvh {
                     return Err(format!("leaf blocks {first}+{} outside {}", triangles + spheres, self.blocks.len()));
                 };
                 let mut count = 0;
+                let mut in_leaf = HashSet::new();
                 for (j, block) in range.iter().enumerate() {
                     if std::mem::replace(&mut block_seen[first + j], true) {
                         return Err(format!("block {} in two leaves", first + j));
@@ -363,10 +389,25 @@ impl Bvh {
                             let (c, r) = block.sphere(lane);
                             builder::sphere_bounds(c, r)
                         };
+                        let id = (block.geom_id[lane], block.prim_id[lane]);
+                        if self.spatial {
+                            // A piece of the primitive: the leaf's box meets its box.
+                            let meet = Aabb { min: bounds.min.max(b.min), max: bounds.max.min(b.max) };
+                            if meet.min.cmpgt(meet.max).any() {
+                                return Err(format!("lane {lane} of block {} misses its leaf's box", first + j));
+                            }
+                            let c = covered.entry(id).or_insert((b, bounds));
+                            c.1 = c.1.union(bounds);
+                            if !in_leaf.insert(id) {
+                                return Err(format!("primitive ({}, {}) twice in one leaf", id.0, id.1));
+                            }
+                            ids.insert(id);
+                            continue;
+                        }
                         if !contains(&bounds, &b) {
                             return Err(format!("lane {lane} of block {} outside its leaf's box", first + j));
                         }
-                        if !ids.insert((block.geom_id[lane], block.prim_id[lane])) {
+                        if !ids.insert(id) {
                             return Err(format!(
                                 "primitive ({}, {}) stored twice",
                                 block.geom_id[lane], block.prim_id[lane]
@@ -387,6 +428,9 @@ impl Bvh {
         }
         if let Some(n) = node_seen.iter().position(|&s| !s) {
             return Err(format!("node {n} unreachable"));
+        }
+        if let Some((id, _)) = covered.iter().find(|(_, (b, leaves))| !contains(leaves, b)) {
+            return Err(format!("primitive ({}, {}) not covered by its leaves' boxes", id.0, id.1));
         }
         if ids.len() != self.primitives {
             return Err(format!("{} primitives stored, {} built", ids.len(), self.primitives));

@@ -5,7 +5,7 @@ use std::sync::Arc;
 use glam::Vec3;
 
 use super::builder::Ref;
-use super::{Block, Bvh, BvhOptions, LANES, MAX_DEPTH, Node, NodePair, WideNode};
+use super::{Block, Bvh, BvhOptions, LANES, MAX_DEPTH, Node, NodePair, SpatialSplits, WideNode};
 use crate::accel::{Accel, Backend};
 use crate::geom::Ray;
 use crate::scene::{Shape, Sphere, TriangleMesh};
@@ -21,6 +21,16 @@ pub(super) fn spheres(s: &[(Vec3, f32)]) -> Shape {
 /// Builds with `options` and checks the tree's invariants.
 pub(super) fn build_with(shapes: &[Shape], options: &BvhOptions) -> Bvh {
     let bvh = Bvh::build(shapes, options);
+    bvh.validate().unwrap_or_else(|e| panic!("invalid BVH: {e}"));
+    bvh
+}
+
+/// Spatial splits wherever they may be tried, with a large budget (tests).
+pub(super) const EAGER: SpatialSplits = SpatialSplits { alpha: 0.0, duplication: 1.0 };
+
+/// Builds with `options` and `spatial` and checks the tree's invariants.
+pub(super) fn build_spatial_with(shapes: &[Shape], options: &BvhOptions, spatial: &SpatialSplits) -> Bvh {
+    let bvh = Bvh::build_spatial(shapes, options, spatial);
     bvh.validate().unwrap_or_else(|e| panic!("invalid BVH: {e}"));
     bvh
 }
@@ -196,8 +206,14 @@ pub(super) fn cube_grid(n: u32, center: Vec3) -> TriangleMesh {
 /// `mesh`: none may escape.
 fn assert_watertight(mesh: &TriangleMesh, origins: &[Vec3]) {
     let shapes = [Shape::Triangles(Arc::new(mesh.clone()))];
-    for options in [BvhOptions::default(), BvhOptions { max_leaf_size: 1, bins: 4, ..BvhOptions::default() }] {
-        let bvh = build_with(&shapes, &options);
+    let small = BvhOptions { max_leaf_size: 1, bins: 4, ..BvhOptions::default() };
+    for (options, spatial) in [
+        (BvhOptions::default(), SpatialSplits::OFF),
+        (small.clone(), SpatialSplits::OFF),
+        (BvhOptions::default(), EAGER),
+        (small, EAGER),
+    ] {
+        let bvh = build_spatial_with(&shapes, &options, &spatial);
         let mut targets: Vec<Vec3> = mesh.positions.clone();
         for t in &mesh.indices {
             for k in 0..3 {
@@ -216,7 +232,7 @@ fn assert_watertight(mesh: &TriangleMesh, origins: &[Vec3]) {
                 }
             }
         }
-        assert_eq!(escapes, 0, "{escapes} of {rays} rays escaped ({options:?})");
+        assert_eq!(escapes, 0, "{escapes} of {rays} rays escaped ({options:?}, {spatial:?})");
     }
 }
 

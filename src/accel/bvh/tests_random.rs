@@ -13,13 +13,13 @@ use crate::accel::Accel;
 use crate::geom::Ray;
 use crate::scene::{Shape, TriangleMesh};
 
-fn vec3(rng: &mut Pcg64Mcg, lo: f32, hi: f32) -> Vec3 {
+pub(super) fn vec3(rng: &mut Pcg64Mcg, lo: f32, hi: f32) -> Vec3 {
     Vec3::new(rng.random_range(lo..hi), rng.random_range(lo..hi), rng.random_range(lo..hi))
 }
 
 /// A soup of `n` triangles in `[-1, 1]³` of mixed sizes (some long slivers), with a
 /// few vertices shared so that rays meet exact edges.
-fn soup(rng: &mut Pcg64Mcg, n: usize) -> TriangleMesh {
+pub(super) fn soup(rng: &mut Pcg64Mcg, n: usize) -> TriangleMesh {
     let mut positions = Vec::with_capacity(3 * n);
     let mut indices = Vec::with_capacity(n);
     for i in 0..n {
@@ -38,7 +38,7 @@ fn soup(rng: &mut Pcg64Mcg, n: usize) -> TriangleMesh {
     TriangleMesh::new(positions, indices)
 }
 
-fn random_scene(rng: &mut Pcg64Mcg, triangles: usize, sphere_count: usize) -> Vec<Shape> {
+pub(super) fn random_scene(rng: &mut Pcg64Mcg, triangles: usize, sphere_count: usize) -> Vec<Shape> {
     let balls: Vec<(Vec3, f32)> =
         (0..sphere_count).map(|_| (vec3(rng, -1.0, 1.0), rng.random_range(0.005..0.15))).collect();
     vec![
@@ -49,8 +49,9 @@ fn random_scene(rng: &mut Pcg64Mcg, triangles: usize, sphere_count: usize) -> Ve
 }
 
 /// Random rays: from outside or inside the scene, some axis-aligned, some with
-/// origins on vertex coordinates (slab planes), random `[t_min, t_max]`.
-fn random_ray(rng: &mut Pcg64Mcg, shapes: &[Shape]) -> Ray {
+/// origins on vertex coordinates (slab planes), random `[t_min, t_max]`; the
+/// vertices are those of the first and the last shape when they are meshes.
+pub(super) fn random_ray(rng: &mut Pcg64Mcg, shapes: &[Shape]) -> Ray {
     let mut o = vec3(rng, -1.5, 1.5);
     let mut d = vec3(rng, -1.0, 1.0);
     match rng.random_range(0..6) {
@@ -63,7 +64,7 @@ fn random_ray(rng: &mut Pcg64Mcg, shapes: &[Shape]) -> Ray {
         }
         1 => {
             // One or two zero components, origin on a vertex's coordinates.
-            if let Shape::Triangles(m) = &shapes[0] {
+            if let Some(Shape::Triangles(m)) = shapes.first() {
                 let p = m.positions[rng.random_range(0..m.positions.len())];
                 let axis = rng.random_range(0..3);
                 o[axis] = p[axis];
@@ -72,7 +73,7 @@ fn random_ray(rng: &mut Pcg64Mcg, shapes: &[Shape]) -> Ray {
         }
         2 => {
             // Aimed at a vertex.
-            if let Shape::Triangles(m) = &shapes[2] {
+            if let Some(Shape::Triangles(m)) = shapes.last() {
                 d = m.positions[rng.random_range(0..m.positions.len())] - o;
             }
         }
@@ -87,7 +88,7 @@ fn random_ray(rng: &mut Pcg64Mcg, shapes: &[Shape]) -> Ray {
 }
 
 /// The closest hit and occlusion by testing every valid primitive.
-fn brute_force(shapes: &[Shape], ray: &Ray) -> (Option<(f32, u32, u32)>, bool) {
+pub(super) fn brute_force(shapes: &[Shape], ray: &Ray) -> (Option<(f32, u32, u32)>, bool) {
     if !ray.is_valid() {
         return (None, false);
     }
@@ -122,7 +123,7 @@ fn brute_force(shapes: &[Shape], ray: &Ray) -> (Option<(f32, u32, u32)>, bool) {
     (best, any)
 }
 
-fn compare(bvh: &Bvh, shapes: &[Shape], rays: &[Ray]) -> usize {
+pub(super) fn compare(bvh: &Bvh, shapes: &[Shape], rays: &[Ray]) -> usize {
     let (mut hits, mut ties) = (0, 0);
     for (k, r) in rays.iter().enumerate() {
         let (expected, occluded) = brute_force(shapes, r);
@@ -205,7 +206,7 @@ fn simd_kernels_match_the_portable_ones_bit_for_bit() {
     let shapes = random_scene(&mut rng, 4000, 100);
     let mut rays: Vec<Ray> = (0..20_000).map(|_| random_ray(&mut rng, &shapes)).collect();
     // Rays through the scene's vertices, where the exact f64 fallback and ties decide.
-    if let Shape::Triangles(m) = &shapes[0] {
+    if let Some(Shape::Triangles(m)) = shapes.first() {
         for p in m.positions.iter().step_by(7) {
             let o = vec3(&mut rng, -1.5, 1.5);
             rays.push(Ray::new(o, *p - o));
