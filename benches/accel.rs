@@ -11,8 +11,8 @@
 //! over the rounds. `SNELL_BENCH_ROUNDS` and `SNELL_BENCH_WIDTH` (camera rays per
 //! side) size the run; `SNELL_BENCH_BVH_BINS`, `_LEAF` and `_TRAVERSAL_COST` set the
 //! BVH's build options; `SNELL_BENCH_BVH_SWEEP=8:1,16:2` adds trees of those
-//! leaf sizes and traversal costs; `SNELL_BENCH_BVH_SPATIAL=1e-5:0.3` adds trees with
-//! spatial splits of those `α` and duplication budgets.
+//! leaf sizes and traversal costs; `SNELL_BENCH_BVH_SPATIAL=1e-4:0.3:16` adds trees with
+//! spatial splits of those `α`, duplication budgets and spatial bins.
 
 use std::hint::black_box;
 use std::sync::Arc;
@@ -99,12 +99,17 @@ fn interleaved(path: &std::path::Path) {
     // Trees with spatial splits to compare, with the default kernel: `ALPHA:DUPLICATION,...`.
     let spatial = std::env::var("SNELL_BENCH_BVH_SPATIAL").unwrap_or_default();
     for spec in spatial.split(',').filter(|s| !s.is_empty()) {
-        let (alpha, dup) = spec.split_once(':').expect("ALPHA:DUPLICATION");
-        let split =
-            SpatialSplits { alpha: alpha.parse().expect("alpha"), duplication: dup.parse().expect("duplication") };
+        let mut parts = spec.split(':');
+        let mut next = |what: &str| parts.next().unwrap_or_else(|| panic!("{what} in ALPHA:DUPLICATION:BINS"));
+        let (alpha, dup, bins) = (next("alpha"), next("duplication"), next("bins"));
+        let split = SpatialSplits {
+            alpha: alpha.parse().expect("alpha"),
+            duplication: dup.parse().expect("duplication"),
+            bins: bins.parse().expect("bins"),
+        };
         let b = Bvh::build_spatial(&shapes, &options, &split);
         let bytes = b.memory_bytes() as f64 / b.primitives() as f64;
-        backends.push((format!("sbvh-{alpha}:{dup}-{bytes:.0}B"), Box::new(b)));
+        backends.push((format!("sbvh-{alpha}:{dup}:{bins}-{bytes:.0}B"), Box::new(b)));
     }
     for (name, accel) in &backends {
         let info = accel.info();

@@ -5,6 +5,10 @@
 //!   per node, parallel with rayon above a size threshold, partitioning one
 //!   reference array in place (I. Wald, "On fast Construction of SAH-based
 //!   Bounding Volume Hierarchies", IEEE Symposium on Interactive Ray Tracing 2007).
+//!   Optionally ([`Bvh::build_spatial`]) spatial splits that clip straddling
+//!   triangles into both children (SBVH, see `spatial.rs`); off by default, as
+//!   on the dragon they gain a few percent on incoherent rays for over twice
+//!   Embree's build time.
 //! * Layout: 32-byte nodes; the two children of an interior node are adjacent
 //!   and share one 64-byte, cache-line-aligned [`NodePair`], stored plane by
 //!   plane so one 4-wide SIMD test covers both boxes; the binary tree is then

@@ -37,15 +37,17 @@ pub struct SpatialSplits {
     pub alpha: f32,
     /// Most extra references, as a fraction of the primitives (0 disables spatial splits).
     pub duplication: f32,
+    /// Spatial bins per axis (clamped to `2..=`[`MAX_BINS`]).
+    pub bins: usize,
 }
 
 impl SpatialSplits {
     /// No spatial splits: the plain binned SAH build.
-    pub const OFF: SpatialSplits = SpatialSplits { alpha: f32::INFINITY, duplication: 0.0 };
+    pub const OFF: SpatialSplits = SpatialSplits { alpha: f32::INFINITY, duplication: 0.0, bins: 16 };
 
     /// `α = 10⁻⁴` and at most 30% more references (on the dragon, `α = 10⁻⁵`
     /// builds slower and traces no faster).
-    pub const ON: SpatialSplits = SpatialSplits { alpha: 1e-4, duplication: 0.3 };
+    pub const ON: SpatialSplits = SpatialSplits { alpha: 1e-4, duplication: 0.3, bins: 16 };
 
     /// True when these settings can split anything.
     #[must_use]
@@ -62,6 +64,8 @@ struct SCtx<'a> {
     shapes: &'a [Shape],
     /// `α` times the root's half area.
     min_overlap: f32,
+    /// Spatial bins per axis.
+    bins: usize,
 }
 
 /// Builds the tree over `refs` with spatial splits; returns it and the references
@@ -76,7 +80,7 @@ pub(super) fn build_tree(refs: Vec<Ref>, ctx: &Ctx, shapes: &[Shape], spatial: &
         Extent::of(&refs)
     };
     let alpha = if spatial.alpha.is_nan() { f32::INFINITY } else { spatial.alpha.max(0.0) };
-    let s = SCtx { ctx, shapes, min_overlap: alpha * ext.bounds.half_area() };
+    let s = SCtx { ctx, shapes, min_overlap: alpha * ext.bounds.half_area(), bins: spatial.bins.clamp(2, MAX_BINS) };
     let budget = if spatial.duplication > 0.0 {
         (f64::from(spatial.duplication.min(4.0)) * refs.len() as f64) as usize
     } else {
@@ -274,7 +278,7 @@ type SBins = [[SBin; MAX_BINS]; 3];
 
 /// The cheapest spatial split that duplicates at most `budget` references.
 fn find_spatial(s: &SCtx, refs: &[Ref], ext: &Extent, budget: usize) -> Option<SpatialSplit> {
-    let nb = s.ctx.bins;
+    let nb = s.bins;
     let lo = ext.bounds.min.to_array();
     let extent = (ext.bounds.max - ext.bounds.min).to_array();
     let ok = extent.map(|e| e > 0.0 && e.is_finite());

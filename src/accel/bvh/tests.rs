@@ -26,7 +26,7 @@ pub(super) fn build_with(shapes: &[Shape], options: &BvhOptions) -> Bvh {
 }
 
 /// Spatial splits wherever they may be tried, with a large budget (tests).
-pub(super) const EAGER: SpatialSplits = SpatialSplits { alpha: 0.0, duplication: 1.0 };
+pub(super) const EAGER: SpatialSplits = SpatialSplits { alpha: 0.0, duplication: 1.0, bins: 8 };
 
 /// Builds with `options` and `spatial` and checks the tree's invariants.
 pub(super) fn build_spatial_with(shapes: &[Shape], options: &BvhOptions, spatial: &SpatialSplits) -> Bvh {

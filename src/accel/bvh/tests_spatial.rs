@@ -62,7 +62,7 @@ fn slivers_are_split_within_the_budget_and_match_brute_force() {
     let plain = build_spatial_with(&shapes, &BvhOptions::default(), &SpatialSplits::OFF);
     assert_eq!(stored(&plain), 4000);
     for duplication in [0.05, 0.3, 1.0] {
-        let spatial = SpatialSplits { alpha: 1e-5, duplication };
+        let spatial = SpatialSplits { alpha: 1e-5, duplication, bins: 32 };
         let bvh = build_spatial_with(&shapes, &BvhOptions::default(), &spatial);
         let n = stored(&bvh);
         // Pieces merged in a leaf count once, so the leaves never hold more than the budget.
