@@ -45,9 +45,9 @@ impl SpatialSplits {
     /// No spatial splits: the plain binned SAH build.
     pub const OFF: SpatialSplits = SpatialSplits { alpha: f32::INFINITY, duplication: 0.0, bins: 16 };
 
-    /// `α = 10⁻⁴` and at most 30% more references (on the dragon, `α = 10⁻⁵`
-    /// builds slower and traces no faster).
-    pub const ON: SpatialSplits = SpatialSplits { alpha: 1e-4, duplication: 0.3, bins: 16 };
+    /// The usual `α = 10⁻⁵`, at most 30% more references and 16 spatial bins (on
+    /// the dragon 32 bins build slower and trace no faster, 10⁻⁴ is no better).
+    pub const ON: SpatialSplits = SpatialSplits { alpha: 1e-5, duplication: 0.3, bins: 16 };
 
     /// True when these settings can split anything.
     #[must_use]
