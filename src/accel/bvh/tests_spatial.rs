@@ -160,3 +160,40 @@ fn clipping_bounds_the_triangles_part_in_the_slab() {
     let cut = clip(&r, None, 0, 0.25, 0.5);
     assert_eq!((cut.min.x, cut.max.x, cut.max.y), (0.25, 0.5, 1.0));
 }
+
+#[test]
+fn spatial_and_plain_trees_give_the_same_hits() {
+    // The plain tree is the one the Embree agreement tests check: on a closed
+    // mesh plus slivers, spatial splits change no hit (ids may differ only in a
+    // tie at exactly the same distance, as at a shared edge).
+    let mut rng = Pcg64Mcg::seed_from_u64(21);
+    let shapes = vec![
+        Shape::Triangles(Arc::new(crate::scene::generate::icosphere(Vec3::new(0.1, 0.2, -0.1), 0.8, 4))),
+        Shape::Triangles(Arc::new(slivers(&mut rng, 3000, 10))),
+    ];
+    let plain = build_spatial_with(&shapes, &BvhOptions::default(), &SpatialSplits::OFF);
+    let rays: Vec<Ray> = (0..20_000).map(|_| random_ray(&mut rng, &shapes)).collect();
+    for spatial in [SpatialSplits::ON, EAGER] {
+        let bvh = build_spatial_with(&shapes, &BvhOptions::default(), &spatial);
+        assert!(stored(&bvh) > stored(&plain));
+        let (mut hits, mut ties) = (0, 0);
+        for r in &rays {
+            let (a, b) = (bvh.intersect(r), plain.intersect(r));
+            assert_eq!(bvh.occluded(r), plain.occluded(r), "{r:?}");
+            match (a, b) {
+                (None, None) => {}
+                (Some(a), Some(b)) => {
+                    hits += 1;
+                    assert_eq!(a.t.to_bits(), b.t.to_bits(), "{r:?}");
+                    if (a.geom_id, a.prim_id) == (b.geom_id, b.prim_id) {
+                        assert_eq!((a.u.to_bits(), a.v.to_bits(), a.ng), (b.u.to_bits(), b.v.to_bits(), b.ng));
+                    } else {
+                        ties += 1;
+                    }
+                }
+                (a, b) => panic!("{r:?}: {a:?} against {b:?}"),
+            }
+        }
+        assert!(hits > 5000 && ties * 100 < hits, "{hits} hits, {ties} ties");
+    }
+}
