@@ -75,6 +75,7 @@ fn interleaved(path: &std::path::Path) {
         bins: env("SNELL_BENCH_BVH_BINS").map_or(defaults.bins, |b| b as usize),
         max_leaf_size: env("SNELL_BENCH_BVH_LEAF").map_or(defaults.max_leaf_size, |l| l as usize),
         traversal_cost: env("SNELL_BENCH_BVH_TRAVERSAL_COST").unwrap_or(defaults.traversal_cost),
+        ..defaults.clone()
     };
     let bvh = Bvh::build(&shapes, &options);
     for kernel in [Kernel::Portable, Kernel::Avx2] {

@@ -177,6 +177,12 @@ fn configs(qualities: &[BuildQuality], robust: &[bool], bvh: &BvhOptions) -> Vec
         }
     }
     configs.push(("bvh".into(), AccelOptions { backend: Backend::Bvh, bvh: bvh.clone(), ..Default::default() }));
+    if qualities.contains(&BuildQuality::High) {
+        // Spatial splits, the BVH's counterpart of Embree's high quality.
+        let options =
+            AccelOptions { backend: Backend::Bvh, quality: BuildQuality::High, bvh: bvh.clone(), ..Default::default() };
+        configs.push(("bvh-spatial".into(), options));
+    }
     configs
 }
 
@@ -197,8 +203,12 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         let triangles = mesh.len();
         eprintln!("{spec}: {triangles} triangles, loaded in {:.2} s", t.elapsed().as_secs_f64());
         let shapes = vec![Shape::Triangles(Arc::new(mesh))];
-        let bvh =
-            BvhOptions { bins: args.bvh_bins, max_leaf_size: args.bvh_leaf, traversal_cost: args.bvh_traversal_cost };
+        let bvh = BvhOptions {
+            bins: args.bvh_bins,
+            max_leaf_size: args.bvh_leaf,
+            traversal_cost: args.bvh_traversal_cost,
+            ..BvhOptions::default()
+        };
         let configs = configs(&qualities, &args.robust, &bvh);
         // One set of rays for every backend, made with the first.
         let probe = accel::build(&shapes, &configs[0].1)?;

@@ -62,7 +62,7 @@ struct RenderArgs {
     /// Intersection backend.
     #[arg(long, value_parser = parse_backend)]
     accel: Option<Backend>,
-    /// Embree build quality.
+    /// Build quality: Embree's, and `high` gives our BVH spatial splits too.
     #[arg(long, value_parser = parse_quality)]
     quality: Option<BuildQuality>,
     /// Render threads (0: one per core).

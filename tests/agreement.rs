@@ -9,7 +9,7 @@
 use std::sync::Arc;
 
 use glam::Vec3;
-use snell::accel::{Accel, Hit, workload};
+use snell::accel::{Accel, BuildQuality, Hit, workload};
 use snell::geom::{Aabb, Ray, SplitMix64};
 use snell::scene::{Shape, Sphere, TriangleMesh, generate};
 
@@ -302,7 +302,12 @@ fn segments(bounds: &Aabb, n: usize, seed: u64) -> Vec<Ray> {
 }
 
 fn check(name: &str, shapes: &[Shape], grazing_from: Option<&TriangleMesh>) {
-    let backends = util::backends(shapes, true);
+    check_at(name, shapes, grazing_from, BuildQuality::default());
+}
+
+/// [`check`] with both backends built at `quality`.
+fn check_at(name: &str, shapes: &[Shape], grazing_from: Option<&TriangleMesh>, quality: BuildQuality) {
+    let backends = util::backends_at(shapes, true, quality);
     let [embree, bvh] = &backends[..] else {
         eprintln!("NOTICE: {name}: agreement needs both backends; this build has only the BVH");
         return;
@@ -361,6 +366,16 @@ fn icosphere_and_soup() {
     let soup = generate::triangle_soup(200_000, 0.01, 11);
     let shapes = vec![Shape::Triangles(Arc::new(sphere.clone())), Shape::Triangles(Arc::new(soup))];
     check("icosphere+soup", &shapes, Some(&sphere));
+}
+
+#[test]
+fn spatial_splits_at_high_quality() {
+    // Embree's high quality and our BVH's spatial splits (SBVH), on a closed mesh and
+    // a soup whose overlapping triangles the spatial splits cut through.
+    let sphere = generate::icosphere(Vec3::new(0.5, 0.5, 0.5), 0.4, 5);
+    let soup = generate::triangle_soup(50_000, 0.05, 12);
+    let shapes = vec![Shape::Triangles(Arc::new(sphere.clone())), Shape::Triangles(Arc::new(soup))];
+    check_at("icosphere+soup, high quality", &shapes, Some(&sphere), BuildQuality::High);
 }
 
 #[test]

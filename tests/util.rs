@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::sync::{Arc, OnceLock};
 
-use snell::accel::{self, Accel, AccelOptions, Backend};
+use snell::accel::{self, Accel, AccelOptions, Backend, BuildQuality};
 use snell::film::Film;
 use snell::scene::{Shape, TriangleMesh, gltf};
 
@@ -39,10 +39,15 @@ pub fn dragon(test: &str) -> Option<Arc<TriangleMesh>> {
 
 /// Both backends (or only the BVH in a build without Embree) over `shapes`.
 pub fn backends(shapes: &[Shape], robust: bool) -> Vec<Box<dyn Accel>> {
+    backends_at(shapes, robust, BuildQuality::default())
+}
+
+/// [`backends`] built at `quality` (at `High`, our BVH makes spatial splits).
+pub fn backends_at(shapes: &[Shape], robust: bool, quality: BuildQuality) -> Vec<Box<dyn Accel>> {
     Backend::available()
         .iter()
         .map(|&backend| {
-            let options = AccelOptions { backend, robust, ..Default::default() };
+            let options = AccelOptions { backend, robust, quality, ..Default::default() };
             accel::build(shapes, &options).unwrap_or_else(|e| panic!("{backend}: {e}"))
         })
         .collect()

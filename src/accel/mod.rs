@@ -135,7 +135,8 @@ impl FromStr for Backend {
     }
 }
 
-/// Embree's build quality (the BVH builder ignores it).
+/// Build quality: Embree's, and for our BVH whether it makes spatial splits (only at
+/// `High`, as Embree does; `Low` builds the same tree as `Medium`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum BuildQuality {
     /// Fastest build, slowest traversal (Morton).
@@ -164,7 +165,7 @@ impl FromStr for BuildQuality {
 pub struct AccelOptions {
     /// Which backend.
     pub backend: Backend,
-    /// Embree's build quality.
+    /// Build quality (Embree's; `High` also gives our BVH spatial splits).
     pub quality: BuildQuality,
     /// Embree's `RTC_SCENE_FLAG_ROBUST`: slower, but no hits lost on edges and vertices.
     pub robust: bool,
@@ -173,6 +174,20 @@ pub struct AccelOptions {
     pub packet_width: Option<usize>,
     /// Our BVH's build parameters.
     pub bvh: bvh::BvhOptions,
+}
+
+impl AccelOptions {
+    /// The parameters our BVH is built with: [`Self::bvh`], with spatial splits
+    /// ([`bvh::SpatialSplits::ON`]) at [`BuildQuality::High`] unless it sets its own.
+    #[must_use]
+    pub fn bvh_options(&self) -> bvh::BvhOptions {
+        let spatial = if self.quality == BuildQuality::High && !self.bvh.spatial.enabled() {
+            bvh::SpatialSplits::ON
+        } else {
+            self.bvh.spatial
+        };
+        bvh::BvhOptions { spatial, ..self.bvh.clone() }
+    }
 }
 
 impl Default for AccelOptions {
@@ -209,8 +224,8 @@ pub fn build(shapes: &[Shape], options: &AccelOptions) -> Result<Box<dyn Accel>>
 /// As [`build`].
 pub fn build_instanced(shapes: &[Shape], instances: &[Instance], options: &AccelOptions) -> Result<Box<dyn Accel>> {
     match options.backend {
-        Backend::Bvh if instances.is_empty() => Ok(Box::new(bvh::Bvh::build(shapes, &options.bvh))),
-        Backend::Bvh => Ok(Box::new(two_level::TwoLevel::build(shapes, instances, &options.bvh))),
+        Backend::Bvh if instances.is_empty() => Ok(Box::new(bvh::Bvh::build(shapes, &options.bvh_options()))),
+        Backend::Bvh => Ok(Box::new(two_level::TwoLevel::build(shapes, instances, &options.bvh_options()))),
         #[cfg(feature = "embree")]
         Backend::Embree => Ok(Box::new(embree::EmbreeAccel::build_instanced(shapes, instances, options)?)),
         #[cfg(not(feature = "embree"))]
@@ -250,4 +265,22 @@ pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
         })
         .build()
         .map_err(|e| Error::Invalid(format!("cannot start {threads} render threads: {e}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn high_quality_gives_the_bvh_spatial_splits() {
+        let at = |quality| AccelOptions { quality, ..AccelOptions::default() }.bvh_options().spatial;
+        assert_eq!(at(BuildQuality::High), bvh::SpatialSplits::ON);
+        assert_eq!(at(BuildQuality::Medium), bvh::SpatialSplits::OFF);
+        assert_eq!(at(BuildQuality::Low), bvh::SpatialSplits::OFF);
+        // Settings of its own win.
+        let own = bvh::SpatialSplits { alpha: 1e-3, duplication: 0.1, bins: 8 };
+        let bvh = bvh::BvhOptions { spatial: own, ..bvh::BvhOptions::default() };
+        let options = AccelOptions { quality: BuildQuality::High, bvh, ..AccelOptions::default() };
+        assert_eq!(options.bvh_options().spatial, own);
+    }
 }

@@ -89,7 +89,7 @@ impl Render {
 }
 
 /// The accelerator options the settings ask for: `accel` (the build's default when
-/// `None`) and Embree's `quality`.
+/// `None`) and the build `quality` (Embree's; spatial splits for our BVH at `High`).
 #[must_use]
 pub fn accel_options(settings: &RenderSettings) -> AccelOptions {
     AccelOptions {

@@ -16,7 +16,7 @@ pub struct RenderSettings {
     pub max_depth: u32,
     /// Intersection backend (`None`: the build's default).
     pub accel: Option<Backend>,
-    /// Embree build quality.
+    /// Build quality: Embree's, and `High` gives our BVH spatial splits too.
     pub quality: BuildQuality,
     /// Fresnel equations for dielectrics.
     pub fresnel: FresnelModel,

@@ -82,11 +82,13 @@ pub struct BvhOptions {
     /// Cost of visiting an interior node, in units of one test of a block of four
     /// primitives (SAH constant; a leaf of n primitives costs ⌈n/4⌉).
     pub traversal_cost: f32,
+    /// Spatial splits (SBVH); [`SpatialSplits::OFF`] by default.
+    pub spatial: SpatialSplits,
 }
 
 impl Default for BvhOptions {
     fn default() -> Self {
-        BvhOptions { bins: 32, max_leaf_size: 16, traversal_cost: 4.0 }
+        BvhOptions { bins: 32, max_leaf_size: 16, traversal_cost: 4.0, spatial: SpatialSplits::OFF }
     }
 }
 
@@ -231,7 +233,7 @@ impl Bvh {
     /// scene gives an empty tree that every ray misses.
     #[must_use]
     pub fn build(shapes: &[Shape], options: &BvhOptions) -> Self {
-        Self::build_spatial(shapes, options, &SpatialSplits::OFF)
+        Self::build_spatial(shapes, options, &options.spatial)
     }
 
     /// [`Bvh::build`] with the given spatial splits (see [`SpatialSplits`]).
@@ -242,6 +244,7 @@ impl Bvh {
             bins: options.bins.clamp(2, builder::MAX_BINS),
             max_leaf_size: options.max_leaf_size.clamp(1, 255),
             traversal_cost: if options.traversal_cost.is_finite() { options.traversal_cost.max(0.0) } else { 1.0 },
+            spatial: *spatial,
         };
         let mut refs = builder::collect_refs(shapes);
         let primitives = refs.len();

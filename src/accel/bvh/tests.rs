@@ -384,8 +384,8 @@ fn coincident_centroids_and_odd_options_build() {
     let shapes = [mesh(positions, indices)];
     for options in [
         BvhOptions::default(),
-        BvhOptions { bins: 0, max_leaf_size: 0, traversal_cost: f32::NAN },
-        BvhOptions { bins: 1000, max_leaf_size: 1000, traversal_cost: -1.0 },
+        BvhOptions { bins: 0, max_leaf_size: 0, traversal_cost: f32::NAN, spatial: SpatialSplits::OFF },
+        BvhOptions { bins: 1000, max_leaf_size: 1000, traversal_cost: -1.0, spatial: SpatialSplits::OFF },
     ] {
         let bvh = build_with(&shapes, &options);
         assert_eq!(bvh.primitives(), 300);

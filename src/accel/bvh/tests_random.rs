@@ -155,9 +155,9 @@ fn matches_brute_force_on_random_scenes() {
     let rays: Vec<Ray> = (0..10_000).map(|_| random_ray(&mut rng, &shapes)).collect();
     for options in [
         BvhOptions::default(),
-        BvhOptions { bins: 2, max_leaf_size: 1, traversal_cost: 0.1 },
-        BvhOptions { bins: 64, max_leaf_size: 16, traversal_cost: 4.0 },
-        BvhOptions { bins: 32, max_leaf_size: 8, traversal_cost: 1.0 },
+        BvhOptions { bins: 2, max_leaf_size: 1, traversal_cost: 0.1, ..BvhOptions::default() },
+        BvhOptions { bins: 64, max_leaf_size: 16, traversal_cost: 4.0, ..BvhOptions::default() },
+        BvhOptions { bins: 32, max_leaf_size: 8, traversal_cost: 1.0, ..BvhOptions::default() },
     ] {
         let bvh = build_with(&shapes, &options);
         assert_eq!(bvh.primitives(), 3200);
@@ -215,10 +215,10 @@ fn simd_kernels_match_the_portable_ones_bit_for_bit() {
     // Leaves of one to eight blocks: odd block counts test a lone block in the 8-lane test.
     for options in [
         BvhOptions::default(),
-        BvhOptions { bins: 8, max_leaf_size: 4, traversal_cost: 1.0 },
-        BvhOptions { bins: 32, max_leaf_size: 8, traversal_cost: 1.0 },
-        BvhOptions { bins: 16, max_leaf_size: 12, traversal_cost: 4.0 },
-        BvhOptions { bins: 64, max_leaf_size: 32, traversal_cost: 16.0 },
+        BvhOptions { bins: 8, max_leaf_size: 4, traversal_cost: 1.0, ..BvhOptions::default() },
+        BvhOptions { bins: 32, max_leaf_size: 8, traversal_cost: 1.0, ..BvhOptions::default() },
+        BvhOptions { bins: 16, max_leaf_size: 12, traversal_cost: 4.0, ..BvhOptions::default() },
+        BvhOptions { bins: 64, max_leaf_size: 32, traversal_cost: 16.0, ..BvhOptions::default() },
     ] {
         let bvh = build_with(&shapes, &options);
         let portable = trace_bits(&bvh, Kernel::Portable, &rays);

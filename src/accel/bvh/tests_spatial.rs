@@ -42,8 +42,8 @@ fn spatial_trees_match_brute_force_on_random_scenes() {
     let rays: Vec<Ray> = (0..10_000).map(|_| random_ray(&mut rng, &shapes)).collect();
     for options in [
         BvhOptions::default(),
-        BvhOptions { bins: 2, max_leaf_size: 1, traversal_cost: 0.1 },
-        BvhOptions { bins: 32, max_leaf_size: 8, traversal_cost: 1.0 },
+        BvhOptions { bins: 2, max_leaf_size: 1, traversal_cost: 0.1, ..BvhOptions::default() },
+        BvhOptions { bins: 32, max_leaf_size: 8, traversal_cost: 1.0, ..BvhOptions::default() },
     ] {
         for spatial in [SpatialSplits::ON, EAGER] {
             let bvh = build_spatial_with(&shapes, &options, &spatial);
@@ -97,7 +97,10 @@ fn degenerate_input_builds_with_spatial_splits() {
     let balls = spheres(&[(Vec3::ONE, 0.5); 300]);
     for (k, shapes) in [vec![same], vec![flat], vec![balls], vec![]].into_iter().enumerate() {
         let rays: Vec<Ray> = (0..500).map(|_| random_ray(&mut rng, &shapes)).collect();
-        for options in [BvhOptions::default(), BvhOptions { bins: 2, max_leaf_size: 1, traversal_cost: 0.0 }] {
+        for options in [
+            BvhOptions::default(),
+            BvhOptions { bins: 2, max_leaf_size: 1, traversal_cost: 0.0, ..BvhOptions::default() },
+        ] {
             for sp in [SpatialSplits::OFF, EAGER] {
                 let bvh = build_spatial_with(&shapes, &options, &sp);
                 // The copies of one triangle all tie, so only distances and occlusion compare.
