@@ -42,7 +42,7 @@ impl Ior {
             }
             Ior::Abbe { n_d, v_d } => match abbe_cauchy(n_d, v_d) {
                 None => n_d,
-                Some((a, b)) => (a + b / l2).max(1.0) as f32,
+                Some(ab) => abbe_at(ab, lambda_nm),
             },
         }
     }
@@ -55,10 +55,9 @@ impl Ior {
         match *self {
             Ior::Abbe { n_d, v_d } => match abbe_cauchy(n_d, v_d) {
                 None => n.fill(n_d),
-                Some((a, b)) => {
+                Some(ab) => {
                     for (n, &lambda) in n.iter_mut().zip(lambdas_nm) {
-                        let l = f64::from(lambda) * 1e-3;
-                        *n = (a + b / (l * l)).max(1.0) as f32;
+                        *n = abbe_at(ab, lambda);
                     }
                 }
             },
@@ -89,6 +88,14 @@ fn abbe_cauchy(n_d: f32, v_d: f32) -> Option<(f64, f64)> {
     let b = (f64::from(n_d) - 1.0) / (f64::from(v_d) * (inv2(F_LINE_NM) - inv2(C_LINE_NM)));
     let a = f64::from(n_d) - b * inv2(D_LINE_NM);
     Some((a, b))
+}
+
+/// n at `lambda_nm` of the Abbe model with the Cauchy coefficients `(a, b)` of
+/// [`abbe_cauchy`], clamped to 1.
+#[inline]
+fn abbe_at((a, b): (f64, f64), lambda_nm: f32) -> f32 {
+    let l = f64::from(lambda_nm) * 1e-3;
+    (a + b / (l * l)).max(1.0) as f32
 }
 
 #[cfg(test)]

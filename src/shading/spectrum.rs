@@ -46,6 +46,7 @@ fn table_entry(lambda: f32) -> [f32; TABLE_WIDTH] {
 /// 1), and nowhere else. That is the price of one lookup for all eleven functions
 /// instead of evaluating the basis per wavelength, which took 5% of a spectral
 /// render's instructions.
+///
 /// Entries are three 4-lane vectors, so that interpolating one is three vector
 /// operations.
 static TABLE: std::sync::LazyLock<Box<[[Vec4; 3]; TABLE_LEN]>> = std::sync::LazyLock::new(|| {
