@@ -12,7 +12,8 @@
 //! side) size the run; `SNELL_BENCH_BVH_BINS`, `_LEAF` and `_TRAVERSAL_COST` set the
 //! BVH's build options; `SNELL_BENCH_BVH_SWEEP=8:1,16:2` adds trees of those
 //! leaf sizes and traversal costs; `SNELL_BENCH_BVH_SPATIAL=1e-4:0.3:16` adds trees with
-//! spatial splits of those `α`, duplication budgets and spatial bins.
+//! spatial splits of those `α`, duplication budgets and spatial bins;
+//! `SNELL_BENCH_BVH_4K=1` adds the default tree on ordinary 4 KiB pages.
 
 use std::hint::black_box;
 use std::sync::Arc;
@@ -83,6 +84,12 @@ fn interleaved(path: &std::path::Path) {
         if b.set_kernel(kernel) {
             backends.push((format!("bvh-{kernel:?}").to_lowercase(), Box::new(b)));
         }
+    }
+    // The default tree on ordinary 4 KiB pages instead of huge ones.
+    if std::env::var_os("SNELL_BENCH_BVH_4K").is_some() {
+        let mut b = bvh.clone();
+        b.set_huge_pages(false);
+        backends.push(("bvh-4k-pages".into(), Box::new(b)));
     }
     // More build options to compare, with the default kernel: `LEAF:COST,...`.
     let sweep = std::env::var("SNELL_BENCH_BVH_SWEEP").unwrap_or_default();

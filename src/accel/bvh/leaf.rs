@@ -8,10 +8,10 @@
 //! with the same ids, so no lane mask is needed.
 
 use glam::{Vec3, Vec4};
-use rayon::prelude::*;
 
 use super::WideNode;
 use super::builder::Ref;
+use super::pages::PageArray;
 use super::wide::WIDTH;
 use crate::scene::Shape;
 
@@ -22,7 +22,7 @@ pub const LANES: usize = 4;
 ///
 /// Triangle blocks: `v[k][axis]` holds coordinate `axis` of vertex `k` of each lane's
 /// triangle. Sphere blocks: `v[0]` holds the centers, `v[1][0]` the radii.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C, align(16))]
 pub struct Block {
     /// Per vertex, per axis, the four lanes' coordinates.
@@ -100,8 +100,15 @@ pub fn parts(code: u32) -> (usize, usize) {
 /// leaf's references so that triangles come first.
 ///
 /// With `dedup` (spatial splits), the pieces of one primitive in one leaf are
-/// merged: the leaf stores it once.
-pub(super) fn pack(shapes: &[Shape], refs: &mut [Ref], nodes: &mut [WideNode], dedup: bool) -> Vec<Block> {
+/// merged: the leaf stores it once. The blocks go on huge pages with `huge_pages`
+/// (see [`super::pages`]).
+pub(super) fn pack(
+    shapes: &[Shape],
+    refs: &mut [Ref],
+    nodes: &mut [WideNode],
+    dedup: bool,
+    huge_pages: bool,
+) -> PageArray<Block> {
     // (first reference, reference count, node, slot)
     let mut leaves: Vec<(u32, u32, u32, u32)> = Vec::new();
     for (n, node) in nodes.iter().enumerate() {
@@ -135,7 +142,10 @@ pub(super) fn pack(shapes: &[Shape], refs: &mut [Ref], nodes: &mut [WideNode], d
         node.count[slot as usize] = code(tb, sb);
     }
     let refs = &*refs;
-    blocks.par_iter().map(|&(s, n)| Block::new(shapes, &refs[s..s + n])).collect()
+    PageArray::from_fn(blocks.len(), huge_pages, |b| {
+        let (s, n) = blocks[b];
+        Block::new(shapes, &refs[s..s + n])
+    })
 }
 
 /// Moves the first reference to each primitive of `leaf` to its front, in order;

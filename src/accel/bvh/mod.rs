@@ -17,7 +17,9 @@
 //!   Karras, S. Laine, HPG 2017), tested four children at a time. Primitives are
 //!   copied into leaf order four to a [`Block`], coordinates lane by lane, so a leaf is a run of
 //!   blocks and one 4-wide watertight test covers four triangles; the SAH counts
-//!   leaf cost in blocks (Embree's triangle4 leaves).
+//!   leaf cost in blocks (Embree's triangle4 leaves). Nodes and blocks of a large
+//!   tree live on transparent huge pages where the system has them (`pages.rs`),
+//!   as Embree's do.
 //! * Kernels ([`Kernel`]): portable 4-lane code, and on x86-64 CPUs with AVX2
 //!   (detected once at run time) all eight children of a wide node in one 8-lane
 //!   slab test and two blocks in one 8-lane triangle test, bit-identical to the
@@ -45,6 +47,7 @@ mod avx2;
 mod builder;
 mod intersect;
 mod leaf;
+mod pages;
 mod spatial;
 mod traverse;
 mod wide;
@@ -70,6 +73,7 @@ use glam::{Vec3, Vec4};
 use crate::accel::{Accel, AccelInfo, Backend, Hit};
 use crate::geom::{Aabb, Ray};
 use crate::scene::Shape;
+use pages::PageArray;
 
 /// Build parameters of the BVH.
 #[derive(Clone, Debug, PartialEq)]
@@ -213,9 +217,9 @@ pub const MAX_DEPTH: usize = 128;
 #[derive(Clone, Debug)]
 pub struct Bvh {
     /// The binary tree collapsed to [`WIDTH`]-wide nodes, root first (none when empty).
-    nodes: Vec<WideNode>,
+    nodes: PageArray<WideNode>,
     /// The primitives, four to a block, in leaf order.
-    blocks: Vec<Block>,
+    blocks: PageArray<Block>,
     primitives: usize,
     depth: usize,
     options: BvhOptions,
@@ -261,11 +265,10 @@ impl Bvh {
         let mut nodes = wide::collapse(tree.root, &tree.pairs, options.traversal_cost);
         let tree_depth = tree.depth;
         drop(tree);
-        nodes.shrink_to_fit();
-        let blocks = leaf::pack(shapes, &mut refs, &mut nodes, spatial);
+        let blocks = leaf::pack(shapes, &mut refs, &mut nodes, spatial, true);
         drop(refs);
         Bvh {
-            nodes,
+            nodes: PageArray::copy(&nodes, true),
             blocks,
             primitives,
             depth: tree_depth,
@@ -290,6 +293,21 @@ impl Bvh {
             self.kernel = kernel;
         }
         supported
+    }
+
+    /// True when nodes and blocks live in memory marked for transparent huge pages,
+    /// as a build leaves a large tree on Linux (see `pages.rs`).
+    #[must_use]
+    pub fn huge_pages(&self) -> bool {
+        self.nodes.is_huge() || self.blocks.is_huge()
+    }
+
+    /// Moves nodes and blocks to memory marked for huge pages (`true`, for arrays
+    /// large enough) or to ordinary allocations (`false`), to compare the two; the
+    /// tree and its results are unchanged.
+    pub fn set_huge_pages(&mut self, on: bool) {
+        self.nodes = PageArray::copy(&self.nodes, on);
+        self.blocks = PageArray::copy(&self.blocks, on);
     }
 
     /// Number of primitives in the tree.
@@ -320,7 +338,7 @@ impl Bvh {
     /// Bytes held: nodes and the primitive blocks (the build's references are freed).
     #[must_use]
     pub fn memory_bytes(&self) -> usize {
-        size_of::<Bvh>() + self.nodes.capacity() * size_of::<WideNode>() + self.blocks.capacity() * size_of::<Block>()
+        size_of::<Bvh>() + self.nodes.bytes() + self.blocks.bytes()
     }
 
     /// Checks the tree's invariants, for tests and debugging: every node's box

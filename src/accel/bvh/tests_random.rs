@@ -177,7 +177,7 @@ fn parallel_build_matches_brute_force() {
     assert!(compare(&bvh, &shapes, &rays) > 250);
     // Deterministic: a second build gives the same tree.
     let again = Bvh::build(&shapes, &BvhOptions::default());
-    assert_eq!((&again.nodes, &again.blocks), (&bvh.nodes, &bvh.blocks));
+    assert_eq!((&*again.nodes, &*again.blocks), (&*bvh.nodes, &*bvh.blocks));
 }
 
 /// Every ray's closest hit and occlusion, as bits, under `kernel`.

@@ -82,7 +82,7 @@ fn parallel_spatial_build_matches_brute_force_and_is_deterministic() {
     let rays: Vec<Ray> = (0..500).map(|_| random_ray(&mut rng, &shapes)).collect();
     assert!(compare(&bvh, &shapes, &rays) > 250);
     let again = Bvh::build_spatial(&shapes, &BvhOptions::default(), &SpatialSplits::ON);
-    assert_eq!((&again.nodes, &again.blocks), (&bvh.nodes, &bvh.blocks));
+    assert_eq!((&*again.nodes, &*again.blocks), (&*bvh.nodes, &*bvh.blocks));
 }
 
 #[test]

@@ -398,18 +398,19 @@ impl Bvh {
         t_max: &mut f32,
         leaf: &mut impl FnMut(usize, &[Block], &[Block], &mut f32) -> bool,
     ) -> bool {
+        let (nodes, blocks): (&[WideNode], &[Block]) = (&self.nodes, &self.blocks);
         let mut sp = 0;
         let mut cur: Entry = (0, 0, 0.0);
         loop {
             let (offset, count) = (cur.0 as usize, cur.1);
             if count > 0 {
                 let (triangles, spheres) = leaf::parts(count);
-                let (tri, sph) = self.blocks[offset..offset + triangles + spheres].split_at(triangles);
+                let (tri, sph) = blocks[offset..offset + triangles + spheres].split_at(triangles);
                 if leaf(offset, tri, sph, t_max) {
                     return true;
                 }
             } else {
-                let node = &self.nodes[offset];
+                let node = &nodes[offset];
                 let (mut mask, t) = enter(node, *t_max);
                 if mask != 0 {
                     // Start fetching every hit child now: the nearest is needed next,
@@ -420,11 +421,11 @@ impl Bvh {
                         bits &= bits - 1;
                         let (child, count) = (node.child[i] as usize, node.count[i]);
                         if count == 0 {
-                            prefetch(self.nodes.as_ptr().wrapping_add(child).cast(), size_of::<WideNode>());
+                            prefetch(nodes.as_ptr().wrapping_add(child).cast(), size_of::<WideNode>());
                         } else {
                             let (tb, sb) = leaf::parts(count);
                             let bytes = (tb + sb).min(2) * size_of::<Block>();
-                            prefetch(self.blocks.as_ptr().wrapping_add(child).cast(), bytes);
+                            prefetch(blocks.as_ptr().wrapping_add(child).cast(), bytes);
                         }
                     }
                     // One child hit (the common case): visit it; two: the nearer

@@ -29,7 +29,7 @@ pub const GROUPS: usize = WIDTH / 4;
 /// == 0`, `child` its index in the node array) or a leaf (`count` its leaf code,
 /// see [`super::leaf::code`], `child` its first block). Unused slots hold an empty
 /// box (min = +∞, max = −∞) that no ray hits.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C, align(64))]
 pub struct WideNode {
     /// Per axis, the children's box minima, four children to a group.
