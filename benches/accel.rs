@@ -14,6 +14,8 @@
 //! leaf sizes and traversal costs; `SNELL_BENCH_BVH_SPATIAL=1e-4:0.3:16` adds trees with
 //! spatial splits of those `α`, duplication budgets and spatial bins;
 //! `SNELL_BENCH_BVH_4K=1` adds the default tree on ordinary 4 KiB pages.
+//! `SNELL_BENCH_BACKENDS=bvh-avx2,...` and `SNELL_BENCH_WORKLOADS=incoherent,...`
+//! keep only the named backends and workloads, to profile one of them.
 
 use std::hint::black_box;
 use std::sync::Arc;
@@ -119,6 +121,11 @@ fn interleaved(path: &std::path::Path) {
         let bytes = b.memory_bytes() as f64 / b.primitives() as f64;
         backends.push((format!("sbvh-{alpha}:{dup}:{bins}-{bytes:.0}B"), Box::new(b)));
     }
+    // Only the named backends, for profiling one at a time: `NAME,...`.
+    if let Ok(keep) = std::env::var("SNELL_BENCH_BACKENDS") {
+        backends.retain(|(name, _)| keep.split(',').any(|k| k == name));
+        assert!(!backends.is_empty(), "SNELL_BENCH_BACKENDS={keep} names none of the backends");
+    }
     for (name, accel) in &backends {
         let info = accel.info();
         println!(
@@ -129,11 +136,15 @@ fn interleaved(path: &std::path::Path) {
     }
     let camera = workload::primary_rays(&bounds, width, width);
     let points = workload::surface_points(backends[0].1.as_ref(), &camera);
-    let workloads = [
+    let mut workloads = vec![
         (Workload::Primary, camera.clone()),
         (Workload::Shadow, workload::shadow_rays(&bounds, &points)),
         (Workload::Incoherent, workload::incoherent_rays(&points, 7)),
     ];
+    // Only the named workloads: `primary,shadow,incoherent` or part of it.
+    if let Ok(keep) = std::env::var("SNELL_BENCH_WORKLOADS") {
+        workloads.retain(|(kind, _)| keep.split(',').any(|k| k == kind.name()));
+    }
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
     // rates[workload][backend][round]
     let mut rates = vec![vec![Vec::with_capacity(rounds); backends.len()]; workloads.len()];
