@@ -18,20 +18,21 @@ use super::leaf::Block;
 
 /// A coordinate axis, so that per-ray axis choices index arrays without bounds checks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
 pub(super) enum Axis {
-    X,
-    Y,
-    Z,
+    X = 0,
+    Y = 1,
+    Z = 2,
 }
 
 impl Axis {
+    /// Component `self` of `v`: an indexed load, without a branch or a bounds
+    /// check (the discriminant is known to be below 3). A `match` here compiles to
+    /// a compare-and-branch per load, which costs the triangle tests a fifth of
+    /// their instructions.
     #[inline(always)]
     pub(super) fn of<T: Copy>(self, v: &[T; 3]) -> T {
-        match self {
-            Axis::X => v[0],
-            Axis::Y => v[1],
-            Axis::Z => v[2],
-        }
+        v[self as usize]
     }
 
     fn next(self) -> Axis {
