@@ -125,12 +125,6 @@ impl<T: Pod + Send + Sync> Clone for PageArray<T> {
     }
 }
 
-impl<T: Pod> Default for PageArray<T> {
-    fn default() -> Self {
-        PageArray { storage: Storage::Heap(Vec::new()) }
-    }
-}
-
 impl<T: Pod + fmt::Debug> fmt::Debug for PageArray<T> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.debug_list().entries(self.iter()).finish()
@@ -159,7 +153,7 @@ mod tests {
         assert_eq!(copy.is_huge(), huge.is_huge());
         assert_eq!(&*copy, &*huge);
         assert!(huge.bytes() >= n * 4 && huge.bytes() < n * 4 + 4096);
-        assert!(PageArray::<u32>::default().is_empty());
+        assert!(PageArray::<u32>::from_fn(0, true, |_| 0).is_empty());
     }
 
     #[test]
@@ -168,6 +162,40 @@ mod tests {
         a[MIN_BYTES - 1] = 7;
         a[0] = 1;
         assert_eq!((a[0], a[1], a[MIN_BYTES - 1]), (1, 0, 7));
+    }
+
+    /// A tree big enough for huge pages gets them on Linux, and moving it to
+    /// ordinary pages (and back) changes no answer, bit for bit.
+    #[test]
+    fn trees_on_either_kind_of_pages_answer_alike() {
+        use rand::SeedableRng;
+
+        use crate::accel::Accel;
+        use crate::accel::bvh::tests_random::{random_ray, soup};
+        use crate::accel::bvh::{Block, Bvh, BvhOptions};
+        use crate::scene::Shape;
+
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(11);
+        // 60k triangles: over 12k blocks, so the blocks alone pass MIN_BYTES.
+        let shapes = vec![Shape::Triangles(std::sync::Arc::new(soup(&mut rng, 60_000)))];
+        let huge = Bvh::build(&shapes, &BvhOptions::default());
+        assert!(huge.block_count() * size_of::<Block>() >= MIN_BYTES);
+        assert_eq!(huge.huge_pages(), cfg!(target_os = "linux"));
+        let mut small = huge.clone();
+        assert_eq!(small.huge_pages(), huge.huge_pages(), "a clone keeps its kind of pages");
+        small.set_huge_pages(false);
+        assert!(!small.huge_pages());
+        assert!(small.memory_bytes() <= huge.memory_bytes() + 2 * 4096);
+        let rays: Vec<_> = (0..2000).map(|_| random_ray(&mut rng, &shapes)).collect();
+        let bits = |bvh: &Bvh| -> Vec<_> {
+            rays.iter().map(|r| (bvh.intersect(r).map(|h| (h.t.to_bits(), h.prim_id)), bvh.occluded(r))).collect()
+        };
+        let expected = bits(&huge);
+        assert!(expected.iter().filter(|(h, _)| h.is_some()).count() > 200, "too few hits to compare");
+        assert_eq!(bits(&small), expected);
+        small.set_huge_pages(true);
+        assert_eq!(small.huge_pages(), huge.huge_pages());
+        assert_eq!(bits(&small), expected);
     }
 
     /// The mapping is eligible for huge pages, as the kernel reports it in
