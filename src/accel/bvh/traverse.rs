@@ -413,9 +413,10 @@ impl Bvh {
                 let node = &nodes[offset];
                 let (mut mask, t) = enter(node, *t_max);
                 if mask != 0 {
-                    // Start fetching every hit child now: the nearest is needed next,
-                    // the others overlap their misses with its subtree.
-                    let mut bits = mask;
+                    // With several children hit, start fetching them all now: the
+                    // nearest is needed next, the others overlap their misses with its
+                    // subtree. A lone hit child is loaded right away anyway.
+                    let mut bits = if mask & (mask - 1) != 0 { mask } else { 0 };
                     while bits != 0 {
                         let i = bits.trailing_zeros() as usize & (WIDTH - 1);
                         bits &= bits - 1;
