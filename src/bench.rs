@@ -222,6 +222,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         for &threads in &args.threads {
             let pool = accel::thread_pool(threads)?;
             let nthreads = pool.current_num_threads();
+            // Every backend is built first and the measurements then go round
+            // robin, one run of each (backend, workload) in turn per repetition, so
+            // that a shared machine's changing load falls on all of them alike.
+            let mut built = Vec::with_capacity(configs.len());
             for (name, options) in &configs {
                 let (accel, build_s) = pool.install(|| -> anyhow::Result<_> {
                     let mut times = Vec::new();
@@ -233,42 +237,44 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                     }
                     Ok((last.expect("at least one build"), median(&mut times)))
                 })?;
-                let info = accel.info();
-                let bytes_per_triangle = info.memory_bytes as f64 / triangles.max(1) as f64;
-                for kind in Kind::ALL {
-                    // Packets only change camera rays; single-ray configs cover the rest.
-                    if name.ends_with("-packets") && kind != Kind::Base(Workload::Primary) {
-                        continue;
-                    }
-                    let rays = match kind {
-                        Kind::Base(Workload::Primary) => &primary,
-                        Kind::Base(Workload::Shadow) => &shadow,
-                        Kind::Base(Workload::Incoherent) => &incoherent,
-                        Kind::Secondary => &secondary,
-                    };
-                    let (mut secs, mut cpu): (Vec<f64>, Vec<f64>) = (0..args.reps.max(1))
-                        .map(|_| {
-                            let (t, c) = (Instant::now(), cpu_seconds());
-                            std::hint::black_box(pool.install(|| trace(accel.as_ref(), kind, rays)));
-                            (t.elapsed().as_secs_f64(), cpu_seconds() - c)
-                        })
-                        .unzip();
-                    let mrays_per_s = rays.len() as f64 / median(&mut secs) / 1e6;
-                    let mrays_per_cpu_s = rays.len() as f64 / median(&mut cpu) / 1e6;
-                    records.push(Record {
-                        backend: name.clone(),
-                        workload: kind.name(),
-                        threads: nthreads,
-                        triangles,
-                        build_s,
-                        mrays_per_s,
-                        mrays_per_cpu_s,
-                        bytes_per_triangle,
-                        rays: rays.len(),
-                        vs_bvh: None,
-                        vs_bvh_cpu: None,
-                    });
+                built.push((name, accel, build_s));
+            }
+            // Packets only change camera rays; single-ray configs cover the rest.
+            let jobs: Vec<(usize, Kind)> = (0..built.len())
+                .flat_map(|b| Kind::ALL.map(|kind| (b, kind)))
+                .filter(|&(b, kind)| !built[b].0.ends_with("-packets") || kind == Kind::Base(Workload::Primary))
+                .collect();
+            let rays_of = |kind: Kind| match kind {
+                Kind::Base(Workload::Primary) => &primary,
+                Kind::Base(Workload::Shadow) => &shadow,
+                Kind::Base(Workload::Incoherent) => &incoherent,
+                Kind::Secondary => &secondary,
+            };
+            let mut times = vec![(Vec::new(), Vec::new()); jobs.len()];
+            for _ in 0..args.reps.max(1) {
+                for (&(b, kind), (secs, cpu)) in jobs.iter().zip(&mut times) {
+                    let (t, c) = (Instant::now(), cpu_seconds());
+                    std::hint::black_box(pool.install(|| trace(built[b].1.as_ref(), kind, rays_of(kind))));
+                    secs.push(t.elapsed().as_secs_f64());
+                    cpu.push(cpu_seconds() - c);
                 }
+            }
+            for (&(b, kind), (secs, cpu)) in jobs.iter().zip(&mut times) {
+                let (name, accel, build_s) = &built[b];
+                let rays = rays_of(kind).len();
+                records.push(Record {
+                    backend: (*name).clone(),
+                    workload: kind.name(),
+                    threads: nthreads,
+                    triangles,
+                    build_s: *build_s,
+                    mrays_per_s: rays as f64 / median(secs) / 1e6,
+                    mrays_per_cpu_s: rays as f64 / median(cpu) / 1e6,
+                    bytes_per_triangle: accel.info().memory_bytes as f64 / triangles.max(1) as f64,
+                    rays,
+                    vs_bvh: None,
+                    vs_bvh_cpu: None,
+                });
             }
         }
     }
@@ -360,4 +366,56 @@ fn write_json(path: &Path, records: &[Record]) -> anyhow::Result<()> {
     }
     let json = serde_json::to_string_pretty(records)?;
     std::fs::write(path, json + "\n").with_context(|| format!("{}: cannot write", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A whole run on a small generated mesh: every backend has every workload it
+    /// should (packets only camera rays), all on the same rays, with the BVH's ratio 1.
+    #[test]
+    fn a_run_measures_every_backend_on_the_same_rays() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let json = dir.path().join("bench.json");
+        let args = BenchArgs {
+            meshes: vec!["soup:3000".into()],
+            threads: vec![1],
+            reps: 2,
+            width: 24,
+            quality: vec!["medium".into()],
+            robust: vec![true],
+            bvh_bins: BvhOptions::default().bins,
+            bvh_leaf: BvhOptions::default().max_leaf_size,
+            bvh_traversal_cost: BvhOptions::default().traversal_cost,
+            json: Some(json.clone()),
+        };
+        run(&args).expect("bench run");
+        let records: Vec<serde_json::Value> =
+            serde_json::from_str(&std::fs::read_to_string(&json).expect("json written")).expect("valid json");
+        let mut expected = vec![("bvh", "primary"), ("bvh", "shadow"), ("bvh", "incoherent"), ("bvh", "secondary")];
+        if Backend::available().contains(&Backend::Embree) {
+            for w in ["primary", "shadow", "incoherent", "secondary"] {
+                expected.push(("embree-medium-robust", w));
+            }
+            expected.push(("embree-medium-robust-packets", "primary"));
+        }
+        let mut got: Vec<(&str, &str)> =
+            records.iter().map(|r| (r["backend"].as_str().unwrap(), r["workload"].as_str().unwrap())).collect();
+        got.sort_unstable();
+        expected.sort_unstable();
+        assert_eq!(got, expected);
+        for r in &records {
+            assert_eq!(r["triangles"], 3000);
+            assert_eq!(r["threads"], 1);
+            assert!(r["mrays_per_s"].as_f64().unwrap() > 0.0, "{r}");
+            let same = records.iter().find(|b| b["backend"] == "bvh" && b["workload"] == r["workload"]).unwrap();
+            assert_eq!(r["rays"], same["rays"], "{r}");
+            if r["backend"] == "bvh" {
+                assert_eq!(r["vs_bvh"], 1.0);
+            }
+        }
+        let primary = records.iter().find(|r| r["workload"] == "primary").unwrap();
+        assert_eq!(primary["rays"], 24 * 24);
+    }
 }
