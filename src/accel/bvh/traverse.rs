@@ -289,7 +289,9 @@ impl Bvh {
         let mut t_best = ray.t_max.min(f32::MAX);
         // (block, lane, u, v, sphere)
         let mut best: Option<(usize, usize, f32, f32, bool)> = None;
+        let blocks: &[Block] = &self.blocks;
         self.walk::<true>(
+            blocks,
             enter,
             &mut t_best,
             #[inline(always)]
@@ -310,7 +312,7 @@ impl Bvh {
             },
         );
         let (b, lane, u, v, is_sphere) = best?;
-        let block = &self.blocks[b];
+        let block = &blocks[b];
         let ng = if is_sphere {
             sphere_normal(ray.o, ray.d, t_best, block.sphere(lane).0)
         } else {
@@ -334,6 +336,7 @@ impl Bvh {
         let mut occluded = false;
         let mut t = t_max;
         self.walk::<false>(
+            &self.blocks,
             enter,
             &mut t,
             #[inline(always)]
@@ -353,16 +356,20 @@ impl Bvh {
 
     /// Visits the leaves that the ray may hit within `[t_min, *t_max]`, calling
     /// `leaf(first, triangles, spheres, t_max)` with the leaf's first block index and
-    /// its triangle and sphere blocks; the callback shortens `*t_max` as it finds
+    /// its triangle and sphere blocks (from `blocks`, the tree's, which the caller
+    /// views once per ray); the callback shortens `*t_max` as it finds
     /// hits and returns true to stop. `ORDERED` visits nearer children first.
     #[inline(always)]
     fn walk<const ORDERED: bool>(
         &self,
+        blocks: &[Block],
         enter: impl Fn(&WideNode, f32) -> (u32, [f32; WIDTH]),
         t_max: &mut f32,
         mut leaf: impl FnMut(usize, &[Block], &[Block], &mut f32) -> bool,
     ) {
-        if self.nodes.is_empty() {
+        // The arrays once per ray: each view of them checks its layout.
+        let nodes: &[WideNode] = &self.nodes;
+        if nodes.is_empty() {
             return;
         }
         // A short stack on the thread's stack, zeroed per ray (which costs as much as
@@ -376,7 +383,7 @@ impl Bvh {
         let mut long: Vec<Entry> = Vec::new();
         loop {
             let stack: &mut [Entry] = if long.is_empty() { &mut short } else { &mut long };
-            if self.walk_in::<ORDERED>(stack, &enter, t_max, &mut leaf) {
+            if Self::walk_in::<ORDERED>(nodes, blocks, stack, &enter, t_max, &mut leaf) {
                 return;
             }
             debug_assert!(long.is_empty(), "a tree deeper than MAX_DEPTH");
@@ -392,13 +399,13 @@ impl Bvh {
     /// (each level pushes all but one of its hit children).
     #[inline(always)]
     fn walk_in<const ORDERED: bool>(
-        &self,
+        nodes: &[WideNode],
+        blocks: &[Block],
         stack: &mut [Entry],
         enter: &impl Fn(&WideNode, f32) -> (u32, [f32; WIDTH]),
         t_max: &mut f32,
         leaf: &mut impl FnMut(usize, &[Block], &[Block], &mut f32) -> bool,
     ) -> bool {
-        let (nodes, blocks): (&[WideNode], &[Block]) = (&self.nodes, &self.blocks);
         let mut sp = 0;
         let mut cur: Entry = (0, 0, 0.0);
         loop {
