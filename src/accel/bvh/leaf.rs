@@ -100,15 +100,9 @@ pub fn parts(code: u32) -> (usize, usize) {
 /// leaf's references so that triangles come first.
 ///
 /// With `dedup` (spatial splits), the pieces of one primitive in one leaf are
-/// merged: the leaf stores it once. The blocks go on huge pages with `huge_pages`
-/// (see [`super::pages`]).
-pub(super) fn pack(
-    shapes: &[Shape],
-    refs: &mut [Ref],
-    nodes: &mut [WideNode],
-    dedup: bool,
-    huge_pages: bool,
-) -> PageArray<Block> {
+/// merged: the leaf stores it once. The blocks go on huge pages when there are
+/// enough of them (see [`super::pages`]).
+pub(super) fn pack(shapes: &[Shape], refs: &mut [Ref], nodes: &mut [WideNode], dedup: bool) -> PageArray<Block> {
     // (first reference, reference count, node, slot)
     let mut leaves: Vec<(u32, u32, u32, u32)> = Vec::new();
     for (n, node) in nodes.iter().enumerate() {
@@ -142,7 +136,7 @@ pub(super) fn pack(
         node.count[slot as usize] = code(tb, sb);
     }
     let refs = &*refs;
-    PageArray::from_fn(blocks.len(), huge_pages, |b| {
+    PageArray::from_fn(blocks.len(), true, |b| {
         let (s, n) = blocks[b];
         Block::new(shapes, &refs[s..s + n])
     })

@@ -265,7 +265,7 @@ impl Bvh {
         let mut nodes = wide::collapse(tree.root, &tree.pairs, options.traversal_cost);
         let tree_depth = tree.depth;
         drop(tree);
-        let blocks = leaf::pack(shapes, &mut refs, &mut nodes, spatial, true);
+        let blocks = leaf::pack(shapes, &mut refs, &mut nodes, spatial);
         drop(refs);
         Bvh {
             nodes: PageArray::copy(&nodes, true),
