@@ -6,7 +6,8 @@
 //! `incoherent` (random directions from the camera hits) and `secondary` (the
 //! reflected and refracted rays of a glass render at the camera hits, η = 1.5: one
 //! reflection and, unless totally reflected, one refraction per hit). Times are the
-//! median of `--reps` runs, as wall-clock rates and as rates per CPU second of the
+//! median of `--reps` runs, taken round robin (each repetition runs every backend
+//! and workload once, all backends built beforehand and held at once), as wall-clock rates and as rates per CPU second of the
 //! process (steadier on a shared machine); memory is the structure's own bytes per
 //! input triangle. `--bvh-bins`, `--bvh-leaf` and `--bvh-traversal-cost` set the
 //! BVH's build options.
@@ -224,7 +225,8 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
             let nthreads = pool.current_num_threads();
             // Every backend is built first and the measurements then go round
             // robin, one run of each (backend, workload) in turn per repetition, so
-            // that a shared machine's changing load falls on all of them alike.
+            // that a shared machine's changing load falls on all of them alike. The
+            // price: all the backends' structures are in memory at once.
             let mut built = Vec::with_capacity(configs.len());
             for (name, options) in &configs {
                 let (accel, build_s) = pool.install(|| -> anyhow::Result<_> {
@@ -237,7 +239,8 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                     }
                     Ok((last.expect("at least one build"), median(&mut times)))
                 })?;
-                built.push((name, accel, build_s));
+                let bytes_per_triangle = accel.info().memory_bytes as f64 / triangles.max(1) as f64;
+                built.push((name, accel, build_s, bytes_per_triangle));
             }
             // Packets only change camera rays; single-ray configs cover the rest.
             let jobs: Vec<(usize, Kind)> = (0..built.len())
@@ -260,7 +263,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                 }
             }
             for (&(b, kind), (secs, cpu)) in jobs.iter().zip(&mut times) {
-                let (name, accel, build_s) = &built[b];
+                let (name, _, build_s, bytes_per_triangle) = &built[b];
                 let rays = rays_of(kind).len();
                 records.push(Record {
                     backend: (*name).clone(),
@@ -270,7 +273,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                     build_s: *build_s,
                     mrays_per_s: rays as f64 / median(secs) / 1e6,
                     mrays_per_cpu_s: rays as f64 / median(cpu) / 1e6,
-                    bytes_per_triangle: accel.info().memory_bytes as f64 / triangles.max(1) as f64,
+                    bytes_per_triangle: *bytes_per_triangle,
                     rays,
                     vs_bvh: None,
                     vs_bvh_cpu: None,
