@@ -8,6 +8,7 @@
 
 pub mod accel;
 pub mod error;
+pub mod files;
 pub mod film;
 pub mod geom;
 pub mod integrator;

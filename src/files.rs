@@ -1,0 +1,145 @@
+//! Reading the files a scene names: only regular files.
+//!
+//! A FIFO blocks a reader until something writes to it, and `/dev/zero` never ends, so
+//! every input file (scene, model, buffer, material library, texture) is read through
+//! [`read`], which refuses anything but a regular file before reading a byte. The
+//! file is opened without blocking (`O_NONBLOCK`, which regular files ignore) and
+//! checked on the open handle, so a path swapped for a FIFO after the check cannot
+//! hang the loader either.
+
+use std::fmt;
+use std::io::Read;
+use std::path::Path;
+
+/// Why a file could not be read. Its `Display` is one line, without the path: callers
+/// put the path in front (`Error::Load` does).
+#[derive(Debug)]
+pub enum ReadError {
+    /// Nothing exists at the path.
+    NotFound,
+    /// The path exists but is a folder, a FIFO, a socket or a device.
+    NotRegular(&'static str),
+    /// Any other I/O error (permissions, I/O failure).
+    Io(std::io::Error),
+}
+
+impl fmt::Display for ReadError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ReadError::NotFound => f.write_str("not found"),
+            ReadError::NotRegular(kind) => write!(f, "is not a regular file (it is {kind})"),
+            ReadError::Io(e) => write!(f, "cannot read: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for ReadError {}
+
+impl From<std::io::Error> for ReadError {
+    fn from(e: std::io::Error) -> Self {
+        if e.kind() == std::io::ErrorKind::NotFound { ReadError::NotFound } else { ReadError::Io(e) }
+    }
+}
+
+/// What `metadata` describes, for messages: "a folder", "a FIFO", ...
+fn kind_of(file_type: std::fs::FileType) -> Option<&'static str> {
+    if file_type.is_file() {
+        return None;
+    }
+    if file_type.is_dir() {
+        return Some("a folder");
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if file_type.is_fifo() {
+            return Some("a FIFO");
+        }
+        if file_type.is_char_device() {
+            return Some("a character device");
+        }
+        if file_type.is_block_device() {
+            return Some("a block device");
+        }
+        if file_type.is_socket() {
+            return Some("a socket");
+        }
+    }
+    Some("not a file")
+}
+
+/// Checks that `path` is a regular file (following symbolic links), without opening it.
+///
+/// # Errors
+/// [`ReadError::NotFound`], [`ReadError::NotRegular`] or [`ReadError::Io`].
+pub fn check_regular(path: &Path) -> Result<(), ReadError> {
+    let meta = std::fs::metadata(path)?;
+    match kind_of(meta.file_type()) {
+        None => Ok(()),
+        Some(kind) => Err(ReadError::NotRegular(kind)),
+    }
+}
+
+/// True when `path` names a regular file (following symbolic links).
+#[must_use]
+pub fn is_regular(path: &Path) -> bool {
+    check_regular(path).is_ok()
+}
+
+/// Reads the whole of the regular file `path`.
+///
+/// # Errors
+/// [`ReadError::NotFound`], [`ReadError::NotRegular`] (before anything is read, and
+/// without blocking on a FIFO) or [`ReadError::Io`].
+pub fn read(path: &Path) -> Result<Vec<u8>, ReadError> {
+    check_regular(path)?;
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        /// `O_NONBLOCK` on Linux: opening a FIFO for reading returns at once.
+        const O_NONBLOCK: i32 = 0o4000;
+        options.custom_flags(O_NONBLOCK);
+    }
+    let mut file = options.open(path)?;
+    let meta = file.metadata()?;
+    if let Some(kind) = kind_of(meta.file_type()) {
+        return Err(ReadError::NotRegular(kind));
+    }
+    let mut bytes = Vec::with_capacity(usize::try_from(meta.len()).unwrap_or(0));
+    file.read_to_end(&mut bytes)?;
+    Ok(bytes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn regular_files_are_read_and_others_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("a.txt");
+        std::fs::write(&file, b"hello").unwrap();
+        assert_eq!(read(&file).unwrap(), b"hello");
+        assert!(is_regular(&file));
+        assert_eq!(read(dir.path()).unwrap_err().to_string(), "is not a regular file (it is a folder)");
+        assert_eq!(read(&dir.path().join("missing")).unwrap_err().to_string(), "not found");
+        #[cfg(target_os = "linux")]
+        assert_eq!(
+            read(Path::new("/dev/zero")).unwrap_err().to_string(),
+            "is not a regular file (it is a character device)"
+        );
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn a_fifo_is_refused_without_blocking() {
+        let dir = tempfile::tempdir().unwrap();
+        let fifo = dir.path().join("f.mtl");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status().expect("mkfifo runs");
+        assert!(made.success(), "mkfifo {}", fifo.display());
+        assert!(!is_regular(&fifo));
+        assert_eq!(read(&fifo).unwrap_err().to_string(), "is not a regular file (it is a FIFO)");
+    }
+}
