@@ -7,6 +7,7 @@ mod bad_input;
 mod instancing;
 mod loaders;
 mod render;
+mod repro;
 mod spectral;
 mod stability;
 mod textures;
