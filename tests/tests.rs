@@ -4,6 +4,7 @@ mod util;
 
 mod agreement;
 mod bad_input;
+mod fuzz_replay;
 mod instancing;
 mod loaders;
 mod render;
