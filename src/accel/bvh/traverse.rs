@@ -123,9 +123,10 @@ thread_local! {
     pub(super) static RESTARTS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
 }
 
-/// The lowest lane of `mask` (non-zero) among those with the smallest `t`.
+/// The lowest lane of `mask` among those with the smallest `t`. `mask` must not be 0.
 #[inline(always)]
 fn nearest(mask: u32, t: &[f32]) -> usize {
+    debug_assert_ne!(mask, 0, "nearest of no lanes");
     let mut lane = mask.trailing_zeros() as usize;
     let mut rest = mask & (mask - 1);
     while rest != 0 {
@@ -231,18 +232,13 @@ impl Bvh {
                         let t = avx2::lanes(hits.t);
                         // The one-block-at-a-time loop tests the second block up to the
                         // first one's hit, inclusive: in a tie the second block wins.
-                        let first = nearest(mask & 0xf, &t);
-                        let second = nearest(mask & 0xf0, &t);
-                        let lane = match (mask & 0xf != 0, mask & 0xf0 != 0) {
-                            (true, true) => {
-                                if t[second] <= t[first] {
-                                    second
-                                } else {
-                                    first
-                                }
+                        let lane = match (mask & 0xf, mask & 0xf0) {
+                            (0, hi) => nearest(hi, &t),
+                            (lo, 0) => nearest(lo, &t),
+                            (lo, hi) => {
+                                let (first, second) = (nearest(lo, &t), nearest(hi, &t));
+                                if t[second] <= t[first] { second } else { first }
                             }
-                            (true, false) => first,
-                            _ => second,
                         };
                         *t_best = t[lane];
                         let det = avx2::lanes(hits.det)[lane];
