@@ -260,6 +260,7 @@ impl Builder<'_> {
         if !ok {
             return Err(bad("must be positive and finite"));
         }
+        ior.check().map_err(|m| bad(&m))?;
         Ok(ior)
     }
 

@@ -5,6 +5,7 @@
 //! wavelength.
 
 use crate::scene::material::Ior;
+use crate::shading::cie::{LAMBDA_MAX, LAMBDA_MIN};
 
 /// The wavelength RGB rendering evaluates IORs at: the sodium D line, 589.3 nm.
 pub const RGB_WAVELENGTH_NM: f32 = 589.3;
@@ -36,10 +37,7 @@ impl Ior {
         match *self {
             Ior::Constant(n) => n,
             Ior::Cauchy { a, b, c } => (f64::from(a) + f64::from(b) / l2 + f64::from(c) / (l2 * l2)) as f32,
-            Ior::Sellmeier { b, c } => {
-                let sum: f64 = (0..3).map(|i| f64::from(b[i]) * l2 / (l2 - f64::from(c[i]))).sum();
-                (1.0 + sum).max(0.0).sqrt() as f32
-            }
+            Ior::Sellmeier { b, c } => sellmeier_n2(b, c, l2).max(0.0).sqrt() as f32,
             Ior::Abbe { n_d, v_d } => match abbe_cauchy(n_d, v_d) {
                 None => n_d,
                 Some(ab) => abbe_at(ab, lambda_nm),
@@ -74,6 +72,129 @@ impl Ior {
     #[must_use]
     pub fn rgb(&self) -> f32 {
         self.at(RGB_WAVELENGTH_NM)
+    }
+
+    /// Checks that the renderer can use this IOR at every wavelength spectral transport
+    /// samples, 360–830 nm ([`LAMBDA_MIN`]–[`LAMBDA_MAX`]): the loaders call it so that
+    /// a curve fitted for another range, or a typo in a coefficient, is an error at load
+    /// naming the material rather than a black or NaN image.
+    ///
+    /// * Constant: n positive (not NaN). Infinity is allowed (glTF's `ior = 0`), and so is
+    ///   0 < n < 1, a relative index (a bubble of air modelled inside glass).
+    /// * Cauchy: coefficients finite, n ≥ 1 and finite over the range. n is a quadratic in
+    ///   1/λ², so its extremes are at the ends or at the vertex: the check is exact.
+    /// * Sellmeier: coefficients finite, no pole (λ² = Cᵢ with Bᵢ ≠ 0) inside the range,
+    ///   and n ≥ 1 at every nanometre of it (finite coefficients keep n finite there).
+    ///   Between poles each term is monotonic in λ, so for coefficients of one sign
+    ///   (every catalogue glass) the extremes are at the ends, on that grid.
+    /// * Abbe: n_d finite, V_d positive (0 or ∞: no dispersion, checked as a constant),
+    ///   and with dispersion n_d ≥ 1 and n finite. Where an extreme dispersion takes the
+    ///   curve under 1 it is clamped to 1, as `KHR_materials_dispersion` defines.
+    ///
+    /// # Errors
+    /// One line saying what is wrong and at which wavelength, e.g.
+    /// `Sellmeier IOR has a pole at 412 nm (C₂ = 0.1697 µm²), inside 360–830 nm`; the
+    /// caller puts the file and the material in front.
+    pub fn check(&self) -> Result<(), String> {
+        match *self {
+            Ior::Constant(n) => check_constant("IOR", n),
+            Ior::Cauchy { a, b, c } => check_cauchy(a, b, c),
+            Ior::Sellmeier { b, c } => check_sellmeier(b, c),
+            Ior::Abbe { n_d, v_d } => {
+                if !n_d.is_finite() {
+                    return Err(format!("Abbe IOR: n_d = {n_d} is not finite"));
+                }
+                if v_d.is_nan() || v_d < 0.0 {
+                    return Err(format!("Abbe IOR: V_d = {v_d} must be positive (or 0 for no dispersion)"));
+                }
+                if abbe_cauchy(n_d, v_d).is_none() {
+                    return check_constant("IOR n_d", n_d);
+                }
+                if n_d < 1.0 {
+                    return Err(format!("Abbe IOR has n_d = {n_d} < 1 ({AT_LEAST_1})"));
+                }
+                // B > 0: n is largest at the blue end.
+                match self.at(LAMBDA_MIN) {
+                    n if n.is_finite() => Ok(()),
+                    _ => Err(format!("Abbe IOR is not finite at {LAMBDA_MIN:.0} nm (V_d is too small)")),
+                }
+            }
+        }
+    }
+}
+
+/// The rule the IOR checks hold curves to, for their messages.
+const AT_LEAST_1: &str = "n must be at least 1 over 360–830 nm";
+
+/// n² = 1 + Σᵢ Bᵢλ²/(λ² − Cᵢ) at λ² = `l2` (µm²); terms with Bᵢ = 0 are absent (not
+/// 0/0 at their Cᵢ).
+#[inline]
+fn sellmeier_n2(b: [f32; 3], c: [f32; 3], l2: f64) -> f64 {
+    let term = |i: usize| if b[i] == 0.0 { 0.0 } else { f64::from(b[i]) * l2 / (l2 - f64::from(c[i])) };
+    1.0 + term(0) + term(1) + term(2)
+}
+
+fn check_constant(what: &str, n: f32) -> Result<(), String> {
+    if n > 0.0 { Ok(()) } else { Err(format!("{what} {n} is not positive")) }
+}
+
+fn check_cauchy(a: f32, b: f32, c: f32) -> Result<(), String> {
+    if !(a.is_finite() && b.is_finite() && c.is_finite()) {
+        return Err(format!("Cauchy IOR coefficients must be finite (A = {a}, B = {b}, C = {c})"));
+    }
+    // n = A + Bx + Cx² with x = 1/λ² (µm⁻²): its extremes over [x(830), x(360)] are at
+    // the ends or at the vertex x = −B/2C.
+    let x_of = |nm: f64| 1.0 / (nm * 1e-3).powi(2);
+    let (x_red, x_blue) = (x_of(f64::from(LAMBDA_MAX)), x_of(f64::from(LAMBDA_MIN)));
+    let mut xs = vec![x_blue, x_red];
+    let vertex = -f64::from(b) / (2.0 * f64::from(c));
+    if c != 0.0 && vertex > x_red && vertex < x_blue {
+        xs.push(vertex);
+    }
+    let n_of = |x: f64| f64::from(a) + f64::from(b) * x + f64::from(c) * x * x;
+    let nm_of = |x: f64| 1e3 / x.sqrt();
+    if let Some(&x) = xs.iter().find(|&&x| !(n_of(x) as f32).is_finite()) {
+        return Err(format!("Cauchy IOR is not finite at {:.0} nm", nm_of(x)));
+    }
+    let x = xs.into_iter().min_by(|p, q| n_of(*p).total_cmp(&n_of(*q))).unwrap_or(x_red);
+    let n = n_of(x);
+    if n < 1.0 {
+        return Err(format!("Cauchy IOR gives n = {n:.4} < 1 at {:.0} nm ({AT_LEAST_1})", nm_of(x)));
+    }
+    Ok(())
+}
+
+fn check_sellmeier(b: [f32; 3], c: [f32; 3]) -> Result<(), String> {
+    if !b.iter().chain(&c).all(|v| v.is_finite()) {
+        return Err(format!("Sellmeier IOR coefficients must be finite (B = {b:?}, C = {c:?})"));
+    }
+    const SUBSCRIPT: [&str; 3] = ["₁", "₂", "₃"];
+    for i in 0..3 {
+        let pole_nm = 1e3 * f64::from(c[i]).sqrt();
+        if b[i] != 0.0 && (f64::from(LAMBDA_MIN)..=f64::from(LAMBDA_MAX)).contains(&pole_nm) {
+            return Err(format!(
+                "Sellmeier IOR has a pole at {pole_nm:.0} nm (C{} = {} µm²), inside 360–830 nm",
+                SUBSCRIPT[i], c[i]
+            ));
+        }
+    }
+    // Every nanometre, blue to red; the lowest n² and where. n stays finite: with f32
+    // coefficients and no pole inside the range, |λ² − Cᵢ| ≥ 1e-8 µm² or so, and
+    // Bᵢλ²/(λ² − Cᵢ) < 3.4e38 · 0.7 / 1e-8, whose root is far below f32::MAX.
+    let mut lowest = (f64::INFINITY, LAMBDA_MIN);
+    for nm in (LAMBDA_MIN as u32)..=(LAMBDA_MAX as u32) {
+        let l = f64::from(nm) * 1e-3;
+        let n2 = sellmeier_n2(b, c, l * l);
+        if n2 < lowest.0 {
+            lowest = (n2, nm as f32);
+        }
+    }
+    match lowest {
+        (n2, nm) if n2 < 0.0 => Err(format!("Sellmeier IOR gives n² = {n2:.4} < 0 at {nm:.0} nm ({AT_LEAST_1})")),
+        (n2, nm) if n2 < 1.0 => {
+            Err(format!("Sellmeier IOR gives n = {:.4} < 1 at {nm:.0} nm ({AT_LEAST_1})", n2.sqrt()))
+        }
+        _ => Ok(()),
     }
 }
 
@@ -165,6 +286,100 @@ mod tests {
         assert_eq!(Ior::Constant(1.33).rgb(), 1.33);
         assert_eq!(Ior::Constant(f32::INFINITY).rgb(), f32::INFINITY);
         assert!((BK7.rgb() - BK7.at(589.3)).abs() == 0.0);
+    }
+
+    fn check(ior: Ior) -> String {
+        ior.check().err().unwrap_or_else(|| "ok".into())
+    }
+
+    #[test]
+    fn check_accepts_real_glasses_and_constants() {
+        let silica =
+            Ior::Sellmeier { b: [0.696_166_3, 0.407_942_6, 0.897_479_4], c: [0.004_679_148, 0.013_512_063, 97.934] };
+        let diamond = Ior::Sellmeier { b: [0.3306, 4.3356, 0.0], c: [0.030_625, 0.011_236, 0.0] };
+        for ior in [
+            BK7,
+            silica,
+            diamond,
+            Ior::Cauchy { a: 1.3239, b: 0.003_141, c: 0.0 },
+            Ior::Abbe { n_d: 1.5168, v_d: 64.17 },
+            Ior::Abbe { n_d: 1.05, v_d: 0.5 }, // under 1 in the red: clamped, as glTF says
+            Ior::Abbe { n_d: 1.5, v_d: 0.0 },
+            Ior::Abbe { n_d: 0.75, v_d: f32::INFINITY }, // no dispersion: a constant
+            Ior::Constant(1.5),
+            Ior::Constant(0.75),
+            Ior::Constant(f32::INFINITY),
+        ] {
+            assert_eq!(check(ior), "ok", "{ior:?}");
+        }
+    }
+
+    #[test]
+    fn check_finds_n_under_1_exactly() {
+        // n(830 nm) = 0.9 + 0.01/0.83² = 0.914516.
+        assert_eq!(
+            check(Ior::Cauchy { a: 0.9, b: 0.01, c: 0.0 }),
+            "Cauchy IOR gives n = 0.9145 < 1 at 830 nm (n must be at least 1 over 360–830 nm)"
+        );
+        // n = 1.2 − 0.1x + 0.01x² (x = 1/λ²) is 1.076 and 1.024 at the ends, but 0.95 at its
+        // vertex x = 5 µm⁻², λ = 1/√5 µm = 447.2 nm.
+        assert_eq!(
+            check(Ior::Cauchy { a: 1.2, b: -0.1, c: 0.01 }),
+            "Cauchy IOR gives n = 0.9500 < 1 at 447 nm (n must be at least 1 over 360–830 nm)"
+        );
+        // n² = 1 − 0.2λ²/(λ² − 0.01): 0.78328 at 360 nm (n = 0.88503), 0.79705 at 830 nm.
+        assert_eq!(
+            check(Ior::Sellmeier { b: [-0.2, 0.0, 0.0], c: [0.01, 0.0, 0.0] }),
+            "Sellmeier IOR gives n = 0.8850 < 1 at 360 nm (n must be at least 1 over 360–830 nm)"
+        );
+        assert_eq!(
+            check(Ior::Sellmeier { b: [-2.0, 0.0, 0.0], c: [0.0; 3] }),
+            "Sellmeier IOR gives n² = -1.0000 < 0 at 360 nm (n must be at least 1 over 360–830 nm)"
+        );
+        assert_eq!(
+            check(Ior::Abbe { n_d: 0.9, v_d: 20.0 }),
+            "Abbe IOR has n_d = 0.9 < 1 (n must be at least 1 over 360–830 nm)"
+        );
+    }
+
+    #[test]
+    fn check_finds_poles_and_non_finite_values() {
+        // √0.1697 µm = 411.9 nm.
+        assert_eq!(
+            check(Ior::Sellmeier { b: [1.0, 0.2, 1.0], c: [0.006, 0.1697, 100.0] }),
+            "Sellmeier IOR has a pole at 412 nm (C₂ = 0.1697 µm²), inside 360–830 nm"
+        );
+        // The ends count: √0.1296 = 0.36, √0.6889 = 0.83.
+        assert_eq!(
+            check(Ior::Sellmeier { b: [0.0, 0.0, 1.0], c: [0.0, 0.0, 0.1296] }),
+            "Sellmeier IOR has a pole at 360 nm (C₃ = 0.1296 µm²), inside 360–830 nm"
+        );
+        assert_eq!(
+            check(Ior::Sellmeier { b: [1.0, 0.0, 0.0], c: [0.6889, 0.0, 0.0] }),
+            "Sellmeier IOR has a pole at 830 nm (C₁ = 0.6889 µm²), inside 360–830 nm"
+        );
+        // Just outside (359.9 nm) is no pole; a term with B = 0 has none, nor a 0/0.
+        assert_eq!(check(Ior::Sellmeier { b: [0.01, 0.0, 0.0], c: [0.1295, 0.0, 0.0] }), "ok");
+        let absent = Ior::Sellmeier { b: [1.0, 0.0, 0.0], c: [0.01, 0.25, 0.0] };
+        assert_eq!(check(absent), "ok");
+        assert!(absent.at(500.0).is_finite());
+        assert_eq!(check(Ior::Cauchy { a: 3e38, b: 3e38, c: 0.0 }), "Cauchy IOR is not finite at 360 nm");
+        assert_eq!(
+            check(Ior::Cauchy { a: f32::NAN, b: 0.0, c: 0.0 }),
+            "Cauchy IOR coefficients must be finite (A = NaN, B = 0, C = 0)"
+        );
+        assert_eq!(
+            check(Ior::Sellmeier { b: [f32::INFINITY, 0.0, 0.0], c: [0.0; 3] }),
+            "Sellmeier IOR coefficients must be finite (B = [inf, 0.0, 0.0], C = [0.0, 0.0, 0.0])"
+        );
+        assert_eq!(check(Ior::Abbe { n_d: 1.5, v_d: 1e-40 }), "Abbe IOR is not finite at 360 nm (V_d is too small)");
+        assert_eq!(
+            check(Ior::Abbe { n_d: 1.5, v_d: -3.0 }),
+            "Abbe IOR: V_d = -3 must be positive (or 0 for no dispersion)"
+        );
+        assert_eq!(check(Ior::Abbe { n_d: f32::INFINITY, v_d: 20.0 }), "Abbe IOR: n_d = inf is not finite");
+        assert_eq!(check(Ior::Constant(0.0)), "IOR 0 is not positive");
+        assert_eq!(check(Ior::Constant(f32::NAN)), "IOR NaN is not positive");
     }
 
     #[test]
