@@ -358,10 +358,7 @@ fn bad_input_obj_and_mtl() {
     assert_eq!(
         w,
         vec![
-            format!(
-                "{}: line 1: mtllib 'nope.mtl': No such file or directory (os error 2); default material used",
-                p.display()
-            ),
+            format!("{}: line 1: mtllib 'nope.mtl' not found; default material used", p.display()),
             format!("{}: line 2: usemtl 'red': no such material; default material used", p.display()),
         ]
     );

@@ -10,7 +10,8 @@
 
 use std::path::Path;
 
-use super::diag::Warnings;
+use super::diag::{Warnings, decode_text, file_problem, latin1_warning, looks_like_text, sniff};
+use crate::files;
 
 type Parsed<T> = std::result::Result<T, String>;
 
@@ -138,6 +139,27 @@ fn texture(key: &str, words: &[&str]) -> Parsed<TexSpec> {
     }
     spec.file = name.join(" ");
     Ok(spec)
+}
+
+/// Reads and parses the MTL file `file`, which its OBJ names `name`. Only a regular
+/// file is read; text that is not UTF-8 is read as Latin-1 ([`decode_text`]), with a
+/// warning.
+///
+/// # Errors
+/// Why the file cannot be used, as the OBJ's warning says it after `mtllib`:
+/// `'name' not found`, `'name' is not a regular file (it is a FIFO)`,
+/// `'name' is not an MTL file: it looks like a PNG image`...
+pub(crate) fn load(file: &Path, name: &str, warnings: &mut Warnings) -> Parsed<Vec<MtlMaterial>> {
+    let bytes = files::read(file).map_err(|e| file_problem(name, &e))?;
+    if !looks_like_text(&bytes) {
+        let what = sniff(&bytes).unwrap_or("binary data");
+        return Err(format!("'{name}' is not an MTL file: it looks like {what}"));
+    }
+    let (text, latin1) = decode_text(&bytes);
+    if let Some(line) = latin1 {
+        warnings.add(file, latin1_warning(line));
+    }
+    Ok(parse(file, text.strip_prefix('\u{feff}').unwrap_or(&text), warnings))
 }
 
 /// Parses the MTL text of `path`; malformed statements become warnings.

@@ -7,7 +7,13 @@
 //! (v' = 1 − v); tangents (MikkTSpace) for `norm` and `bump` maps. Points and lines are
 //! skipped. A missing or unreadable `.mtl` is a warning, and the default material is
 //! used; material and texture paths resolve against the `.obj` / `.mtl` folder and
-//! may not leave it.
+//! may not leave it. Only regular files are read ([`crate::files`]): an `mtllib` or a
+//! texture that is a FIFO or a device is a warning saying so, and is skipped.
+//!
+//! OBJ and MTL files are text: UTF-8, or with a few bytes of a legacy encoding in names
+//! and comments (Blender's and 3ds Max's exporters write Latin-1), which are read as
+//! Latin-1 with a warning ([`super::diag::decode_text`]); a file that looks binary (a
+//! NUL byte, a PNG or ZIP magic, many control bytes) is refused naming what it is.
 //!
 //! # Materials
 //!
@@ -31,13 +37,14 @@
 
 use std::cell::{Cell, RefCell};
 use std::collections::HashMap;
+use std::collections::hash_map::Entry;
 use std::io::{BufRead, Read};
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
 
 use glam::{Vec2, Vec3};
 
-use super::diag::{Warnings, error_at, looks_like_text, sniff};
+use super::diag::{Warnings, decode_text, error_at, file_problem, latin1_warning, looks_like_text, sniff};
 use super::load::Model;
 use super::material::{
     Bump, Dielectric, Ior, Material, Model as Shading, NormalMap, Phong, TextureRef, UvTransform, Wrap,
@@ -45,7 +52,7 @@ use super::material::{
 use super::meshdata::{Dropped, MeshData};
 use super::mtl::{self, MtlMaterial, TexSpec};
 use super::{Scene, tangents, uri};
-use crate::{Error, Result};
+use crate::{Error, Result, files};
 
 /// A `BufRead` over text that counts the lines `tobj` has consumed.
 struct CountingReader<'a> {
@@ -85,7 +92,7 @@ struct Converted {
 
 /// Loads an OBJ file and its material libraries.
 pub(crate) fn load_model(path: &Path, warnings: &mut Warnings) -> Result<Model> {
-    let bytes = std::fs::read(path).map_err(|e| Error::load(path, format!("cannot read: {e}")))?;
+    let bytes = files::read(path).map_err(|e| Error::load(path, e.to_string()))?;
     if bytes.iter().all(u8::is_ascii_whitespace) {
         return Err(Error::load(path, "empty file"));
     }
@@ -96,14 +103,10 @@ pub(crate) fn load_model(path: &Path, warnings: &mut Warnings) -> Result<Model> 
         let what = sniff(&bytes).unwrap_or("binary data");
         return Err(Error::load(path, format!("not an OBJ file: it looks like {what}")));
     }
-    let text = match std::str::from_utf8(&bytes) {
-        Ok(t) => std::borrow::Cow::Borrowed(t),
-        Err(e) => {
-            let line = bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count() + 1;
-            warnings.add(path, format!("line {line}: not UTF-8; invalid bytes replaced"));
-            String::from_utf8_lossy(&bytes)
-        }
-    };
+    let (text, latin1) = decode_text(&bytes);
+    if let Some(line) = latin1 {
+        warnings.add(path, latin1_warning(line));
+    }
     let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
     let dir = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
 
@@ -114,30 +117,24 @@ pub(crate) fn load_model(path: &Path, warnings: &mut Warnings) -> Result<Model> 
         let line = newlines.get();
         let mut w = warn_cell.borrow_mut();
         let named = p.to_string_lossy().into_owned();
-        let whole = uri::confined(&dir, &named).ok().filter(|f| f.is_file());
+        // tobj passes the rest of the line: one file whose name has spaces when something
+        // of that whole name exists (a FIFO too, to be refused below), else several.
+        let whole = uri::confined(&dir, &named).ok().filter(|f| f.exists());
         let files: Vec<String> = match whole {
             Some(_) => vec![named.clone()],
             None => named.split_whitespace().map(str::to_owned).collect(),
         };
         let mut names = Vec::new();
         for name in files {
-            let file = match uri::confined(&dir, &name) {
-                Ok(f) => f,
-                Err(e) => {
-                    w.add(path, format!("line {line}: mtllib {e}; default material used"));
-                    continue;
+            let loaded = uri::confined(&dir, &name).and_then(|file| Ok((mtl::load(&file, &name, &mut w)?, file)));
+            match loaded {
+                Ok((materials, file)) => {
+                    for m in materials {
+                        names.push(m.name.clone());
+                        libraries.borrow_mut().push((file.clone(), m));
+                    }
                 }
-            };
-            let text = match std::fs::read(&file) {
-                Ok(b) => String::from_utf8_lossy(&b).into_owned(),
-                Err(e) => {
-                    w.add(path, format!("line {line}: mtllib '{name}': {e}; default material used"));
-                    continue;
-                }
-            };
-            for m in mtl::parse(&file, &text, &mut w) {
-                names.push(m.name.clone());
-                libraries.borrow_mut().push((file.clone(), m));
+                Err(e) => w.add(path, format!("line {line}: mtllib {e}; default material used")),
             }
         }
         // Names only: tobj numbers the materials, snell keeps its own parse of them.
@@ -227,14 +224,17 @@ fn build(
             continue;
         }
         let id = mesh.material_id.filter(|&i| i < libraries.len());
-        let conv = converted.entry(id).or_insert_with(|| {
-            let (material, uvs, tangent_frame) = match id {
-                Some(i) => material(&libraries[i].0, &libraries[i].1, warnings),
-                None => (Material::default(), false, false),
-            };
-            scene.materials.push(material);
-            Converted { index: (scene.materials.len() - 1) as u32, uvs, tangent_frame }
-        });
+        let conv = match converted.entry(id) {
+            Entry::Occupied(e) => e.into_mut(),
+            Entry::Vacant(e) => {
+                let (material, uvs, tangent_frame) = match id {
+                    Some(i) => material(&libraries[i].0, &libraries[i].1, warnings)?,
+                    None => (Material::default(), false, false),
+                };
+                scene.materials.push(material);
+                e.insert(Converted { index: (scene.materials.len() - 1) as u32, uvs, tangent_frame })
+            }
+        };
         let has_normals = mesh.normals.len() == 3 * n;
         if let Some(bad) = mesh.indices.iter().find(|&&i| i as usize >= n) {
             return Err(Error::load(path, format!("object '{}': index {bad} out of range ({n} vertices)", model.name)));
@@ -297,16 +297,16 @@ fn build(
 fn texture_ref(mtl_path: &Path, spec: &TexSpec, srgb: bool, warnings: &mut Warnings) -> Option<TextureRef> {
     let dir = mtl_path.parent().unwrap_or(Path::new("."));
     let file = match uri::confined(dir, &spec.file) {
-        Ok(f) if f.is_file() => f,
-        Ok(_) => {
-            warnings.add(mtl_path, format!("texture '{}' not found; texture dropped (untextured)", spec.file));
-            return None;
-        }
+        Ok(f) => f,
         Err(e) => {
             warnings.add(mtl_path, format!("texture {e}; texture dropped (untextured)"));
             return None;
         }
     };
+    if let Err(e) = files::check_regular(&file) {
+        warnings.add(mtl_path, format!("texture {}; texture dropped (untextured)", file_problem(&spec.file, &e)));
+        return None;
+    }
     let wrap = if spec.clamp { Wrap::ClampToEdge } else { Wrap::Repeat };
     Some(TextureRef {
         path: file,
@@ -321,11 +321,15 @@ fn texture_ref(mtl_path: &Path, spec: &TexSpec, srgb: bool, warnings: &mut Warni
 }
 
 /// Converts one MTL material; also says whether it needs UVs and a tangent frame.
-fn material(mtl_path: &Path, m: &MtlMaterial, warnings: &mut Warnings) -> (Material, bool, bool) {
+///
+/// # Errors
+/// [`Error::Load`] naming the material when its IOR fails [`Ior::check`].
+fn material(mtl_path: &Path, m: &MtlMaterial, warnings: &mut Warnings) -> Result<(Material, bool, bool)> {
     let rgb = |c: Option<[f32; 3]>, default: Vec3| c.map_or(default, Vec3::from);
     let kd = rgb(m.kd, Vec3::splat(0.8));
     let ks = rgb(m.ks, Vec3::ZERO);
-    let ior = m.ni.filter(|n| *n > 0.0).unwrap_or(1.5);
+    let ior = Ior::Constant(m.ni.filter(|n| *n > 0.0).unwrap_or(1.5));
+    ior.check().map_err(|e| Error::load(mtl_path, format!("material '{}': {e}", m.name)))?;
     let tint = m.tf.map(Vec3::from).filter(|t| *t != Vec3::ZERO).unwrap_or(Vec3::ONE);
     let dissolve = m.d.or(m.tr.map(|t| 1.0 - t)).unwrap_or(1.0);
     let mut illum = m.illum.unwrap_or(2);
@@ -335,7 +339,7 @@ fn material(mtl_path: &Path, m: &MtlMaterial, warnings: &mut Warnings) -> (Mater
     }
     let glass = |thin_walled| {
         Shading::Dielectric(Dielectric {
-            ior: Ior::Constant(ior),
+            ior,
             transmission_tint: tint,
             reflection_tint: Vec3::ONE,
             attenuation: None,
@@ -378,5 +382,5 @@ fn material(mtl_path: &Path, m: &MtlMaterial, warnings: &mut Warnings) -> (Mater
     uvs |= tangent_frame || emission_texture.is_some();
     let material =
         Material { name: m.name.clone(), model, emission, emission_texture, normal_map, bump, double_sided: true };
-    (material, uvs, tangent_frame)
+    Ok((material, uvs, tangent_frame))
 }
