@@ -2,54 +2,206 @@
 //! written atomically: into a temporary file in the destination's folder, synced, then
 //! renamed over the destination, so a reader never sees a half-written image and a
 //! failed write leaves nothing behind.
+//!
+//! The temporary file is `.NAME.tmp-PID-N` beside `NAME`. It is removed when the write
+//! fails (also by a panic), when [`abandon_writes`] is called (the CLI's second Ctrl-C),
+//! and, for a process that was killed, by the next write to the same output
+//! ([`write_atomic`]). [`check_writable`] makes and removes one before a render, so an
+//! output that cannot be written is found before the work, not after it.
 
 use std::fs::{self, File, OpenOptions};
 use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Duration;
 
 use image::ImageEncoder;
 use image::codecs::png::PngEncoder;
 
 use super::Film;
+use crate::files::{self, ReadError};
 use crate::{Error, Result};
+
+/// How long a temporary file of a process that no longer exists must have gone
+/// unmodified before a write removes it: the process ID is only known on this machine
+/// and in this PID namespace, and a live writer elsewhere (a container sharing the
+/// folder, another host over NFS) keeps its file's modification time fresh.
+pub const STALE_AFTER: Duration = Duration::from_secs(60);
+
+/// The temporary files this process is writing, for [`abandon_writes`].
+static IN_PROGRESS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn in_progress() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    IN_PROGRESS.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// Removes the temporary files of the writes in progress in this process, which then
+/// fail. For a handler that is about to exit (a second Ctrl-C during a write): a write
+/// that is already renaming its file finishes first, so the output is whole or untouched.
+pub fn abandon_writes() {
+    for tmp in in_progress().drain(..) {
+        let _ = fs::remove_file(tmp);
+    }
+}
+
+/// A temporary file beside the output, removed when dropped unless renamed.
+struct Temporary {
+    path: PathBuf,
+}
+
+impl Temporary {
+    /// Creates `.NAME.tmp-PID-N` in `dir`; registered for [`abandon_writes`].
+    fn create(dir: &Path, name: &str) -> std::io::Result<(Temporary, File)> {
+        static COUNTER: AtomicU64 = AtomicU64::new(0);
+        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+        let path = dir.join(format!(".{name}.tmp-{}-{n}", std::process::id()));
+        let mut registry = in_progress();
+        let file = OpenOptions::new().write(true).create_new(true).open(&path)?;
+        registry.push(path.clone());
+        Ok((Temporary { path }, file))
+    }
+
+    /// Renames the file to `to`, unless [`abandon_writes`] removed it first.
+    fn persist(self, to: &Path) -> std::io::Result<()> {
+        let mut registry = in_progress();
+        let Some(at) = registry.iter().position(|p| *p == self.path) else {
+            return Err(std::io::Error::new(std::io::ErrorKind::Interrupted, "the write was abandoned"));
+        };
+        fs::rename(&self.path, to)?;
+        registry.swap_remove(at);
+        drop(registry);
+        std::mem::forget(self);
+        Ok(())
+    }
+}
+
+impl Drop for Temporary {
+    fn drop(&mut self) {
+        let mut registry = in_progress();
+        if let Some(at) = registry.iter().position(|p| *p == self.path) {
+            registry.swap_remove(at);
+            let _ = fs::remove_file(&self.path);
+        }
+    }
+}
+
+/// Where a write to an output path goes.
+struct Destination {
+    /// The file to replace: the path, or where its symbolic link points.
+    file: PathBuf,
+    /// Its folder.
+    dir: PathBuf,
+    /// Its file name, for the temporary file's.
+    name: String,
+}
+
+impl Destination {
+    /// Resolves `path` (following a symbolic link, so that the link is kept and its
+    /// target replaced) and checks what a write needs: a folder that exists, and no
+    /// folder, FIFO or device at the path. Removes stale temporary files beside it.
+    fn of(path: &Path) -> Result<Destination> {
+        let io = |source| Error::Io { path: path.to_path_buf(), source };
+        let other = |message: String| io(std::io::Error::other(message));
+        let mut file = path.to_path_buf();
+        if fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink()) {
+            file = match fs::canonicalize(path) {
+                Ok(target) => target,
+                // A dangling link: write where it points.
+                Err(_) => match fs::read_link(path) {
+                    Ok(target) => path.parent().map_or(target.clone(), |d| d.join(&target)),
+                    Err(e) => return Err(io(e)),
+                },
+            };
+        }
+        let name = match file.file_name() {
+            Some(n) => n.to_string_lossy().into_owned(),
+            None => return Err(Error::Invalid(format!("{}: not a file name", path.display()))),
+        };
+        let dir = match file.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        match fs::metadata(&dir) {
+            Ok(m) if m.is_dir() => {}
+            Ok(_) => return Err(other(format!("{} is not a folder", dir.display()))),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                return Err(other(format!("folder {} does not exist", dir.display())));
+            }
+            Err(e) => return Err(io(e)),
+        }
+        if let Err(e @ ReadError::NotRegular(_)) = files::check_regular(&file) {
+            return Err(other(e.to_string()));
+        }
+        remove_stale_temporaries(&dir, &name);
+        Ok(Destination { file, dir, name })
+    }
+}
+
+/// The process ID in the rest of a temporary file's name after `.NAME.tmp-`, when that
+/// rest is exactly `PID-N` (decimal, no sign, no leading zero, PID > 0).
+fn temporary_pid(rest: &str) -> Option<u32> {
+    let (pid, n) = rest.split_once('-')?;
+    let pid: u32 = pid.parse().ok().filter(|p: &u32| *p > 0 && p.to_string() == pid)?;
+    n.parse::<u64>().ok().filter(|v| v.to_string() == n)?;
+    Some(pid)
+}
+
+/// Removes the temporary files beside `dir/name` that a killed process left: exactly
+/// `.NAME.tmp-PID-N`, a regular file, PID not this process and not in `/proc`, and
+/// unmodified for [`STALE_AFTER`]. Without `/proc` (not Linux) nothing is removed.
+fn remove_stale_temporaries(dir: &Path, name: &str) {
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let Ok(entries) = fs::read_dir(dir) else { return };
+    let prefix = format!(".{name}.tmp-");
+    for entry in entries.flatten() {
+        let file_name = entry.file_name();
+        let Some(pid) = file_name.to_str().and_then(|n| n.strip_prefix(&prefix)).and_then(temporary_pid) else {
+            continue;
+        };
+        if pid == std::process::id() || Path::new(&format!("/proc/{pid}")).exists() {
+            continue;
+        }
+        // `DirEntry::metadata` does not follow symbolic links: only our own kind of file.
+        let Ok(meta) = entry.metadata() else { continue };
+        let idle = meta.modified().ok().and_then(|t| t.elapsed().ok());
+        if meta.is_file() && idle.is_some_and(|d| d >= STALE_AFTER) {
+            let _ = fs::remove_file(entry.path());
+        }
+    }
+}
+
+/// Checks, before a render, that `path` can be written: its folder exists and takes a
+/// temporary file (made and removed at once), and nothing but a regular file is at the
+/// path. Stale temporary files beside it are removed.
+///
+/// # Errors
+/// [`Error::Io`] naming `path`, with the reason: the OS error (`Permission denied`,
+/// `Read-only file system`), `folder F does not exist`, `is not a regular file (it is
+/// a folder)`.
+pub fn check_writable(path: &Path) -> Result<()> {
+    let to = Destination::of(path)?;
+    Temporary::create(&to.dir, &to.name).map(drop).map_err(|source| Error::Io { path: path.to_path_buf(), source })
+}
 
 /// Writes `path` atomically: `write` fills a temporary file next to it, which is then
 /// synced and renamed to `path`. On any error the temporary file is removed.
 ///
 /// # Errors
-/// [`Error::Io`] naming `path` (or the temporary file) when a step fails, or what
+/// [`Error::Io`] naming `path` (never the temporary file) when a step fails, or what
 /// `write` returns.
 pub fn write_atomic(path: &Path, write: impl FnOnce(&mut BufWriter<File>) -> Result<()>) -> Result<()> {
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path.file_name().ok_or_else(|| Error::Invalid(format!("{}: not a file name", path.display())))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}-{}",
-        name.to_string_lossy(),
-        std::process::id(),
-        COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
-    let io = |p: &Path| {
-        let p = p.to_path_buf();
-        move |source| Error::Io { path: p, source }
-    };
-    let file = OpenOptions::new().write(true).create_new(true).open(&tmp).map_err(io(&tmp))?;
-    let result = (|| {
-        let mut w = BufWriter::new(file);
-        write(&mut w)?;
-        let file = w.into_inner().map_err(|e| Error::Io { path: tmp.clone(), source: e.into_error() })?;
-        file.sync_all().map_err(io(&tmp))?;
-        drop(file);
-        fs::rename(&tmp, path).map_err(io(path))
-    })();
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
-    }
-    result
+    let io = |source| Error::Io { path: path.to_path_buf(), source };
+    let to = Destination::of(path)?;
+    let (tmp, file) = Temporary::create(&to.dir, &to.name).map_err(io)?;
+    let mut w = BufWriter::new(file);
+    write(&mut w)?;
+    let file = w.into_inner().map_err(|e| io(e.into_error()))?;
+    file.sync_all().map_err(io)?;
+    drop(file);
+    tmp.persist(&to.file).map_err(io)
 }
 
 /// Encodes `film` as an 8-bit sRGB PNG ([`super::srgb::to_u8`] per channel).
@@ -155,5 +307,27 @@ mod tests {
         assert!(f.write(&dir.path().join("missing/out.png")).is_err());
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
         assert_eq!(super::super::partial_path(&path), dir.path().join("out.partial.png"));
+    }
+
+    #[test]
+    fn only_our_exact_temporary_names_give_a_pid() {
+        assert_eq!(temporary_pid("123-0"), Some(123));
+        assert_eq!(temporary_pid("4194305-18446744073709551615"), Some(4_194_305));
+        for not_ours in [
+            "0-1",
+            "0123-1",
+            "12-01",
+            "12",
+            "12-",
+            "-1",
+            "+12-1",
+            "12-+1",
+            "12-1-2",
+            "12-1.png",
+            "4294967296-1",
+            "12 -1",
+        ] {
+            assert_eq!(temporary_pid(not_ours), None, "{not_ours}");
+        }
     }
 }
