@@ -125,7 +125,7 @@ fn load_mesh(spec: &str) -> anyhow::Result<TriangleMesh> {
     let path = Path::new(spec);
     if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj")) {
         // Every triangle of the model, merged into one mesh.
-        let scene = snell::scene::load(path)?;
+        let scene = snell::scene::load(path).map_err(|e| crate::load_error(path, e))?;
         let mut mesh = TriangleMesh::default();
         for shape in &scene.shapes {
             if let Shape::Triangles(m) = shape {

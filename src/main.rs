@@ -1,7 +1,7 @@
 //! The `snell` command line: a thin layer over the library.
 
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -232,15 +232,14 @@ fn cpu_features() -> String {
 
 fn render(args: &RenderArgs) -> anyhow::Result<()> {
     use anyhow::Context;
-    // Refuse a bad output before any work.
+    // Refuse a bad output before any work: its format, and whether its folder takes a
+    // file (made and removed at once), so a read-only place fails now, not after the render.
     ImageFormat::from_path(&args.output)?;
-    if let Some(dir) = args.output.parent().filter(|d| !d.as_os_str().is_empty() && !d.is_dir()) {
-        anyhow::bail!("{}: output folder {} does not exist", args.output.display(), dir.display());
-    }
+    film::output::check_writable(&args.output).map_err(write_error)?;
     let mut scene = if args.scene.as_os_str() == SHOWCASE && !args.scene.exists() {
         snell::scene::showcase::scene()
     } else {
-        snell::scene::load(&args.scene).with_context(|| format!("cannot load {}", args.scene.display()))?
+        snell::scene::load(&args.scene).map_err(|e| load_error(&args.scene, e))?
     };
     let s = &mut scene.settings;
     s.width = args.width.unwrap_or(s.width);
@@ -261,6 +260,8 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     let flag = Arc::clone(&cancel);
     ctrlc::set_handler(move || {
         if flag.swap(true, Ordering::SeqCst) {
+            // Quitting in the middle of writing the image leaves no temporary file.
+            film::output::abandon_writes();
             std::process::exit(130);
         }
         eprintln!("\nsnell: interrupted: finishing the tiles in progress (Ctrl-C again to quit)");
@@ -280,18 +281,39 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     println!("{}×{}, {} spp, {} ({} primitives)", w, h, spp, render.accel.backend, render.accel.primitives);
     println!("{}", render.stats);
     if render.is_complete() {
-        render.film.write(&args.output)?;
+        render.film.write(&args.output).map_err(write_error)?;
         println!("wrote {}", args.output.display());
         Ok(())
     } else {
         let partial = film::partial_path(&args.output);
-        render.film.write(&partial)?;
+        render.film.write(&partial).map_err(write_error)?;
         anyhow::bail!(
             "interrupted after {}/{} tiles; wrote the tiles done to {} (the rest are black)",
             render.stats.tiles_done,
             render.stats.tiles_total,
             partial.display()
         )
+    }
+}
+
+/// A failed load as one line naming the file once. [`snell::Error::Load`] names the file
+/// at fault itself (the scene, or a model, texture or include it names) and the place
+/// in it, compiler style; other errors get the scene's path in front.
+pub(crate) fn load_error(scene: &Path, e: snell::Error) -> anyhow::Error {
+    if matches!(e, snell::Error::Load { .. }) {
+        e.into()
+    } else {
+        anyhow::Error::new(e).context(format!("cannot load {}", scene.display()))
+    }
+}
+
+/// A failed write as one line naming the output once, with the OS error once:
+/// `cannot write out.png: Permission denied (os error 13)`. (`{:#}` of the
+/// [`snell::Error::Io`] itself would print its source a second time.)
+fn write_error(e: snell::Error) -> anyhow::Error {
+    match e {
+        snell::Error::Io { path, source } => anyhow::anyhow!("cannot write {}: {source}", path.display()),
+        e => e.into(),
     }
 }
 

@@ -323,7 +323,7 @@ fn load(name: &str) -> anyhow::Result<Scene> {
                     path = in_tree;
                 }
             }
-            snell::scene::load(&path).with_context(|| format!("cannot load {name}"))
+            snell::scene::load(&path).map_err(|e| crate::load_error(&path, e))
         }
     }
 }
