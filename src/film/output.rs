@@ -39,9 +39,23 @@ fn in_progress() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
 /// Removes the temporary files of the writes in progress in this process, which then
 /// fail. For a handler that is about to exit (a second Ctrl-C during a write): a write
 /// that is already renaming its file finishes first, so the output is whole or untouched.
+/// A write stuck in a file-system call for over a second (a hung network mount) is left
+/// alone rather than keeping the caller from exiting; the next write cleans up after it.
 pub fn abandon_writes() {
-    for tmp in in_progress().drain(..) {
-        let _ = fs::remove_file(tmp);
+    use std::sync::TryLockError;
+    for _ in 0..100 {
+        let mut registry = match IN_PROGRESS.try_lock() {
+            Ok(r) => r,
+            Err(TryLockError::Poisoned(p)) => p.into_inner(),
+            Err(TryLockError::WouldBlock) => {
+                std::thread::sleep(Duration::from_millis(10));
+                continue;
+            }
+        };
+        for tmp in registry.drain(..) {
+            let _ = fs::remove_file(tmp);
+        }
+        return;
     }
 }
 

@@ -120,12 +120,12 @@ pub(crate) fn load_model(path: &Path, warnings: &mut Warnings) -> Result<Model> 
         // tobj passes the rest of the line: one file whose name has spaces when something
         // of that whole name exists (a FIFO too, to be refused below), else several.
         let whole = uri::confined(&dir, &named).ok().filter(|f| f.exists());
-        let files: Vec<String> = match whole {
+        let requested: Vec<String> = match whole {
             Some(_) => vec![named.clone()],
             None => named.split_whitespace().map(str::to_owned).collect(),
         };
         let mut names = Vec::new();
-        for name in files {
+        for name in requested {
             let loaded = uri::confined(&dir, &name).and_then(|file| Ok((mtl::load(&file, &name, &mut w)?, file)));
             match loaded {
                 Ok((materials, file)) => {
