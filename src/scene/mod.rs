@@ -1,6 +1,7 @@
 //! Scene input: geometry, materials, lights, camera and settings, as loaded from glTF,
 //! OBJ+MTL and TOML scene files. Everything after this stage reads a [`Scene`].
 
+pub mod budget;
 pub mod camera;
 pub mod defaults;
 mod diag;
@@ -10,6 +11,7 @@ mod gltf_doc;
 mod gltf_material;
 pub mod light;
 mod load;
+pub mod machine;
 pub mod material;
 mod meshdata;
 mod mtl;

@@ -108,6 +108,51 @@ pub(crate) struct RenderDef {
     pub throughput_cutoff: Option<Spanned<f32>>,
     pub transmissive_shadows: Option<bool>,
     pub threads: Option<usize>,
+    pub memory_limit: Option<Spanned<BytesDef>>,
+    pub texture_budget: Option<Spanned<BytesDef>>,
+}
+
+/// A size in bytes: a number of MiB, or a string with a unit (`"4 GiB"`), as
+/// [`parse_size`](super::budget::parse_size) reads it.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum BytesDef {
+    MiB(f64),
+    Text(String),
+}
+
+impl<'de> Deserialize<'de> for BytesDef {
+    fn deserialize<D: de::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl Visitor<'_> for V {
+            type Value = BytesDef;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a number of MiB or a size with a unit, e.g. \"4 GiB\"")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<BytesDef, E> {
+                Ok(BytesDef::MiB(v))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<BytesDef, E> {
+                Ok(BytesDef::MiB(v as f64))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<BytesDef, E> {
+                Ok(BytesDef::MiB(v as f64))
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<BytesDef, E> {
+                Ok(BytesDef::Text(v.to_owned()))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+impl BytesDef {
+    /// The size in bytes.
+    pub(crate) fn bytes(&self) -> Result<u64, String> {
+        match self {
+            BytesDef::MiB(v) => super::budget::parse_size(&v.to_string()),
+            BytesDef::Text(s) => super::budget::parse_size(s),
+        }
+    }
 }
 
 #[derive(Deserialize, Clone, Copy)]

@@ -333,6 +333,15 @@ impl Builder<'_> {
         if let Some(t) = r.threads {
             out.threads = t;
         }
+        let size = |v: &Spanned<BytesDef>, name: &str| {
+            v.get_ref().bytes().map_err(|e| self.err(v.span(), format!("{name}: {e}")))
+        };
+        if let Some(m) = &r.memory_limit {
+            out.memory_limit = Some(size(m, "memory_limit")?);
+        }
+        if let Some(t) = &r.texture_budget {
+            out.texture_budget = Some(size(t, "texture_budget")?);
+        }
         self.scene.settings = out;
         Ok(())
     }

@@ -31,6 +31,12 @@ pub struct RenderSettings {
     pub transmissive_shadows: bool,
     /// Render threads (0: one per core).
     pub threads: usize,
+    /// Most bytes the render may take (`None`: 80% of what the machine allows); see
+    /// [`crate::scene::budget`].
+    pub memory_limit: Option<u64>,
+    /// Most bytes one decoded texture may take, and with it all of them together
+    /// (`None`: 2 GiB per texture); see [`crate::scene::budget`].
+    pub texture_budget: Option<u64>,
 }
 
 impl Default for RenderSettings {
@@ -48,6 +54,8 @@ impl Default for RenderSettings {
             throughput_cutoff: 1e-3,
             transmissive_shadows: false,
             threads: 0,
+            memory_limit: None,
+            texture_budget: None,
         }
     }
 }
