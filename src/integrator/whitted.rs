@@ -110,7 +110,7 @@ impl<'a> Whitted<'a> {
             acne: s.acne,
             fresnel: s.fresnel,
             transmissive_shadows: s.transmissive_shadows,
-            textures: TextureSet::load(&scene.materials)?,
+            textures: TextureSet::load(&scene.materials, &crate::scene::budget::Limits::new(s))?,
             light_colors: scene.lights.iter().map(|l| LightColor::new(l.illuminant())).collect(),
         })
     }

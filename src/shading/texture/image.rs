@@ -1,14 +1,16 @@
 //! Decoded image textures: a mip pyramid of linear RGBA texels, sampled bilinearly
 //! within a level and trilinearly across levels, with glTF's wrap modes.
 //!
-//! Decoding goes through the `image` crate. Colour textures (base colour, emission,
-//! specular) are stored sRGB-encoded and decoded with the exact IEC 61966-2-1 curve,
-//! c ≤ 0.04045 ? c/12.92 : ((c + 0.055)/1.055)^2.4; data textures (normal and height
-//! maps) are taken as linear. Alpha is always linear.
+//! Decoding ([`super::decode`]) goes through the `image` crate. Colour textures (base
+//! colour, emission, specular) are stored sRGB-encoded and decoded with the exact
+//! IEC 61966-2-1 curve, c ≤ 0.04045 ? c/12.92 : ((c + 0.055)/1.055)^2.4; data textures
+//! (normal and height maps) are taken as linear. Alpha is always linear.
 //!
 //! Level k + 1 averages 2×2 texels of level k (a box filter; an odd last row or column
 //! is folded into its neighbour), down to 1×1. Texel (i, j) of a W×H level covers
 //! [i/W, (i+1)/W) × [j/H, (j+1)/H) in (u, v); v grows downwards (row 0 at the top).
+
+use std::collections::TryReserveError;
 
 use glam::{Vec2, Vec4};
 use rayon::prelude::*;
@@ -82,29 +84,31 @@ impl Level {
         a.lerp(b, fy)
     }
 
-    fn half(&self) -> Level {
+    /// The next level: each texel the mean of 2×2 (at odd edges 2×3, 3×2 or 3×3)
+    /// texels of this one, written in place into one allocation (which may fail).
+    fn half(&self) -> Result<Level, TryReserveError> {
         let (w, h) = ((self.width / 2).max(1), (self.height / 2).max(1));
-        let src = |x: u32, y: u32| self.texels[(y.min(self.height - 1) * self.width + x.min(self.width - 1)) as usize];
-        let texels = (0..h)
-            .into_par_iter()
-            .flat_map_iter(|y| {
-                (0..w).map(move |x| {
-                    // Odd sizes: the last output texel also takes the leftover row/column.
-                    let xs: &[u32] =
-                        if x == w - 1 && self.width > 1 && self.width % 2 == 1 { &[0, 1, 2] } else { &[0, 1] };
-                    let ys: &[u32] =
-                        if y == h - 1 && self.height > 1 && self.height % 2 == 1 { &[0, 1, 2] } else { &[0, 1] };
-                    let mut sum = Vec4::ZERO;
-                    for &dy in ys {
-                        for &dx in xs {
-                            sum += src(2 * x + dx, 2 * y + dy);
-                        }
+        let (sw, sh) = (self.width as usize, self.height as usize);
+        let src = |x: usize, y: usize| self.texels[y.min(sh - 1) * sw + x.min(sw - 1)];
+        let (wu, hu) = (w as usize, h as usize);
+        let mut texels = Vec::new();
+        texels.try_reserve_exact(wu * hu)?;
+        texels.resize(wu * hu, Vec4::ZERO);
+        texels.par_chunks_mut(wu).enumerate().for_each(|(y, row)| {
+            // Odd sizes: the last output texel also takes the leftover row/column.
+            let ys: &[usize] = if y == hu - 1 && sh > 1 && sh % 2 == 1 { &[0, 1, 2] } else { &[0, 1] };
+            for (x, out) in row.iter_mut().enumerate() {
+                let xs: &[usize] = if x == wu - 1 && sw > 1 && sw % 2 == 1 { &[0, 1, 2] } else { &[0, 1] };
+                let mut sum = Vec4::ZERO;
+                for &dy in ys {
+                    for &dx in xs {
+                        sum += src(2 * x + dx, 2 * y + dy);
                     }
-                    sum / (xs.len() * ys.len()) as f32
-                })
-            })
-            .collect();
-        Level { width: w, height: h, texels }
+                }
+                *out = sum / (xs.len() * ys.len()) as f32;
+            }
+        });
+        Ok(Level { width: w, height: h, texels })
     }
 }
 
@@ -112,38 +116,28 @@ impl MipMap {
     /// A pyramid over `width`×`height` linear texels (row-major from the top).
     ///
     /// # Panics
-    /// When `texels.len() != width·height` or the image is empty (callers check).
+    /// When `texels.len() != width·height` or the image is empty (callers check), or
+    /// when memory runs out ([`Self::try_new`] returns that as an error instead).
     #[must_use]
     pub fn new(width: u32, height: u32, texels: Vec<Vec4>) -> Self {
+        Self::try_new(width, height, texels).unwrap_or_else(|e| panic!("mip pyramid of {width}×{height}: {e}"))
+    }
+
+    /// As [`Self::new`], with an error when a level cannot be allocated.
+    ///
+    /// # Errors
+    /// The allocation's.
+    ///
+    /// # Panics
+    /// When `texels.len() != width·height` or the image is empty (callers check).
+    pub fn try_new(width: u32, height: u32, texels: Vec<Vec4>) -> Result<Self, TryReserveError> {
         assert!(width > 0 && height > 0 && texels.len() == width as usize * height as usize);
         let mut levels = vec![Level { width, height, texels }];
         while let Some(last) = levels.last().filter(|l| l.width > 1 || l.height > 1) {
-            let next = last.half();
+            let next = last.half()?;
             levels.push(next);
         }
-        MipMap { levels }
-    }
-
-    /// Decodes an encoded image (PNG, JPEG); `srgb` for colour data.
-    ///
-    /// # Errors
-    /// The decoder's message.
-    pub fn decode(bytes: &[u8], srgb: bool) -> std::result::Result<Self, String> {
-        let image = image::load_from_memory(bytes).map_err(|e| e.to_string())?;
-        let (width, height) = (image.width(), image.height());
-        if width == 0 || height == 0 {
-            return Err("the image is empty".into());
-        }
-        let rgba = image.into_rgba32f();
-        let texels = rgba
-            .as_raw()
-            .par_chunks_exact(4)
-            .map(|c| {
-                let v = Vec4::from_slice(c);
-                if srgb { Vec4::new(srgb_to_linear(v.x), srgb_to_linear(v.y), srgb_to_linear(v.z), v.w) } else { v }
-            })
-            .collect();
-        Ok(MipMap::new(width, height, texels))
+        Ok(MipMap { levels })
     }
 
     /// Size of level 0.
@@ -162,7 +156,7 @@ impl MipMap {
     #[must_use]
     pub fn texel(&self, level: usize, x: u32, y: u32) -> Option<Vec4> {
         let l = self.levels.get(level)?;
-        (x < l.width && y < l.height).then(|| l.texels[(y * l.width + x) as usize])
+        (x < l.width && y < l.height).then(|| l.texels[y as usize * l.width as usize + x as usize])
     }
 
     /// The filtered value at `uv` for a footprint `width` wide in UV units (0: a point).
@@ -251,19 +245,5 @@ mod tests {
         let checker = MipMap::new(2, 2, vec![Vec4::ONE, Vec4::ZERO, Vec4::ZERO, Vec4::ONE]);
         assert_eq!(checker.sample(Vec2::new(0.25, 0.25), 1.0, REPEAT), Vec4::splat(0.5));
         assert_eq!(checker.sample(Vec2::new(0.25, 0.25), 0.0, REPEAT), Vec4::ONE);
-    }
-
-    #[test]
-    fn decodes_png_srgb_and_linear() {
-        let mut png = Vec::new();
-        let img = image::RgbaImage::from_raw(2, 1, vec![188, 0, 255, 128, 10, 20, 30, 255]).unwrap();
-        img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png).unwrap();
-        let srgb = MipMap::decode(&png, true).unwrap();
-        let t = srgb.texel(0, 0, 0).unwrap();
-        assert!((t.x - 0.502_886_5).abs() < 1e-6 && t.y == 0.0 && t.z == 1.0);
-        assert!((t.w - 128.0 / 255.0).abs() < 1e-7, "alpha stays linear");
-        let linear = MipMap::decode(&png, false).unwrap();
-        assert!((linear.texel(0, 0, 0).unwrap().x - 188.0 / 255.0).abs() < 1e-7);
-        assert!(MipMap::decode(b"not an image", true).is_err());
     }
 }

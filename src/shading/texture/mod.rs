@@ -30,21 +30,20 @@
 //!
 //! The geometric normal is left alone: rays still leave along it.
 
+pub mod decode;
 pub mod image;
 pub mod perlin;
 pub mod procedural;
+mod set;
 
-use std::collections::HashMap;
-use std::path::PathBuf;
 use std::sync::Arc;
 
 use glam::{Vec2, Vec3, Vec4, Vec4Swizzles};
-use rayon::prelude::*;
 
 pub use self::image::{MipMap, Sampler};
-use crate::scene::material::{Model, Phong, Procedural, TexSpace, TextureRef, UvTransform};
-use crate::scene::{Material, Rgb};
-use crate::{Error, Result};
+pub use self::set::{PlannedImage, TextureSet};
+use crate::scene::Rgb;
+use crate::scene::material::{Phong, Procedural, TexSpace, TextureRef, UvTransform};
 
 /// UV sets a hit carries (glTF TEXCOORD_0 to TEXCOORD_3).
 pub const MAX_UV_SETS: usize = 4;
@@ -315,84 +314,10 @@ impl MaterialTextures {
     }
 }
 
-/// Decoded textures of a scene's materials, indexed like the materials.
-#[derive(Clone, Debug, Default)]
-pub struct TextureSet {
-    materials: Vec<Option<MaterialTextures>>,
-}
-
-/// What identifies a decoded image: its file (or embedded label) and colour space.
-type ImageKey = (PathBuf, bool);
-
-impl TextureSet {
-    /// Decodes every distinct image the materials use, in parallel, once each.
-    ///
-    /// # Errors
-    /// [`Error::Load`] naming the image that cannot be read or decoded.
-    pub fn load(materials: &[Material]) -> Result<Self> {
-        let mut wanted: HashMap<ImageKey, &TextureRef> = HashMap::new();
-        for r in materials.iter().flat_map(Material::textures).filter(|r| r.procedural.is_none()) {
-            wanted.entry((r.path.clone(), r.srgb)).or_insert(r);
-        }
-        let decoded: HashMap<ImageKey, Arc<MipMap>> = wanted
-            .into_par_iter()
-            .map(|(key, r)| {
-                let bytes: std::borrow::Cow<'_, [u8]> = match &r.embedded {
-                    Some(e) => std::borrow::Cow::Borrowed(&e.bytes[..]),
-                    None => std::borrow::Cow::Owned(
-                        std::fs::read(&r.path)
-                            .map_err(|e| Error::load(&r.path, format!("cannot read texture: {e}")))?,
-                    ),
-                };
-                let m = MipMap::decode(&bytes, r.srgb)
-                    .map_err(|e| Error::load(&r.path, format!("cannot decode texture: {e}")))?;
-                Ok((key, Arc::new(m)))
-            })
-            .collect::<Result<_>>()?;
-        let texture = |r: &TextureRef| match &r.procedural {
-            Some(p) => Texture::procedural((**p).clone(), r),
-            None => Texture::image(decoded[&(r.path.clone(), r.srgb)].clone(), r),
-        };
-        let materials = materials
-            .iter()
-            .map(|m| {
-                if !m.is_textured() {
-                    return None;
-                }
-                let (d, s) = match &m.model {
-                    Model::Phong(p) => (p.diffuse_texture.as_ref(), p.specular_texture.as_ref()),
-                    _ => (None, None),
-                };
-                Some(MaterialTextures {
-                    diffuse: d.map(texture),
-                    specular: s.map(texture),
-                    emission: m.emission_texture.as_ref().map(texture),
-                    normal: m.normal_map.as_ref().map(|n| (texture(&n.texture), n.scale)),
-                    bump: m.bump.as_ref().map(|b| (texture(&b.texture), b.scale)),
-                })
-            })
-            .collect();
-        Ok(TextureSet { materials })
-    }
-
-    /// The textures of material `id`, `None` for untextured materials.
-    #[inline]
-    #[must_use]
-    pub fn get(&self, id: u32) -> Option<&MaterialTextures> {
-        self.materials.get(id as usize).and_then(Option::as_ref)
-    }
-
-    /// True when no material has textures.
-    #[must_use]
-    pub fn is_empty(&self) -> bool {
-        self.materials.iter().all(Option::is_none)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::material::{Bump, Pattern, Wrap};
+    use crate::scene::material::{Pattern, Wrap};
 
     fn plane_point(uv: Vec2, s: f32) -> TexPoint {
         TexPoint {
@@ -511,35 +436,5 @@ mod tests {
         };
         let q = TexPoint::at(Vec3::new(0.3, 0.2, 0.0), Vec3::Z);
         assert!(bump.shading_normal(&q).is_finite());
-    }
-
-    #[test]
-    fn untextured_materials_get_nothing_and_images_decode_once() {
-        let plain = Material::default();
-        let set = TextureSet::load(&[plain.clone(), plain]).unwrap();
-        assert!(set.is_empty() && set.get(0).is_none());
-        let m = Material {
-            bump: Some(Bump { texture: TextureRef::procedural("n", dummy()), scale: 1.0 }),
-            model: Model::Phong(Phong {
-                diffuse_texture: Some(TextureRef::procedural("c", dummy())),
-                ..Phong::default()
-            }),
-            ..Material::default()
-        };
-        let set = TextureSet::load(&[Material::default(), m]).unwrap();
-        assert!(set.get(0).is_none());
-        let t = set.get(1).unwrap();
-        assert!(t.diffuse.is_some() && t.bump.is_some() && t.normal.is_none());
-        // A missing image is an error naming it.
-        let m = Material {
-            emission_texture: Some(TextureRef {
-                procedural: None,
-                path: "/nonexistent/t.png".into(),
-                ..TextureRef::procedural("x", dummy())
-            }),
-            ..Material::default()
-        };
-        let e = TextureSet::load(&[m]).unwrap_err().to_string();
-        assert!(e.contains("/nonexistent/t.png") && e.contains("cannot read texture"), "{e}");
     }
 }
