@@ -83,6 +83,16 @@ struct RenderArgs {
     /// Transport: `auto` (spectral only for dispersive scenes), `rgb`, or N wavelengths.
     #[arg(long, value_parser = parse_spectral)]
     spectral: Option<SpectralMode>,
+    /// Most memory the render may take, checked before it is spent: MiB, or a size
+    /// with a unit (`6GiB`, `6000MB`). Default: 80% of the smallest of the physical
+    /// memory, `ulimit -v` and the cgroup's limit.
+    #[arg(long, value_parser = parse_size)]
+    memory_limit: Option<u64>,
+    /// Most memory one decoded texture may take (linear float RGBA with its mip maps,
+    /// about 21 B per texel): MiB, or a size with a unit. Default 2 GiB; all textures
+    /// together may take the larger of this and 8 GiB, within the memory limit.
+    #[arg(long, value_parser = parse_size)]
+    texture_budget: Option<u64>,
 }
 
 impl RenderArgs {
@@ -103,6 +113,8 @@ impl RenderArgs {
             transmissive_shadows: false,
             no_packets: false,
             spectral: None,
+            memory_limit: None,
+            texture_budget: None,
         }
     }
 }
@@ -137,6 +149,10 @@ fn parse_spectral(s: &str) -> Result<SpectralMode, String> {
             _ => Err(format!("'{s}' is not 'auto', 'rgb' or a number of wavelengths from 1 to 64")),
         },
     }
+}
+
+fn parse_size(s: &str) -> Result<u64, String> {
+    snell::scene::budget::parse_size(s)
 }
 
 fn parse_backend(s: &str) -> Result<Backend, String> {
@@ -254,6 +270,8 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     s.acne = args.acne.unwrap_or(s.acne);
     s.transmissive_shadows |= args.transmissive_shadows;
     s.spectral = args.spectral.unwrap_or(s.spectral);
+    s.memory_limit = args.memory_limit.or(s.memory_limit);
+    s.texture_budget = args.texture_budget.or(s.texture_budget);
     integrator::validate(s)?;
 
     // Ctrl-C stops at tile granularity; a second Ctrl-C exits at once.

@@ -22,6 +22,7 @@
 //! ```
 
 pub mod camera;
+pub mod memory;
 pub mod sampler;
 pub mod spectral;
 pub mod stats;
@@ -169,6 +170,7 @@ pub fn transport(scene: &Scene) -> (u32, String) {
 /// [`Error::BackendUnavailable`] or [`Error::Embree`] from the build.
 pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Render> {
     validate(&scene.settings)?;
+    memory::check(scene)?;
     let pool = accel::thread_pool(scene.settings.threads)?;
     let start = Instant::now();
     let accel =

@@ -43,6 +43,7 @@ use std::fmt;
 
 pub use super::machine::MachineMemory;
 use super::{RenderSettings, Scene, Shape};
+use crate::Error;
 use crate::accel::{Backend, BuildQuality};
 
 /// One kibibyte, 2¹⁰ bytes.
@@ -379,6 +380,15 @@ fn shape_costs(scene: &Scene) -> Vec<ShapeCost> {
             ShapeCost { triangles, spheres, bytes }
         })
         .collect()
+}
+
+/// An error about the whole of `scene`: [`Error::Load`] naming its file, else
+/// [`Error::Invalid`].
+pub(crate) fn scene_error(scene: &Scene, message: String) -> Error {
+    match &scene.source {
+        Some(path) => Error::load(path, message),
+        None => Error::Invalid(message),
+    }
 }
 
 #[cfg(test)]
