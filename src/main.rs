@@ -256,7 +256,9 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     let mut scene = if args.scene.as_os_str() == SHOWCASE && !args.scene.exists() {
         snell::scene::showcase::scene()
     } else {
-        snell::scene::load(&args.scene).with_context(|| format!("cannot load {}", args.scene.display()))?
+        let options = snell::scene::LoadOptions { memory_limit: args.memory_limit };
+        snell::scene::load_with(&args.scene, &options)
+            .with_context(|| format!("cannot load {}", args.scene.display()))?
     };
     let s = &mut scene.settings;
     s.width = args.width.unwrap_or(s.width);

@@ -108,7 +108,7 @@ fn scene(dir: &Path) -> Scene {
 
 fn flattened(s: &Scene) -> Scene {
     let mut f = s.clone();
-    f.flatten();
+    f.flatten().unwrap();
     f
 }
 
@@ -335,13 +335,14 @@ fn bad_instance_transforms_are_reported_with_the_node() {
 }
 
 #[test]
-fn a_scene_file_including_an_instanced_model_copies_it() {
+fn a_scene_file_including_an_instanced_model_keeps_its_instances() {
     let tmp = tempfile::tempdir().unwrap();
     write_gltf(tmp.path(), NODES, ROOTS);
     let toml = tmp.path().join("scene.toml");
     std::fs::write(&toml, "[[include]]\nfile = \"scene.gltf\"\n").unwrap();
     let s = scene::load(&toml).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!((s.instances.len(), s.triangle_counts()), (0, (5122, 5122)));
+    // The sphere once (1280 triangles) drawn by four instances, the floor (2) once.
+    assert_eq!((s.instances.len(), s.triangle_counts()), (4, (1282, 5122)));
 }
 
 #[test]

@@ -67,13 +67,30 @@ pub(crate) fn load_model(path: &Path, warnings: &mut Warnings) -> Result<Model> 
     }
 }
 
+/// How [`load_with`] loads a scene.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LoadOptions {
+    /// The memory limit that scene files' includes and meshes are held to while they
+    /// load (`None`: the scene file's `[render] memory_limit`, else the default of
+    /// [`super::budget`]): set it to the limit the render will have.
+    pub memory_limit: Option<u64>,
+}
+
 /// Loads `path` as a scene: a `.toml` scene file, or a `.gltf`/`.glb`/`.obj` model.
 /// Warnings are printed to standard error.
 ///
 /// # Errors
 /// [`Error::Load`] naming the file and the place in it.
 pub fn load(path: &Path) -> Result<Scene> {
-    let (scene, warnings) = load_with_warnings(path)?;
+    load_with(path, &LoadOptions::default())
+}
+
+/// As [`load`], with `options`.
+///
+/// # Errors
+/// As [`load`].
+pub fn load_with(path: &Path, options: &LoadOptions) -> Result<Scene> {
+    let (scene, warnings) = load_inner(path, options)?;
     for w in warnings {
         eprintln!("warning: {w}");
     }
@@ -86,9 +103,13 @@ pub fn load(path: &Path) -> Result<Scene> {
 /// # Errors
 /// [`Error::Load`] naming the file and the place in it.
 pub fn load_with_warnings(path: &Path) -> Result<(Scene, Vec<String>)> {
+    load_inner(path, &LoadOptions::default())
+}
+
+fn load_inner(path: &Path, options: &LoadOptions) -> Result<(Scene, Vec<String>)> {
     let mut warnings = Warnings::default();
     let scene = match kind(path)? {
-        Kind::SceneFile => scene_file::load(path, &mut warnings)?,
+        Kind::SceneFile => scene_file::load(path, options, &mut warnings)?,
         Kind::Gltf | Kind::Obj => {
             let model = load_model(path, &mut warnings)?;
             let mut scene = model.scene;

@@ -30,7 +30,7 @@ use std::sync::Arc;
 
 pub use camera::{Camera, Fov, Projection};
 pub use light::{Illuminant, Light};
-pub use load::{load, load_with_warnings};
+pub use load::{LoadOptions, load, load_with, load_with_warnings};
 pub use material::{Material, Model, Rgb};
 pub use settings::RenderSettings;
 pub use shape::{Instance, Shape, Sphere, TriangleMesh};
@@ -182,9 +182,19 @@ impl Scene {
     /// Removes the instances: each becomes a world-space copy of its prototype
     /// (positions, normals and tangents transformed, winding flipped under mirroring),
     /// placed after the other shapes, and the prototypes are dropped. Geometry ids change.
-    pub fn flatten(&mut self) {
+    ///
+    /// # Errors
+    /// When the copies, with the accelerator over them, would be over the memory limit
+    /// of the scene's settings ([`budget::Estimate::flattened`]), before anything is
+    /// copied: [`crate::Error::Load`] naming the scene's file, else
+    /// [`crate::Error::Invalid`]. The scene is then unchanged.
+    pub fn flatten(&mut self) -> crate::Result<()> {
         if self.instances.is_empty() {
-            return;
+            return Ok(());
+        }
+        if let Some(why) = budget::Estimate::flattened(self).over(&budget::Limits::new(&self.settings)) {
+            let n = self.instances.len();
+            return Err(budget::scene_error(self, format!("flattening its {n} instances: the scene then {why}")));
         }
         let prototype = self.prototypes();
         let shapes = std::mem::take(&mut self.shapes);
@@ -206,6 +216,7 @@ impl Scene {
             self.shapes.push(shape);
             self.surfaces.push(surface);
         }
+        Ok(())
     }
 }
 

@@ -20,6 +20,8 @@
 //! throughput_cutoff = 1e-3
 //! transmissive_shadows = false
 //! threads = 0
+//! memory_limit = "12 GiB"        # most the render may take (default: 80% of what the machine allows)
+//! texture_budget = "4 GiB"       # most one decoded texture may take (default 2 GiB)
 //!
 //! [material.glass]
 //! type = "dielectric"            # phong | mirror | dielectric
@@ -45,7 +47,7 @@
 //! radius = 1                     # checkerboard (point, normal, size, tiles, materials = [a, b])
 //! material = "glass"
 //!
-//! [[include]]                    # a model with its lights and cameras (lights/cameras = false to drop them)
+//! [[include]]                    # a model with its lights, cameras and instances (lights/cameras = false to drop them)
 //! file = "${SNELL_ASSETS}/gltf/Box/glTF-Binary/Box.glb"
 //! transform = { translate = [0, 1, 0], rotate = { axis = [0, 1, 0], angle = 30 }, scale = 2 }
 //! ```
@@ -55,6 +57,19 @@
 //! written, last row `[0, 0, 0, 1]`). An object's `material` overrides all of a
 //! model's materials; objects without one are grey Lambertian. Mirrors default to
 //! reflectance 0.9, Phong to diffuse 0.8 and exponent 32, dielectrics to n = 1.5.
+//!
+//! An included model (or a `mesh` object) keeps its instances: their prototypes stay in
+//! object space and the include's transform composes with each instance's; the shapes
+//! drawn once are moved into place. Each model is refused, naming its place, when the
+//! scene's geometry and acceleration structure with it would be over the memory limit.
+//!
+//! `memory_limit` and `texture_budget` are a number of MiB (`4096`) or a string with a
+//! unit (`"6 GiB"`, `"512MiB"`, `"1.5 GB"`); the command line's `--memory-limit` and
+//! `--texture-budget` override them. The render is refused before the accelerator is
+//! built when its estimate (geometry, acceleration structure, image and decoded
+//! textures) is over the memory limit, or a texture (linear float with its mip maps)
+//! over the texture budget; all textures together may take the larger of the texture
+//! budget and 8 GiB. See [`super::budget`].
 //!
 //! Paths are relative to the scene file. A path may start with `${SNELL_ASSETS}`: the
 //! `SNELL_ASSETS` environment variable if set, else the nearest `shared/assets` folder
@@ -68,17 +83,18 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use glam::{Mat3, Mat4, Vec2, Vec3};
+use glam::{Affine3A, Mat3, Mat4, Vec2, Vec3};
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
+use super::budget::{Estimate, Limits};
 use super::defaults::add_defaults;
 use super::diag::{Warnings, error_at, line_col};
-use super::load::{Model, NamedCamera, load_model};
+use super::load::{LoadOptions, Model, NamedCamera, load_model};
 use super::material::Material;
 use super::meshdata::MeshData;
 use super::scene_defs::*;
-use super::{Light, Scene, Shape, Sphere, Surface, TriangleMesh};
+use super::{Instance, Light, RenderSettings, Scene, Shape, Sphere, Surface, TriangleMesh};
 use crate::{Error, Result};
 
 const OBJECT_TYPES: &[&str] = &["mesh", "sphere", "plane", "quad", "checkerboard"];
@@ -92,11 +108,13 @@ pub(super) struct Builder<'a> {
     pub(super) names: HashMap<String, u32>,
     pub(super) default_material: Option<u32>,
     pub(super) cameras: Vec<NamedCamera>,
+    /// The memory limit of [`LoadOptions`], over the file's own.
+    memory_limit: Option<u64>,
 }
 
 /// Loads a TOML scene file.
-pub(crate) fn load(path: &Path, warnings: &mut Warnings) -> Result<Scene> {
-    let bytes = std::fs::read(path).map_err(|e| Error::load(path, format!("cannot read: {e}")))?;
+pub(crate) fn load(path: &Path, options: &LoadOptions, warnings: &mut Warnings) -> Result<Scene> {
+    let bytes = crate::files::read(path).map_err(|e| Error::load(path, e.to_string()))?;
     let text = std::str::from_utf8(&bytes).map_err(|e| {
         let line = bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count() + 1;
         error_at(path, line, None, "not UTF-8 text (is this a TOML scene file?)")
@@ -110,6 +128,7 @@ pub(crate) fn load(path: &Path, warnings: &mut Warnings) -> Result<Scene> {
         names: HashMap::new(),
         default_material: None,
         cameras: Vec::new(),
+        memory_limit: options.memory_limit,
     };
     let root = DeTable::parse(text).map_err(|e| b.toml_error(e))?;
     let root_span = root.span();
@@ -208,12 +227,26 @@ impl Builder<'_> {
     }
 
     /// Adds a model's shapes and materials (placed by `m`, materials overridden by
-    /// `material`), and with `extras` its lights and cameras.
-    fn add_model(&mut self, mut model: Model, m: Mat4, material: Option<u32>, extras: (bool, bool)) {
-        model.scene.flatten(); // scene files copy instanced meshes
-        place(&mut model, m);
+    /// `material`), and with `extras` its lights and cameras. Instances stay instances:
+    /// their prototypes keep their object space and `m` composes with each transform;
+    /// the shapes drawn once are moved into place. Refused (at `at`) when the scene
+    /// with the model would be over the memory limit.
+    fn add_model(
+        &mut self,
+        mut model: Model,
+        m: Mat4,
+        material: Option<u32>,
+        extras: (bool, bool),
+        at: Range<usize>,
+    ) -> Result<()> {
+        self.check_memory(&mut model, at)?;
+        let prototype = model.scene.prototypes();
+        place(&mut model, m, &prototype);
+        let base = self.scene.shapes.len() as u32;
         let offset = self.scene.materials.len() as u32;
-        for (shape, mut surface) in model.scene.shapes.into_iter().zip(model.scene.surfaces) {
+        let mut surfaces = model.scene.surfaces.into_iter();
+        for shape in model.scene.shapes {
+            let mut surface = surfaces.next().unwrap_or_default();
             match material {
                 Some(i) => {
                     surface = Surface { material: i, normals: surface.normals, uvs: Vec::new(), tangents: None };
@@ -223,6 +256,14 @@ impl Builder<'_> {
             self.scene.shapes.push(shape);
             self.scene.surfaces.push(surface);
         }
+        let to_world = Affine3A::from_mat4(m);
+        for instance in model.scene.instances {
+            let t = if m == Mat4::IDENTITY { instance.to_world() } else { to_world * instance.to_world() };
+            // Both transforms are invertible; a product that under- or overflows is not.
+            if let Some(placed) = Instance::new(instance.shape() + base, t) {
+                self.scene.instances.push(placed);
+            }
+        }
         if material.is_none() {
             self.scene.materials.extend(model.scene.materials);
         }
@@ -231,6 +272,25 @@ impl Builder<'_> {
         }
         if extras.1 {
             self.cameras.extend(model.cameras);
+        }
+        Ok(())
+    }
+
+    /// Refuses `model` (at `at`) when the scene's geometry and accelerator with it would
+    /// be over the memory limit ([`Estimate::of_geometry`]; the textures and the image
+    /// are checked before the render).
+    fn check_memory(&self, model: &mut Model, at: Range<usize>) -> Result<()> {
+        let settings = &self.scene.settings;
+        let limits = Limits::new(&RenderSettings {
+            memory_limit: self.memory_limit.or(settings.memory_limit),
+            ..settings.clone()
+        });
+        model.scene.settings = settings.clone();
+        let (mut e, m) = (Estimate::of_geometry(&self.scene), Estimate::of_geometry(&model.scene));
+        e.add(&m);
+        match e.over(&limits) {
+            None => Ok(()),
+            Some(why) => Err(self.err(at, format!("with this model the scene {why}"))),
         }
     }
 
@@ -244,8 +304,8 @@ impl Builder<'_> {
         let model = self.load_file(&d.file, warnings)?;
         let m = self.transform(d.transform.as_ref())?;
         let material = d.material.as_ref().map(|n| self.material_index(Some(n))).transpose()?;
-        self.add_model(model, m, material, (d.lights.unwrap_or(true), d.cameras.unwrap_or(true)));
-        Ok(())
+        let extras = (d.lights.unwrap_or(true), d.cameras.unwrap_or(true));
+        self.add_model(model, m, material, extras, d.file.span())
     }
 
     fn object(&mut self, item: Spanned<DeValue<'_>>, warnings: &mut Warnings) -> Result<()> {
@@ -256,7 +316,7 @@ impl Builder<'_> {
                 let model = self.load_file(&d.file, warnings)?;
                 let m = self.transform(d.transform.as_ref())?;
                 let material = d.material.as_ref().map(|n| self.material_index(Some(n))).transpose()?;
-                self.add_model(model, m, material, (false, false));
+                self.add_model(model, m, material, (false, false), d.file.span())?;
             }
             "sphere" => {
                 let d: SphereDef = tagged.parse().map_err(|e| self.toml_error(e))?;
@@ -367,13 +427,15 @@ pub(crate) fn assets_dir(dir: &Path) -> Option<PathBuf> {
     dir.ancestors().map(|a| a.join("shared/assets")).find(|p| p.is_dir())
 }
 
-/// Moves a model by `m`: shapes (with their normals and tangents), lights, cameras.
-fn place(model: &mut Model, m: Mat4) {
+/// Moves a model by `m`: the shapes drawn once (with their normals and tangents; not
+/// the `prototype`s of instances, which stay in object space), lights, cameras.
+fn place(model: &mut Model, m: Mat4, prototype: &[bool]) {
     if m == Mat4::IDENTITY {
         return;
     }
     let scene = &mut model.scene;
-    for (shape, surface) in scene.shapes.iter_mut().zip(scene.surfaces.iter_mut()) {
+    let shapes = scene.shapes.iter_mut().zip(scene.surfaces.iter_mut()).zip(prototype);
+    for ((shape, surface), _) in shapes.filter(|(_, p)| !**p) {
         *shape = match std::mem::replace(shape, Shape::Spheres(Arc::new(Vec::new()))) {
             Shape::Triangles(mesh) => {
                 let mesh = Arc::try_unwrap(mesh).unwrap_or_else(|a| (*a).clone());
