@@ -11,6 +11,9 @@
 //! Accessors are read here rather than by the crate's reader, which trusts counts and
 //! offsets: every element range is checked against its buffer view and buffer before
 //! anything is allocated, so a file claiming a billion vertices fails at once.
+//!
+//! The crate panics on some broken references before and after its own validation,
+//! so every index in the JSON is checked first ([`gltf_check`]).
 
 use std::path::{Path, PathBuf};
 
@@ -18,6 +21,7 @@ use gltf::accessor::{DataType, Dimensions};
 use serde_json::Value;
 
 use super::diag::{Warnings, sniff};
+use super::gltf_check;
 use super::uri::{UriTarget, gltf_uri};
 use crate::{Error, Result};
 
@@ -134,7 +138,9 @@ pub(crate) fn open(path: &Path, warnings: &mut Warnings) -> Result<Doc> {
         Some(v) => return Err(Error::load(path, format!("glTF {v} is not supported (only glTF 2.x)"))),
         None => return Err(Error::load(path, "no asset.version: not glTF 2.0 (glTF 1.0 is not supported)")),
     }
-    patch(path, &mut json, warnings);
+    drop_missing_scene(path, &mut json, warnings);
+    gltf_check::check(path, &json)?;
+    patch(&mut json);
     let mut root: gltf::json::Root =
         serde_json::from_value(json.clone()).map_err(|e| Error::load(path, format!("invalid glTF: {e}")))?;
     let unsupported: Vec<&str> =
@@ -154,17 +160,30 @@ pub(crate) fn open(path: &Path, warnings: &mut Warnings) -> Result<Doc> {
     Ok(Doc { path: path.to_path_buf(), dir, document, json, buffers })
 }
 
-/// Fills in what the `gltf` crate insists on but files often lack, and that snell
-/// does not use: `nodes` of a scene (optional in the spec), `min`/`max` of POSITION
-/// accessors (required by the spec, but only bounds). A `scene` index that points
-/// nowhere is dropped with a warning.
-fn patch(path: &Path, json: &mut Value, warnings: &mut Warnings) {
+/// Drops, with a warning, a default `scene` index that points nowhere: the first
+/// scene is rendered instead.
+fn drop_missing_scene(path: &Path, json: &mut Value, warnings: &mut Warnings) {
     let scenes = json.get("scenes").and_then(Value::as_array).map_or(0, Vec::len);
     if let Some(s) = json.get("scene").and_then(Value::as_u64) {
-        if s as usize >= scenes {
+        if s >= scenes as u64 {
             warnings.add(path, format!("scene {s} does not exist ({scenes} scenes); using the first"));
             if let Some(obj) = json.as_object_mut() {
                 obj.remove("scene");
+            }
+        }
+    }
+}
+
+/// Fills in what the `gltf` crate insists on but files often lack, and that snell
+/// does not use: `nodes` of a scene (optional in the spec), `min`/`max` of POSITION
+/// accessors (required by the spec, but only bounds). Removes the
+/// application-specific attributes (`_NAME`), which the crate, built without its
+/// `extras` feature, rejects as unknown semantics.
+fn patch(json: &mut Value) {
+    for mesh in json.get_mut("meshes").and_then(Value::as_array_mut).into_iter().flatten() {
+        for prim in mesh.get_mut("primitives").and_then(Value::as_array_mut).into_iter().flatten() {
+            if let Some(attrs) = prim.get_mut("attributes").and_then(Value::as_object_mut) {
+                attrs.retain(|name, _| !name.starts_with('_'));
             }
         }
     }
