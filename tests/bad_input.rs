@@ -171,10 +171,7 @@ fn bad_input_gltf_indices_counts_and_buffers() {
     let (mut doc, bin) = gltf_doc(&TRI, &[0, 1, 2]);
     doc["buffers"][0]["uri"] = json!("missing.bin");
     let p = write_gltf(d, "missing.gltf", &doc, &bin);
-    assert_eq!(
-        error(&p),
-        format!("{}: buffer 0: cannot read 'missing.bin': No such file or directory (os error 2)", p.display())
-    );
+    assert_eq!(error(&p), format!("{}: buffer 0: 'missing.bin' not found", p.display()));
     doc["buffers"][0]["uri"] = json!("../mesh.bin");
     let p = write_gltf(d, "escape.gltf", &doc, &bin);
     assert_eq!(error(&p), format!("{}: buffer 0: '../mesh.bin' leaves the model's folder", p.display()));
@@ -470,7 +467,7 @@ fn bad_input_scene_file_errors() {
     let missing = d.join("nope.glb");
     assert_eq!(
         toml_error(d, "[[object]]\ntype = \"mesh\"\nfile = \"nope.glb\"\n"),
-        format!("s.toml:3:8: {}: cannot read: No such file or directory (os error 2)", missing.display())
+        format!("s.toml:3:8: {}: not found", missing.display())
     );
     assert_eq!(
         toml_error(d, "[[object]]\ntype = \"mesh\"\nfile = \"${HOME}/x.glb\"\n"),

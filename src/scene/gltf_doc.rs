@@ -13,7 +13,9 @@
 //! anything is allocated, so a file claiming a billion vertices fails at once.
 //!
 //! The crate panics on some broken references before and after its own validation,
-//! so every index in the JSON is checked first ([`gltf_check`]).
+//! so every index in the JSON is checked first ([`gltf_check`]). Only regular files
+//! are read (the model and its buffers: a FIFO would block), and a UTF-8 byte order
+//! mark before the JSON, which some editors write, is skipped.
 
 use std::path::{Path, PathBuf};
 
@@ -23,7 +25,7 @@ use serde_json::Value;
 use super::diag::{Warnings, sniff};
 use super::gltf_check;
 use super::uri::{UriTarget, gltf_uri};
-use crate::{Error, Result};
+use crate::{Error, Result, files};
 
 /// Extensions whose data snell reads; files may require them.
 pub(crate) const SUPPORTED_EXTENSIONS: &[&str] = &[
@@ -97,7 +99,7 @@ fn split_glb(path: &Path, bytes: &[u8]) -> Result<(Vec<u8>, Option<std::ops::Ran
 
 /// Reads and validates `path` (.gltf or .glb) and loads its buffers.
 pub(crate) fn open(path: &Path, warnings: &mut Warnings) -> Result<Doc> {
-    let bytes = std::fs::read(path).map_err(|e| Error::load(path, format!("cannot read: {e}")))?;
+    let bytes = files::read(path).map_err(|e| Error::load(path, e.to_string()))?;
     if bytes.is_empty() {
         return Err(Error::load(path, "empty file"));
     }
@@ -116,7 +118,7 @@ pub(crate) fn open(path: &Path, warnings: &mut Warnings) -> Result<Doc> {
         });
         (json, bin)
     } else {
-        let what = sniff(&bytes);
+        let what = sniff(without_bom(&bytes));
         if is_glb_name {
             let hint = what.map(|w| format!(": it looks like {w}")).unwrap_or_default();
             return Err(Error::load(path, format!("not a binary glTF file (no 'glTF' magic){hint}")));
@@ -127,7 +129,7 @@ pub(crate) fn open(path: &Path, warnings: &mut Warnings) -> Result<Doc> {
         }
         (bytes, None)
     };
-    let mut json: Value = serde_json::from_slice(&json_bytes).map_err(|e| {
+    let mut json: Value = serde_json::from_slice(without_bom(&json_bytes)).map_err(|e| {
         let text = e.to_string();
         let what = text.split(" at line ").next().unwrap_or(&text);
         Error::load(path, format!("invalid JSON at line {}, column {}: {what}", e.line(), e.column()))
@@ -158,6 +160,12 @@ pub(crate) fn open(path: &Path, warnings: &mut Warnings) -> Result<Doc> {
     let dir = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
     let buffers = load_buffers(path, &dir, &document, bin)?;
     Ok(Doc { path: path.to_path_buf(), dir, document, json, buffers })
+}
+
+/// The JSON without the UTF-8 byte order mark some editors write before it (the spec
+/// forbids it and lets readers ignore it).
+fn without_bom(bytes: &[u8]) -> &[u8] {
+    bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes)
 }
 
 /// Drops, with a warning, a default `scene` index that points nowhere: the first
@@ -244,11 +252,13 @@ fn load_buffers(path: &Path, dir: &Path, document: &gltf::Document, bin: Option<
             gltf::buffer::Source::Uri(uri) => match gltf_uri(dir, uri).map_err(err)? {
                 UriTarget::Data(bytes, _) => bytes,
                 UriTarget::File(file) => {
-                    let size = std::fs::metadata(&file).map_err(|e| err(format!("cannot read '{uri}': {e}")))?.len();
+                    let read_err = |e: files::ReadError| err(format!("'{uri}' {e}"));
+                    files::check_regular(&file).map_err(read_err)?;
+                    let size = std::fs::metadata(&file).map_err(|e| read_err(e.into()))?.len();
                     if size < buffer.length() as u64 {
                         return Err(err(format!("'{uri}' has {size} bytes, but byteLength is {}", buffer.length())));
                     }
-                    std::fs::read(&file).map_err(|e| err(format!("cannot read '{uri}': {e}")))?
+                    files::read(&file).map_err(read_err)?
                 }
             },
         };
