@@ -2,9 +2,10 @@
 //! the [`gltf`](super::gltf) module's documentation).
 //!
 //! Materials are converted when a primitive first uses them; unused ones are not
-//! carried. Texture images are only referenced, never decoded here: an external image
-//! that is missing or outside the model's folder is a warning and the texture is
-//! dropped, so the untextured factor shows.
+//! carried. Texture images are only referenced, never decoded here: an image that is
+//! missing, outside the model's folder or not a regular file (a FIFO, a device), or
+//! that has no source at all, is a warning and the texture is dropped, so the
+//! untextured factor shows.
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -19,7 +20,7 @@ use super::material::{
     Attenuation, Dielectric, EmbeddedImage, Ior, Material, Model, NormalMap, Phong, TextureRef, UvTransform, Wrap,
 };
 use super::uri::{UriTarget, gltf_uri};
-use crate::{Error, Result};
+use crate::{Error, Result, files};
 
 /// Metallic at or above this is a metal.
 pub(crate) const METAL_THRESHOLD: f32 = 0.5;
@@ -328,47 +329,63 @@ impl<'a> Materials<'a> {
     }
 
     /// Resolves image `i` once: a file in the model's folder, or embedded bytes.
+    ///
+    /// Read from the raw JSON rather than through `gltf::Image::source`, which
+    /// panics on the two broken forms: an image with neither `uri` nor `bufferView`
+    /// is a missing texture, and a `bufferView` image without the `mimeType` glTF
+    /// requires is kept when its bytes are PNG or JPEG (the formats glTF allows; the
+    /// decoder reads the format from the bytes), else dropped like a missing one.
     fn image(&mut self, i: usize, warnings: &mut Warnings) -> Option<ResolvedImage> {
         if let Some(Some(done)) = self.images.get(i) {
             return done.clone();
         }
-        let doc = self.doc;
-        let image = doc.document.images().nth(i)?;
-        let label = PathBuf::from(format!("{}#images[{i}]", doc.path.display()));
-        let resolved = match image.source() {
-            gltf::image::Source::View { view, mime_type } => match doc.view_bytes(&view) {
-                Ok(bytes) => Some((
-                    label,
-                    Some(EmbeddedImage { bytes: Arc::from(bytes), mime_type: Some(mime_type.to_owned()) }),
-                )),
-                Err(e) => {
-                    warnings.add(&doc.path, format!("image {i}: {e}; texture dropped"));
-                    None
-                }
-            },
-            gltf::image::Source::Uri { uri, mime_type } => match gltf_uri(&doc.dir, uri) {
-                Ok(UriTarget::Data(bytes, mime)) => Some((
-                    label,
-                    Some(EmbeddedImage {
-                        bytes: Arc::from(bytes),
-                        mime_type: mime.or_else(|| mime_type.map(str::to_owned)),
-                    }),
-                )),
-                Ok(UriTarget::File(path)) if path.is_file() => Some((path, None)),
-                Ok(UriTarget::File(_)) => {
-                    warnings.add(&doc.path, format!("image {i}: '{uri}' not found; texture dropped (untextured)"));
-                    None
-                }
-                Err(e) => {
-                    warnings.add(&doc.path, format!("image {i}: {e}; texture dropped (untextured)"));
-                    None
-                }
-            },
-        };
+        let resolved = self.resolve(i, warnings);
         if let Some(slot) = self.images.get_mut(i) {
             *slot = Some(resolved.clone());
         }
         resolved
+    }
+
+    fn resolve(&self, i: usize, warnings: &mut Warnings) -> Option<ResolvedImage> {
+        let doc = self.doc;
+        let json = doc.json_item("images", i)?;
+        let label = PathBuf::from(format!("{}#images[{i}]", doc.path.display()));
+        let mime_type = json.get("mimeType").and_then(Value::as_str).map(str::to_owned);
+        let dropped = |warnings: &mut Warnings, why: String| {
+            warnings.add(&doc.path, format!("image {i}: {why}; texture dropped (untextured)"));
+            None
+        };
+        if let Some(v) = json.get("bufferView") {
+            // The index was checked before the document was built.
+            let view = v.as_u64().and_then(|v| doc.document.views().nth(v as usize))?;
+            let bytes = match doc.view_bytes(&view) {
+                Ok(bytes) => bytes,
+                Err(e) => return dropped(warnings, e.to_string()),
+            };
+            if mime_type.is_none() {
+                let missing = "no mimeType (glTF requires one for a bufferView image)";
+                let what = match image::guess_format(bytes) {
+                    Ok(image::ImageFormat::Png) => "PNG",
+                    Ok(image::ImageFormat::Jpeg) => "JPEG",
+                    _ => return dropped(warnings, format!("{missing}, and its bytes are not PNG or JPEG")),
+                };
+                warnings.add(&doc.path, format!("image {i}: {missing}; read as {what}, as its bytes say"));
+            }
+            return Some((label, Some(EmbeddedImage { bytes: Arc::from(bytes), mime_type })));
+        }
+        let Some(uri) = json.get("uri").and_then(Value::as_str) else {
+            return dropped(warnings, "has neither uri nor bufferView".into());
+        };
+        match gltf_uri(&doc.dir, uri) {
+            Ok(UriTarget::Data(bytes, mime)) => {
+                Some((label, Some(EmbeddedImage { bytes: Arc::from(bytes), mime_type: mime.or(mime_type) })))
+            }
+            Ok(UriTarget::File(path)) => match files::check_regular(&path) {
+                Ok(()) => Some((path, None)),
+                Err(e) => dropped(warnings, format!("'{uri}' {e}")),
+            },
+            Err(e) => dropped(warnings, e),
+        }
     }
 }
 
