@@ -14,7 +14,8 @@
 //! warning naming it; NaN or infinite transforms are an error.
 //! Triangle strips and fans become triangle lists; points and lines are
 //! skipped with a warning. Normals are kept only when the file has them; UV sets only when a
-//! texture reads them; tangents only for normal maps, generated with MikkTSpace when
+//! texture reads them (a set the primitive lacks, or past the four snell keeps, is an
+//! error); tangents only for normal maps, generated with MikkTSpace when
 //! the file has none. Triangles with NaN/infinite vertices or zero area are dropped
 //! and counted in one warning. Cycles in the node graph are an error; a node with two
 //! parents is used once, with a warning.
@@ -66,9 +67,9 @@ use serde::Deserialize;
 
 use super::diag::Warnings;
 use super::gltf_doc::{self, Doc, extension};
-use super::gltf_material::{Materials, Needs};
+use super::gltf_material::{Materials, Needs, UvUse};
 use super::load::{Model, NamedCamera};
-use super::meshdata::{Dropped, MeshData};
+use super::meshdata::{Dropped, MAX_UV_SETS, MeshData};
 use super::{Camera, Fov, Illuminant, Instance, Light, Projection, Scene, TriangleMesh, tangents};
 use crate::{Error, Result};
 
@@ -354,16 +355,18 @@ fn primitive(
     if let Some(acc) = attribute(Semantic::Normals, "NORMAL")? {
         data.normals = Some(doc.read_floats::<3>(&acc, "NORMAL")?.into_iter().map(Vec3::from).collect());
     }
-    for &set in &needs.uv_sets {
-        let name = format!("TEXCOORD_{set}");
-        let uvs = match attribute(Semantic::TexCoords(set), &name)? {
+    for uv in &needs.uv_sets {
+        let name = format!("TEXCOORD_{}", uv.set);
+        let present = has_uv_set(doc, prim, &place, needs, uv)?;
+        let acc = if present { attribute(Semantic::TexCoords(uv.set as u32), &name)? } else { None };
+        let uvs = match acc {
             Some(acc) => doc.read_floats::<2>(&acc, &name)?.into_iter().map(Vec2::from).collect(),
             None => {
                 warnings.add(&doc.path, format!("{place}: the material reads {name}, which is missing; zeros used"));
                 vec![Vec2::ZERO; n]
             }
         };
-        let set = set as usize;
+        let set = uv.set as usize; // below MAX_UV_SETS: checked by `has_uv_set`
         if data.uvs.len() <= set {
             data.uvs.resize(set + 1, Vec::new());
         }
@@ -377,6 +380,40 @@ fn primitive(
         }
     }
     Ok(Some(data))
+}
+
+/// Whether the primitive at `place` has the UV set `uv` its material reads, which
+/// must be one snell keeps ([`MAX_UV_SETS`]). A primitive without any UVs under a
+/// texture on set 0 is not an error (exporters write such files): `false`, and the
+/// caller uses zeros with a warning.
+///
+/// # Errors
+/// A set the primitive lacks, or one past [`MAX_UV_SETS`], naming the material, the
+/// texture slot and the primitive. The set is an index from the file and never sizes
+/// anything before this check.
+fn has_uv_set(doc: &Doc, prim: &gltf::Primitive, place: &str, needs: &Needs, uv: &UvUse) -> Result<bool> {
+    let has = |set: u64| u32::try_from(set).is_ok_and(|s| prim.get(&Semantic::TexCoords(s)).is_some());
+    let sets = (0..).take_while(|&s| has(s)).count();
+    let what = format!("{place}: {} {} reads texCoord {}", needs.material, uv.slot, uv.set);
+    if has(uv.set) {
+        if uv.set >= MAX_UV_SETS as u64 {
+            let last = MAX_UV_SETS - 1;
+            return Err(Error::load(
+                &doc.path,
+                format!("{what}: snell reads at most {MAX_UV_SETS} UV sets (TEXCOORD_0 to TEXCOORD_{last})"),
+            ));
+        }
+        return Ok(true);
+    }
+    if uv.set == 0 && sets == 0 {
+        return Ok(false);
+    }
+    let has_sets = match sets {
+        0 => "no UV sets".to_string(),
+        1 => "1 UV set (TEXCOORD_0)".to_string(),
+        n => format!("{n} UV sets (TEXCOORD_0 to TEXCOORD_{})", n - 1),
+    };
+    Err(Error::load(&doc.path, format!("{what}, but the primitive has {has_sets}")))
 }
 
 /// The camera of a node with world transform `world` (scale removed), or `None` when

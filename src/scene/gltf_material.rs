@@ -50,7 +50,7 @@ fn default_ior() -> f32 {
 struct TexInfo {
     index: usize,
     #[serde(default)]
-    tex_coord: u32,
+    tex_coord: u64,
     #[serde(default = "one")]
     scale: f32,
     #[serde(default)]
@@ -66,7 +66,7 @@ struct TexTransform {
     rotation: f32,
     #[serde(default = "ones2")]
     scale: [f32; 2],
-    tex_coord: Option<u32>,
+    tex_coord: Option<u64>,
 }
 
 #[derive(Deserialize)]
@@ -153,14 +153,37 @@ struct MaterialJson {
     extensions: Extensions,
 }
 
+/// A UV set a material's texture reads: `texCoord` (or its `KHR_texture_transform`
+/// override), unchecked: whether a primitive has that set is for the primitive to say.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct UvUse {
+    /// The set index from the file.
+    pub set: u64,
+    /// The texture slot, as glTF names it (`baseColorTexture`, ...).
+    pub slot: &'static str,
+}
+
 /// What a material asks of the primitives that use it.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub(crate) struct Needs {
-    /// UV sets its textures read.
-    pub uv_sets: Vec<u32>,
+    /// The material, for messages: its name, else `material N`.
+    pub material: String,
+    /// UV sets its textures read, each once, in increasing order.
+    pub uv_sets: Vec<UvUse>,
     /// The UV set of its normal map (tangents are then needed).
-    pub normal_map_set: Option<u32>,
+    pub normal_map_set: Option<u64>,
 }
+
+/// A material's texture slot: its glTF name and whether its texels are sRGB colours.
+#[derive(Clone, Copy)]
+struct Slot {
+    name: &'static str,
+    srgb: bool,
+}
+
+const BASE_COLOR: Slot = Slot { name: "baseColorTexture", srgb: true };
+const EMISSIVE: Slot = Slot { name: "emissiveTexture", srgb: true };
+const NORMAL: Slot = Slot { name: "normalTexture", srgb: false };
 
 /// An image resolved to a file (or a name for an embedded one) and its bytes if embedded.
 type ResolvedImage = (PathBuf, Option<EmbeddedImage>);
@@ -222,7 +245,10 @@ impl<'a> Materials<'a> {
         let m: MaterialJson =
             serde_json::from_value(raw).map_err(|e| Error::load(&self.doc.path, format!("material {i}: {e}")))?;
         let name = m.name.clone().unwrap_or_else(|| format!("material {i}"));
-        let mut needs = Needs::default();
+        let mut needs = Needs {
+            material: m.name.as_ref().map_or_else(|| name.clone(), |n| format!("material {i} '{n}'")),
+            ..Needs::default()
+        };
         let pbr = &m.pbr_metallic_roughness;
         let base = Vec3::from_slice(&pbr.base_color_factor[..3]);
         let (metallic, roughness) = (pbr.metallic_factor.clamp(0.0, 1.0), pbr.roughness_factor.clamp(0.0, 1.0));
@@ -250,7 +276,8 @@ impl<'a> Materials<'a> {
         } else if metallic >= METAL_THRESHOLD && roughness < MIRROR_ROUGHNESS {
             Model::Mirror { reflectance: base }
         } else {
-            let texture = pbr.base_color_texture.as_ref().and_then(|t| self.texture(t, true, &mut needs, warnings));
+            let texture =
+                pbr.base_color_texture.as_ref().and_then(|t| self.texture(t, BASE_COLOR, &mut needs, warnings));
             let metal = metallic >= METAL_THRESHOLD;
             Model::Phong(Phong {
                 diffuse: base * (1.0 - metallic),
@@ -266,29 +293,40 @@ impl<'a> Materials<'a> {
         let emission_texture = if emission == Vec3::ZERO {
             None
         } else {
-            m.emissive_texture.as_ref().and_then(|t| self.texture(t, true, &mut needs, warnings))
+            m.emissive_texture.as_ref().and_then(|t| self.texture(t, EMISSIVE, &mut needs, warnings))
         };
         let normal_map = m.normal_texture.as_ref().and_then(|t| {
-            let texture = self.texture(t, false, &mut needs, warnings)?;
-            needs.normal_map_set = Some(texture.uv_set);
+            let (texture, set) = self.texture_with_set(t, NORMAL, &mut needs, warnings)?;
+            needs.normal_map_set = Some(set);
             Some(NormalMap { texture, scale: t.scale })
         });
-        needs.uv_sets.sort_unstable();
-        needs.uv_sets.dedup();
+        needs.uv_sets.sort_by_key(|u| u.set);
+        needs.uv_sets.dedup_by_key(|u| u.set);
         let material =
             Material { name, model, emission, emission_texture, normal_map, bump: None, double_sided: m.double_sided };
         Ok((material, needs))
     }
 
-    /// A texture reference for `info`, or `None` (with a warning) when its image is
-    /// unusable. Records the UV set in `needs`.
+    /// A texture reference for `info` in `slot`, or `None` (with a warning) when its
+    /// image is unusable. Records the UV set in `needs`.
     fn texture(
         &mut self,
         info: &TexInfo,
-        srgb: bool,
+        slot: Slot,
         needs: &mut Needs,
         warnings: &mut Warnings,
     ) -> Option<TextureRef> {
+        self.texture_with_set(info, slot, needs, warnings).map(|(t, _)| t)
+    }
+
+    /// [`Self::texture`] and the UV set as the file gives it.
+    fn texture_with_set(
+        &mut self,
+        info: &TexInfo,
+        slot: Slot,
+        needs: &mut Needs,
+        warnings: &mut Warnings,
+    ) -> Option<(TextureRef, u64)> {
         let doc = self.doc;
         let texture = doc.document.textures().nth(info.index)?;
         let image = texture.source();
@@ -315,17 +353,19 @@ impl<'a> Materials<'a> {
             rotation: t.rotation,
             scale: Vec2::from(t.scale),
         });
-        needs.uv_sets.push(uv_set);
-        Some(TextureRef {
+        needs.uv_sets.push(UvUse { set: uv_set, slot: slot.name });
+        let texture = TextureRef {
             path,
             embedded,
-            uv_set,
-            srgb,
+            // Sets past u32 are refused when a primitive reads them (see `gltf::primitive`).
+            uv_set: u32::try_from(uv_set).unwrap_or(u32::MAX),
+            srgb: slot.srgb,
             wrap: [wrap(sampler.wrap_s()), wrap(sampler.wrap_t())],
             nearest,
             transform,
             procedural: None,
-        })
+        };
+        Some((texture, uv_set))
     }
 
     /// Resolves image `i` once: a file in the model's folder, or embedded bytes.

@@ -7,6 +7,11 @@ use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 
 use super::{Shape, Surface, TriangleMesh};
 
+/// UV sets a shape may carry: the sets the shading reads
+/// (`shading::texture::MAX_UV_SETS`, which a test keeps equal; defined here too so
+/// that the loaders do not depend on the shading layer).
+pub(crate) const MAX_UV_SETS: usize = 4;
+
 /// Positions, triangles and the optional per-vertex attributes of one shape.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub(crate) struct MeshData {
@@ -236,6 +241,11 @@ mod tests {
             d.describe().unwrap(),
             "dropped 1 triangles with NaN or infinite vertices; dropped 1 zero-area triangles"
         );
+    }
+
+    #[test]
+    fn loaders_keep_the_uv_sets_the_shading_reads() {
+        assert_eq!(MAX_UV_SETS, crate::shading::texture::MAX_UV_SETS);
     }
 
     #[test]
