@@ -24,7 +24,10 @@
 //! Point, spot and directional lights shine down their node's −Z. glTF gives point
 //! and spot intensity in candela and directional in lux; snell maps them one to one:
 //! 1 cd ↦ 1 W/sr and 1 lx ↦ 1 W/m² in render units (as other renderers do), times
-//! `color`. `range` is kept; spot cones are the glTF half-angles.
+//! `color`. `range` is kept; spot cones are the glTF half-angles. A light that cannot
+//! be rendered as meant is dropped with a warning saying why (non-finite position,
+//! collapsed direction, negative or non-finite intensity or colour, cone angles out
+//! of range, unknown type).
 //!
 //! # Cameras
 //! Perspective cameras keep `yfov` as [`Fov::Vertical`](super::Fov) and `aspectRatio`
@@ -63,14 +66,14 @@ use std::path::Path;
 
 use glam::{Affine3A, Mat4, Vec2, Vec3, Vec4};
 use gltf::mesh::{Mode, Semantic};
-use serde::Deserialize;
 
 use super::diag::Warnings;
 use super::gltf_doc::{self, Doc, extension};
+use super::gltf_light::punctual_lights;
 use super::gltf_material::{Materials, Needs, UvUse};
 use super::load::{Model, NamedCamera};
 use super::meshdata::{Dropped, MAX_UV_SETS, MeshData};
-use super::{Camera, Fov, Illuminant, Instance, Light, Projection, Scene, TriangleMesh, tangents};
+use super::{Camera, Fov, Instance, Projection, Scene, TriangleMesh, tangents};
 use crate::{Error, Result};
 
 /// Deepest node hierarchy followed; deeper graphs are an error.
@@ -200,15 +203,18 @@ pub(crate) fn load_model(path: &Path, warnings: &mut Warnings) -> Result<Model> 
         }
         let light_ref = doc.json_item("nodes", node.index()).and_then(|n| extension(n, "KHR_lights_punctual"));
         if let Some(l) = light_ref.and_then(|l| l.get("light")) {
-            let def = l.as_u64().and_then(|i| lights.get(i as usize)).ok_or_else(|| {
+            let i = l.as_u64().unwrap_or(u64::MAX);
+            let def = usize::try_from(i).ok().and_then(|i| lights.get(i)).ok_or_else(|| {
                 Error::load(
                     &doc.path,
                     format!("node {}: light {l} does not exist ({} lights)", node.index(), lights.len()),
                 )
             })?;
             match def.to_light(world) {
-                Some(light) => scene.lights.push(light),
-                None => warnings.add(&doc.path, format!("node {}: light '{}' ignored", node.index(), def.kind)),
+                Ok(light) => scene.lights.push(light),
+                Err(why) => {
+                    warnings.add(&doc.path, format!("node {}: light {i} '{}' ignored: {why}", node.index(), def.kind))
+                }
             }
         }
         Ok(())
@@ -441,83 +447,4 @@ fn camera(c: &gltf::Camera, world: Mat4) -> Option<Camera> {
         }
     };
     Some(Camera { to_world, projection, aspect })
-}
-
-fn default_intensity() -> f32 {
-    1.0
-}
-fn default_color() -> [f32; 3] {
-    [1.0; 3]
-}
-fn default_outer() -> f32 {
-    std::f32::consts::FRAC_PI_4
-}
-
-#[derive(Deserialize)]
-#[serde(rename_all = "camelCase")]
-struct Spot {
-    #[serde(default)]
-    inner_cone_angle: f32,
-    #[serde(default = "default_outer")]
-    outer_cone_angle: f32,
-}
-
-/// A `KHR_lights_punctual` light definition.
-#[derive(Deserialize)]
-struct LightDef {
-    #[serde(rename = "type")]
-    kind: String,
-    #[serde(default = "default_color")]
-    color: [f32; 3],
-    #[serde(default = "default_intensity")]
-    intensity: f32,
-    range: Option<f32>,
-    spot: Option<Spot>,
-}
-
-impl LightDef {
-    /// The light placed by `world` (shining down −Z), or `None` for unknown types or
-    /// unusable values.
-    fn to_light(&self, world: Mat4) -> Option<Light> {
-        let position = world.transform_point3(Vec3::ZERO);
-        let direction = world.transform_vector3(-Vec3::Z).normalize_or_zero();
-        let power = Vec3::from(self.color) * self.intensity;
-        let range = self.range.filter(|r| r.is_finite() && *r > 0.0);
-        if !position.is_finite() || direction == Vec3::ZERO || !power.is_finite() {
-            return None;
-        }
-        match self.kind.as_str() {
-            "point" => Some(Light::Point { position, intensity: power, range, illuminant: Illuminant::D65 }),
-            "spot" => {
-                let s = self.spot.as_ref().map_or((0.0, default_outer()), |s| (s.inner_cone_angle, s.outer_cone_angle));
-                let outer = s.1.clamp(0.0, std::f32::consts::FRAC_PI_2);
-                Some(Light::Spot {
-                    position,
-                    direction,
-                    intensity: power,
-                    inner_cone: s.0.clamp(0.0, outer),
-                    outer_cone: outer,
-                    range,
-                    illuminant: Illuminant::D65,
-                })
-            }
-            "directional" => Some(Light::Directional { direction, irradiance: power, illuminant: Illuminant::D65 }),
-            _ => None,
-        }
-    }
-}
-
-/// The document's `KHR_lights_punctual` light definitions.
-fn punctual_lights(doc: &Doc) -> Result<Vec<LightDef>> {
-    let Some(list) = extension(&doc.json, "KHR_lights_punctual").and_then(|e| e.get("lights")) else {
-        return Ok(Vec::new());
-    };
-    let list = list.as_array().ok_or_else(|| Error::load(&doc.path, "KHR_lights_punctual: lights is not an array"))?;
-    list.iter()
-        .enumerate()
-        .map(|(i, l)| {
-            serde_json::from_value(l.clone())
-                .map_err(|e| Error::load(&doc.path, format!("KHR_lights_punctual light {i}: {e}")))
-        })
-        .collect()
 }

@@ -8,6 +8,7 @@ pub mod generate;
 pub mod gltf;
 mod gltf_check;
 mod gltf_doc;
+mod gltf_light;
 mod gltf_material;
 pub mod light;
 mod load;
