@@ -6,10 +6,12 @@
 //! A mesh under one node: one [`Shape`](super::Shape) per primitive, in world space:
 //! node matrices and TRS hierarchies are applied to positions, the inverse transpose to
 //! normals, the linear part to tangents, and the winding flips under a mirroring
-//! transform (negative determinant). A mesh under several nodes is instanced, not
-//! copied: each primitive becomes one prototype shape in the mesh's own space, and each
-//! node one [`Instance`](super::Instance) per primitive with the node's world transform
-//! (the accelerators transform rays instead of triangles). A node whose transform
+//! transform (negative determinant). Geometry drawn more than once is instanced, not
+//! copied: primitives with the same content (mode, accessors read, material), under
+//! several nodes or repeated by several meshes, become one prototype shape in the
+//! mesh's own space, drawn by one [`Instance`](super::Instance) per use with its
+//! node's world transform (the accelerators transform rays instead of triangles).
+//! Content drawn once stays a world-space shape. A node whose transform
 //! cannot be inverted (determinant 0, or an inverse that overflows) is skipped with a
 //! warning naming it; NaN or infinite transforms are an error.
 //! Triangle strips and fans become triangle lists; points and lines are
@@ -69,7 +71,7 @@ use gltf::mesh::{Mode, Semantic};
 
 use super::diag::Warnings;
 use super::gltf_doc::{self, Doc, extension};
-use super::gltf_light::punctual_lights;
+use super::gltf_light::{LightDef, punctual_lights};
 use super::gltf_material::{Materials, Needs, UvUse};
 use super::load::{Model, NamedCamera};
 use super::meshdata::{Dropped, MAX_UV_SETS, MeshData};
@@ -111,122 +113,197 @@ pub fn load_triangles(path: &Path) -> Result<TriangleMesh> {
     Ok(mesh)
 }
 
-/// Loads a glTF model: shapes, surfaces, materials, lights and all cameras.
-pub(crate) fn load_model(path: &Path, warnings: &mut Warnings) -> Result<Model> {
-    let doc = gltf_doc::open(path, warnings)?;
-    let mut materials = Materials::new(&doc);
-    let mut scene = Scene { source: Some(path.to_path_buf()), ..Scene::default() };
-    let mut cameras = Vec::new();
-    let mut dropped = Dropped::default();
-    let lights = punctual_lights(&doc)?;
-    let mut uses = vec![0usize; doc.document.meshes().len()];
-    for node in doc.document.nodes() {
-        if let Some(m) = node.mesh() {
-            uses[m.index()] += 1;
+/// What makes two primitives the same geometry: everything [`primitive`] reads for
+/// them (the accessors and the material that decides which attributes it needs).
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+struct Content {
+    mode: u32,
+    material: Option<usize>,
+    position: Option<usize>,
+    indices: Option<usize>,
+    normals: Option<usize>,
+    tangents: Option<usize>,
+    uvs: Vec<Option<usize>>,
+}
+
+impl Content {
+    fn of(prim: &gltf::Primitive, needs: &Needs) -> Self {
+        let accessor = |s: Semantic| prim.get(&s).map(|a| a.index());
+        Content {
+            mode: prim.mode().as_gl_enum(),
+            material: prim.material().index(),
+            position: accessor(Semantic::Positions),
+            indices: prim.indices().map(|a| a.index()),
+            normals: accessor(Semantic::Normals),
+            tangents: needs.normal_map_set.and_then(|_| accessor(Semantic::Tangents)),
+            uvs: needs
+                .uv_sets
+                .iter()
+                .map(|u| u32::try_from(u.set).ok().and_then(|s| accessor(Semantic::TexCoords(s))))
+                .collect(),
         }
     }
-    // Prototype shapes of meshes under several nodes, per (mesh, primitive); `None`
-    // for primitives without a surface.
-    let mut prototypes: HashMap<(usize, usize), Option<u32>> = HashMap::new();
-    let mut skinned = false;
+}
+
+/// Loads a glTF model: shapes, surfaces, materials, lights and all cameras.
+///
+/// Primitives whose [`Content`] is drawn more than once (a mesh under several nodes,
+/// or meshes repeating the same accessors) become one prototype shape with one
+/// instance per draw; content drawn once is a world-space shape.
+pub(crate) fn load_model(path: &Path, warnings: &mut Warnings) -> Result<Model> {
+    let doc = gltf_doc::open(path, warnings)?;
+    let mut b = Builder {
+        doc: &doc,
+        materials: Materials::new(&doc),
+        lights: punctual_lights(&doc)?,
+        draws: HashMap::new(),
+        prototypes: HashMap::new(),
+        scene: Scene { source: Some(path.to_path_buf()), ..Scene::default() },
+        cameras: Vec::new(),
+        dropped: Dropped::default(),
+        skinned: false,
+    };
+    // This first walk converts the materials in the order the second meets them; its
+    // own warnings come again in the second.
+    walk(&doc, &mut Warnings::default(), &mut |node, _, _| b.count(node, warnings))?;
     walk(&doc, warnings, &mut |node, world, warnings| {
         if let Some(m) = node.mesh() {
-            skinned |= node.skin().is_some() || m.primitives().any(|p| p.morph_targets().len() > 0);
-            let instanced = uses[m.index()] > 1;
-            let placement = if instanced {
-                let p = Instance::new(0, Affine3A::from_mat4(world));
-                if p.is_none() {
-                    let i = node.index();
-                    warnings.add(
-                        &doc.path,
-                        format!(
-                            "node {i}: transform is singular (determinant 0) or overflows; mesh {} skipped",
-                            m.index()
-                        ),
-                    );
-                }
-                p
-            } else {
-                None
-            };
-            for prim in m.primitives() {
-                if instanced && placement.is_none() {
-                    break;
-                }
-                let (material, needs) = materials.get(prim.material().index(), warnings)?;
-                let key = (m.index(), prim.index());
-                if let Some(place) = placement {
-                    let shape = match prototypes.get(&key) {
-                        Some(&shape) => shape,
-                        None => {
-                            let mut shape = None;
-                            if let Some(mut data) = primitive(&doc, &m, &prim, Some(&needs), warnings)? {
-                                data.clean(&mut dropped);
-                                if !data.indices.is_empty() {
-                                    let (s, surface) = data.into_shape(material);
-                                    shape = Some(scene.shapes.len() as u32);
-                                    scene.shapes.push(s);
-                                    scene.surfaces.push(surface);
-                                }
-                            }
-                            prototypes.insert(key, shape);
-                            shape
-                        }
-                    };
-                    if let Some(shape) = shape {
-                        scene.instances.extend(Instance::new(shape, place.to_world()));
+            b.mesh(node, &m, world, warnings)?;
+        }
+        b.camera(node, world, warnings);
+        b.light(node, world, warnings)
+    })?;
+    if b.skinned {
+        warnings.add(path, "skins and morph targets are not applied (the bind pose is rendered)");
+    }
+    if let Some(d) = b.dropped.describe() {
+        warnings.add(path, d);
+    }
+    let mut scene = b.scene;
+    scene.materials = b.materials.out;
+    Ok(Model { scene, cameras: b.cameras })
+}
+
+/// The model being built from a document's nodes.
+struct Builder<'d> {
+    doc: &'d Doc,
+    materials: Materials<'d>,
+    lights: Vec<LightDef>,
+    /// How often each content is drawn.
+    draws: HashMap<Content, usize>,
+    /// Prototype shapes of content drawn more than once; `None` for content without
+    /// a surface.
+    prototypes: HashMap<Content, Option<u32>>,
+    scene: Scene,
+    cameras: Vec<NamedCamera>,
+    dropped: Dropped,
+    skinned: bool,
+}
+
+impl Builder<'_> {
+    /// Counts the draws of the primitives of `node`'s mesh.
+    fn count(&mut self, node: &gltf::Node, warnings: &mut Warnings) -> Result<()> {
+        for prim in node.mesh().iter().flat_map(gltf::Mesh::primitives) {
+            let (_, needs) = self.materials.get(prim.material().index(), warnings)?;
+            *self.draws.entry(Content::of(&prim, &needs)).or_default() += 1;
+        }
+        Ok(())
+    }
+
+    fn shared(&self, content: &Content) -> bool {
+        self.draws.get(content).is_some_and(|&n| n > 1)
+    }
+
+    /// Adds mesh `m` of `node` (world transform `world`): shared content as instances
+    /// of its prototype, the rest in world space.
+    fn mesh(&mut self, node: &gltf::Node, m: &gltf::Mesh, world: Mat4, warnings: &mut Warnings) -> Result<()> {
+        let doc = self.doc;
+        self.skinned |= node.skin().is_some() || m.primitives().any(|p| p.morph_targets().len() > 0);
+        let mut prims = Vec::new();
+        for prim in m.primitives() {
+            let (material, needs) = self.materials.get(prim.material().index(), warnings)?;
+            let content = Content::of(&prim, &needs);
+            prims.push((prim, material, needs, content));
+        }
+        let mut placement = None;
+        if prims.iter().any(|p| self.shared(&p.3)) {
+            placement = Instance::new(0, Affine3A::from_mat4(world));
+            if placement.is_none() {
+                let message = format!(
+                    "node {}: transform is singular (determinant 0) or overflows; mesh {} skipped",
+                    node.index(),
+                    m.index()
+                );
+                warnings.add(&doc.path, message);
+                return Ok(());
+            }
+        }
+        for (prim, material, needs, content) in prims {
+            if let (true, Some(place)) = (self.shared(&content), placement) {
+                let shape = match self.prototypes.get(&content) {
+                    Some(&shape) => shape,
+                    None => {
+                        let data = primitive(doc, m, &prim, Some(&needs), warnings)?;
+                        let shape = data.and_then(|d| self.add(d, material));
+                        self.prototypes.insert(content, shape);
+                        shape
                     }
-                    continue;
+                };
+                if let Some(shape) = shape {
+                    self.scene.instances.extend(Instance::new(shape, place.to_world()));
                 }
-                let Some(mut data) = primitive(&doc, &m, &prim, Some(&needs), warnings)? else { continue };
+            } else if let Some(mut data) = primitive(doc, m, &prim, Some(&needs), warnings)? {
                 data.transform(world);
-                data.clean(&mut dropped);
-                if data.indices.is_empty() {
-                    continue;
-                }
-                let (shape, surface) = data.into_shape(material);
-                scene.shapes.push(shape);
-                scene.surfaces.push(surface);
-            }
-        }
-        if let Some(c) = node.camera() {
-            match camera(&c, world) {
-                Some(camera) => cameras.push(NamedCamera {
-                    index: c.index(),
-                    name: c.name().or(node.name()).map(str::to_owned),
-                    camera,
-                }),
-                None => {
-                    warnings.add(&doc.path, format!("camera {} (node {}): invalid, ignored", c.index(), node.index()))
-                }
-            }
-        }
-        let light_ref = doc.json_item("nodes", node.index()).and_then(|n| extension(n, "KHR_lights_punctual"));
-        if let Some(l) = light_ref.and_then(|l| l.get("light")) {
-            let i = l.as_u64().unwrap_or(u64::MAX);
-            let def = usize::try_from(i).ok().and_then(|i| lights.get(i)).ok_or_else(|| {
-                Error::load(
-                    &doc.path,
-                    format!("node {}: light {l} does not exist ({} lights)", node.index(), lights.len()),
-                )
-            })?;
-            match def.to_light(world) {
-                Ok(light) => scene.lights.push(light),
-                Err(why) => {
-                    warnings.add(&doc.path, format!("node {}: light {i} '{}' ignored: {why}", node.index(), def.kind))
-                }
+                self.add(data, material);
             }
         }
         Ok(())
-    })?;
-    if skinned {
-        warnings.add(path, "skins and morph targets are not applied (the bind pose is rendered)");
     }
-    if let Some(d) = dropped.describe() {
-        warnings.add(path, d);
+
+    /// Cleans `data` and adds it as a shape with `material`, unless nothing is left.
+    fn add(&mut self, mut data: MeshData, material: u32) -> Option<u32> {
+        data.clean(&mut self.dropped);
+        if data.indices.is_empty() {
+            return None;
+        }
+        let (shape, surface) = data.into_shape(material);
+        self.scene.shapes.push(shape);
+        self.scene.surfaces.push(surface);
+        Some((self.scene.shapes.len() - 1) as u32)
     }
-    scene.materials = materials.out;
-    Ok(Model { scene, cameras })
+
+    fn camera(&mut self, node: &gltf::Node, world: Mat4, warnings: &mut Warnings) {
+        let Some(c) = node.camera() else { return };
+        match camera(&c, world) {
+            Some(camera) => self.cameras.push(NamedCamera {
+                index: c.index(),
+                name: c.name().or(node.name()).map(str::to_owned),
+                camera,
+            }),
+            None => {
+                warnings.add(&self.doc.path, format!("camera {} (node {}): invalid, ignored", c.index(), node.index()))
+            }
+        }
+    }
+
+    /// The `KHR_lights_punctual` light of `node`, or a warning saying why it is dropped.
+    fn light(&mut self, node: &gltf::Node, world: Mat4, warnings: &mut Warnings) -> Result<()> {
+        let doc = self.doc;
+        let light_ref = doc.json_item("nodes", node.index()).and_then(|n| extension(n, "KHR_lights_punctual"));
+        let Some(l) = light_ref.and_then(|l| l.get("light")) else { return Ok(()) };
+        let i = l.as_u64().unwrap_or(u64::MAX);
+        let def = usize::try_from(i).ok().and_then(|i| self.lights.get(i)).ok_or_else(|| {
+            let message = format!("node {}: light {l} does not exist ({} lights)", node.index(), self.lights.len());
+            Error::load(&doc.path, message)
+        })?;
+        match def.to_light(world) {
+            Ok(light) => self.scene.lights.push(light),
+            Err(why) => {
+                warnings.add(&doc.path, format!("node {}: light {i} '{}' ignored: {why}", node.index(), def.kind))
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Visits every node of the scene to render with its world transform, depth first.
