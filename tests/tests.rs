@@ -4,6 +4,7 @@ mod util;
 
 mod agreement;
 mod bad_input;
+mod gltf_hardening;
 mod instancing;
 mod loaders;
 mod render;
