@@ -18,13 +18,13 @@
 //! mark before the JSON, which some editors write, is skipped.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use gltf::accessor::{DataType, Dimensions};
 use serde_json::Value;
 
 use super::diag::{Warnings, sniff};
-use super::gltf_check;
-use super::uri::{UriTarget, gltf_uri};
+use super::{gltf_buffer, gltf_check};
 use crate::{Error, Result, files};
 
 /// Extensions whose data snell reads; files may require them.
@@ -57,7 +57,9 @@ pub(crate) struct Doc {
     /// The same JSON, untyped, for extensions.
     pub json: Value,
     /// Buffer contents, indexed like the document's buffers.
-    pub buffers: Vec<Vec<u8>>,
+    pub buffers: Vec<Arc<Vec<u8>>>,
+    /// The bytes of the buffers' distinct sources, in all.
+    pub buffer_bytes: usize,
 }
 
 fn u32_at(b: &[u8], at: usize) -> Option<u32> {
@@ -158,8 +160,15 @@ pub(crate) fn open(path: &Path, warnings: &mut Warnings) -> Result<Doc> {
     root.extensions_required.clear();
     let document = gltf::Document::from_json(root).map_err(|e| Error::load(path, validation_message(&e)))?;
     let dir = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
-    let buffers = load_buffers(path, &dir, &document, bin)?;
-    Ok(Doc { path: path.to_path_buf(), dir, document, json, buffers })
+    let buffers = gltf_buffer::load(path, &dir, &document, bin)?;
+    Ok(Doc {
+        path: path.to_path_buf(),
+        dir,
+        document,
+        json,
+        buffers: buffers.data,
+        buffer_bytes: buffers.distinct_bytes,
+    })
 }
 
 /// The JSON without the UTF-8 byte order mark some editors write before it (the spec
@@ -232,42 +241,6 @@ fn validation_message(e: &gltf::Error) -> String {
         }
         other => format!("invalid glTF: {other}"),
     }
-}
-
-fn load_buffers(path: &Path, dir: &Path, document: &gltf::Document, bin: Option<Vec<u8>>) -> Result<Vec<Vec<u8>>> {
-    let mut out: Vec<Vec<u8>> = Vec::new();
-    let (mut bin, mut bin_at) = (bin, None);
-    for buffer in document.buffers() {
-        let i = buffer.index();
-        let err = |m: String| Error::load(path, format!("buffer {i}: {m}"));
-        let data = match buffer.source() {
-            gltf::buffer::Source::Bin => match (bin.take(), bin_at) {
-                (Some(b), _) => {
-                    bin_at = Some(out.len());
-                    b
-                }
-                (None, Some(k)) => out[k].clone(), // a second buffer on the BIN chunk (invalid, but harmless)
-                (None, None) => return Err(err("has no uri and the file has no GLB binary chunk".into())),
-            },
-            gltf::buffer::Source::Uri(uri) => match gltf_uri(dir, uri).map_err(err)? {
-                UriTarget::Data(bytes, _) => bytes,
-                UriTarget::File(file) => {
-                    let read_err = |e: files::ReadError| err(format!("'{uri}' {e}"));
-                    files::check_regular(&file).map_err(read_err)?;
-                    let size = std::fs::metadata(&file).map_err(|e| read_err(e.into()))?.len();
-                    if size < buffer.length() as u64 {
-                        return Err(err(format!("'{uri}' has {size} bytes, but byteLength is {}", buffer.length())));
-                    }
-                    files::read(&file).map_err(read_err)?
-                }
-            },
-        };
-        if data.len() < buffer.length() {
-            return Err(err(format!("holds {} bytes, but byteLength is {}", data.len(), buffer.length())));
-        }
-        out.push(data);
-    }
-    Ok(out)
 }
 
 /// Reads little-endian component `b` of type `t` as a float (normalized integers map

@@ -7,6 +7,7 @@
 //! that has no source at all, is a warning and the texture is dropped, so the
 //! untextured factor shows.
 
+use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -196,6 +197,12 @@ pub(crate) struct Materials<'a> {
     default: Option<u32>,
     /// Resolved images: `None` not yet looked at, `Some(None)` unusable.
     images: Vec<Option<Option<ResolvedImage>>>,
+    /// Embedded images by the bytes they hold (buffer, offset, length): images on one
+    /// range share its copy and its name, so that it is also decoded once.
+    embedded: HashMap<(usize, usize, usize), ResolvedImage>,
+    /// Bytes copied out of the buffers for `embedded`, which may not exceed what the
+    /// buffers hold: overlapping views cannot multiply a file's size.
+    embedded_bytes: usize,
     /// The converted materials, in scene order.
     pub out: Vec<Material>,
 }
@@ -214,6 +221,8 @@ impl<'a> Materials<'a> {
             converted: vec![None; doc.document.materials().len()],
             default: None,
             images: vec![None; doc.document.images().len()],
+            embedded: HashMap::new(),
+            embedded_bytes: 0,
             out: Vec::new(),
         }
     }
@@ -386,7 +395,7 @@ impl<'a> Materials<'a> {
         resolved
     }
 
-    fn resolve(&self, i: usize, warnings: &mut Warnings) -> Option<ResolvedImage> {
+    fn resolve(&mut self, i: usize, warnings: &mut Warnings) -> Option<ResolvedImage> {
         let doc = self.doc;
         let json = doc.json_item("images", i)?;
         let label = PathBuf::from(format!("{}#images[{i}]", doc.path.display()));
@@ -411,7 +420,21 @@ impl<'a> Materials<'a> {
                 };
                 warnings.add(&doc.path, format!("image {i}: {missing}; read as {what}, as its bytes say"));
             }
-            return Some((label, Some(EmbeddedImage { bytes: Arc::from(bytes), mime_type })));
+            let key = (view.buffer().index(), view.offset(), view.length());
+            if let Some(done) = self.embedded.get(&key) {
+                return Some(done.clone());
+            }
+            if self.embedded_bytes + bytes.len() > doc.buffer_bytes {
+                let why = format!(
+                    "its buffer view overlaps other images' (they would copy more than the {} bytes the buffers hold)",
+                    doc.buffer_bytes
+                );
+                return dropped(warnings, why);
+            }
+            self.embedded_bytes += bytes.len();
+            let resolved = (label, Some(EmbeddedImage { bytes: Arc::from(bytes), mime_type }));
+            self.embedded.insert(key, resolved.clone());
+            return Some(resolved);
         }
         let Some(uri) = json.get("uri").and_then(Value::as_str) else {
             return dropped(warnings, "has neither uri nor bufferView".into());

@@ -6,6 +6,7 @@ pub mod defaults;
 mod diag;
 pub mod generate;
 pub mod gltf;
+mod gltf_buffer;
 mod gltf_check;
 mod gltf_doc;
 mod gltf_light;
