@@ -70,6 +70,7 @@ use glam::{Affine3A, Mat4, Vec2, Vec3, Vec4};
 use gltf::mesh::{Mode, Semantic};
 
 use super::diag::Warnings;
+use super::gltf_content::{Content, accessor_classes};
 use super::gltf_doc::{self, Doc, extension};
 use super::gltf_light::{LightDef, punctual_lights};
 use super::gltf_material::{Materials, Needs, UvUse};
@@ -113,38 +114,6 @@ pub fn load_triangles(path: &Path) -> Result<TriangleMesh> {
     Ok(mesh)
 }
 
-/// What makes two primitives the same geometry: everything [`primitive`] reads for
-/// them (the accessors and the material that decides which attributes it needs).
-#[derive(Clone, Debug, PartialEq, Eq, Hash)]
-struct Content {
-    mode: u32,
-    material: Option<usize>,
-    position: Option<usize>,
-    indices: Option<usize>,
-    normals: Option<usize>,
-    tangents: Option<usize>,
-    uvs: Vec<Option<usize>>,
-}
-
-impl Content {
-    fn of(prim: &gltf::Primitive, needs: &Needs) -> Self {
-        let accessor = |s: Semantic| prim.get(&s).map(|a| a.index());
-        Content {
-            mode: prim.mode().as_gl_enum(),
-            material: prim.material().index(),
-            position: accessor(Semantic::Positions),
-            indices: prim.indices().map(|a| a.index()),
-            normals: accessor(Semantic::Normals),
-            tangents: needs.normal_map_set.and_then(|_| accessor(Semantic::Tangents)),
-            uvs: needs
-                .uv_sets
-                .iter()
-                .map(|u| u32::try_from(u.set).ok().and_then(|s| accessor(Semantic::TexCoords(s))))
-                .collect(),
-        }
-    }
-}
-
 /// Loads a glTF model: shapes, surfaces, materials, lights and all cameras.
 ///
 /// Primitives whose [`Content`] is drawn more than once (a mesh under several nodes,
@@ -156,6 +125,7 @@ pub(crate) fn load_model(path: &Path, warnings: &mut Warnings) -> Result<Model> 
         doc: &doc,
         materials: Materials::new(&doc),
         lights: punctual_lights(&doc)?,
+        classes: accessor_classes(&doc),
         draws: HashMap::new(),
         prototypes: HashMap::new(),
         scene: Scene { source: Some(path.to_path_buf()), ..Scene::default() },
@@ -189,6 +159,8 @@ struct Builder<'d> {
     doc: &'d Doc,
     materials: Materials<'d>,
     lights: Vec<LightDef>,
+    /// See [`accessor_classes`].
+    classes: Vec<usize>,
     /// How often each content is drawn.
     draws: HashMap<Content, usize>,
     /// Prototype shapes of content drawn more than once; `None` for content without
@@ -205,7 +177,7 @@ impl Builder<'_> {
     fn count(&mut self, node: &gltf::Node, warnings: &mut Warnings) -> Result<()> {
         for prim in node.mesh().iter().flat_map(gltf::Mesh::primitives) {
             let (_, needs) = self.materials.get(prim.material().index(), warnings)?;
-            *self.draws.entry(Content::of(&prim, &needs)).or_default() += 1;
+            *self.draws.entry(Content::of(&prim, &needs, &self.classes)).or_default() += 1;
         }
         Ok(())
     }
@@ -222,7 +194,7 @@ impl Builder<'_> {
         let mut prims = Vec::new();
         for prim in m.primitives() {
             let (material, needs) = self.materials.get(prim.material().index(), warnings)?;
-            let content = Content::of(&prim, &needs);
+            let content = Content::of(&prim, &needs, &self.classes);
             prims.push((prim, material, needs, content));
         }
         let mut placement = None;

@@ -8,6 +8,7 @@ pub mod generate;
 pub mod gltf;
 mod gltf_buffer;
 mod gltf_check;
+mod gltf_content;
 mod gltf_doc;
 mod gltf_light;
 mod gltf_material;
