@@ -35,11 +35,14 @@ fn about<'a>(path: &Path, warnings: &'a [String]) -> Vec<&'a str> {
 
 /// A 2×2 RGB PNG.
 fn png() -> Vec<u8> {
+    png_of(&[255, 0, 0, 0, 255, 0, 0, 0, 255, 255, 255, 255], 2)
+}
+
+/// An RGB PNG of `side`² texels.
+fn png_of(rgb: &[u8], side: u32) -> Vec<u8> {
     use image::ImageEncoder;
     let mut out = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut out)
-        .write_image(&[255, 0, 0, 0, 255, 0, 0, 0, 255, 255, 255, 255], 2, 2, image::ExtendedColorType::Rgb8)
-        .unwrap();
+    image::codecs::png::PngEncoder::new(&mut out).write_image(rgb, side, side, image::ExtendedColorType::Rgb8).unwrap();
     out
 }
 
@@ -431,4 +434,103 @@ fn gltf_hardening_a_dropped_light_says_why() {
         ]
     );
     assert_eq!(s.lights.len(), 1, "the valid point light is kept");
+}
+
+#[test]
+fn gltf_hardening_embedded_images_are_copied_once() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let mut doc = quad(d);
+    let mut bin = std::fs::read(d.join("quad.bin")).unwrap();
+    // 32×32 texels of noise, which does not compress: larger than the quad's data.
+    let mut x = 1u32;
+    let noise: Vec<u8> = (0..32 * 32 * 3)
+        .map(|_| {
+            x = x.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (x >> 24) as u8
+        })
+        .collect();
+    let image = png_of(&noise, 32);
+    assert!(image.len() > bin.len());
+    let at = bin.len();
+    bin.extend(&image);
+    bin.push(0);
+    write(d, "img.bin", &bin);
+    doc["buffers"][0] = json!({ "byteLength": bin.len(), "uri": "img.bin" });
+    let views = doc["bufferViews"].as_array_mut().unwrap();
+    views.push(json!({ "buffer": 0, "byteOffset": at, "byteLength": image.len() }));
+    views.push(json!({ "buffer": 0, "byteOffset": at, "byteLength": image.len() + 1 }));
+    // Three materials on three images; images 0 and 1 name the same bytes.
+    doc["images"] = json!([
+        { "bufferView": 3, "mimeType": "image/png" },
+        { "bufferView": 3, "mimeType": "image/png" },
+        { "bufferView": 4, "mimeType": "image/png" }
+    ]);
+    doc["textures"] = json!([{ "source": 0 }, { "source": 1 }, { "source": 2 }]);
+    let material =
+        |i: usize| json!({ "pbrMetallicRoughness": { "baseColorTexture": { "index": i }, "metallicFactor": 0 } });
+    doc["materials"] = json!([material(0), material(1), material(2)]);
+    let prim = |m: usize| json!({ "attributes": { "POSITION": 0, "TEXCOORD_0": 2 }, "indices": 1, "material": m });
+    doc["meshes"] = json!([{ "primitives": [prim(0), prim(1), prim(2)] }]);
+    let p = write_doc(d, "shared.gltf", &doc);
+    let (s, w) = loads(&p);
+    // Image 2 overlaps image 0: copying it too would take more than the buffer holds.
+    assert_eq!(
+        about(&p, &w),
+        [format!(
+            "image 2: its buffer view overlaps other images' (they would copy more than the {} bytes the buffers hold); texture dropped (untextured)",
+            bin.len()
+        )]
+    );
+    let texture = |m: usize| match &s.materials[m].model {
+        Model::Phong(p) => p.diffuse_texture.clone(),
+        other => panic!("{other:?}"),
+    };
+    let (a, b) = (texture(0).unwrap(), texture(1).unwrap());
+    assert_eq!(a.path, b.path, "one name: decoded once");
+    assert_eq!(a.path, PathBuf::from(format!("{}#images[0]", p.display())));
+    assert!(std::sync::Arc::ptr_eq(&a.embedded.unwrap().bytes, &b.embedded.unwrap().bytes));
+    assert!(texture(2).is_none());
+}
+
+#[test]
+fn gltf_hardening_repeated_accessor_definitions_are_instanced() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let p = repeated(d, "dup.gltf", 3, false);
+    let mut doc: Value = serde_json::from_slice(&std::fs::read(&p).unwrap()).unwrap();
+    // Each mesh its own copy of the accessors and views, named apart.
+    let (accessors, views) = (doc["accessors"].clone(), doc["bufferViews"].clone());
+    let mut all_accessors = Vec::new();
+    let mut all_views = Vec::new();
+    for m in 0..3 {
+        for k in 0..2 {
+            let mut v = views[k].clone();
+            v["name"] = json!(format!("view {m}.{k}"));
+            all_views.push(v);
+            let mut a = accessors[k].clone();
+            a["bufferView"] = json!(2 * m + k);
+            a["name"] = json!(format!("accessor {m}.{k}"));
+            all_accessors.push(a);
+        }
+        doc["meshes"][m]["primitives"][0] = json!({ "attributes": { "POSITION": 2 * m }, "indices": 2 * m + 1 });
+    }
+    doc["accessors"] = Value::from(all_accessors);
+    doc["bufferViews"] = Value::from(all_views);
+    // A fourth mesh reads other bytes (its indices from offset 2): its own shape.
+    doc["bufferViews"].as_array_mut().unwrap().push(json!({ "buffer": 0, "byteOffset": 50, "byteLength": 18 }));
+    doc["accessors"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({ "bufferView": 6, "componentType": 5123, "count": 9, "type": "SCALAR" }));
+    doc["meshes"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({ "primitives": [{ "attributes": { "POSITION": 0 }, "indices": 6 }] }));
+    doc["nodes"].as_array_mut().unwrap().push(json!({ "mesh": 3, "translation": [0, 3, 0] }));
+    doc["scenes"][0]["nodes"] = json!([0, 1, 2, 3]);
+    let p = write_doc(d, "dup.gltf", &doc);
+    let s = scene::load(&p).unwrap();
+    assert_eq!((s.shapes.len(), s.instances.len()), (2, 3));
+    assert_eq!(s.prototypes(), vec![true, false]);
 }
