@@ -9,7 +9,7 @@
 //! transform (negative determinant). Geometry drawn more than once is instanced, not
 //! copied: primitives with the same content (mode, accessors read, material), under
 //! several nodes or repeated by several meshes, become one prototype shape in the
-//! mesh's own space, drawn by one [`Instance`](super::Instance) per use with its
+//! mesh's own space, drawn by one [`Instance`] per use with its
 //! node's world transform (the accelerators transform rays instead of triangles).
 //! Content drawn once stays a world-space shape. A node whose transform
 //! cannot be inverted (determinant 0, or an inverse that overflows) is skipped with a
