@@ -7,6 +7,7 @@ mod bad_input;
 mod budget;
 mod files_and_messages;
 mod fuzz_replay;
+mod gltf_hardening;
 mod instancing;
 mod loaders;
 mod render;

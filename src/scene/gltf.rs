@@ -6,15 +6,18 @@
 //! A mesh under one node: one [`Shape`](super::Shape) per primitive, in world space:
 //! node matrices and TRS hierarchies are applied to positions, the inverse transpose to
 //! normals, the linear part to tangents, and the winding flips under a mirroring
-//! transform (negative determinant). A mesh under several nodes is instanced, not
-//! copied: each primitive becomes one prototype shape in the mesh's own space, and each
-//! node one [`Instance`](super::Instance) per primitive with the node's world transform
-//! (the accelerators transform rays instead of triangles). A node whose transform
+//! transform (negative determinant). Geometry drawn more than once is instanced, not
+//! copied: primitives with the same content (mode, accessors read, material), under
+//! several nodes or repeated by several meshes, become one prototype shape in the
+//! mesh's own space, drawn by one [`Instance`] per use with its
+//! node's world transform (the accelerators transform rays instead of triangles).
+//! Content drawn once stays a world-space shape. A node whose transform
 //! cannot be inverted (determinant 0, or an inverse that overflows) is skipped with a
 //! warning naming it; NaN or infinite transforms are an error.
 //! Triangle strips and fans become triangle lists; points and lines are
 //! skipped with a warning. Normals are kept only when the file has them; UV sets only when a
-//! texture reads them; tangents only for normal maps, generated with MikkTSpace when
+//! texture reads them (a set the primitive lacks, or past the four snell keeps, is an
+//! error); tangents only for normal maps, generated with MikkTSpace when
 //! the file has none. Triangles with NaN/infinite vertices or zero area are dropped
 //! and counted in one warning. Cycles in the node graph are an error; a node with two
 //! parents is used once, with a warning.
@@ -23,7 +26,10 @@
 //! Point, spot and directional lights shine down their node's −Z. glTF gives point
 //! and spot intensity in candela and directional in lux; snell maps them one to one:
 //! 1 cd ↦ 1 W/sr and 1 lx ↦ 1 W/m² in render units (as other renderers do), times
-//! `color`. `range` is kept; spot cones are the glTF half-angles.
+//! `color`. `range` is kept; spot cones are the glTF half-angles. A light that cannot
+//! be rendered as meant is dropped with a warning saying why (non-finite position,
+//! collapsed direction, negative or non-finite intensity or colour, cone angles out
+//! of range, unknown type).
 //!
 //! # Cameras
 //! Perspective cameras keep `yfov` as [`Fov::Vertical`](super::Fov) and `aspectRatio`
@@ -62,14 +68,15 @@ use std::path::Path;
 
 use glam::{Affine3A, Mat4, Vec2, Vec3, Vec4};
 use gltf::mesh::{Mode, Semantic};
-use serde::Deserialize;
 
 use super::diag::Warnings;
+use super::gltf_content::{Content, accessor_classes};
 use super::gltf_doc::{self, Doc, extension};
-use super::gltf_material::{Materials, Needs};
+use super::gltf_light::{LightDef, punctual_lights};
+use super::gltf_material::{Materials, Needs, UvUse};
 use super::load::{Model, NamedCamera};
-use super::meshdata::{Dropped, MeshData};
-use super::{Camera, Fov, Illuminant, Instance, Light, Projection, Scene, TriangleMesh, tangents};
+use super::meshdata::{Dropped, MAX_UV_SETS, MeshData};
+use super::{Camera, Fov, Instance, Projection, Scene, TriangleMesh, tangents};
 use crate::{Error, Result};
 
 /// Deepest node hierarchy followed; deeper graphs are an error.
@@ -108,118 +115,167 @@ pub fn load_triangles(path: &Path) -> Result<TriangleMesh> {
 }
 
 /// Loads a glTF model: shapes, surfaces, materials, lights and all cameras.
+///
+/// Primitives whose [`Content`] is drawn more than once (a mesh under several nodes,
+/// or meshes repeating the same accessors) become one prototype shape with one
+/// instance per draw; content drawn once is a world-space shape.
 pub(crate) fn load_model(path: &Path, warnings: &mut Warnings) -> Result<Model> {
     let doc = gltf_doc::open(path, warnings)?;
-    let mut materials = Materials::new(&doc);
-    let mut scene = Scene { source: Some(path.to_path_buf()), ..Scene::default() };
-    let mut cameras = Vec::new();
-    let mut dropped = Dropped::default();
-    let lights = punctual_lights(&doc)?;
-    let mut uses = vec![0usize; doc.document.meshes().len()];
-    for node in doc.document.nodes() {
-        if let Some(m) = node.mesh() {
-            uses[m.index()] += 1;
-        }
-    }
-    // Prototype shapes of meshes under several nodes, per (mesh, primitive); `None`
-    // for primitives without a surface.
-    let mut prototypes: HashMap<(usize, usize), Option<u32>> = HashMap::new();
-    let mut skinned = false;
+    let mut b = Builder {
+        doc: &doc,
+        materials: Materials::new(&doc),
+        lights: punctual_lights(&doc)?,
+        classes: accessor_classes(&doc),
+        draws: HashMap::new(),
+        prototypes: HashMap::new(),
+        scene: Scene { source: Some(path.to_path_buf()), ..Scene::default() },
+        cameras: Vec::new(),
+        dropped: Dropped::default(),
+        skinned: false,
+    };
+    // This first walk converts the materials in the order the second meets them; its
+    // own warnings come again in the second.
+    walk(&doc, &mut Warnings::default(), &mut |node, _, _| b.count(node, warnings))?;
     walk(&doc, warnings, &mut |node, world, warnings| {
         if let Some(m) = node.mesh() {
-            skinned |= node.skin().is_some() || m.primitives().any(|p| p.morph_targets().len() > 0);
-            let instanced = uses[m.index()] > 1;
-            let placement = if instanced {
-                let p = Instance::new(0, Affine3A::from_mat4(world));
-                if p.is_none() {
-                    let i = node.index();
-                    warnings.add(
-                        &doc.path,
-                        format!(
-                            "node {i}: transform is singular (determinant 0) or overflows; mesh {} skipped",
-                            m.index()
-                        ),
-                    );
-                }
-                p
-            } else {
-                None
-            };
-            for prim in m.primitives() {
-                if instanced && placement.is_none() {
-                    break;
-                }
-                let (material, needs) = materials.get(prim.material().index(), warnings)?;
-                let key = (m.index(), prim.index());
-                if let Some(place) = placement {
-                    let shape = match prototypes.get(&key) {
-                        Some(&shape) => shape,
-                        None => {
-                            let mut shape = None;
-                            if let Some(mut data) = primitive(&doc, &m, &prim, Some(&needs), warnings)? {
-                                data.clean(&mut dropped);
-                                if !data.indices.is_empty() {
-                                    let (s, surface) = data.into_shape(material);
-                                    shape = Some(scene.shapes.len() as u32);
-                                    scene.shapes.push(s);
-                                    scene.surfaces.push(surface);
-                                }
-                            }
-                            prototypes.insert(key, shape);
-                            shape
-                        }
-                    };
-                    if let Some(shape) = shape {
-                        scene.instances.extend(Instance::new(shape, place.to_world()));
+            b.mesh(node, &m, world, warnings)?;
+        }
+        b.camera(node, world, warnings);
+        b.light(node, world, warnings)
+    })?;
+    if b.skinned {
+        warnings.add(path, "skins and morph targets are not applied (the bind pose is rendered)");
+    }
+    if let Some(d) = b.dropped.describe() {
+        warnings.add(path, d);
+    }
+    let mut scene = b.scene;
+    scene.materials = b.materials.out;
+    Ok(Model { scene, cameras: b.cameras })
+}
+
+/// The model being built from a document's nodes.
+struct Builder<'d> {
+    doc: &'d Doc,
+    materials: Materials<'d>,
+    lights: Vec<LightDef>,
+    /// See [`accessor_classes`].
+    classes: Vec<usize>,
+    /// How often each content is drawn.
+    draws: HashMap<Content, usize>,
+    /// Prototype shapes of content drawn more than once; `None` for content without
+    /// a surface.
+    prototypes: HashMap<Content, Option<u32>>,
+    scene: Scene,
+    cameras: Vec<NamedCamera>,
+    dropped: Dropped,
+    skinned: bool,
+}
+
+impl Builder<'_> {
+    /// Counts the draws of the primitives of `node`'s mesh.
+    fn count(&mut self, node: &gltf::Node, warnings: &mut Warnings) -> Result<()> {
+        for prim in node.mesh().iter().flat_map(gltf::Mesh::primitives) {
+            let (_, needs) = self.materials.get(prim.material().index(), warnings)?;
+            *self.draws.entry(Content::of(&prim, &needs, &self.classes)).or_default() += 1;
+        }
+        Ok(())
+    }
+
+    fn shared(&self, content: &Content) -> bool {
+        self.draws.get(content).is_some_and(|&n| n > 1)
+    }
+
+    /// Adds mesh `m` of `node` (world transform `world`): shared content as instances
+    /// of its prototype, the rest in world space.
+    fn mesh(&mut self, node: &gltf::Node, m: &gltf::Mesh, world: Mat4, warnings: &mut Warnings) -> Result<()> {
+        let doc = self.doc;
+        self.skinned |= node.skin().is_some() || m.primitives().any(|p| p.morph_targets().len() > 0);
+        let mut prims = Vec::new();
+        for prim in m.primitives() {
+            let (material, needs) = self.materials.get(prim.material().index(), warnings)?;
+            let content = Content::of(&prim, &needs, &self.classes);
+            prims.push((prim, material, needs, content));
+        }
+        let mut placement = None;
+        if prims.iter().any(|p| self.shared(&p.3)) {
+            placement = Instance::new(0, Affine3A::from_mat4(world));
+            if placement.is_none() {
+                let message = format!(
+                    "node {}: transform is singular (determinant 0) or overflows; mesh {} skipped",
+                    node.index(),
+                    m.index()
+                );
+                warnings.add(&doc.path, message);
+                return Ok(());
+            }
+        }
+        for (prim, material, needs, content) in prims {
+            if let (true, Some(place)) = (self.shared(&content), placement) {
+                let shape = match self.prototypes.get(&content) {
+                    Some(&shape) => shape,
+                    None => {
+                        let data = primitive(doc, m, &prim, Some(&needs), warnings)?;
+                        let shape = data.and_then(|d| self.add(d, material));
+                        self.prototypes.insert(content, shape);
+                        shape
                     }
-                    continue;
+                };
+                if let Some(shape) = shape {
+                    self.scene.instances.extend(Instance::new(shape, place.to_world()));
                 }
-                let Some(mut data) = primitive(&doc, &m, &prim, Some(&needs), warnings)? else { continue };
+            } else if let Some(mut data) = primitive(doc, m, &prim, Some(&needs), warnings)? {
                 data.transform(world);
-                data.clean(&mut dropped);
-                if data.indices.is_empty() {
-                    continue;
-                }
-                let (shape, surface) = data.into_shape(material);
-                scene.shapes.push(shape);
-                scene.surfaces.push(surface);
-            }
-        }
-        if let Some(c) = node.camera() {
-            match camera(&c, world) {
-                Some(camera) => cameras.push(NamedCamera {
-                    index: c.index(),
-                    name: c.name().or(node.name()).map(str::to_owned),
-                    camera,
-                }),
-                None => {
-                    warnings.add(&doc.path, format!("camera {} (node {}): invalid, ignored", c.index(), node.index()))
-                }
-            }
-        }
-        let light_ref = doc.json_item("nodes", node.index()).and_then(|n| extension(n, "KHR_lights_punctual"));
-        if let Some(l) = light_ref.and_then(|l| l.get("light")) {
-            let def = l.as_u64().and_then(|i| lights.get(i as usize)).ok_or_else(|| {
-                Error::load(
-                    &doc.path,
-                    format!("node {}: light {l} does not exist ({} lights)", node.index(), lights.len()),
-                )
-            })?;
-            match def.to_light(world) {
-                Some(light) => scene.lights.push(light),
-                None => warnings.add(&doc.path, format!("node {}: light '{}' ignored", node.index(), def.kind)),
+                self.add(data, material);
             }
         }
         Ok(())
-    })?;
-    if skinned {
-        warnings.add(path, "skins and morph targets are not applied (the bind pose is rendered)");
     }
-    if let Some(d) = dropped.describe() {
-        warnings.add(path, d);
+
+    /// Cleans `data` and adds it as a shape with `material`, unless nothing is left.
+    fn add(&mut self, mut data: MeshData, material: u32) -> Option<u32> {
+        data.clean(&mut self.dropped);
+        if data.indices.is_empty() {
+            return None;
+        }
+        let (shape, surface) = data.into_shape(material);
+        self.scene.shapes.push(shape);
+        self.scene.surfaces.push(surface);
+        Some((self.scene.shapes.len() - 1) as u32)
     }
-    scene.materials = materials.out;
-    Ok(Model { scene, cameras })
+
+    fn camera(&mut self, node: &gltf::Node, world: Mat4, warnings: &mut Warnings) {
+        let Some(c) = node.camera() else { return };
+        match camera(&c, world) {
+            Some(camera) => self.cameras.push(NamedCamera {
+                index: c.index(),
+                name: c.name().or(node.name()).map(str::to_owned),
+                camera,
+            }),
+            None => {
+                warnings.add(&self.doc.path, format!("camera {} (node {}): invalid, ignored", c.index(), node.index()))
+            }
+        }
+    }
+
+    /// The `KHR_lights_punctual` light of `node`, or a warning saying why it is dropped.
+    fn light(&mut self, node: &gltf::Node, world: Mat4, warnings: &mut Warnings) -> Result<()> {
+        let doc = self.doc;
+        let light_ref = doc.json_item("nodes", node.index()).and_then(|n| extension(n, "KHR_lights_punctual"));
+        let Some(l) = light_ref.and_then(|l| l.get("light")) else { return Ok(()) };
+        let i = l.as_u64().unwrap_or(u64::MAX);
+        let def = usize::try_from(i).ok().and_then(|i| self.lights.get(i)).ok_or_else(|| {
+            let message = format!("node {}: light {l} does not exist ({} lights)", node.index(), self.lights.len());
+            Error::load(&doc.path, message)
+        })?;
+        match def.to_light(world) {
+            Ok(light) => self.scene.lights.push(light),
+            Err(why) => {
+                warnings.add(&doc.path, format!("node {}: light {i} '{}' ignored: {why}", node.index(), def.kind))
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Visits every node of the scene to render with its world transform, depth first.
@@ -354,16 +410,18 @@ fn primitive(
     if let Some(acc) = attribute(Semantic::Normals, "NORMAL")? {
         data.normals = Some(doc.read_floats::<3>(&acc, "NORMAL")?.into_iter().map(Vec3::from).collect());
     }
-    for &set in &needs.uv_sets {
-        let name = format!("TEXCOORD_{set}");
-        let uvs = match attribute(Semantic::TexCoords(set), &name)? {
+    for uv in &needs.uv_sets {
+        let name = format!("TEXCOORD_{}", uv.set);
+        let present = has_uv_set(doc, prim, &place, needs, uv)?;
+        let acc = if present { attribute(Semantic::TexCoords(uv.set as u32), &name)? } else { None };
+        let uvs = match acc {
             Some(acc) => doc.read_floats::<2>(&acc, &name)?.into_iter().map(Vec2::from).collect(),
             None => {
                 warnings.add(&doc.path, format!("{place}: the material reads {name}, which is missing; zeros used"));
                 vec![Vec2::ZERO; n]
             }
         };
-        let set = set as usize;
+        let set = uv.set as usize; // below MAX_UV_SETS: checked by `has_uv_set`
         if data.uvs.len() <= set {
             data.uvs.resize(set + 1, Vec::new());
         }
@@ -377,6 +435,40 @@ fn primitive(
         }
     }
     Ok(Some(data))
+}
+
+/// Whether the primitive at `place` has the UV set `uv` its material reads, which
+/// must be one snell keeps ([`MAX_UV_SETS`]). A primitive without any UVs under a
+/// texture on set 0 is not an error (exporters write such files): `false`, and the
+/// caller uses zeros with a warning.
+///
+/// # Errors
+/// A set the primitive lacks, or one past [`MAX_UV_SETS`], naming the material, the
+/// texture slot and the primitive. The set is an index from the file and never sizes
+/// anything before this check.
+fn has_uv_set(doc: &Doc, prim: &gltf::Primitive, place: &str, needs: &Needs, uv: &UvUse) -> Result<bool> {
+    let has = |set: u64| u32::try_from(set).is_ok_and(|s| prim.get(&Semantic::TexCoords(s)).is_some());
+    let sets = (0..).take_while(|&s| has(s)).count();
+    let what = format!("{place}: {} {} reads texCoord {}", needs.material, uv.slot, uv.set);
+    if has(uv.set) {
+        if uv.set >= MAX_UV_SETS as u64 {
+            let last = MAX_UV_SETS - 1;
+            return Err(Error::load(
+                &doc.path,
+                format!("{what}: snell reads at most {MAX_UV_SETS} UV sets (TEXCOORD_0 to TEXCOORD_{last})"),
+            ));
+        }
+        return Ok(true);
+    }
+    if uv.set == 0 && sets == 0 {
+        return Ok(false);
+    }
+    let has_sets = match sets {
+        0 => "no UV sets".to_string(),
+        1 => "1 UV set (TEXCOORD_0)".to_string(),
+        n => format!("{n} UV sets (TEXCOORD_0 to TEXCOORD_{})", n - 1),
+    };
+    Err(Error::load(&doc.path, format!("{what}, but the primitive has {has_sets}")))
 }
 
 /// The camera of a node with world transform `world` (scale removed), or `None` when
@@ -404,83 +496,4 @@ fn camera(c: &gltf::Camera, world: Mat4) -> Option<Camera> {
         }
     };
     Some(Camera { to_world, projection, aspect })
-}
-
-fn default_intensity() -> f32 {
-    1.0
-}
-fn default_color() -> [f32; 3] {
-    [1.0; 3]
-}
-fn default_outer() -> f32 {
-    std::f32::consts::FRAC_PI_4
-}
-
-#[derive(Deserialize)]
-#[serde(rename_all = "camelCase")]
-struct Spot {
-    #[serde(default)]
-    inner_cone_angle: f32,
-    #[serde(default = "default_outer")]
-    outer_cone_angle: f32,
-}
-
-/// A `KHR_lights_punctual` light definition.
-#[derive(Deserialize)]
-struct LightDef {
-    #[serde(rename = "type")]
-    kind: String,
-    #[serde(default = "default_color")]
-    color: [f32; 3],
-    #[serde(default = "default_intensity")]
-    intensity: f32,
-    range: Option<f32>,
-    spot: Option<Spot>,
-}
-
-impl LightDef {
-    /// The light placed by `world` (shining down −Z), or `None` for unknown types or
-    /// unusable values.
-    fn to_light(&self, world: Mat4) -> Option<Light> {
-        let position = world.transform_point3(Vec3::ZERO);
-        let direction = world.transform_vector3(-Vec3::Z).normalize_or_zero();
-        let power = Vec3::from(self.color) * self.intensity;
-        let range = self.range.filter(|r| r.is_finite() && *r > 0.0);
-        if !position.is_finite() || direction == Vec3::ZERO || !power.is_finite() {
-            return None;
-        }
-        match self.kind.as_str() {
-            "point" => Some(Light::Point { position, intensity: power, range, illuminant: Illuminant::D65 }),
-            "spot" => {
-                let s = self.spot.as_ref().map_or((0.0, default_outer()), |s| (s.inner_cone_angle, s.outer_cone_angle));
-                let outer = s.1.clamp(0.0, std::f32::consts::FRAC_PI_2);
-                Some(Light::Spot {
-                    position,
-                    direction,
-                    intensity: power,
-                    inner_cone: s.0.clamp(0.0, outer),
-                    outer_cone: outer,
-                    range,
-                    illuminant: Illuminant::D65,
-                })
-            }
-            "directional" => Some(Light::Directional { direction, irradiance: power, illuminant: Illuminant::D65 }),
-            _ => None,
-        }
-    }
-}
-
-/// The document's `KHR_lights_punctual` light definitions.
-fn punctual_lights(doc: &Doc) -> Result<Vec<LightDef>> {
-    let Some(list) = extension(&doc.json, "KHR_lights_punctual").and_then(|e| e.get("lights")) else {
-        return Ok(Vec::new());
-    };
-    let list = list.as_array().ok_or_else(|| Error::load(&doc.path, "KHR_lights_punctual: lights is not an array"))?;
-    list.iter()
-        .enumerate()
-        .map(|(i, l)| {
-            serde_json::from_value(l.clone())
-                .map_err(|e| Error::load(&doc.path, format!("KHR_lights_punctual light {i}: {e}")))
-        })
-        .collect()
 }

@@ -11,15 +11,21 @@
 //! Accessors are read here rather than by the crate's reader, which trusts counts and
 //! offsets: every element range is checked against its buffer view and buffer before
 //! anything is allocated, so a file claiming a billion vertices fails at once.
+//!
+//! The crate panics on some broken references before and after its own validation,
+//! so every index in the JSON is checked first ([`gltf_check`]). Only regular files
+//! are read (the model and its buffers: a FIFO would block), and a UTF-8 byte order
+//! mark before the JSON, which some editors write, is skipped.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use gltf::accessor::{DataType, Dimensions};
 use serde_json::Value;
 
 use super::diag::{Warnings, sniff};
-use super::uri::{UriTarget, gltf_uri};
-use crate::{Error, Result};
+use super::{gltf_buffer, gltf_check};
+use crate::{Error, Result, files};
 
 /// Extensions whose data snell reads; files may require them.
 pub(crate) const SUPPORTED_EXTENSIONS: &[&str] = &[
@@ -51,7 +57,9 @@ pub(crate) struct Doc {
     /// The same JSON, untyped, for extensions.
     pub json: Value,
     /// Buffer contents, indexed like the document's buffers.
-    pub buffers: Vec<Vec<u8>>,
+    pub buffers: Vec<Arc<Vec<u8>>>,
+    /// The bytes of the buffers' distinct sources, in all.
+    pub buffer_bytes: usize,
 }
 
 fn u32_at(b: &[u8], at: usize) -> Option<u32> {
@@ -93,7 +101,7 @@ fn split_glb(path: &Path, bytes: &[u8]) -> Result<(Vec<u8>, Option<std::ops::Ran
 
 /// Reads and validates `path` (.gltf or .glb) and loads its buffers.
 pub(crate) fn open(path: &Path, warnings: &mut Warnings) -> Result<Doc> {
-    let bytes = std::fs::read(path).map_err(|e| Error::load(path, format!("cannot read: {e}")))?;
+    let bytes = files::read(path).map_err(|e| Error::load(path, e.to_string()))?;
     if bytes.is_empty() {
         return Err(Error::load(path, "empty file"));
     }
@@ -112,7 +120,7 @@ pub(crate) fn open(path: &Path, warnings: &mut Warnings) -> Result<Doc> {
         });
         (json, bin)
     } else {
-        let what = sniff(&bytes);
+        let what = sniff(without_bom(&bytes));
         if is_glb_name {
             let hint = what.map(|w| format!(": it looks like {w}")).unwrap_or_default();
             return Err(Error::load(path, format!("not a binary glTF file (no 'glTF' magic){hint}")));
@@ -123,7 +131,7 @@ pub(crate) fn open(path: &Path, warnings: &mut Warnings) -> Result<Doc> {
         }
         (bytes, None)
     };
-    let mut json: Value = serde_json::from_slice(&json_bytes).map_err(|e| {
+    let mut json: Value = serde_json::from_slice(without_bom(&json_bytes)).map_err(|e| {
         let text = e.to_string();
         let what = text.split(" at line ").next().unwrap_or(&text);
         Error::load(path, format!("invalid JSON at line {}, column {}: {what}", e.line(), e.column()))
@@ -134,7 +142,9 @@ pub(crate) fn open(path: &Path, warnings: &mut Warnings) -> Result<Doc> {
         Some(v) => return Err(Error::load(path, format!("glTF {v} is not supported (only glTF 2.x)"))),
         None => return Err(Error::load(path, "no asset.version: not glTF 2.0 (glTF 1.0 is not supported)")),
     }
-    patch(path, &mut json, warnings);
+    drop_missing_scene(path, &mut json, warnings);
+    gltf_check::check(path, &json)?;
+    patch(&mut json);
     let mut root: gltf::json::Root =
         serde_json::from_value(json.clone()).map_err(|e| Error::load(path, format!("invalid glTF: {e}")))?;
     let unsupported: Vec<&str> =
@@ -150,21 +160,47 @@ pub(crate) fn open(path: &Path, warnings: &mut Warnings) -> Result<Doc> {
     root.extensions_required.clear();
     let document = gltf::Document::from_json(root).map_err(|e| Error::load(path, validation_message(&e)))?;
     let dir = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
-    let buffers = load_buffers(path, &dir, &document, bin)?;
-    Ok(Doc { path: path.to_path_buf(), dir, document, json, buffers })
+    let buffers = gltf_buffer::load(path, &dir, &document, bin)?;
+    Ok(Doc {
+        path: path.to_path_buf(),
+        dir,
+        document,
+        json,
+        buffers: buffers.data,
+        buffer_bytes: buffers.distinct_bytes,
+    })
+}
+
+/// The JSON without the UTF-8 byte order mark some editors write before it (the spec
+/// forbids it and lets readers ignore it).
+fn without_bom(bytes: &[u8]) -> &[u8] {
+    bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes)
+}
+
+/// Drops, with a warning, a default `scene` index that points nowhere: the first
+/// scene is rendered instead.
+fn drop_missing_scene(path: &Path, json: &mut Value, warnings: &mut Warnings) {
+    let scenes = json.get("scenes").and_then(Value::as_array).map_or(0, Vec::len);
+    if let Some(s) = json.get("scene").and_then(Value::as_u64) {
+        if s >= scenes as u64 {
+            warnings.add(path, format!("scene {s} does not exist ({scenes} scenes); using the first"));
+            if let Some(obj) = json.as_object_mut() {
+                obj.remove("scene");
+            }
+        }
+    }
 }
 
 /// Fills in what the `gltf` crate insists on but files often lack, and that snell
 /// does not use: `nodes` of a scene (optional in the spec), `min`/`max` of POSITION
-/// accessors (required by the spec, but only bounds). A `scene` index that points
-/// nowhere is dropped with a warning.
-fn patch(path: &Path, json: &mut Value, warnings: &mut Warnings) {
-    let scenes = json.get("scenes").and_then(Value::as_array).map_or(0, Vec::len);
-    if let Some(s) = json.get("scene").and_then(Value::as_u64) {
-        if s as usize >= scenes {
-            warnings.add(path, format!("scene {s} does not exist ({scenes} scenes); using the first"));
-            if let Some(obj) = json.as_object_mut() {
-                obj.remove("scene");
+/// accessors (required by the spec, but only bounds). Removes the
+/// application-specific attributes (`_NAME`), which the crate, built without its
+/// `extras` feature, rejects as unknown semantics.
+fn patch(json: &mut Value) {
+    for mesh in json.get_mut("meshes").and_then(Value::as_array_mut).into_iter().flatten() {
+        for prim in mesh.get_mut("primitives").and_then(Value::as_array_mut).into_iter().flatten() {
+            if let Some(attrs) = prim.get_mut("attributes").and_then(Value::as_object_mut) {
+                attrs.retain(|name, _| !name.starts_with('_'));
             }
         }
     }
@@ -205,40 +241,6 @@ fn validation_message(e: &gltf::Error) -> String {
         }
         other => format!("invalid glTF: {other}"),
     }
-}
-
-fn load_buffers(path: &Path, dir: &Path, document: &gltf::Document, bin: Option<Vec<u8>>) -> Result<Vec<Vec<u8>>> {
-    let mut out: Vec<Vec<u8>> = Vec::new();
-    let (mut bin, mut bin_at) = (bin, None);
-    for buffer in document.buffers() {
-        let i = buffer.index();
-        let err = |m: String| Error::load(path, format!("buffer {i}: {m}"));
-        let data = match buffer.source() {
-            gltf::buffer::Source::Bin => match (bin.take(), bin_at) {
-                (Some(b), _) => {
-                    bin_at = Some(out.len());
-                    b
-                }
-                (None, Some(k)) => out[k].clone(), // a second buffer on the BIN chunk (invalid, but harmless)
-                (None, None) => return Err(err("has no uri and the file has no GLB binary chunk".into())),
-            },
-            gltf::buffer::Source::Uri(uri) => match gltf_uri(dir, uri).map_err(err)? {
-                UriTarget::Data(bytes, _) => bytes,
-                UriTarget::File(file) => {
-                    let size = std::fs::metadata(&file).map_err(|e| err(format!("cannot read '{uri}': {e}")))?.len();
-                    if size < buffer.length() as u64 {
-                        return Err(err(format!("'{uri}' has {size} bytes, but byteLength is {}", buffer.length())));
-                    }
-                    std::fs::read(&file).map_err(|e| err(format!("cannot read '{uri}': {e}")))?
-                }
-            },
-        };
-        if data.len() < buffer.length() {
-            return Err(err(format!("holds {} bytes, but byteLength is {}", data.len(), buffer.length())));
-        }
-        out.push(data);
-    }
-    Ok(out)
 }
 
 /// Reads little-endian component `b` of type `t` as a float (normalized integers map

@@ -2,10 +2,12 @@
 //! the [`gltf`](super::gltf) module's documentation).
 //!
 //! Materials are converted when a primitive first uses them; unused ones are not
-//! carried. Texture images are only referenced, never decoded here: an external image
-//! that is missing or outside the model's folder is a warning and the texture is
-//! dropped, so the untextured factor shows.
+//! carried. Texture images are only referenced, never decoded here: an image that is
+//! missing, outside the model's folder or not a regular file (a FIFO, a device), or
+//! that has no source at all, is a warning and the texture is dropped, so the
+//! untextured factor shows.
 
+use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -19,7 +21,7 @@ use super::material::{
     Attenuation, Dielectric, EmbeddedImage, Ior, Material, Model, NormalMap, Phong, TextureRef, UvTransform, Wrap,
 };
 use super::uri::{UriTarget, gltf_uri};
-use crate::{Error, Result};
+use crate::{Error, Result, files};
 
 /// Metallic at or above this is a metal.
 pub(crate) const METAL_THRESHOLD: f32 = 0.5;
@@ -49,7 +51,7 @@ fn default_ior() -> f32 {
 struct TexInfo {
     index: usize,
     #[serde(default)]
-    tex_coord: u32,
+    tex_coord: u64,
     #[serde(default = "one")]
     scale: f32,
     #[serde(default)]
@@ -65,7 +67,7 @@ struct TexTransform {
     rotation: f32,
     #[serde(default = "ones2")]
     scale: [f32; 2],
-    tex_coord: Option<u32>,
+    tex_coord: Option<u64>,
 }
 
 #[derive(Deserialize)]
@@ -152,14 +154,37 @@ struct MaterialJson {
     extensions: Extensions,
 }
 
+/// A UV set a material's texture reads: `texCoord` (or its `KHR_texture_transform`
+/// override), unchecked: whether a primitive has that set is for the primitive to say.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct UvUse {
+    /// The set index from the file.
+    pub set: u64,
+    /// The texture slot, as glTF names it (`baseColorTexture`, ...).
+    pub slot: &'static str,
+}
+
 /// What a material asks of the primitives that use it.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub(crate) struct Needs {
-    /// UV sets its textures read.
-    pub uv_sets: Vec<u32>,
+    /// The material, for messages: its name, else `material N`.
+    pub material: String,
+    /// UV sets its textures read, each once, in increasing order.
+    pub uv_sets: Vec<UvUse>,
     /// The UV set of its normal map (tangents are then needed).
-    pub normal_map_set: Option<u32>,
+    pub normal_map_set: Option<u64>,
 }
+
+/// A material's texture slot: its glTF name and whether its texels are sRGB colours.
+#[derive(Clone, Copy)]
+struct Slot {
+    name: &'static str,
+    srgb: bool,
+}
+
+const BASE_COLOR: Slot = Slot { name: "baseColorTexture", srgb: true };
+const EMISSIVE: Slot = Slot { name: "emissiveTexture", srgb: true };
+const NORMAL: Slot = Slot { name: "normalTexture", srgb: false };
 
 /// An image resolved to a file (or a name for an embedded one) and its bytes if embedded.
 type ResolvedImage = (PathBuf, Option<EmbeddedImage>);
@@ -172,6 +197,12 @@ pub(crate) struct Materials<'a> {
     default: Option<u32>,
     /// Resolved images: `None` not yet looked at, `Some(None)` unusable.
     images: Vec<Option<Option<ResolvedImage>>>,
+    /// Embedded images by the bytes they hold (buffer, offset, length): images on one
+    /// range share its copy and its name, so that it is also decoded once.
+    embedded: HashMap<(usize, usize, usize), ResolvedImage>,
+    /// Bytes copied out of the buffers for `embedded`, which may not exceed what the
+    /// buffers hold: overlapping views cannot multiply a file's size.
+    embedded_bytes: usize,
     /// The converted materials, in scene order.
     pub out: Vec<Material>,
 }
@@ -190,6 +221,8 @@ impl<'a> Materials<'a> {
             converted: vec![None; doc.document.materials().len()],
             default: None,
             images: vec![None; doc.document.images().len()],
+            embedded: HashMap::new(),
+            embedded_bytes: 0,
             out: Vec::new(),
         }
     }
@@ -221,7 +254,10 @@ impl<'a> Materials<'a> {
         let m: MaterialJson =
             serde_json::from_value(raw).map_err(|e| Error::load(&self.doc.path, format!("material {i}: {e}")))?;
         let name = m.name.clone().unwrap_or_else(|| format!("material {i}"));
-        let mut needs = Needs::default();
+        let mut needs = Needs {
+            material: m.name.as_ref().map_or_else(|| name.clone(), |n| format!("material {i} '{n}'")),
+            ..Needs::default()
+        };
         let pbr = &m.pbr_metallic_roughness;
         let base = Vec3::from_slice(&pbr.base_color_factor[..3]);
         let (metallic, roughness) = (pbr.metallic_factor.clamp(0.0, 1.0), pbr.roughness_factor.clamp(0.0, 1.0));
@@ -249,7 +285,8 @@ impl<'a> Materials<'a> {
         } else if metallic >= METAL_THRESHOLD && roughness < MIRROR_ROUGHNESS {
             Model::Mirror { reflectance: base }
         } else {
-            let texture = pbr.base_color_texture.as_ref().and_then(|t| self.texture(t, true, &mut needs, warnings));
+            let texture =
+                pbr.base_color_texture.as_ref().and_then(|t| self.texture(t, BASE_COLOR, &mut needs, warnings));
             let metal = metallic >= METAL_THRESHOLD;
             Model::Phong(Phong {
                 diffuse: base * (1.0 - metallic),
@@ -265,29 +302,40 @@ impl<'a> Materials<'a> {
         let emission_texture = if emission == Vec3::ZERO {
             None
         } else {
-            m.emissive_texture.as_ref().and_then(|t| self.texture(t, true, &mut needs, warnings))
+            m.emissive_texture.as_ref().and_then(|t| self.texture(t, EMISSIVE, &mut needs, warnings))
         };
         let normal_map = m.normal_texture.as_ref().and_then(|t| {
-            let texture = self.texture(t, false, &mut needs, warnings)?;
-            needs.normal_map_set = Some(texture.uv_set);
+            let (texture, set) = self.texture_with_set(t, NORMAL, &mut needs, warnings)?;
+            needs.normal_map_set = Some(set);
             Some(NormalMap { texture, scale: t.scale })
         });
-        needs.uv_sets.sort_unstable();
-        needs.uv_sets.dedup();
+        needs.uv_sets.sort_by_key(|u| u.set);
+        needs.uv_sets.dedup_by_key(|u| u.set);
         let material =
             Material { name, model, emission, emission_texture, normal_map, bump: None, double_sided: m.double_sided };
         Ok((material, needs))
     }
 
-    /// A texture reference for `info`, or `None` (with a warning) when its image is
-    /// unusable. Records the UV set in `needs`.
+    /// A texture reference for `info` in `slot`, or `None` (with a warning) when its
+    /// image is unusable. Records the UV set in `needs`.
     fn texture(
         &mut self,
         info: &TexInfo,
-        srgb: bool,
+        slot: Slot,
         needs: &mut Needs,
         warnings: &mut Warnings,
     ) -> Option<TextureRef> {
+        self.texture_with_set(info, slot, needs, warnings).map(|(t, _)| t)
+    }
+
+    /// [`Self::texture`] and the UV set as the file gives it.
+    fn texture_with_set(
+        &mut self,
+        info: &TexInfo,
+        slot: Slot,
+        needs: &mut Needs,
+        warnings: &mut Warnings,
+    ) -> Option<(TextureRef, u64)> {
         let doc = self.doc;
         let texture = doc.document.textures().nth(info.index)?;
         let image = texture.source();
@@ -314,61 +362,93 @@ impl<'a> Materials<'a> {
             rotation: t.rotation,
             scale: Vec2::from(t.scale),
         });
-        needs.uv_sets.push(uv_set);
-        Some(TextureRef {
+        needs.uv_sets.push(UvUse { set: uv_set, slot: slot.name });
+        let texture = TextureRef {
             path,
             embedded,
-            uv_set,
-            srgb,
+            // Sets past u32 are refused when a primitive reads them (see `gltf::primitive`).
+            uv_set: u32::try_from(uv_set).unwrap_or(u32::MAX),
+            srgb: slot.srgb,
             wrap: [wrap(sampler.wrap_s()), wrap(sampler.wrap_t())],
             nearest,
             transform,
             procedural: None,
-        })
+        };
+        Some((texture, uv_set))
     }
 
     /// Resolves image `i` once: a file in the model's folder, or embedded bytes.
+    ///
+    /// Read from the raw JSON rather than through `gltf::Image::source`, which
+    /// panics on the two broken forms: an image with neither `uri` nor `bufferView`
+    /// is a missing texture, and a `bufferView` image without the `mimeType` glTF
+    /// requires is kept when its bytes are PNG or JPEG (the formats glTF allows; the
+    /// decoder reads the format from the bytes), else dropped like a missing one.
     fn image(&mut self, i: usize, warnings: &mut Warnings) -> Option<ResolvedImage> {
         if let Some(Some(done)) = self.images.get(i) {
             return done.clone();
         }
-        let doc = self.doc;
-        let image = doc.document.images().nth(i)?;
-        let label = PathBuf::from(format!("{}#images[{i}]", doc.path.display()));
-        let resolved = match image.source() {
-            gltf::image::Source::View { view, mime_type } => match doc.view_bytes(&view) {
-                Ok(bytes) => Some((
-                    label,
-                    Some(EmbeddedImage { bytes: Arc::from(bytes), mime_type: Some(mime_type.to_owned()) }),
-                )),
-                Err(e) => {
-                    warnings.add(&doc.path, format!("image {i}: {e}; texture dropped"));
-                    None
-                }
-            },
-            gltf::image::Source::Uri { uri, mime_type } => match gltf_uri(&doc.dir, uri) {
-                Ok(UriTarget::Data(bytes, mime)) => Some((
-                    label,
-                    Some(EmbeddedImage {
-                        bytes: Arc::from(bytes),
-                        mime_type: mime.or_else(|| mime_type.map(str::to_owned)),
-                    }),
-                )),
-                Ok(UriTarget::File(path)) if path.is_file() => Some((path, None)),
-                Ok(UriTarget::File(_)) => {
-                    warnings.add(&doc.path, format!("image {i}: '{uri}' not found; texture dropped (untextured)"));
-                    None
-                }
-                Err(e) => {
-                    warnings.add(&doc.path, format!("image {i}: {e}; texture dropped (untextured)"));
-                    None
-                }
-            },
-        };
+        let resolved = self.resolve(i, warnings);
         if let Some(slot) = self.images.get_mut(i) {
             *slot = Some(resolved.clone());
         }
         resolved
+    }
+
+    fn resolve(&mut self, i: usize, warnings: &mut Warnings) -> Option<ResolvedImage> {
+        let doc = self.doc;
+        let json = doc.json_item("images", i)?;
+        let label = PathBuf::from(format!("{}#images[{i}]", doc.path.display()));
+        let mime_type = json.get("mimeType").and_then(Value::as_str).map(str::to_owned);
+        let dropped = |warnings: &mut Warnings, why: String| {
+            warnings.add(&doc.path, format!("image {i}: {why}; texture dropped (untextured)"));
+            None
+        };
+        if let Some(v) = json.get("bufferView") {
+            // The index was checked before the document was built.
+            let view = v.as_u64().and_then(|v| doc.document.views().nth(v as usize))?;
+            let bytes = match doc.view_bytes(&view) {
+                Ok(bytes) => bytes,
+                Err(e) => return dropped(warnings, e.to_string()),
+            };
+            if mime_type.is_none() {
+                let missing = "no mimeType (glTF requires one for a bufferView image)";
+                let what = match image::guess_format(bytes) {
+                    Ok(image::ImageFormat::Png) => "PNG",
+                    Ok(image::ImageFormat::Jpeg) => "JPEG",
+                    _ => return dropped(warnings, format!("{missing}, and its bytes are not PNG or JPEG")),
+                };
+                warnings.add(&doc.path, format!("image {i}: {missing}; read as {what}, as its bytes say"));
+            }
+            let key = (view.buffer().index(), view.offset(), view.length());
+            if let Some(done) = self.embedded.get(&key) {
+                return Some(done.clone());
+            }
+            if self.embedded_bytes + bytes.len() > doc.buffer_bytes {
+                let why = format!(
+                    "its buffer view overlaps other images' (they would copy more than the {} bytes the buffers hold)",
+                    doc.buffer_bytes
+                );
+                return dropped(warnings, why);
+            }
+            self.embedded_bytes += bytes.len();
+            let resolved = (label, Some(EmbeddedImage { bytes: Arc::from(bytes), mime_type }));
+            self.embedded.insert(key, resolved.clone());
+            return Some(resolved);
+        }
+        let Some(uri) = json.get("uri").and_then(Value::as_str) else {
+            return dropped(warnings, "has neither uri nor bufferView".into());
+        };
+        match gltf_uri(&doc.dir, uri) {
+            Ok(UriTarget::Data(bytes, mime)) => {
+                Some((label, Some(EmbeddedImage { bytes: Arc::from(bytes), mime_type: mime.or(mime_type) })))
+            }
+            Ok(UriTarget::File(path)) => match files::check_regular(&path) {
+                Ok(()) => Some((path, None)),
+                Err(e) => dropped(warnings, format!("'{uri}' {e}")),
+            },
+            Err(e) => dropped(warnings, e),
+        }
     }
 }
 
