@@ -534,3 +534,36 @@ fn gltf_hardening_repeated_accessor_definitions_are_instanced() {
     assert_eq!((s.shapes.len(), s.instances.len()), (2, 3));
     assert_eq!(s.prototypes(), vec![true, false]);
 }
+
+/// KHR_materials_ior below 1 (other than 0) is a load error naming the material; 0 is a
+/// perfect reflector, and a strong dispersion is clamped at 1, as the extensions say.
+#[test]
+fn gltf_hardening_bad_indices_of_refraction_are_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut doc = quad(dir.path());
+    doc["extensionsUsed"] = json!(["KHR_materials_transmission", "KHR_materials_ior", "KHR_materials_dispersion"]);
+    doc["materials"][0]["name"] = json!("glass");
+    doc["materials"][0]["extensions"] =
+        json!({ "KHR_materials_transmission": { "transmissionFactor": 1.0 }, "KHR_materials_ior": { "ior": 0.5 } });
+    let path = write_doc(dir.path(), "low.gltf", &doc);
+    assert_eq!(
+        error(&path),
+        format!(
+            "{}: material 0 'glass': KHR_materials_ior: ior 0.5 is below 1 (glTF allows 0 or at least 1)",
+            path.display()
+        )
+    );
+    // ior 0 is a perfect reflector, as the extension says.
+    doc["materials"][0]["extensions"]["KHR_materials_ior"]["ior"] = json!(0.0);
+    let (s, _) = loads(&write_doc(dir.path(), "zero.gltf", &doc));
+    let Model::Dielectric(d) = &s.materials[0].model else { panic!("dielectric") };
+    assert_eq!(d.ior, scene::material::Ior::Constant(f32::INFINITY));
+    // A dispersion strong enough to take n under 1 in the red: KHR_materials_dispersion
+    // clamps the index at 1 there, so it loads.
+    doc["materials"][0]["extensions"]["KHR_materials_ior"]["ior"] = json!(1.01);
+    doc["materials"][0]["extensions"]["KHR_materials_dispersion"] = json!({ "dispersion": 100.0 });
+    let (s, _) = loads(&write_doc(dir.path(), "abbe.gltf", &doc));
+    let Model::Dielectric(d) = &s.materials[0].model else { panic!("dielectric") };
+    assert_eq!(d.ior, scene::material::Ior::Abbe { n_d: 1.01, v_d: 0.2 });
+    assert_eq!(d.ior.at(830.0), 1.0);
+}

@@ -266,10 +266,15 @@ impl<'a> Materials<'a> {
         let model = if transmission > 0.0 {
             let n = ext.ior.as_ref().map_or(1.5, |x| x.ior);
             let n = if n == 0.0 { f32::INFINITY } else { n };
+            let bad_ior = |e: String| Error::load(&self.doc.path, format!("{}: {e}", needs.material));
+            if n < 1.0 {
+                return Err(bad_ior(format!("KHR_materials_ior: ior {n} is below 1 (glTF allows 0 or at least 1)")));
+            }
             let ior = match ext.dispersion.as_ref().map_or(0.0, |d| d.dispersion) {
                 d if d > 0.0 && n.is_finite() => Ior::Abbe { n_d: n, v_d: 20.0 / d },
                 _ => Ior::Constant(n),
             };
+            ior.check().map_err(bad_ior)?;
             let volume = ext.volume.as_ref().filter(|v| v.thickness_factor > 0.0);
             let attenuation = volume.and_then(|v| {
                 let d = v.attenuation_distance.filter(|d| d.is_finite() && *d > 0.0)?;
