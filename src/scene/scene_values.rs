@@ -199,8 +199,8 @@ impl Builder<'_> {
         match (&d.file, &d.pattern) {
             (Some(file), None) => {
                 let path = self.resolve(file)?;
-                if !path.is_file() {
-                    return Err(bad(file.span(), &format!("'{}' not found", file.get_ref())));
+                if let Err(e) = crate::files::check_regular(&path) {
+                    return Err(bad(file.span(), &super::diag::file_problem(file.get_ref(), &e)));
                 }
                 Ok(TextureRef {
                     path,
