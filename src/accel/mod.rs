@@ -243,11 +243,13 @@ pub fn shadow_t_max(t_max: f32) -> f32 {
     if t_max.is_finite() { t_max * (1.0 - 4.0 * f32::EPSILON) } else { t_max }
 }
 
-/// The unit normal of a triangle, `normalize((p1 − p0) × (p2 − p0))`.
+/// The unit normal of a triangle, `normalize((p1 − p0) × (p2 − p0))`, also for
+/// triangles whose cross product's squared length overflows or underflows f32
+/// ([`crate::geom::normalize_robust`]: edges beyond ~4·10⁹ or below ~10⁻¹⁰).
 #[inline]
 #[must_use]
 pub fn triangle_normal(p0: Vec3, p1: Vec3, p2: Vec3) -> Vec3 {
-    (p1 - p0).cross(p2 - p0).normalize_or_zero()
+    crate::geom::normalize_robust((p1 - p0).cross(p2 - p0))
 }
 
 /// A rayon pool of `threads` threads (0: one per core) for tracing rays. Each thread
