@@ -3,7 +3,13 @@
 use std::sync::Arc;
 
 use super::*;
+use crate::geom::float::{assert_ulps, assert_vec_ulps};
 use crate::scene::{Sphere, TriangleMesh};
+
+/// How far Embree's t may be from the exact t on these small, axis-aligned cases:
+/// its SSE, AVX, AVX2 and AVX-512 kernels round t = T/den differently (a reciprocal
+/// refined by one Newton step, or FMA or not), each within a few ulps.
+const T_ULPS: u32 = 4;
 
 fn one_triangle() -> Vec<Shape> {
     let mesh = TriangleMesh::new(
@@ -17,14 +23,17 @@ fn one_triangle() -> Vec<Shape> {
 fn triangle_hit_matches_our_conventions() {
     let accel = EmbreeAccel::build(&one_triangle(), &AccelOptions::default()).unwrap();
     let hit = accel.intersect(&Ray::new(Vec3::new(0.25, 0.5, 1.0), Vec3::new(0.0, 0.0, -1.0))).unwrap();
-    assert_eq!(hit.t, 1.0);
+    // Embree's kernels per ISA order their operations differently (AVX2 returns
+    // 0.99999994 where AVX-512 returns 1.0): t within a few ulps, not bit for bit.
+    assert_ulps(hit.t, 1.0, T_ULPS, "Embree's ISA-specific rounding of t");
     assert!((hit.u - 0.25).abs() < 1e-6 && (hit.v - 0.5).abs() < 1e-6, "u={} v={}", hit.u, hit.v);
-    assert_eq!(hit.ng, Vec3::Z, "(p1 − p0) × (p2 − p0) is +z");
+    // The direction is the point: (p1 − p0) × (p2 − p0) is +z, not −z.
+    assert_vec_ulps(hit.ng, Vec3::Z, 1, "rounding of Embree's Ng and its normalization");
     assert_eq!((hit.geom_id, hit.prim_id), (0, 0));
     // From behind: no culling.
     let back = accel.intersect(&Ray::new(Vec3::new(0.25, 0.25, -2.0), Vec3::Z)).unwrap();
-    assert_eq!(back.t, 2.0);
-    assert_eq!(back.ng, Vec3::Z);
+    assert_ulps(back.t, 2.0, T_ULPS, "Embree's ISA-specific rounding of t");
+    assert_vec_ulps(back.ng, Vec3::Z, 1, "rounding of Embree's Ng and its normalization");
 }
 
 #[test]
@@ -102,6 +111,37 @@ fn packets_agree_with_single_rays() {
             _ => rays.chunks(16).zip(hits.chunks_mut(16)).for_each(|(r, h)| accel.intersect16(r, h)),
         }
         assert_eq!(hits, single, "packet width {w}");
+    }
+}
+
+#[test]
+fn a_forced_isa_sets_the_native_packet_widths() {
+    // Embree sets RTC_DEVICE_PROPERTY_NATIVE_RAY{4,8,16}_SUPPORTED from the ISA the
+    // device enabled, so forcing one shows there; and `Config::isa` predicts it.
+    for isa in Isa::on_this_cpu() {
+        let config = Config::parse(&format!("isa={}", isa.config_name())).unwrap();
+        let info = Device::new(&config.device_string()).unwrap().info();
+        assert_eq!(info.native_width(), isa.native_width(), "{isa:?}: {info:?}");
+        assert_eq!(config.isa().map(|(i, _)| i), Some(isa));
+    }
+    if Isa::Avx.on_cpu() {
+        let default = Device::new("verbose=0").unwrap().info();
+        let sse42 = Device::new("verbose=0,isa=sse4.2").unwrap().info();
+        assert!(default.native_ray8 && !sse42.native_ray8, "isa=sse4.2 turns 8-wide packets off");
+        assert_eq!(sse42.packet_isa(), "SSE2 or SSE4.2");
+    }
+}
+
+#[test]
+fn an_isa_the_cpu_lacks_is_an_error() {
+    for isa in Isa::ALL.into_iter().filter(|i| !i.on_cpu()) {
+        match Device::new(&format!("verbose=0,isa={}", isa.config_name())) {
+            Err(Error::Embree { code, message }) => {
+                assert_eq!(code, sys::RTC_ERROR_UNSUPPORTED_CPU, "{message}");
+                assert!(message.contains("lacks the ISA"), "{message}");
+            }
+            other => panic!("{isa:?} on a CPU without it: {:?}", other.map(|d| d.info())),
+        }
     }
 }
 
