@@ -4,7 +4,10 @@
 //!
 //! Where two triangles share the hit point (an edge or vertex), either is a correct
 //! closest hit, so a different primitive at the same t (within the tolerance) counts
-//! as a tie, not as a disagreement.
+//! as a tie, not as a disagreement. So does any other disagreement that the exact
+//! (f64) reference finds both answers consistent with: a hit within rounding of an
+//! open edge that one backend takes and the other passes by (Embree's SSE, AVX, AVX2
+//! and AVX-512 kernels each round such cases their own way).
 
 use std::sync::Arc;
 
@@ -15,17 +18,23 @@ use snell::scene::{Shape, Sphere, TriangleMesh, generate};
 
 use crate::util;
 
-/// Relative tolerance on t. Embree (Plücker test in robust mode, Möller-style
-/// otherwise) and our watertight test (Woop et al. 2013) round differently; both
-/// are within a few ulps of the exact t for well-conditioned hits.
+/// Relative tolerance on t: about 840 ulps of t (2⁻²³ ≈ 1.2·10⁻⁷ per ulp). Embree
+/// (Plücker test in robust mode, Möller-style otherwise, each ISA rounding its own
+/// way) and our watertight test (Woop et al. 2013) round differently; both are within
+/// a few ulps of the exact t for well-conditioned hits, so this bound holds with
+/// room on every ISA.
 const T_REL_TOL: f32 = 1e-4;
 
 /// How far apart two correct float answers for t may be: [`T_REL_TOL`] relative, plus
-/// the absolute rounding of the coordinates involved. A ray starting 10⁻³ from a
-/// surface gets t with an error of a few ulps of the coordinates' magnitude, not of t.
-fn t_tolerance(ray: &Ray, t: f32) -> f32 {
+/// the absolute rounding of the coordinates involved, 64 ulps of their magnitude,
+/// along the ray: a ray starting 10⁻³ from a surface gets t with an error of a few
+/// ulps of the coordinates' magnitude, not of t, and a ray at angle θ to the surface
+/// (|cos| = |d̂·n| between the ray and the normal `ng`) turns a position error δ
+/// into a t error δ/|cos|, which grows without bound for grazing rays.
+fn t_tolerance(ray: &Ray, t: f32, ng: Vec3) -> f32 {
     let magnitude = ray.o.abs().max_element() + ray.at(t).abs().max_element();
-    T_REL_TOL * t.abs() + 64.0 * f32::EPSILON * magnitude / ray.d.length()
+    let cos = (ray.d.normalize_or_zero().dot(ng)).abs().max(1e-6);
+    T_REL_TOL * t.abs() + 64.0 * f32::EPSILON * magnitude / (ray.d.length() * cos)
 }
 
 #[derive(Debug, Default)]
@@ -34,12 +43,34 @@ struct Report {
     hit_miss: usize,
     prim: usize,
     ties: usize,
+    /// Disagreements the exact reference finds both answers consistent with.
+    edge_ties: usize,
     t: usize,
     max_rel_t: f32,
     /// Disagreements where the f64 reference says Embree's answer is wrong.
     embree_wrong: usize,
     /// Disagreements where the f64 reference says our BVH's answer is wrong.
     bvh_wrong: usize,
+}
+
+/// The kind of a disagreement: which count of [`Report`] it goes into.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Disagreement {
+    HitMiss,
+    Prim,
+    Tie,
+    T,
+}
+
+impl Report {
+    fn count(&mut self, kind: Disagreement) -> &mut usize {
+        match kind {
+            Disagreement::HitMiss => &mut self.hit_miss,
+            Disagreement::Prim => &mut self.prim,
+            Disagreement::Tie => &mut self.ties,
+            Disagreement::T => &mut self.t,
+        }
+    }
 }
 
 fn compare(shapes: &[Shape], a: &dyn Accel, b: &dyn Accel, rays: &[Ray]) -> Report {
@@ -51,7 +82,7 @@ fn compare(shapes: &[Shape], a: &dyn Accel, b: &dyn Accel, rays: &[Ray]) -> Repo
     };
     let (ha, hb) = (answers(a), answers(b));
     let mut r = Report::default();
-    let mut disputed = Vec::new();
+    let mut disputed: Vec<(usize, Disagreement)> = Vec::new();
     for (i, (x, y)) in ha.iter().zip(&hb).enumerate() {
         match (x, y) {
             (None, None) => {}
@@ -60,20 +91,20 @@ fn compare(shapes: &[Shape], a: &dyn Accel, b: &dyn Accel, rays: &[Ray]) -> Repo
                 let rel = (x.t - y.t).abs() / x.t.abs().max(y.t.abs()).max(f32::MIN_POSITIVE);
                 r.max_rel_t = r.max_rel_t.max(rel);
                 let same_prim = (x.geom_id, x.prim_id) == (y.geom_id, y.prim_id);
-                let close = (x.t - y.t).abs() <= t_tolerance(&rays[i], x.t.max(y.t));
-                match (same_prim, close) {
-                    (true, true) => {}
-                    (true, false) => r.t += 1,
-                    (false, true) => r.ties += 1,
-                    (false, false) => r.prim += 1,
-                }
-                if !(same_prim && close) {
-                    disputed.push(i);
-                }
+                let tol = t_tolerance(&rays[i], x.t.max(y.t), x.ng).max(t_tolerance(&rays[i], x.t.max(y.t), y.ng));
+                let close = (x.t - y.t).abs() <= tol;
+                let kind = match (same_prim, close) {
+                    (true, true) => continue,
+                    (true, false) => Disagreement::T,
+                    (false, true) => Disagreement::Tie,
+                    (false, false) => Disagreement::Prim,
+                };
+                *r.count(kind) += 1;
+                disputed.push((i, kind));
             }
             _ => {
                 r.hit_miss += 1;
-                disputed.push(i);
+                disputed.push((i, Disagreement::HitMiss));
             }
         }
     }
@@ -82,7 +113,7 @@ fn compare(shapes: &[Shape], a: &dyn Accel, b: &dyn Accel, rays: &[Ray]) -> Repo
         use rayon::prelude::*;
         disputed
             .par_iter()
-            .map(|&i| {
+            .map(|&(i, _)| {
                 let reference = reference::closest(shapes, &rays[i]);
                 let ray = &rays[i];
                 (!reference::consistent(ray, &reference, &ha[i]), !reference::consistent(ray, &reference, &hb[i]))
@@ -91,6 +122,13 @@ fn compare(shapes: &[Shape], a: &dyn Accel, b: &dyn Accel, rays: &[Ray]) -> Repo
     });
     r.embree_wrong = settled.iter().filter(|s| s.0).count();
     r.bvh_wrong = settled.iter().filter(|s| s.1).count();
+    // Where both answers are consistent with the exact one, either is right: a tie.
+    for (&(_, kind), _) in disputed.iter().zip(&settled).filter(|(_, s)| !s.0 && !s.1) {
+        if kind != Disagreement::Tie {
+            *r.count(kind) -= 1;
+            r.edge_ties += 1;
+        }
+    }
     r
 }
 
@@ -219,7 +257,7 @@ mod reference {
             None => reference.iter().all(|h| !h.clear()),
             Some(hit) => {
                 let t = f64::from(hit.t);
-                let tol = f64::from(super::t_tolerance(ray, hit.t));
+                let tol = f64::from(super::t_tolerance(ray, hit.t, hit.ng));
                 let candidate = reference.iter().any(|h| h.ids == (hit.geom_id, hit.prim_id) && (h.t - t).abs() <= tol);
                 let skipped = reference.iter().any(|h| h.clear() && h.t < t - tol);
                 candidate && !skipped
@@ -338,7 +376,7 @@ fn check_at(name: &str, shapes: &[Shape], grazing_from: Option<&TriangleMesh>, q
         assert!(r.hit_miss <= allowed, "{name} {kind}: hit/miss disagreements: {r:?}");
         assert!(r.prim <= allowed, "{name} {kind}: different primitive at a different t: {r:?}");
         assert!(r.t <= allowed, "{name} {kind}: same primitive, t beyond tolerance: {r:?}");
-        assert!(r.ties <= rays.len() / 1000, "{name} {kind}: too many ties: {r:?}");
+        assert!(r.ties + r.edge_ties <= rays.len() / 1000, "{name} {kind}: too many ties: {r:?}");
         assert_eq!(r.bvh_wrong, 0, "{name} {kind}: the exact reference contradicts our BVH: {r:?}");
     }
     for (what, rays) in
