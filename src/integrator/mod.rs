@@ -22,6 +22,7 @@
 //! ```
 
 pub mod camera;
+pub mod extent;
 pub mod sampler;
 pub mod spectral;
 pub mod stats;
@@ -165,10 +166,12 @@ pub fn transport(scene: &Scene) -> (u32, String) {
 /// Builds the accelerator the scene's settings ask for and renders the scene.
 ///
 /// # Errors
-/// [`Error::Invalid`] for invalid settings, camera or material references;
+/// [`Error::Invalid`] for invalid settings, camera or material references, or a scene
+/// beyond what f32 renders ([`extent::check_scene`]);
 /// [`Error::BackendUnavailable`] or [`Error::Embree`] from the build.
 pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Render> {
     validate(&scene.settings)?;
+    extent::check_scene(scene)?;
     let pool = accel::thread_pool(scene.settings.threads)?;
     let start = Instant::now();
     let accel =
@@ -187,25 +190,14 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Render> {
 /// As [`render`], without the build's.
 pub fn render_with(scene: &Scene, accel: &dyn Accel, options: &RenderOptions) -> Result<Render> {
     validate(&scene.settings)?;
+    extent::check_scene(scene)?;
     let pool = accel::thread_pool(scene.settings.threads)?;
     render_on(&pool, scene, accel, options)
 }
 
 fn render_on(pool: &rayon::ThreadPool, scene: &Scene, accel: &dyn Accel, options: &RenderOptions) -> Result<Render> {
     let s = &scene.settings;
-    let fallback;
-    let camera = match &scene.camera {
-        Some(c) => c,
-        None => {
-            let b = scene.bounds();
-            let (center, radius) =
-                if b.is_empty() { (glam::Vec3::ZERO, 1.0) } else { (b.center(), 0.5 * b.extent().length()) };
-            fallback =
-                crate::scene::defaults::framing_camera(center, radius.max(1e-6), s.width as f32 / s.height as f32);
-            &fallback
-        }
-    };
-    let camera = camera::CameraRays::new(camera, s.width, s.height)?;
+    let camera = camera::CameraRays::new(&crate::scene::defaults::render_camera(scene), s.width, s.height)?;
     let whitted = whitted::Whitted::new(scene, accel)?;
     let warnings = Vec::new();
     let (wavelengths, why) = transport(scene);

@@ -40,6 +40,19 @@ pub fn add_defaults(scene: &mut Scene) {
     }
 }
 
+/// The camera a render sees `scene` through: its own, or (for scenes made in code
+/// without one) a [`framing_camera`] around its bounds, for the render's aspect.
+#[must_use]
+pub fn render_camera(scene: &Scene) -> std::borrow::Cow<'_, Camera> {
+    if let Some(c) = &scene.camera {
+        return std::borrow::Cow::Borrowed(c);
+    }
+    let b = scene.bounds();
+    let (center, radius) = if b.is_empty() { (Vec3::ZERO, 1.0) } else { (b.center(), 0.5 * b.extent().length()) };
+    let aspect = scene.settings.width as f32 / scene.settings.height as f32;
+    std::borrow::Cow::Owned(framing_camera(center, radius.max(1e-6), aspect))
+}
+
 /// Centre and radius of the sphere around the scene's bounds (unit sphere at the
 /// origin for an empty scene).
 fn bounding_sphere(scene: &Scene) -> (Vec3, f32) {

@@ -1,4 +1,9 @@
 //! Unit tests with analytic answers: single primitives, closed meshes, degenerate input.
+//!
+//! Hits are compared bit for bit here, unlike Embree's: our BVH's arithmetic is plain
+//! IEEE f32 in a fixed order (Rust neither reorders nor contracts float operations),
+//! and its portable and AVX2 kernels give the same bits (`tests_random.rs` checks
+//! that), so the answers are the same on every x86-64 CPU and with `SNELL_NO_SIMD=1`.
 
 use std::sync::Arc;
 

@@ -110,7 +110,28 @@ fn packets_agree_with_single_rays() {
             8 => rays.chunks(8).zip(hits.chunks_mut(8)).for_each(|(r, h)| accel.intersect8(r, h)),
             _ => rays.chunks(16).zip(hits.chunks_mut(16)).for_each(|(r, h)| accel.intersect16(r, h)),
         }
-        assert_eq!(hits, single, "packet width {w}");
+        for (k, (p, s)) in hits.iter().zip(&single).enumerate() {
+            assert_same_hit(p, s, &format!("packet width {w}, ray {k}"));
+        }
+    }
+}
+
+/// The same hit or miss on the same primitive, bit for bit, and t, u, v and the
+/// normal within [`T_ULPS`]: Embree's packet kernels and its single-ray kernel are
+/// different code, free to round differently.
+#[track_caller]
+fn assert_same_hit(a: &Option<Hit>, b: &Option<Hit>, what: &str) {
+    match (a, b) {
+        (None, None) => {}
+        (Some(a), Some(b)) => {
+            assert_eq!((a.geom_id, a.prim_id), (b.geom_id, b.prim_id), "{what}");
+            let why = format!("{what}: Embree's packet and single-ray kernels round apart");
+            assert_ulps(a.t, b.t, T_ULPS, &why);
+            // Absolute for the barycentrics, which may be 0 (ulps of 0 are no measure).
+            assert!((a.u - b.u).abs() <= 1e-6 && (a.v - b.v).abs() <= 1e-6, "{what}: {a:?} vs {b:?}");
+            assert_vec_ulps(a.ng, b.ng, T_ULPS, &why);
+        }
+        _ => panic!("{what}: {a:?} vs {b:?}"),
     }
 }
 
