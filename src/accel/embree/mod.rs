@@ -414,6 +414,30 @@ fn intersect_arguments(coherent: bool) -> sys::RTCIntersectArguments {
 }
 
 impl EmbreeAccel {
+    /// `rtcOccluded1` for `ray`, unchecked: callers make sure it is valid.
+    fn occluded1(&self, ray: &Ray) -> bool {
+        let mut r = rtc_ray(ray, shadow_t_max(ray.t_max));
+        #[cfg(embree3)]
+        {
+            let mut context = intersect_context(false);
+            // SAFETY: the scene is committed; `context` and `r` are valid for the call.
+            unsafe { sys::rtcOccluded1(self.scene.raw, &mut context, &mut r) };
+        }
+        #[cfg(embree4)]
+        {
+            let mut args = sys::RTCOccludedArguments {
+                flags: sys::RTC_RAY_QUERY_FLAG_INCOHERENT,
+                feature_mask: sys::RTC_FEATURE_FLAG_ALL,
+                ..Default::default()
+            };
+            // SAFETY: the scene is committed; `r` and `args` are valid for the call.
+            unsafe { sys::rtcOccluded1(self.scene.raw, &mut r, &mut args) };
+        }
+        // Embree reports occlusion by setting tfar to −∞.
+        r.tfar == f32::NEG_INFINITY
+    }
+
+    /// `rtcIntersect1` for `ray`, unchecked: callers make sure it is valid.
     fn intersect1(&self, ray: &Ray) -> Option<Hit> {
         let mut rayhit = sys::RTCRayHit { ray: rtc_ray(ray, ray.t_max), hit: empty_hit() };
         #[cfg(embree3)]
@@ -447,28 +471,7 @@ impl Accel for EmbreeAccel {
     }
 
     fn occluded(&self, ray: &Ray) -> bool {
-        if !ray.is_valid() {
-            return false;
-        }
-        let mut r = rtc_ray(ray, shadow_t_max(ray.t_max));
-        #[cfg(embree3)]
-        {
-            let mut context = intersect_context(false);
-            // SAFETY: the scene is committed; `context` and `r` are valid for the call.
-            unsafe { sys::rtcOccluded1(self.scene.raw, &mut context, &mut r) };
-        }
-        #[cfg(embree4)]
-        {
-            let mut args = sys::RTCOccludedArguments {
-                flags: sys::RTC_RAY_QUERY_FLAG_INCOHERENT,
-                feature_mask: sys::RTC_FEATURE_FLAG_ALL,
-                ..Default::default()
-            };
-            // SAFETY: the scene is committed; `r` and `args` are valid for the call.
-            unsafe { sys::rtcOccluded1(self.scene.raw, &mut r, &mut args) };
-        }
-        // Embree reports occlusion by setting tfar to −∞.
-        r.tfar == f32::NEG_INFINITY
+        ray.is_valid() && self.occluded1(ray)
     }
 
     fn intersect_batch(&self, rays: &[Ray], hits: &mut [Option<Hit>]) {
@@ -509,3 +512,5 @@ pub fn set_flush_denormals() {
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_range;

@@ -12,21 +12,28 @@ use crate::geom::Ray;
 
 /// Packet queries of width `$n` over `rtcIntersect$n` with `RTCRayHit$n`.
 macro_rules! packet_intersect {
-    ($name:ident, $n:literal, $rayhit:ident, $valid:ident, $call:ident) => {
+    ($name:ident, $lanes:ident, $n:literal, $rayhit:ident, $valid:ident, $call:ident) => {
         #[repr(C, align(64))]
         #[derive(Default)]
         struct $valid([i32; $n]);
 
         impl EmbreeAccel {
-            /// Intersects up to `$n` rays as one packet (invalid rays are masked off).
+            /// Intersects up to `$n` rays as one packet (invalid rays, [`Ray::is_valid`],
+            /// are masked off: Embree never sees them).
             pub(super) fn $name(&self, rays: &[Ray], hits: &mut [Option<Hit>]) {
+                self.$lanes(rays, hits, Ray::is_valid);
+            }
+
+            /// [`Self::$name`] with the lanes `active` accepts (tests probe Embree's own
+            /// validity check with every lane on).
+            pub(super) fn $lanes(&self, rays: &[Ray], hits: &mut [Option<Hit>], active: impl Fn(&Ray) -> bool) {
                 debug_assert!(rays.len() <= $n && rays.len() == hits.len());
                 let mut valid = $valid::default();
                 let mut packet = sys::$rayhit::default();
                 {
                     let (r, h) = (&mut packet.ray, &mut packet.hit);
                     for (i, ray) in rays.iter().enumerate() {
-                        if !ray.is_valid() {
+                        if !active(ray) {
                             continue;
                         }
                         valid.0[i] = -1;
@@ -62,6 +69,6 @@ macro_rules! packet_intersect {
     };
 }
 
-packet_intersect!(intersect4, 4, RTCRayHit4, Valid4, rtcIntersect4);
-packet_intersect!(intersect8, 8, RTCRayHit8, Valid8, rtcIntersect8);
-packet_intersect!(intersect16, 16, RTCRayHit16, Valid16, rtcIntersect16);
+packet_intersect!(intersect4, intersect4_lanes, 4, RTCRayHit4, Valid4, rtcIntersect4);
+packet_intersect!(intersect8, intersect8_lanes, 8, RTCRayHit8, Valid8, rtcIntersect8);
+packet_intersect!(intersect16, intersect16_lanes, 16, RTCRayHit16, Valid16, rtcIntersect16);
