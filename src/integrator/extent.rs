@@ -52,7 +52,8 @@ pub fn check(scene: &Scene, camera: &Camera) -> Result<()> {
     let fail = |what: String| Err(Error::Invalid(format!("{name}: {what}")));
     let default = if scene.camera.is_none() { "default " } else { "" };
     let bounds = scene.bounds();
-    if !bounds.is_empty() && !(bounds.min.is_finite() && bounds.max.is_finite()) {
+    let finite = bounds.min.is_finite() && bounds.max.is_finite();
+    if !bounds.is_empty() && !finite {
         return fail("the scene's extent is not finite in f32 (its coordinates overflow once placed)".into());
     }
     let reach = if bounds.is_empty() { 0.0 } else { bounds.min.abs().max(bounds.max.abs()).max_element() };
