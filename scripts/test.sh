@@ -84,7 +84,7 @@ step "setup-deps" bash scripts/setup-deps.sh --test
 step "rustfmt" cargo fmt --all --check
 step "clippy (Embree)" cargo clippy --release --all-targets -- -D warnings
 step "clippy (pure Rust)" cargo clippy --release --all-targets --no-default-features -- -D warnings
-step "tests (Embree ${embree_version:-?}, default ISA)" cargo test --release
+step "tests (Embree ${embree_version:-?}, default ISA)" cargo test --release --no-fail-fast
 for isa in $(cpu_isas); do
     if SNELL_EMBREE_CONFIG=isa=$isa cargo run --release -q -- info >/dev/null 2>&1; then
         step "Embree tests, isa=$isa" embree_tests "$isa"
@@ -93,7 +93,7 @@ for isa in $(cpu_isas); do
     fi
 done
 step "BVH tests, SNELL_NO_SIMD=1 (portable kernels)" bvh_portable_tests
-step "tests (pure Rust, --no-default-features)" cargo test --release --no-default-features
+step "tests (pure Rust, --no-default-features)" cargo test --release --no-fail-fast --no-default-features
 if [[ "${SNELL_SKIP_EMBREE4:-0}" != 1 ]]; then
     step "agreement tests against Embree 4 (Debian 13 chroot)" bash scripts/embree4-check.sh
 else
