@@ -286,6 +286,11 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         "note: Embree builds on its own TBB pool with every core, whatever --threads says; \
          the BVH builds and both traverse on the rayon pool"
     );
+    #[cfg(feature = "embree")]
+    if let Ok(config) = snell::accel::embree::Config::from_env() {
+        let isa = config.isa().map_or_else(|| "unknown".to_string(), |(i, why)| format!("{} ({why})", i.name()));
+        eprintln!("note: Embree runs {isa}, with {}", config.describe());
+    }
     crate::print_stdout(&table(&records))?;
     if let Some(path) = &args.json {
         write_json(path, &records)?;

@@ -6,8 +6,13 @@
 //! error, which is checked after every call that can fail and turned into
 //! [`Error::Embree`].
 //!
-//! Debian builds Embree with `EMBREE_IGNORE_INVALID_RAYS` off, so invalid rays (NaN,
-//! Inf, reversed ranges) are answered here, as misses, and never passed to Embree.
+//! Debian builds Embree with `EMBREE_IGNORE_INVALID_RAYS` off and its asserts on, so
+//! invalid rays (NaN, Inf, components beyond ±`FLT_LARGE`, reversed ranges: see
+//! [`Ray::is_valid`]) are answered here, as misses, and never passed to Embree, on the
+//! single-ray, occlusion and packet paths (`tests_range.rs` measures the range).
+//!
+//! Every device gets `verbose=0` and then `SNELL_EMBREE_CONFIG` ([`Config`]), e.g.
+//! `isa=sse4.2` to run Embree's SSE4.2 kernels on an AVX2 machine.
 
 use std::time::Instant;
 
