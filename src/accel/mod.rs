@@ -8,6 +8,7 @@ pub mod bvh;
 #[cfg(feature = "embree")]
 #[allow(unsafe_code)]
 pub mod embree;
+pub mod object_range;
 pub mod two_level;
 pub mod workload;
 
@@ -45,7 +46,9 @@ pub struct Hit {
 ///
 /// Both queries consider hits with `t_min ≤ t ≤ t_max` (a hit exactly at an end
 /// is not promised either way) and cull no faces: refracted rays leave through
-/// back faces. Invalid rays (see [`Ray::is_valid`]) miss.
+/// back faces. Invalid rays (see [`Ray::is_valid`]) miss, and so, in a scene with
+/// instances, do rays some instance could carry beyond Embree's range in its own
+/// space ([`object_range::ObjectRange`]).
 pub trait Accel: Send + Sync {
     /// The closest hit along `ray`, if any.
     fn intersect(&self, ray: &Ray) -> Option<Hit>;

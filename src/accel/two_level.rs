@@ -21,6 +21,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::bvh::{Bvh, BvhOptions};
+use super::object_range::ObjectRange;
 use super::{Accel, AccelInfo, Backend, Hit};
 use crate::geom::float::gamma;
 use crate::geom::{Aabb, Ray};
@@ -63,9 +64,18 @@ pub struct TwoLevel {
     order: Vec<u32>,
     nodes: Vec<TopNode>,
     info: AccelInfo,
+    /// How far the instances carry rays into their spaces: rays carried beyond
+    /// Embree's range miss whole, as on Embree ([`ObjectRange`]).
+    object_range: Option<ObjectRange>,
 }
 
 impl TwoLevel {
+    /// Whether `ray` is answered: valid, and valid in every instance's space.
+    #[inline]
+    fn answers(&self, ray: &Ray) -> bool {
+        ray.is_valid() && self.object_range.is_none_or(|r| r.admits(ray))
+    }
+
     /// Builds over `shapes` and `instances`: shapes some instance points to become
     /// bottom-level trees, the others one world-space tree. Instances of shapes out of
     /// range, or of shapes without valid primitives, are left out.
@@ -119,7 +129,8 @@ impl TwoLevel {
             + nodes.capacity() * size_of::<TopNode>();
         let info =
             AccelInfo { backend: Backend::Bvh, primitives, memory_bytes, build_seconds: start.elapsed().as_secs_f64() };
-        TwoLevel { flat, bottom, placed, order, nodes, info }
+        let object_range = ObjectRange::of(instances);
+        TwoLevel { flat, bottom, placed, order, nodes, info, object_range }
     }
 
     /// Number of instances in the top-level tree.
@@ -167,7 +178,7 @@ impl TwoLevel {
 
 impl Accel for TwoLevel {
     fn intersect(&self, ray: &Ray) -> Option<Hit> {
-        if !ray.is_valid() {
+        if !self.answers(ray) {
             return None;
         }
         let best = std::cell::Cell::new(self.flat.as_ref().and_then(|f| f.intersect(ray)));
@@ -185,7 +196,7 @@ impl Accel for TwoLevel {
     }
 
     fn occluded(&self, ray: &Ray) -> bool {
-        if !ray.is_valid() {
+        if !self.answers(ray) {
             return false;
         }
         if self.flat.as_ref().is_some_and(|f| f.occluded(ray)) {

@@ -19,9 +19,13 @@
 //!   t overflows: measured on a quad framed by the default camera, both backends
 //!   still hit at ±10¹² and lose it at ±10¹³ (Embree reporting t = ∞, our BVH a miss);
 //!   the bound refuses such a quad from about ±4.8·10¹¹.
+//! * Instances carry rays into their own spaces, where Embree checks them again: the
+//!   ray origins (camera and geometry) must stay within ±`MAX_COORDINATE` there too
+//!   ([`ObjectRange`]; a node scaled by 2·10⁻¹³ seen from 10⁶ would abort).
 
 use glam::Vec3;
 
+use crate::accel::object_range::ObjectRange;
 use crate::geom::{Aabb, MAX_COORDINATE};
 use crate::scene::{Camera, Projection, Scene};
 use crate::{Error, Result};
@@ -86,6 +90,21 @@ pub fn check(scene: &Scene, camera: &Camera) -> Result<()> {
             num(reach),
             point(eye),
             num(eye.as_dvec3().length()),
+            num(MAX_COORDINATE)
+        ));
+    }
+    // Rays start at the camera or on the geometry (a hair off it, hence the margin);
+    // each instance carries them into its own space, where Embree checks them again.
+    let start = f64::from(reach.max(far)) * (1.0 + 1.0 / 1024.0);
+    if let Some(range) = ObjectRange::of(&scene.instances)
+        && !range.admits_points(start)
+    {
+        return fail(format!(
+            "the scene's extent ±{} (with its camera) reaches ±{} in the space of an instance that scales \
+             by up to {}, beyond ±{}, the largest coordinate Embree accepts",
+            num(reach.max(far)),
+            num(range.carries(start)),
+            num(range.scale()),
             num(MAX_COORDINATE)
         ));
     }
@@ -206,6 +225,18 @@ mod tests {
             assert!(e.starts_with("dir/m.obj: the scene's extent reaches ±"), "{e}");
             assert!(e.contains("beyond ±4.6e17"), "{e}");
         }
+    }
+
+    #[test]
+    fn instances_that_scale_rays_beyond_embrees_range_are_refused() {
+        let (mut scene, camera) = quad(1e6);
+        let tiny = crate::scene::Instance::new(0, glam::Affine3A::from_scale(Vec3::splat(2e-13))).unwrap();
+        scene.instances = vec![tiny];
+        let e = error(&scene, &camera);
+        assert!(e.contains("in the space of an instance that scales by up to 5.0e12"), "{e}");
+        assert!(e.contains("beyond ±1.8e18, the largest coordinate Embree accepts"), "{e}");
+        scene.instances = vec![crate::scene::Instance::new(0, glam::Affine3A::from_scale(Vec3::splat(0.5))).unwrap()];
+        assert!(check(&scene, &camera).is_ok());
     }
 
     #[test]

@@ -18,6 +18,7 @@ use std::time::Instant;
 
 use glam::Vec3;
 
+use super::object_range::ObjectRange;
 use super::{Accel, AccelInfo, AccelOptions, Backend, BuildQuality, Hit, shadow_t_max};
 use crate::geom::Ray;
 use crate::scene::{Instance, Shape};
@@ -80,6 +81,8 @@ pub struct EmbreeAccel {
     packet_width: usize,
     /// The instances, indexed by `instID[0] − first_instance`.
     instances: Vec<Instance>,
+    /// How far the instances carry rays into their spaces (`None`: no instances).
+    object_range: Option<ObjectRange>,
     first_instance: u32,
     info: AccelInfo,
 }
@@ -184,6 +187,7 @@ impl EmbreeAccel {
             device,
             packet_width,
             instances: instances.to_vec(),
+            object_range: ObjectRange::of(instances),
             first_instance,
             info,
         })
@@ -467,16 +471,25 @@ impl EmbreeAccel {
 
 mod packet;
 
+impl EmbreeAccel {
+    /// Whether `ray` may be passed to Embree: valid ([`Ray::is_valid`]) and, with
+    /// instances, valid in each instance's space too ([`ObjectRange`]).
+    #[inline]
+    fn answers(&self, ray: &Ray) -> bool {
+        ray.is_valid() && self.object_range.is_none_or(|r| r.admits(ray))
+    }
+}
+
 impl Accel for EmbreeAccel {
     fn intersect(&self, ray: &Ray) -> Option<Hit> {
-        if !ray.is_valid() {
+        if !self.answers(ray) {
             return None;
         }
         self.intersect1(ray)
     }
 
     fn occluded(&self, ray: &Ray) -> bool {
-        ray.is_valid() && self.occluded1(ray)
+        self.answers(ray) && self.occluded1(ray)
     }
 
     fn intersect_batch(&self, rays: &[Ray], hits: &mut [Option<Hit>]) {

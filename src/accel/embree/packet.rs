@@ -18,10 +18,10 @@ macro_rules! packet_intersect {
         struct $valid([i32; $n]);
 
         impl EmbreeAccel {
-            /// Intersects up to `$n` rays as one packet (invalid rays, [`Ray::is_valid`],
-            /// are masked off: Embree never sees them).
+            /// Intersects up to `$n` rays as one packet (rays Embree must not see,
+            /// [`EmbreeAccel::answers`], are masked off).
             pub(super) fn $name(&self, rays: &[Ray], hits: &mut [Option<Hit>]) {
-                self.$lanes(rays, hits, Ray::is_valid);
+                self.$lanes(rays, hits, |r| self.answers(r));
             }
 
             /// [`Self::$name`] with the lanes `active` accepts (tests probe Embree's own

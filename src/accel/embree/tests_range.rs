@@ -37,6 +37,14 @@ fn targets() -> Vec<Shape> {
     vec![Shape::Triangles(Arc::new(mesh))]
 }
 
+/// A triangle in x = 0 made `s` times too large, and an instance scaling it by 1/`s`
+/// back to the unit triangle (0, 0, 0), (0, 1, 0), (0, 0, 1).
+fn scaled_instance(s: f32) -> (Vec<Shape>, Vec<Instance>) {
+    let mesh = TriangleMesh::new(vec![Vec3::ZERO, Vec3::new(0.0, s, 0.0), Vec3::new(0.0, 0.0, s)], vec![[0, 1, 2]]);
+    let instance = Instance::new(0, glam::Affine3A::from_scale(Vec3::splat(1.0 / s))).unwrap();
+    (vec![Shape::Triangles(Arc::new(mesh))], vec![instance])
+}
+
 /// Traces `ray` by `mode`, unchecked, as `probe_child` does; `Some(hit)` or `None`.
 fn trace_unchecked(accel: &EmbreeAccel, mode: &str, ray: &Ray) -> Option<bool> {
     let mut hits = [None; 16];
@@ -59,6 +67,20 @@ fn probe_child() {
     let words: Vec<&str> = spec.split_whitespace().collect();
     let v: Vec<f32> = words[1..].iter().map(|w| w.parse().expect("a float")).collect();
     let ray = Ray::new(Vec3::new(v[0], v[1], v[2]), Vec3::new(v[3], v[4], v[5]));
+    if words[0] == "instanced" {
+        // Through the public paths: rays some instance carries beyond the range miss.
+        let (shapes, instances) = scaled_instance(v[6]);
+        let embree = EmbreeAccel::build_instanced(&shapes, &instances, &AccelOptions::default()).unwrap();
+        let bvh = crate::accel::two_level::TwoLevel::build(&shapes, &instances, &Default::default());
+        let (e, b) = (embree.intersect(&ray), bvh.intersect(&ray));
+        assert_eq!(e.is_some(), b.is_some(), "{e:?} vs {b:?}");
+        assert_eq!(embree.occluded(&ray), bvh.occluded(&ray));
+        let mut packet = [None; 8];
+        embree.intersect8(&[ray; 8], &mut packet);
+        assert!(packet.iter().all(|p| p.is_some() == e.is_some()));
+        println!("probe: {}", if e.is_some() { "hit" } else { "miss" });
+        return;
+    }
     let accel = EmbreeAccel::build(&targets(), &AccelOptions::default()).unwrap();
     let hit = trace_unchecked(&accel, words[0], &ray).expect("a known mode");
     println!("probe: {}", if hit { "hit" } else { "miss" });
@@ -67,6 +89,11 @@ fn probe_child() {
 /// How a probe of `mode` with origin `o` and direction `d` ended: `Ok(hit)`, or
 /// `Err(signal)`.
 fn probe(mode: &str, o: Vec3, d: Vec3) -> std::result::Result<bool, i32> {
+    probe_with(mode, o, d, 1.0)
+}
+
+/// [`probe`] with `s` for the `instanced` mode's [`scaled_instance`].
+fn probe_with(mode: &str, o: Vec3, d: Vec3, s: f32) -> std::result::Result<bool, i32> {
     let exe = std::env::current_exe().unwrap();
     // No core file for the expected aborts.
     let out = Command::new("sh")
@@ -74,7 +101,7 @@ fn probe(mode: &str, o: Vec3, d: Vec3) -> std::result::Result<bool, i32> {
         .arg("ulimit -c 0 && exec \"$0\" \"$@\"")
         .arg(exe)
         .args(["--exact", "accel::embree::tests_range::probe_child", "--ignored", "--nocapture"])
-        .env(PROBE_VAR, format!("{mode} {} {} {} {} {} {}", o.x, o.y, o.z, d.x, d.y, d.z))
+        .env(PROBE_VAR, format!("{mode} {} {} {} {} {} {} {s}", o.x, o.y, o.z, d.x, d.y, d.z))
         .stdin(Stdio::null())
         .output()
         .unwrap();
@@ -115,6 +142,17 @@ fn validity_range_is_flt_large() {
     if !aborted {
         eprintln!("NOTICE: this Embree build does not assert on invalid rays");
     }
+}
+
+/// A world ray from x = 10⁶ into an instance scaled by 2·10⁻¹³ reaches 5·10¹⁸ in its
+/// space, where Embree asserts (`bvh_intersector1.cpp:59`, measured): both backends
+/// answer it with a miss instead, and still hit from x = 1 (5·10¹² in its space).
+#[test]
+fn rays_an_instance_carries_beyond_the_range_miss_on_both_backends() {
+    let (o_far, o_near, d) = (Vec3::new(1e6, 0.25, 0.25), Vec3::new(1.0, 0.25, 0.25), -Vec3::X);
+    assert_eq!(probe_with("instanced", o_far, d, 5e12), Ok(false), "carried to 5e18: a miss, no abort");
+    assert_eq!(probe_with("instanced", o_near, d, 5e12), Ok(true), "carried to 5e12: a hit");
+    assert_eq!(probe_with("instanced", o_far, d, 1e10), Ok(true), "carried to 1e16: a hit");
 }
 
 /// Just inside the bound both backends trace the ray; just outside both answer a
