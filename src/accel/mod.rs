@@ -8,6 +8,7 @@ pub mod bvh;
 #[cfg(feature = "embree")]
 #[allow(unsafe_code)]
 pub mod embree;
+pub mod object_range;
 pub mod two_level;
 pub mod workload;
 
@@ -45,7 +46,9 @@ pub struct Hit {
 ///
 /// Both queries consider hits with `t_min ≤ t ≤ t_max` (a hit exactly at an end
 /// is not promised either way) and cull no faces: refracted rays leave through
-/// back faces. Invalid rays (see [`Ray::is_valid`]) miss.
+/// back faces. Invalid rays (see [`Ray::is_valid`]) miss, and so, in a scene with
+/// instances, do rays some instance could carry beyond Embree's range in its own
+/// space ([`object_range::ObjectRange`]).
 pub trait Accel: Send + Sync {
     /// The closest hit along `ray`, if any.
     fn intersect(&self, ray: &Ray) -> Option<Hit>;
@@ -243,11 +246,13 @@ pub fn shadow_t_max(t_max: f32) -> f32 {
     if t_max.is_finite() { t_max * (1.0 - 4.0 * f32::EPSILON) } else { t_max }
 }
 
-/// The unit normal of a triangle, `normalize((p1 − p0) × (p2 − p0))`.
+/// The unit normal of a triangle, `normalize((p1 − p0) × (p2 − p0))`, also for
+/// triangles whose cross product's squared length overflows or underflows f32
+/// ([`crate::geom::normalize_robust`]: edges beyond ~4·10⁹ or below ~10⁻¹⁰).
 #[inline]
 #[must_use]
 pub fn triangle_normal(p0: Vec3, p1: Vec3, p2: Vec3) -> Vec3 {
-    (p1 - p0).cross(p2 - p0).normalize_or_zero()
+    crate::geom::normalize_robust((p1 - p0).cross(p2 - p0))
 }
 
 /// A rayon pool of `threads` threads (0: one per core) for tracing rays. Each thread
