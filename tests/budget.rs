@@ -290,10 +290,13 @@ fn flags_and_settings_set_the_memory_limit() {
     let toml = toml.to_str().unwrap();
     let (code, err) = snell(&["render", toml, "-o", "a.png"], d);
     assert_eq!(code, Some(2));
-    assert!(
-        err.starts_with("snell: cannot load ")
-            && err.contains(&format!("s.toml:8:8: with this model the scene {MODEL_NEEDS}")),
-        "{err}"
+    // One line, naming the scene file once, at the include.
+    assert_eq!(
+        err,
+        format!(
+            "snell: {toml}:8:8: with this model the scene {MODEL_NEEDS}, over the memory limit of 16.0 KiB; \
+             raise it with --memory-limit or [render] memory_limit"
+        )
     );
     assert!(!d.join("a.png").exists());
     // The flag raises the file's limit, at load and for the render.
