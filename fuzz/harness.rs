@@ -13,6 +13,11 @@
 /// What separates the files of one input.
 pub const PART: &[u8] = b"\n--snell-fuzz-part--\n";
 
+/// The memory limit of a fuzzed scene, and its texture budget (bytes).
+pub const MEMORY_LIMIT: u64 = 1 << 30;
+/// See [`MEMORY_LIMIT`].
+pub const TEXTURE_BUDGET: u64 = 64 << 20;
+
 /// Which loader an input is for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
@@ -76,12 +81,16 @@ pub fn run(format: Format, data: &[u8]) {
         }
     }
     let Ok((mut scene, _warnings)) = snell::scene::load_with_warnings(&dir.path().join(names[0])) else { return };
+    // Small budgets, so that a scene asking for gigabytes is refused quickly (the
+    // refusal is what is being tested), not slowly granted.
     let s = &mut scene.settings;
     s.width = 16;
     s.height = 16;
     s.spp = 1;
     s.max_depth = s.max_depth.min(8);
     s.threads = 1;
+    s.memory_limit = Some(MEMORY_LIMIT);
+    s.texture_budget = Some(TEXTURE_BUDGET);
     for &backend in snell::accel::Backend::available() {
         scene.settings.accel = Some(backend);
         let Ok(render) = snell::integrator::render(&scene, &Default::default()) else { continue };
