@@ -15,7 +15,8 @@ use std::process::Command;
 use glam::{Affine3A, Vec3};
 
 use snell::accel::{self, AccelOptions, Backend, BuildQuality};
-use snell::scene::{self, Instance, Shape, generate};
+use snell::geom::{Instance, Shape};
+use snell::scene::{self, generate};
 
 /// A `/proc/self/status` field, in bytes.
 fn status(field: &str) -> u64 {

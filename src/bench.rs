@@ -26,7 +26,8 @@ use snell::accel::bvh::BvhOptions;
 use snell::accel::workload::{self, Workload};
 use snell::accel::{self, Accel, AccelOptions, Backend, BuildQuality};
 use snell::geom::Ray;
-use snell::scene::{Shape, TriangleMesh, generate, gltf};
+use snell::geom::{Shape, TriangleMesh};
+use snell::scene::{generate, gltf};
 use snell::shading::{reflect, refract};
 
 #[derive(clap::Args)]

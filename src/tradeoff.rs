@@ -37,9 +37,10 @@ use snell::accel::bvh::BvhOptions;
 use snell::accel::{self, Accel, AccelOptions, Backend, BuildQuality};
 use snell::film::Film;
 use snell::film::metrics::{self, ImageError};
+use snell::geom::{Shape, Sphere, TriangleMesh};
 use snell::integrator::{self, RenderOptions};
 use snell::scene::settings::{AcneMethod, FresnelModel, SpectralMode};
-use snell::scene::{Light, RenderSettings, Scene, Shape, Sphere, TriangleMesh};
+use snell::scene::{Light, RenderSettings, Scene};
 
 #[derive(clap::Args)]
 pub struct TradeoffArgs {

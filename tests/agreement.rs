@@ -14,7 +14,8 @@ use std::sync::Arc;
 use glam::Vec3;
 use snell::accel::{Accel, BuildQuality, Hit, workload};
 use snell::geom::{Aabb, Ray, SplitMix64};
-use snell::scene::{Shape, Sphere, TriangleMesh, generate};
+use snell::geom::{Shape, Sphere, TriangleMesh};
+use snell::scene::generate;
 
 use crate::util;
 
@@ -157,9 +158,9 @@ fn occlusion_disagreements(shapes: &[Shape], a: &dyn Accel, b: &dyn Accel, rays:
 
 /// Exact answers, for settling disagreements: every primitive tested in f64.
 mod reference {
-    use snell::accel::{Hit, shadow_t_max};
+    use snell::geom::{Hit, shadow_t_max};
     use snell::geom::Ray;
-    use snell::scene::Shape;
+    use snell::geom::Shape;
 
     /// A primitive the ray passes through or within rounding of.
     pub struct RefHit {

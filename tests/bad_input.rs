@@ -6,8 +6,9 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
+use snell::geom::Shape;
 use snell::scene::material::Ior;
-use snell::scene::{Model, Scene, Shape, load_with_warnings};
+use snell::scene::{Model, Scene, load_with_warnings};
 
 fn write(dir: &Path, name: &str, bytes: impl AsRef<[u8]>) -> PathBuf {
     let p = dir.join(name);

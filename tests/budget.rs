@@ -6,9 +6,10 @@
 use std::path::{Path, PathBuf};
 
 use glam::{Affine3A, Quat, Vec3};
+use snell::geom::{Instance, Shape};
 use snell::integrator::{self, RenderOptions};
 use snell::scene::budget::GIB;
-use snell::scene::{self, Camera, Illuminant, Instance, Light, Scene, Shape, generate};
+use snell::scene::{self, Camera, Illuminant, Light, Scene, generate};
 
 use crate::repro::run_limited;
 

@@ -172,7 +172,7 @@ fn the_stored_latin1_reproduction_loads() {
     }
     let (s, w) = loads(&p);
     assert_eq!(w, [format!("{}: line 1: not UTF-8; non-UTF-8 bytes read as Latin-1", p.display())]);
-    let snell::scene::Shape::Triangles(mesh) = &s.shapes[0] else { panic!("triangles") };
+    let snell::geom::Shape::Triangles(mesh) = &s.shapes[0] else { panic!("triangles") };
     assert_eq!(mesh.len(), 2);
 }
 

@@ -11,9 +11,10 @@ use std::path::{Path, PathBuf};
 
 use glam::{Affine3A, Vec3};
 use snell::accel::{self, Accel, AccelOptions, Backend, Hit};
+use snell::geom::Instance;
 use snell::geom::{Ray, SplitMix64};
 use snell::integrator::{self, RenderOptions};
-use snell::scene::{self, Camera, Illuminant, Instance, Light, Scene, generate};
+use snell::scene::{self, Camera, Illuminant, Light, Scene, generate};
 
 use crate::util;
 
@@ -349,7 +350,7 @@ fn a_scene_file_including_an_instanced_model_keeps_its_instances() {
 fn emissive_instances_get_stand_in_lights_where_they_are() {
     // An emissive quad (prototype at the origin) placed at x = −5 and x = +5, no lights:
     // the stand-in point lights sit at the two placed quads, none at the origin.
-    let mesh = snell::scene::TriangleMesh::new(
+    let mesh = snell::geom::TriangleMesh::new(
         vec![
             Vec3::new(-1.0, 0.0, -1.0),
             Vec3::new(1.0, 0.0, -1.0),
@@ -360,7 +361,7 @@ fn emissive_instances_get_stand_in_lights_where_they_are() {
     );
     let glow = snell::scene::Material { emission: Vec3::splat(2.0), ..snell::scene::Material::default() };
     let mut s = Scene {
-        shapes: vec![snell::scene::Shape::Triangles(std::sync::Arc::new(mesh))],
+        shapes: vec![snell::geom::Shape::Triangles(std::sync::Arc::new(mesh))],
         surfaces: vec![snell::scene::Surface::default()],
         materials: vec![glow],
         ..Scene::default()
@@ -384,7 +385,7 @@ fn emissive_instances_get_stand_in_lights_where_they_are() {
 }
 
 /// A grid of `n`×`n` quads over the unit square in xz, with UVs = (x, z) and normals +y.
-fn uv_grid(n: u32) -> (snell::scene::TriangleMesh, snell::scene::Surface) {
+fn uv_grid(n: u32) -> (snell::geom::TriangleMesh, snell::scene::Surface) {
     let mut positions = Vec::new();
     let mut uvs = Vec::new();
     for j in 0..=n {
@@ -404,7 +405,7 @@ fn uv_grid(n: u32) -> (snell::scene::TriangleMesh, snell::scene::Surface) {
     }
     let normals = vec![Vec3::Y; positions.len()];
     let surface = snell::scene::Surface { material: 0, normals: Some(normals), uvs: vec![uvs], tangents: None };
-    (snell::scene::TriangleMesh::new(positions, indices), surface)
+    (snell::geom::TriangleMesh::new(positions, indices), surface)
 }
 
 #[test]
@@ -412,8 +413,9 @@ fn textured_instances_render_as_their_flattened_copies() {
     // A UV checker (colour) with a UV bump on a grid placed three times: rotated and
     // scaled, mirrored, and tilted. UVs, ∂p/∂u and ∂p/∂v and the bumped normal of an
     // instanced hit must be those of the world-space copy.
+    use snell::geom::Shape;
     use snell::scene::material::{Bump, Pattern, Phong, Procedural, TexSpace, TextureRef};
-    use snell::scene::{Material, Model, Rgb, Shape};
+    use snell::scene::{Material, Model, Rgb};
     let (mesh, surface) = uv_grid(4);
     let checker = Procedural {
         pattern: Pattern::Checker,

@@ -5,8 +5,9 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 
 use glam::{Mat4, Vec3};
+use snell::geom::Shape;
 use snell::scene::material::{Attenuation, Ior, Wrap};
-use snell::scene::{Fov, Light, Model, Projection, Scene, Shape, gltf, load_with_warnings};
+use snell::scene::{Fov, Light, Model, Projection, Scene, gltf, load_with_warnings};
 
 use crate::util;
 

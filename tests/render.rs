@@ -13,13 +13,13 @@ use std::sync::atomic::AtomicBool;
 use glam::Vec3;
 use snell::accel::{self, AccelOptions, Backend};
 use snell::film::Film;
+use snell::geom::{Shape, Sphere, TriangleMesh};
 use snell::integrator::{self, Render, RenderOptions};
 use snell::scene::material::{Attenuation, Dielectric, Ior, Phong};
 use snell::scene::settings::{AcneMethod, FresnelModel};
-use snell::scene::{
-    Camera, Illuminant, Light, Material, Model, Projection, Rgb, Scene, Shape, Sphere, Surface, TriangleMesh,
-};
+use snell::scene::{Camera, Illuminant, Light, Material, Model, Projection, Rgb, Scene, Surface};
 use snell::scene::{generate, showcase};
+
 use snell::shading::fresnel::fresnel_dielectric;
 
 // ---------------------------------------------------------------- scene building

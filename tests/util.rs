@@ -5,7 +5,8 @@ use std::sync::{Arc, OnceLock};
 
 use snell::accel::{self, Accel, AccelOptions, Backend, BuildQuality};
 use snell::film::Film;
-use snell::scene::{Shape, TriangleMesh, gltf};
+use snell::geom::{Shape, TriangleMesh};
+use snell::scene::gltf;
 
 /// The third-party asset folder (`SNELL_ASSETS`, default `../shared/assets`).
 ///

@@ -15,32 +15,9 @@ pub mod workload;
 use std::fmt;
 use std::str::FromStr;
 
-use glam::Vec3;
-
-use crate::geom::Ray;
-use crate::scene::{Instance, Shape};
+pub use crate::geom::Hit;
+use crate::geom::{Instance, Ray, Shape};
 use crate::{Error, Result};
-
-/// A ray's closest intersection.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Hit {
-    /// Ray parameter of the hit, in units of the ray's direction.
-    pub t: f32,
-    /// Barycentric coordinate of vertex 1: the hit is `(1 − u − v)·p0 + u·p1 + v·p2`.
-    /// Zero for spheres.
-    pub u: f32,
-    /// Barycentric coordinate of vertex 2. Zero for spheres.
-    pub v: f32,
-    /// Unit geometric normal in world space: `normalize((p1 − p0) × (p2 − p0))` for
-    /// triangles, outward for spheres; on an instance, the object-space normal by the
-    /// inverse transpose of its transform.
-    pub ng: Vec3,
-    /// Geometry id: the index of the shape in the shape list, or for a hit on
-    /// instance k, `shapes.len() + k` (see [`crate::scene::Scene`]).
-    pub geom_id: u32,
-    /// Index of the triangle or sphere within its shape (the prototype's, on an instance).
-    pub prim_id: u32,
-}
 
 /// Closest-hit and occlusion queries over a fixed set of shapes.
 ///
@@ -234,25 +211,6 @@ pub fn build_instanced(shapes: &[Shape], instances: &[Instance], options: &Accel
         #[cfg(not(feature = "embree"))]
         Backend::Embree => Err(Error::BackendUnavailable("embree".into())),
     }
-}
-
-/// The end of an occlusion query's range: `t_max` shortened by a few ulps, so that
-/// a surface lying exactly at the end (the light's own geometry, or the target
-/// point of a shadow ray) does not count. Embree promises nothing at exactly
-/// `tfar`, so both backends query `[t_min, shadow_t_max(t_max)]`.
-#[inline]
-#[must_use]
-pub fn shadow_t_max(t_max: f32) -> f32 {
-    if t_max.is_finite() { t_max * (1.0 - 4.0 * f32::EPSILON) } else { t_max }
-}
-
-/// The unit normal of a triangle, `normalize((p1 − p0) × (p2 − p0))`, also for
-/// triangles whose cross product's squared length overflows or underflows f32
-/// ([`crate::geom::normalize_robust`]: edges beyond ~4·10⁹ or below ~10⁻¹⁰).
-#[inline]
-#[must_use]
-pub fn triangle_normal(p0: Vec3, p1: Vec3, p2: Vec3) -> Vec3 {
-    crate::geom::normalize_robust((p1 - p0).cross(p2 - p0))
 }
 
 /// A rayon pool of `threads` threads (0: one per core) for tracing rays. Each thread

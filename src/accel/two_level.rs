@@ -25,7 +25,7 @@ use super::object_range::ObjectRange;
 use super::{Accel, AccelInfo, Backend, Hit};
 use crate::geom::float::gamma;
 use crate::geom::{Aabb, Ray};
-use crate::scene::{Instance, Shape, TriangleMesh};
+use crate::geom::{Instance, Shape, TriangleMesh};
 
 /// Most instances in one top-level leaf.
 pub const TOP_LEAF_SIZE: usize = 2;
@@ -82,7 +82,7 @@ impl TwoLevel {
     #[must_use]
     pub fn build(shapes: &[Shape], instances: &[Instance], options: &BvhOptions) -> TwoLevel {
         let start = Instant::now();
-        let prototype = crate::scene::prototype_mask(shapes.len(), instances);
+        let prototype = crate::geom::prototype_mask(shapes.len(), instances);
         let empty = Shape::Triangles(std::sync::Arc::new(TriangleMesh::default()));
         let flat = prototype.iter().any(|p| !p).then(|| {
             let world: Vec<Shape> =
@@ -300,7 +300,7 @@ mod tests {
     use glam::{Affine3A, Quat};
 
     use super::*;
-    use crate::scene::Sphere;
+    use crate::geom::Sphere;
 
     fn quad() -> Shape {
         let p = vec![

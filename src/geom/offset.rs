@@ -30,7 +30,7 @@ use glam::Vec3;
 
 use super::Ray;
 use super::float::{gamma, next_float_down, next_float_up};
-use crate::accel::shadow_t_max;
+use super::shadow_t_max;
 use crate::scene::settings::AcneMethod;
 
 /// Below this magnitude a coordinate is offset by a fixed distance, not in ulps
@@ -188,7 +188,7 @@ mod tests {
     use crate::accel::Accel;
     use crate::accel::bvh::{Bvh, BvhOptions};
     use crate::geom::SplitMix64;
-    use crate::scene::{Shape, Sphere, TriangleMesh};
+    use crate::geom::{Shape, Sphere, TriangleMesh};
 
     /// 10^U(−e, e), pbrt-v4's `pExp` (shapes_test.cpp).
     fn p_exp(rng: &mut SplitMix64, e: f32) -> f32 {

@@ -69,6 +69,16 @@ impl Ray {
     }
 }
 
+/// The end of an occlusion query's range: `t_max` shortened by a few ulps, so that
+/// a surface lying exactly at the end (the light's own geometry, or the target
+/// point of a shadow ray) does not count. Embree promises nothing at exactly
+/// `tfar`, so both backends query `[t_min, shadow_t_max(t_max)]`.
+#[inline]
+#[must_use]
+pub fn shadow_t_max(t_max: f32) -> f32 {
+    if t_max.is_finite() { t_max * (1.0 - 4.0 * f32::EPSILON) } else { t_max }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

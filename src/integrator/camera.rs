@@ -17,6 +17,7 @@ use glam::{Mat4, Vec3};
 
 use crate::geom::Ray;
 use crate::scene::{Camera, Fov, Projection};
+
 use crate::{Error, Result};
 
 /// A ray cone (Akenine-Möller et al., Ray Tracing Gems, ch. 20): its width is

@@ -28,6 +28,7 @@ use glam::Vec3;
 use crate::accel::object_range::ObjectRange;
 use crate::geom::{Aabb, MAX_COORDINATE};
 use crate::scene::{Camera, Projection, Scene};
+
 use crate::{Error, Result};
 
 /// The largest coordinate geometry may have: a quarter of [`MAX_COORDINATE`].
@@ -185,8 +186,8 @@ mod tests {
     use std::sync::Arc;
 
     use super::*;
+    use crate::geom::{Shape, TriangleMesh};
     use crate::scene::defaults::framing_camera;
-    use crate::scene::{Shape, TriangleMesh};
 
     /// A square of half size `s` in z = 0, from `file`, framed by the default camera.
     fn quad(s: f32) -> (Scene, Camera) {
@@ -230,12 +231,12 @@ mod tests {
     #[test]
     fn instances_that_scale_rays_beyond_embrees_range_are_refused() {
         let (mut scene, camera) = quad(1e6);
-        let tiny = crate::scene::Instance::new(0, glam::Affine3A::from_scale(Vec3::splat(2e-13))).unwrap();
+        let tiny = crate::geom::Instance::new(0, glam::Affine3A::from_scale(Vec3::splat(2e-13))).unwrap();
         scene.instances = vec![tiny];
         let e = error(&scene, &camera);
         assert!(e.contains("in the space of an instance that scales by up to 5.0e12"), "{e}");
         assert!(e.contains("beyond ±1.8e18, the largest coordinate Embree accepts"), "{e}");
-        scene.instances = vec![crate::scene::Instance::new(0, glam::Affine3A::from_scale(Vec3::splat(0.5))).unwrap()];
+        scene.instances = vec![crate::geom::Instance::new(0, glam::Affine3A::from_scale(Vec3::splat(0.5))).unwrap()];
         assert!(check(&scene, &camera).is_ok());
     }
 

@@ -61,8 +61,9 @@ mod tests {
 
     use super::*;
     use crate::accel::Backend;
+    use crate::geom::{Shape, TriangleMesh};
+    use crate::scene::RenderSettings;
     use crate::scene::budget::MachineMemory;
-    use crate::scene::{RenderSettings, Shape, TriangleMesh};
 
     /// One triangle (3 vertices) at 100×50 pixels, for the BVH.
     fn triangle() -> Scene {

@@ -42,6 +42,7 @@ use crate::accel::{self, Accel, AccelInfo, AccelOptions, Backend};
 use crate::film::Film;
 use crate::scene::settings::{AcneMethod, SpectralMode};
 use crate::scene::{RenderSettings, Scene};
+
 use crate::shading::spectrum::MAX_WAVELENGTHS;
 use crate::{Error, Result};
 

@@ -32,6 +32,7 @@ use crate::accel::Hit;
 use crate::geom::{Ray, spawn_ray};
 use crate::scene::material::{Dielectric, Phong};
 use crate::scene::{Model, Rgb};
+
 use crate::shading::spectrum::{Spectrum, Wavelengths};
 use crate::shading::{IorStack, LightSample, Normals};
 

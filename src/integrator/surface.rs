@@ -24,7 +24,8 @@ use crate::accel::Hit;
 use crate::geom::Ray;
 use crate::geom::float::gamma;
 use crate::geom::offset::{sphere_point_error, triangle_point_error};
-use crate::scene::{Instance, Scene, Shape};
+use crate::geom::{Instance, Shape};
+use crate::scene::Scene;
 use crate::shading::texture::{MAX_UV_SETS, TexPoint, fallback_frame, triangle_frame};
 
 /// Where a ray hit, ready to shade.
@@ -186,7 +187,8 @@ mod tests {
     use std::sync::Arc;
 
     use super::*;
-    use crate::scene::{Sphere, Surface, TriangleMesh};
+    use crate::geom::{Sphere, TriangleMesh};
+    use crate::scene::Surface;
 
     fn triangle_scene(normals: Option<Vec<Vec3>>) -> Scene {
         let mesh = TriangleMesh::new(

@@ -36,6 +36,7 @@ use crate::geom::{Ray, spawn_ray, spawn_ray_to};
 use crate::scene::material::Phong;
 use crate::scene::settings::{AcneMethod, FresnelModel};
 use crate::scene::{Material, Model, Rgb, Scene};
+
 use crate::shading::mirror::mirror;
 use crate::shading::texture::{MaterialTextures, TexPoint, TextureSet};
 use crate::shading::{IorStack, LightColor, LightSample, Lobe, Normals};

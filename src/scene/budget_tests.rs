@@ -5,7 +5,8 @@ use std::sync::Arc;
 use glam::{Affine3A, Vec2, Vec3};
 
 use super::*;
-use crate::scene::{Instance, Sphere, Surface, TriangleMesh};
+use crate::geom::{Instance, Sphere, TriangleMesh};
+use crate::scene::Surface;
 
 #[test]
 fn sizes_parse_with_and_without_units() {

@@ -146,7 +146,8 @@ mod tests {
     use std::sync::Arc;
 
     use super::*;
-    use crate::scene::{Material, Surface, TriangleMesh};
+    use crate::geom::TriangleMesh;
+    use crate::scene::{Material, Surface};
 
     fn quad_scene(emission: Vec3) -> Scene {
         let mesh = TriangleMesh::new(

@@ -24,7 +24,6 @@ mod scene_defs;
 pub mod scene_file;
 mod scene_values;
 pub mod settings;
-mod shape;
 pub mod showcase;
 mod tangents;
 mod uri;
@@ -37,12 +36,11 @@ pub use light::{Illuminant, Light};
 pub use load::{LoadOptions, load, load_with, load_with_warnings};
 pub use material::{Material, Model, Rgb};
 pub use settings::RenderSettings;
-pub use shape::{Instance, Shape, Sphere, TriangleMesh};
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use rayon::prelude::*;
 
-use crate::geom::Aabb;
+use crate::geom::{Aabb, Instance, Shape, Sphere, TriangleMesh, prototype_mask};
 
 /// Shading attributes of one shape: its material and per-vertex data (indexed like the
 /// mesh's positions; `None` where the file has none and nothing needs them).
@@ -222,17 +220,6 @@ impl Scene {
         }
         Ok(())
     }
-}
-
-/// Per shape of `count`, whether some instance points to it.
-pub(crate) fn prototype_mask(count: usize, instances: &[Instance]) -> Vec<bool> {
-    let mut mask = vec![false; count];
-    for i in instances {
-        if let Some(m) = mask.get_mut(i.shape() as usize) {
-            *m = true;
-        }
-    }
-    mask
 }
 
 /// A world-space copy of `shape` (with `surface`) placed by `instance`. Spheres keep

@@ -17,8 +17,8 @@ use rayon::prelude::*;
 use super::leaf::LANES;
 use super::{BvhOptions, MAX_DEPTH, Node, NodePair};
 use crate::geom::Aabb;
+use crate::geom::Shape;
 use crate::geom::float::{next_float_down, next_float_up};
-use crate::scene::Shape;
 
 /// Most SAH bins per axis that [`super::BvhOptions::bins`] may ask for.
 pub const MAX_BINS: usize = 32;

@@ -13,7 +13,7 @@ use super::WideNode;
 use super::builder::Ref;
 use super::pages::PageArray;
 use super::wide::WIDTH;
-use crate::scene::Shape;
+use crate::geom::Shape;
 
 /// Primitives per block.
 pub const LANES: usize = 4;

@@ -71,8 +71,8 @@ use std::time::Instant;
 use glam::{Vec3, Vec4};
 
 use crate::accel::{Accel, AccelInfo, Backend, Hit};
+use crate::geom::Shape;
 use crate::geom::{Aabb, Ray};
-use crate::scene::Shape;
 use pages::PageArray;
 
 /// Build parameters of the BVH.
@@ -232,8 +232,8 @@ pub struct Bvh {
 
 impl Bvh {
     /// Builds the BVH over the valid primitives of `shapes` (invalid triangles and
-    /// spheres, see [`crate::scene::TriangleMesh::is_valid_triangle`] and
-    /// [`crate::scene::Sphere::is_valid`], are left out). Never fails: an empty
+    /// spheres, see [`crate::geom::TriangleMesh::is_valid_triangle`] and
+    /// [`crate::geom::Sphere::is_valid`], are left out). Never fails: an empty
     /// scene gives an empty tree that every ray misses.
     #[must_use]
     pub fn build(shapes: &[Shape], options: &BvhOptions) -> Self {

@@ -173,7 +173,7 @@ mod tests {
         use crate::accel::Accel;
         use crate::accel::bvh::tests_random::{random_ray, soup};
         use crate::accel::bvh::{Block, Bvh, BvhOptions};
-        use crate::scene::Shape;
+        use crate::geom::Shape;
 
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(11);
         // 60k triangles: over 12k blocks, so the blocks alone pass MIN_BYTES.

@@ -27,7 +27,7 @@ use super::builder::{
     median_split, partition, relocate,
 };
 use super::{Node, NodePair};
-use crate::scene::Shape;
+use crate::geom::Shape;
 
 /// Settings of spatial splits, see [`super::Bvh::build_spatial`].
 #[derive(Clone, Copy, Debug, PartialEq)]

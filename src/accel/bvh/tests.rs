@@ -13,7 +13,7 @@ use super::builder::Ref;
 use super::{Block, Bvh, BvhOptions, LANES, MAX_DEPTH, Node, NodePair, SpatialSplits, WideNode};
 use crate::accel::{Accel, Backend};
 use crate::geom::Ray;
-use crate::scene::{Shape, Sphere, TriangleMesh};
+use crate::geom::{Shape, Sphere, TriangleMesh};
 
 pub(super) fn mesh(positions: Vec<Vec3>, indices: Vec<[u32; 3]>) -> Shape {
     Shape::Triangles(Arc::new(TriangleMesh::new(positions, indices)))

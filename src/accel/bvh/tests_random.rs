@@ -11,7 +11,7 @@ use super::tests::{build_with, spheres};
 use super::{Bvh, BvhOptions, Kernel};
 use crate::accel::Accel;
 use crate::geom::Ray;
-use crate::scene::{Shape, TriangleMesh};
+use crate::geom::{Shape, TriangleMesh};
 
 pub(super) fn vec3(rng: &mut Pcg64Mcg, lo: f32, hi: f32) -> Vec3 {
     Vec3::new(rng.random_range(lo..hi), rng.random_range(lo..hi), rng.random_range(lo..hi))

@@ -14,7 +14,7 @@ use super::tests_random::{brute_force, compare, random_ray, random_scene, vec3};
 use super::{Bvh, BvhOptions, LANES, SpatialSplits};
 use crate::accel::Accel;
 use crate::geom::Ray;
-use crate::scene::{Shape, TriangleMesh};
+use crate::geom::{Shape, TriangleMesh};
 
 /// Primitives stored in the leaves, counting each leaf's copy.
 fn stored(bvh: &Bvh) -> usize {

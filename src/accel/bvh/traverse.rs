@@ -25,9 +25,9 @@ use super::intersect::{Watertight, Watertight4, sphere, sphere_normal};
 use super::leaf::{self, Block, LANES};
 use super::wide::{GROUPS, WIDTH, WideNode};
 use super::{Bvh, MAX_DEPTH};
-use crate::accel::{Hit, triangle_normal};
 use crate::geom::Ray;
 use crate::geom::float::gamma;
+use crate::geom::{Hit, triangle_normal};
 
 /// The per-ray constants of the slab test.
 #[derive(Clone, Copy, Debug)]

@@ -214,7 +214,8 @@ mod tests {
     use super::*;
     use crate::accel::bvh::BvhOptions;
     use crate::accel::bvh::builder::{build_tree, collect_refs};
-    use crate::scene::{Shape, generate};
+    use crate::geom::Shape;
+    use crate::scene::generate;
 
     /// The SAH cost of the wide subtree under node `i`, in [`Plan`]'s units (slot
     /// counts are still primitive counts before packing).

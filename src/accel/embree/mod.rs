@@ -19,9 +19,10 @@ use std::time::Instant;
 use glam::Vec3;
 
 use super::object_range::ObjectRange;
-use super::{Accel, AccelInfo, AccelOptions, Backend, BuildQuality, Hit, shadow_t_max};
+use super::{Accel, AccelInfo, AccelOptions, Backend, BuildQuality, Hit};
 use crate::geom::Ray;
-use crate::scene::{Instance, Shape};
+use crate::geom::shadow_t_max;
+use crate::geom::{Instance, Shape};
 use crate::{Error, Result};
 
 #[allow(
@@ -132,7 +133,7 @@ impl EmbreeAccel {
             .ok()
             .filter(|_| shapes.len().checked_add(instances.len()).is_some_and(|n| u32::try_from(n).is_ok()))
             .ok_or_else(|| Error::Invalid("more than 2³² shapes and instances".into()))?;
-        let prototype = crate::scene::prototype_mask(shapes.len(), instances);
+        let prototype = crate::geom::prototype_mask(shapes.len(), instances);
         let mut primitives = 0;
         for (id, shape) in shapes.iter().enumerate() {
             if !prototype[id] {

@@ -4,7 +4,7 @@ use std::sync::Arc;
 
 use super::*;
 use crate::geom::float::{assert_ulps, assert_vec_ulps};
-use crate::scene::{Sphere, TriangleMesh};
+use crate::geom::{Sphere, TriangleMesh};
 
 /// How far Embree's t may be from the exact t on these small, axis-aligned cases:
 /// its SSE, AVX, AVX2 and AVX-512 kernels round t = T/den differently (a reciprocal

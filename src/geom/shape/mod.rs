@@ -1,11 +1,12 @@
-//! Shapes: triangle meshes and analytic spheres.
+//! Shapes: triangle meshes, analytic spheres and instances of them, and the hits rays make
+//! on them.
 
 use std::sync::Arc;
 
 use glam::{Affine3A, Mat3A, Vec3};
 
-use crate::geom::float::gamma;
-use crate::geom::{Aabb, Ray};
+use super::float::gamma;
+use super::{Aabb, Ray};
 
 /// An indexed triangle mesh in world space.
 ///
@@ -127,7 +128,7 @@ impl Shape {
     }
 }
 
-/// One shape of [`Scene::shapes`](super::Scene) placed in the world by an affine
+/// One shape of a scene's shape list placed in the world by an affine
 /// transform: the same triangles drawn several times without being copied.
 ///
 /// The shape it points to is a *prototype*: its positions, normals and tangents are in
@@ -241,4 +242,47 @@ impl Instance {
             b.grow(self.to_world.transform_point3(corner))
         })
     }
+}
+
+/// A ray's closest intersection.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Ray parameter of the hit, in units of the ray's direction.
+    pub t: f32,
+    /// Barycentric coordinate of vertex 1: the hit is `(1 − u − v)·p0 + u·p1 + v·p2`.
+    /// Zero for spheres.
+    pub u: f32,
+    /// Barycentric coordinate of vertex 2. Zero for spheres.
+    pub v: f32,
+    /// Unit geometric normal in world space: `normalize((p1 − p0) × (p2 − p0))` for
+    /// triangles, outward for spheres; on an instance, the object-space normal by the
+    /// inverse transpose of its transform.
+    pub ng: Vec3,
+    /// Geometry id: the index of the shape in the shape list, or for a hit on
+    /// instance k, `shapes.len() + k` (see `Scene` in the `scene` module).
+    pub geom_id: u32,
+    /// Index of the triangle or sphere within its shape (the prototype's, on an instance).
+    pub prim_id: u32,
+}
+
+/// The unit normal of a triangle, `normalize((p1 − p0) × (p2 − p0))`, also for
+/// triangles whose cross product's squared length overflows or underflows f32
+/// ([`super::normalize_robust`]: edges beyond ~4·10⁹ or below ~10⁻¹⁰).
+#[inline]
+#[must_use]
+pub fn triangle_normal(p0: Vec3, p1: Vec3, p2: Vec3) -> Vec3 {
+    super::normalize_robust((p1 - p0).cross(p2 - p0))
+}
+
+/// Per shape of `count`, whether some instance points to it (a prototype, drawn only
+/// through its instances).
+#[must_use]
+pub fn prototype_mask(count: usize, instances: &[Instance]) -> Vec<bool> {
+    let mut mask = vec![false; count];
+    for i in instances {
+        if let Some(m) = mask.get_mut(i.shape() as usize) {
+            *m = true;
+        }
+    }
+    mask
 }
