@@ -7,6 +7,7 @@
 #![warn(missing_docs)]
 
 pub mod accel;
+pub mod color;
 pub mod error;
 pub mod files;
 pub mod film;

@@ -40,7 +40,8 @@ use snell::film::metrics::{self, ImageError};
 use snell::geom::{Shape, Sphere, TriangleMesh};
 use snell::integrator::{self, RenderOptions};
 use snell::scene::settings::{AcneMethod, FresnelModel, SpectralMode};
-use snell::scene::{Light, RenderSettings, Scene};
+use snell::scene::{RenderSettings, Scene};
+use snell::shading::light::Light;
 
 #[derive(clap::Args)]
 pub struct TradeoffArgs {

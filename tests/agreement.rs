@@ -158,9 +158,9 @@ fn occlusion_disagreements(shapes: &[Shape], a: &dyn Accel, b: &dyn Accel, rays:
 
 /// Exact answers, for settling disagreements: every primitive tested in f64.
 mod reference {
-    use snell::geom::{Hit, shadow_t_max};
     use snell::geom::Ray;
     use snell::geom::Shape;
+    use snell::geom::{Hit, shadow_t_max};
 
     /// A primitive the ray passes through or within rounding of.
     pub struct RefHit {

@@ -7,8 +7,9 @@ use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
 use snell::geom::Shape;
-use snell::scene::material::Ior;
-use snell::scene::{Model, Scene, load_with_warnings};
+use snell::scene::{Scene, load_with_warnings};
+use snell::shading::ior::Ior;
+use snell::shading::material::Model;
 
 fn write(dir: &Path, name: &str, bytes: impl AsRef<[u8]>) -> PathBuf {
     let p = dir.join(name);

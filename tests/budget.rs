@@ -9,7 +9,8 @@ use glam::{Affine3A, Quat, Vec3};
 use snell::geom::{Instance, Shape};
 use snell::integrator::{self, RenderOptions};
 use snell::scene::budget::GIB;
-use snell::scene::{self, Camera, Illuminant, Light, Scene, generate};
+use snell::scene::{self, Camera, Scene, generate};
+use snell::shading::light::{Illuminant, Light};
 
 use crate::repro::run_limited;
 

@@ -10,7 +10,8 @@ use std::process::Command;
 use std::time::{Duration, SystemTime};
 
 use snell::film::{Film, output};
-use snell::scene::{Model, Scene, load_with_warnings};
+use snell::scene::{Scene, load_with_warnings};
+use snell::shading::material::Model;
 
 fn write(dir: &Path, name: &str, bytes: impl AsRef<[u8]>) -> PathBuf {
     let p = dir.join(name);

@@ -8,7 +8,8 @@ use std::path::{Path, PathBuf};
 
 use serde_json::{Value, json};
 use snell::integrator::{self, RenderOptions};
-use snell::scene::{self, Model, Scene, load_with_warnings};
+use snell::scene::{self, Scene, load_with_warnings};
+use snell::shading::material::Model;
 
 fn write(dir: &Path, name: &str, bytes: impl AsRef<[u8]>) -> PathBuf {
     let p = dir.join(name);
@@ -83,7 +84,7 @@ fn write_doc(dir: &Path, name: &str, doc: &Value) -> PathBuf {
 }
 
 /// The base colour texture of material 0, if kept.
-fn base_texture(s: &Scene) -> Option<&scene::material::TextureRef> {
+fn base_texture(s: &Scene) -> Option<&snell::shading::texture::TextureRef> {
     match &s.materials[0].model {
         Model::Phong(p) => p.diffuse_texture.as_ref(),
         other => panic!("not Phong: {other:?}"),
@@ -557,13 +558,13 @@ fn gltf_hardening_bad_indices_of_refraction_are_errors() {
     doc["materials"][0]["extensions"]["KHR_materials_ior"]["ior"] = json!(0.0);
     let (s, _) = loads(&write_doc(dir.path(), "zero.gltf", &doc));
     let Model::Dielectric(d) = &s.materials[0].model else { panic!("dielectric") };
-    assert_eq!(d.ior, scene::material::Ior::Constant(f32::INFINITY));
+    assert_eq!(d.ior, snell::shading::ior::Ior::Constant(f32::INFINITY));
     // A dispersion strong enough to take n under 1 in the red: KHR_materials_dispersion
     // clamps the index at 1 there, so it loads.
     doc["materials"][0]["extensions"]["KHR_materials_ior"]["ior"] = json!(1.01);
     doc["materials"][0]["extensions"]["KHR_materials_dispersion"] = json!({ "dispersion": 100.0 });
     let (s, _) = loads(&write_doc(dir.path(), "abbe.gltf", &doc));
     let Model::Dielectric(d) = &s.materials[0].model else { panic!("dielectric") };
-    assert_eq!(d.ior, scene::material::Ior::Abbe { n_d: 1.01, v_d: 0.2 });
+    assert_eq!(d.ior, snell::shading::ior::Ior::Abbe { n_d: 1.01, v_d: 0.2 });
     assert_eq!(d.ior.at(830.0), 1.0);
 }

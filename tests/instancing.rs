@@ -14,7 +14,8 @@ use snell::accel::{self, Accel, AccelOptions, Backend, Hit};
 use snell::geom::Instance;
 use snell::geom::{Ray, SplitMix64};
 use snell::integrator::{self, RenderOptions};
-use snell::scene::{self, Camera, Illuminant, Light, Scene, generate};
+use snell::scene::{self, Camera, Scene, generate};
+use snell::shading::light::{Illuminant, Light};
 
 use crate::util;
 
@@ -359,7 +360,10 @@ fn emissive_instances_get_stand_in_lights_where_they_are() {
         ],
         vec![[0, 2, 1], [0, 3, 2]],
     );
-    let glow = snell::scene::Material { emission: Vec3::splat(2.0), ..snell::scene::Material::default() };
+    let glow = snell::shading::material::Material {
+        emission: Vec3::splat(2.0),
+        ..snell::shading::material::Material::default()
+    };
     let mut s = Scene {
         shapes: vec![snell::geom::Shape::Triangles(std::sync::Arc::new(mesh))],
         surfaces: vec![snell::scene::Surface::default()],
@@ -413,9 +417,11 @@ fn textured_instances_render_as_their_flattened_copies() {
     // A UV checker (colour) with a UV bump on a grid placed three times: rotated and
     // scaled, mirrored, and tilted. UVs, ∂p/∂u and ∂p/∂v and the bumped normal of an
     // instanced hit must be those of the world-space copy.
+    use snell::color::Rgb;
     use snell::geom::Shape;
-    use snell::scene::material::{Bump, Pattern, Phong, Procedural, TexSpace, TextureRef};
-    use snell::scene::{Material, Model, Rgb};
+    use snell::shading::material::Phong;
+    use snell::shading::material::{Material, Model};
+    use snell::shading::texture::{Bump, Pattern, Procedural, TexSpace, TextureRef};
     let (mesh, surface) = uv_grid(4);
     let checker = Procedural {
         pattern: Pattern::Checker,

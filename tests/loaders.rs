@@ -6,8 +6,12 @@ use std::path::{Path, PathBuf};
 
 use glam::{Mat4, Vec3};
 use snell::geom::Shape;
-use snell::scene::material::{Attenuation, Ior, Wrap};
-use snell::scene::{Fov, Light, Model, Projection, Scene, gltf, load_with_warnings};
+use snell::scene::{Fov, Projection, Scene, gltf, load_with_warnings};
+use snell::shading::ior::Ior;
+use snell::shading::light::Light;
+use snell::shading::material::Attenuation;
+use snell::shading::material::{Mirror, Model};
+use snell::shading::texture::Wrap;
 
 use crate::util;
 
@@ -301,7 +305,7 @@ fn loaders_cornell_sphere_materials() {
     let Model::Dielectric(glass) = find("rightSphere") else { panic!("glass") };
     assert_eq!(glass.ior, Ior::Constant(2.5));
     assert_eq!(glass.transmission_tint, Vec3::ONE, "Tf 0 0 0 on glass means clear");
-    assert_eq!(find("leftSphere"), &Model::Mirror { reflectance: Vec3::splat(0.95) });
+    assert_eq!(find("leftSphere"), &Model::Mirror(Mirror { reflectance: Vec3::splat(0.95) }));
     let Model::Phong(floor) = find("floor") else { panic!("phong") };
     assert_eq!((floor.diffuse, floor.specular, floor.shininess), (Vec3::new(0.725, 0.71, 0.0), Vec3::ZERO, 10.0));
     // The original box's area light becomes a point light below it.

@@ -12,13 +12,17 @@ use std::sync::atomic::AtomicBool;
 
 use glam::Vec3;
 use snell::accel::{self, AccelOptions, Backend};
+use snell::color::Rgb;
 use snell::film::Film;
 use snell::geom::{Shape, Sphere, TriangleMesh};
 use snell::integrator::{self, Render, RenderOptions};
-use snell::scene::material::{Attenuation, Dielectric, Ior, Phong};
 use snell::scene::settings::{AcneMethod, FresnelModel};
-use snell::scene::{Camera, Illuminant, Light, Material, Model, Projection, Rgb, Scene, Surface};
+use snell::scene::{Camera, Projection, Scene, Surface};
 use snell::scene::{generate, showcase};
+use snell::shading::ior::Ior;
+use snell::shading::light::{Illuminant, Light};
+use snell::shading::material::{Attenuation, Dielectric, Phong};
+use snell::shading::material::{Material, Mirror, Model};
 
 use snell::shading::fresnel::fresnel_dielectric;
 
@@ -81,7 +85,7 @@ fn emitter(e: Rgb) -> Material {
 }
 
 fn mirror(ks: f32) -> Material {
-    Material { model: Model::Mirror { reflectance: Rgb::splat(ks) }, ..Material::default() }
+    Material { model: Model::Mirror(Mirror { reflectance: Rgb::splat(ks) }), ..Material::default() }
 }
 
 fn glass(n: f32) -> Dielectric {

@@ -7,14 +7,18 @@ use std::sync::Arc;
 
 use glam::{Mat3, Vec3};
 use snell::accel::{self, AccelOptions};
+use snell::color::Rgb;
 use snell::geom::spawn_ray;
 use snell::geom::{Shape, Sphere, TriangleMesh};
 use snell::integrator::surface::SurfacePoint;
 use snell::integrator::{self, Render, RenderOptions};
-use snell::scene::material::{Dielectric, Ior, Phong};
 use snell::scene::settings::{AcneMethod, FresnelModel, SpectralMode};
-use snell::scene::{Camera, Illuminant, Light, Material, Model, Rgb, Scene, Surface};
+use snell::scene::{Camera, Scene, Surface};
 use snell::shading::fresnel::fresnel_transmittance;
+use snell::shading::ior::Ior;
+use snell::shading::light::{Illuminant, Light};
+use snell::shading::material::{Dielectric, Phong};
+use snell::shading::material::{Material, Model};
 use snell::shading::spectrum::Wavelengths;
 use snell::shading::{IorStack, Normals};
 

@@ -12,15 +12,18 @@ use std::sync::Arc;
 
 use glam::{DVec3, Vec3};
 use snell::accel::{self, AccelOptions, Backend};
+use snell::color::Rgb;
 use snell::film::Film;
 use snell::geom::{Ray, SplitMix64};
 use snell::geom::{Shape, Sphere, TriangleMesh};
 use snell::integrator::camera::CameraRays;
 use snell::integrator::{self, RenderOptions};
-use snell::scene::material::Phong;
 use snell::scene::settings::AcneMethod;
-use snell::scene::{Camera, Illuminant, Light, Material, Model, Rgb, Scene, Surface};
+use snell::scene::{Camera, Scene, Surface};
 use snell::shading::fresnel::{fresnel_dielectric, fresnel_schlick, fresnel_transmittance};
+use snell::shading::light::{Illuminant, Light};
+use snell::shading::material::Phong;
+use snell::shading::material::{Material, Model};
 use snell::shading::refraction::{reflect, refract, sin2_theta_t};
 
 use crate::util;

@@ -4,9 +4,11 @@
 use std::path::Path;
 
 use glam::Vec3;
+use snell::color::Rgb;
 use snell::film::Film;
 use snell::integrator::{self, RenderOptions};
-use snell::scene::{Camera, Illuminant, Light, Projection, Rgb, Scene};
+use snell::scene::{Camera, Projection, Scene};
+use snell::shading::light::{Illuminant, Light};
 
 use crate::util;
 

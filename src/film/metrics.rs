@@ -117,7 +117,7 @@ pub fn compare(test: &Film, reference: &Film) -> Result<ImageError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::Rgb;
+    use crate::color::Rgb;
 
     fn uniform(w: u32, h: u32, c: Rgb) -> Film {
         let mut f = Film::new(w, h);

@@ -11,7 +11,7 @@ pub mod srgb;
 
 use std::path::{Path, PathBuf};
 
-use crate::scene::Rgb;
+use crate::color::Rgb;
 use crate::{Error, Result};
 
 /// An image file format, chosen by the output file's extension.

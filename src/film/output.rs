@@ -251,7 +251,7 @@ pub fn write_exr(film: &Film, path: &Path, w: &mut (impl Write + Seek)) -> Resul
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::Rgb;
+    use crate::color::Rgb;
 
     fn film_of(values: &[Rgb], width: u32) -> Film {
         let mut f = Film::new(width, values.len() as u32 / width);

@@ -31,7 +31,17 @@ use glam::Vec3;
 use super::Ray;
 use super::float::{gamma, next_float_down, next_float_up};
 use super::shadow_t_max;
-use crate::scene::settings::AcneMethod;
+
+/// Shadow-acne avoidance.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum AcneMethod {
+    /// Scale-invariant offset of the origin along the geometric normal, in integer ulp
+    /// space (Wächter & Binder, Ray Tracing Gems ch. 6).
+    #[default]
+    Robust,
+    /// The lecture's bias: accept hits only at t > ε.
+    Epsilon(f32),
+}
 
 /// Below this magnitude a coordinate is offset by a fixed distance, not in ulps
 /// (Wächter & Binder's `origin()`).

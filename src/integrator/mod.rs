@@ -144,7 +144,7 @@ pub const AUTO_WAVELENGTHS: u32 = 16;
 #[must_use]
 pub fn transport(scene: &Scene) -> (u32, String) {
     let dispersive = scene.materials.iter().find(|m| match &m.model {
-        crate::scene::Model::Dielectric(d) => d.ior.is_dispersive(),
+        crate::shading::material::Model::Dielectric(d) => d.ior.is_dispersive(),
         _ => false,
     });
     let rgb_nm = crate::shading::ior::RGB_WAVELENGTH_NM;

@@ -29,9 +29,10 @@ use super::stats::{RayKind, RenderStats};
 use super::surface::SurfacePoint;
 use super::whitted::{MAX_SHADOW_SURFACES, Whitted};
 use crate::accel::Hit;
+use crate::color::Rgb;
 use crate::geom::{Ray, spawn_ray};
-use crate::scene::material::{Dielectric, Phong};
-use crate::scene::{Model, Rgb};
+use crate::shading::material::Model;
+use crate::shading::material::{Dielectric, Mirror, Phong};
 
 use crate::shading::spectrum::{Spectrum, Wavelengths};
 use crate::shading::{IorStack, LightSample, Normals};
@@ -181,7 +182,7 @@ impl Whitted<'_> {
                     children[0] = keep(RayKind::Reflection, normals.reflect(d), t, b.media, b.hero);
                 }
             }
-            Model::Mirror { reflectance } => {
+            Model::Mirror(Mirror { reflectance }) => {
                 let t = throughput * wl.reflectance(*reflectance);
                 children[0] = keep(RayKind::Reflection, normals.reflect(d), t, b.media, b.hero);
             }

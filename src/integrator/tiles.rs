@@ -27,9 +27,9 @@ use super::sampler::{hero_index, pixel_samples, strata};
 use super::stats::RenderStats;
 use super::whitted::Whitted;
 use crate::accel::{Accel, Hit};
+use crate::color::Rgb;
 use crate::film::Film;
 use crate::geom::{Ray, SplitMix64};
-use crate::scene::Rgb;
 use crate::shading::cie::clamp_gamut;
 use crate::shading::spectrum::{Wavelengths, capacity};
 

@@ -32,12 +32,14 @@ use super::camera::Cone;
 use super::stats::{RayKind, RenderStats};
 use super::surface::SurfacePoint;
 use crate::accel::{Accel, Hit};
+use crate::color::Rgb;
 use crate::geom::{Ray, spawn_ray, spawn_ray_to};
-use crate::scene::material::Phong;
+use crate::scene::Scene;
 use crate::scene::settings::{AcneMethod, FresnelModel};
-use crate::scene::{Material, Model, Rgb, Scene};
+use crate::shading::material::Phong;
+use crate::shading::material::{Material, Mirror, Model};
 
-use crate::shading::mirror::mirror;
+use crate::shading::material::mirror::mirror;
 use crate::shading::texture::{MaterialTextures, TexPoint, TextureSet};
 use crate::shading::{IorStack, LightColor, LightSample, Lobe, Normals};
 use crate::{Error, Result};
@@ -197,7 +199,7 @@ impl<'a> Whitted<'a> {
                     push(mirror(&normals, d, phong.mirror), RayKind::Reflection, b.media, stats);
                 }
             }
-            Model::Mirror { reflectance } => {
+            Model::Mirror(Mirror { reflectance }) => {
                 push(mirror(&normals, d, *reflectance), RayKind::Reflection, b.media, stats)
             }
             Model::Dielectric(dielectric) => {

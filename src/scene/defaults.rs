@@ -147,7 +147,8 @@ mod tests {
 
     use super::*;
     use crate::geom::TriangleMesh;
-    use crate::scene::{Material, Surface};
+    use crate::scene::Surface;
+    use crate::shading::material::Material;
 
     fn quad_scene(emission: Vec3) -> Scene {
         let mesh = TriangleMesh::new(

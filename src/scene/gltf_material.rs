@@ -17,10 +17,10 @@ use serde_json::Value;
 
 use super::diag::Warnings;
 use super::gltf_doc::Doc;
-use super::material::{
-    Attenuation, Dielectric, EmbeddedImage, Ior, Material, Model, NormalMap, Phong, TextureRef, UvTransform, Wrap,
-};
 use super::uri::{UriTarget, gltf_uri};
+use crate::shading::ior::Ior;
+use crate::shading::material::{Attenuation, Dielectric, Material, Mirror, Model, Phong};
+use crate::shading::texture::{EmbeddedImage, NormalMap, TextureRef, UvTransform, Wrap};
 use crate::{Error, Result, files};
 
 /// Metallic at or above this is a metal.
@@ -288,7 +288,7 @@ impl<'a> Materials<'a> {
                 thin_walled: volume.is_none(),
             })
         } else if metallic >= METAL_THRESHOLD && roughness < MIRROR_ROUGHNESS {
-            Model::Mirror { reflectance: base }
+            Model::Mirror(Mirror { reflectance: base })
         } else {
             let texture =
                 pbr.base_color_texture.as_ref().and_then(|t| self.texture(t, BASE_COLOR, &mut needs, warnings));

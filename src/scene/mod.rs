@@ -13,10 +13,8 @@ mod gltf_content;
 mod gltf_doc;
 mod gltf_light;
 mod gltf_material;
-pub mod light;
 mod load;
 pub mod machine;
-pub mod material;
 mod meshdata;
 mod mtl;
 pub mod obj;
@@ -32,15 +30,16 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 pub use camera::{Camera, Fov, Projection};
-pub use light::{Illuminant, Light};
 pub use load::{LoadOptions, load, load_with, load_with_warnings};
-pub use material::{Material, Model, Rgb};
 pub use settings::RenderSettings;
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use rayon::prelude::*;
 
+use crate::color::Rgb;
 use crate::geom::{Aabb, Instance, Shape, Sphere, TriangleMesh, prototype_mask};
+use crate::shading::light::{Illuminant, Light};
+use crate::shading::material::{Material, Model};
 
 /// Shading attributes of one shape: its material and per-vertex data (indexed like the
 /// mesh's positions; `None` where the file has none and nothing needs them).

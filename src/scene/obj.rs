@@ -46,12 +46,12 @@ use glam::{Vec2, Vec3};
 
 use super::diag::{Warnings, decode_text, error_at, file_problem, latin1_warning, looks_like_text, sniff};
 use super::load::Model;
-use super::material::{
-    Bump, Dielectric, Ior, Material, Model as Shading, NormalMap, Phong, TextureRef, UvTransform, Wrap,
-};
 use super::meshdata::{Dropped, MeshData};
 use super::mtl::{self, MtlMaterial, TexSpec};
 use super::{Scene, tangents, uri};
+use crate::shading::ior::Ior;
+use crate::shading::material::{Dielectric, Material, Mirror, Model as Shading, Phong};
+use crate::shading::texture::{Bump, NormalMap, TextureRef, UvTransform, Wrap};
 use crate::{Error, Result, files};
 
 /// A `BufRead` over text that counts the lines `tobj` has consumed.
@@ -349,7 +349,7 @@ fn material(mtl_path: &Path, m: &MtlMaterial, warnings: &mut Warnings) -> Result
     let mut uvs = false;
     let model = match illum {
         4 | 6 | 7 | 9 => glass(false),
-        5 | 8 => Shading::Mirror { reflectance: rgb(m.ks, Vec3::ONE) },
+        5 | 8 => Shading::Mirror(Mirror { reflectance: rgb(m.ks, Vec3::ONE) }),
         _ if dissolve < 0.5 => glass(true),
         _ => {
             let diffuse_texture = m.map_kd.as_ref().and_then(|t| texture_ref(mtl_path, t, true, warnings));

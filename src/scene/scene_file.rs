@@ -91,10 +91,10 @@ use super::budget::{Estimate, Limits};
 use super::defaults::add_defaults;
 use super::diag::{Warnings, error_at, line_col};
 use super::load::{LoadOptions, Model, NamedCamera, load_model};
-use super::material::Material;
 use super::meshdata::MeshData;
 use super::scene_defs::*;
 use super::{Instance, Light, RenderSettings, Scene, Shape, Sphere, Surface, TriangleMesh};
+use crate::shading::material::Material;
 use crate::{Error, Result};
 
 const OBJECT_TYPES: &[&str] = &["mesh", "sphere", "plane", "quad", "checkerboard"];

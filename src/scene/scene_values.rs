@@ -9,17 +9,16 @@ use toml::Spanned;
 use toml::de::DeValue;
 
 use super::defaults::DEFAULT_FOV_X_DEGREES;
-use super::light::{BLACKBODY_KELVIN, Illuminant};
-use super::material::{
-    Attenuation, Bump, Dielectric, Ior, Material, Model as Shading, NormalMap, Pattern, Phong, Procedural, TexSpace,
-    TextureRef, UvTransform, Wrap,
-};
 use super::scene_defs::*;
 use super::scene_file::Builder;
 use super::settings::{AcneMethod, FresnelModel, SpectralMode};
 use super::{Camera, Fov, Light, Projection};
 use crate::Result;
 use crate::accel::{Backend, BuildQuality};
+use crate::shading::ior::Ior;
+use crate::shading::light::{BLACKBODY_KELVIN, Illuminant};
+use crate::shading::material::{Attenuation, Dielectric, Material, Mirror, Model as Shading, Phong};
+use crate::shading::texture::{Bump, NormalMap, Pattern, Procedural, TexSpace, TextureRef, UvTransform, Wrap};
 
 /// Named dispersion presets (Sellmeier, except water: a Cauchy fit to n_F and n_C at
 /// 20 °C).
@@ -104,7 +103,7 @@ impl Builder<'_> {
                     bump = self.bump(d.bump.as_ref(), &what("bump"))?;
                     let reflectance =
                         self.color(d.reflectance, Vec3::splat(0.9), span.clone(), &what("reflectance"))?;
-                    (Shading::Mirror { reflectance }, d.emission)
+                    (Shading::Mirror(Mirror { reflectance }), d.emission)
                 }
                 _ => {
                     let d: DielectricDef = tagged.parse().map_err(|e| self.toml_error(e))?;

@@ -1,6 +1,8 @@
 //! Render settings: from the scene file, overridden by the command line.
 
 use crate::accel::{Backend, BuildQuality};
+pub use crate::geom::offset::AcneMethod;
+pub use crate::shading::fresnel::FresnelModel;
 
 /// How to render.
 #[derive(Clone, Debug, PartialEq)]
@@ -58,27 +60,6 @@ impl Default for RenderSettings {
             texture_budget: None,
         }
     }
-}
-
-/// Fresnel reflectance of dielectrics.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum FresnelModel {
-    /// The exact unpolarized dielectric equations.
-    #[default]
-    Exact,
-    /// Schlick's approximation F = f + (1 − f)(1 − cosθ)⁵.
-    Schlick,
-}
-
-/// Shadow-acne avoidance.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub enum AcneMethod {
-    /// Scale-invariant offset of the origin along the geometric normal, in integer ulp
-    /// space (Wächter & Binder, Ray Tracing Gems ch. 6).
-    #[default]
-    Robust,
-    /// The lecture's bias: accept hits only at t > ε.
-    Epsilon(f32),
 }
 
 /// RGB or spectral transport.

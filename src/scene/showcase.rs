@@ -11,8 +11,9 @@ use std::sync::Arc;
 
 use glam::Vec3;
 
-use super::material::{Attenuation, Dielectric, Ior, Phong};
 use super::{Camera, Illuminant, Light, Material, Model, Rgb, Scene, Shape, Sphere, Surface, TriangleMesh};
+use crate::shading::ior::Ior;
+use crate::shading::material::{Attenuation, Dielectric, Mirror, Phong};
 
 /// Squares per side of the floor.
 pub const FLOOR_SQUARES: i32 = 24;
@@ -43,7 +44,7 @@ pub fn scene() -> Scene {
         spheres(Vec3::new(1.4, 1.0, -1.2), 1.0),
         Material {
             name: "mirror".into(),
-            model: Model::Mirror { reflectance: Rgb::new(0.92, 0.9, 0.86) },
+            model: Model::Mirror(Mirror { reflectance: Rgb::new(0.92, 0.9, 0.86) }),
             ..Material::default()
         },
     );

@@ -6,7 +6,16 @@
 //! η = n₂/n₁, cosθ₂ from Snell's law.
 
 use super::refraction::sin2_theta_t;
-use crate::scene::settings::FresnelModel;
+
+/// Fresnel reflectance of dielectrics.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum FresnelModel {
+    /// The exact unpolarized dielectric equations.
+    #[default]
+    Exact,
+    /// Schlick's approximation F = f + (1 − f)(1 − cosθ)⁵.
+    Schlick,
+}
 
 /// Exact unpolarized dielectric Fresnel reflectance (Whitted 1980; M. Pharr, W. Jakob,
 /// G. Humphreys, "Physically Based Rendering", 4th ed., §9.3, `FrDielectric`):

@@ -4,8 +4,7 @@
 //! line, where glass catalogues quote "n_D"); spectral rendering evaluates it per
 //! wavelength.
 
-use crate::scene::material::Ior;
-use crate::shading::cie::{LAMBDA_MAX, LAMBDA_MIN};
+use super::cie::{LAMBDA_MAX, LAMBDA_MIN};
 
 /// The wavelength RGB rendering evaluates IORs at: the sodium D line, 589.3 nm.
 pub const RGB_WAVELENGTH_NM: f32 = 589.3;
@@ -16,6 +15,44 @@ pub const D_LINE_NM: f32 = 587.56;
 pub const F_LINE_NM: f32 = 486.13;
 /// The hydrogen C line, 656.27 nm.
 pub const C_LINE_NM: f32 = 656.27;
+
+/// Index of refraction n(λ), λ in nanometres.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Ior {
+    /// The same n at every wavelength. glTF's `ior = 0` (infinite) is `f32::INFINITY`.
+    Constant(f32),
+    /// Cauchy: n = A + B/λ² + C/λ⁴, λ in micrometres.
+    Cauchy {
+        /// A.
+        a: f32,
+        /// B (µm²).
+        b: f32,
+        /// C (µm⁴).
+        c: f32,
+    },
+    /// Sellmeier: n² = 1 + Σ Bᵢλ²/(λ² − Cᵢ), λ in micrometres.
+    Sellmeier {
+        /// B₁..B₃.
+        b: [f32; 3],
+        /// C₁..C₃ (µm²).
+        c: [f32; 3],
+    },
+    /// glTF `KHR_materials_dispersion`: n_d at 587.6 nm and Abbe number V_d.
+    Abbe {
+        /// n at the helium d line.
+        n_d: f32,
+        /// Abbe number (20/`dispersion`).
+        v_d: f32,
+    },
+}
+
+impl Ior {
+    /// True when n varies with wavelength (the scene then needs spectral rendering).
+    #[must_use]
+    pub fn is_dispersive(&self) -> bool {
+        !matches!(self, Ior::Constant(_))
+    }
+}
 
 impl Ior {
     /// n at wavelength `lambda_nm` (nanometres).

@@ -9,23 +9,20 @@
 
 pub mod cie;
 mod cie_1931;
-pub mod dielectric;
 pub mod fresnel;
 pub mod ior;
 pub mod ior_stack;
 pub mod light;
-pub mod mirror;
+pub mod material;
 pub mod normals;
-pub mod phong;
 pub mod refraction;
 pub mod rgb_to_spectrum;
 pub mod spectrum;
 pub mod texture;
 
-pub use dielectric::Scatter;
 pub use fresnel::{fresnel, fresnel_dielectric, fresnel_schlick};
 pub use ior_stack::IorStack;
 pub use light::{LightColor, LightSample};
-pub use mirror::Lobe;
+pub use material::mirror::Lobe;
 pub use normals::Normals;
 pub use refraction::{reflect, refract};

@@ -19,7 +19,7 @@ use glam::{Vec3, Vec4};
 
 use super::cie::{Blackbody, D65_SCALE, LAMBDA_MAX, LAMBDA_MIN, cmf, d65, within_1nm_grid, xyz_to_linear_srgb};
 use super::rgb_to_spectrum::{basis_at, weights};
-use crate::scene::Rgb;
+use crate::color::Rgb;
 
 /// Most wavelengths per camera sample.
 pub const MAX_WAVELENGTHS: usize = 64;

@@ -15,7 +15,7 @@ use std::collections::TryReserveError;
 use glam::{Vec2, Vec4};
 use rayon::prelude::*;
 
-use crate::scene::material::Wrap;
+use crate::shading::texture::Wrap;
 
 /// One level of a pyramid: `width`×`height` texels, row-major from the top.
 #[derive(Clone, Debug, PartialEq)]

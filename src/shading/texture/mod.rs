@@ -34,6 +34,7 @@ pub mod decode;
 pub mod image;
 pub mod perlin;
 pub mod procedural;
+mod refs;
 mod set;
 
 use std::sync::Arc;
@@ -41,9 +42,10 @@ use std::sync::Arc;
 use glam::{Vec2, Vec3, Vec4, Vec4Swizzles};
 
 pub use self::image::{MipMap, Sampler};
+pub use self::refs::{Bump, EmbeddedImage, NormalMap, Pattern, Procedural, TexSpace, TextureRef, UvTransform, Wrap};
 pub use self::set::{PlannedImage, TextureSet};
-use crate::scene::Rgb;
-use crate::scene::material::{Phong, Procedural, TexSpace, TextureRef, UvTransform};
+use super::material::Phong;
+use crate::color::Rgb;
 
 /// UV sets a hit carries (glTF TEXCOORD_0 to TEXCOORD_3).
 pub const MAX_UV_SETS: usize = 4;
@@ -317,7 +319,7 @@ impl MaterialTextures {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::material::{Pattern, Wrap};
+    use crate::shading::texture::{Pattern, Wrap};
 
     fn plane_point(uv: Vec2, s: f32) -> TexPoint {
         TexPoint {

@@ -9,8 +9,8 @@
 use glam::Vec3;
 
 use super::perlin::{fbm, noise, turbulence};
-use crate::scene::Rgb;
-use crate::scene::material::{Pattern, Procedural};
+use crate::color::Rgb;
+use crate::shading::texture::{Pattern, Procedural};
 
 impl Pattern {
     /// f(p) ∈ [0, 1].
@@ -51,7 +51,7 @@ impl Procedural {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::material::TexSpace;
+    use crate::shading::texture::TexSpace;
 
     #[test]
     fn checker_alternates_in_unit_cells() {

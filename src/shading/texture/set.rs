@@ -16,9 +16,10 @@ use rayon::prelude::*;
 
 use super::decode::{dimensions, pyramid_bytes};
 use super::{MaterialTextures, MipMap, Texture};
-use crate::scene::Material;
 use crate::scene::budget::{Bytes, Limits};
-use crate::scene::material::{Model, TextureRef};
+use crate::shading::material::Material;
+use crate::shading::material::Model;
+use crate::shading::texture::TextureRef;
 use crate::{Error, Result};
 
 /// Decoded textures of a scene's materials, indexed like the materials.
@@ -189,10 +190,11 @@ impl TextureSet {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::color::Rgb;
     use crate::scene::RenderSettings;
-    use crate::scene::Rgb;
     use crate::scene::budget::{MIB, MachineMemory};
-    use crate::scene::material::{Bump, Pattern, Phong, Procedural, TexSpace};
+    use crate::shading::material::Phong;
+    use crate::shading::texture::{Bump, Pattern, Procedural, TexSpace};
 
     fn dummy() -> Procedural {
         Procedural { pattern: Pattern::Checker, colors: [Rgb::ZERO; 2], space: TexSpace::Uv, frequency: 1.0 }

@@ -25,13 +25,51 @@
 
 use glam::Vec3;
 
-use super::fresnel::fresnel;
-use super::ior_stack::IorStack;
+use super::super::fresnel::{FresnelModel, fresnel};
+use super::super::ior::Ior;
+use super::super::ior_stack::IorStack;
+use super::super::normals::Normals;
 use super::mirror::Lobe;
-use super::normals::Normals;
-use crate::scene::Rgb;
-use crate::scene::material::{Attenuation, Dielectric};
-use crate::scene::settings::FresnelModel;
+use crate::color::Rgb;
+
+/// A dielectric: index of refraction, tint and absorption.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Dielectric {
+    /// Index of refraction of the inside relative to vacuum, possibly wavelength-dependent.
+    pub ior: Ior,
+    /// Multiplies transmitted radiance at each crossing (glTF base colour of transmissive
+    /// materials, OBJ `Tf`); white for clear glass.
+    pub transmission_tint: Rgb,
+    /// Multiplies reflected radiance; white for clear glass.
+    pub reflection_tint: Rgb,
+    /// Beer–Lambert absorption inside the volume.
+    pub attenuation: Option<Attenuation>,
+    /// A thin sheet (glTF `thickness` 0): rays pass straight through, refracted twice.
+    pub thin_walled: bool,
+}
+
+impl Default for Dielectric {
+    /// Clear glass, n = 1.5.
+    fn default() -> Self {
+        Dielectric {
+            ior: Ior::Constant(1.5),
+            transmission_tint: Rgb::ONE,
+            reflection_tint: Rgb::ONE,
+            attenuation: None,
+            thin_walled: false,
+        }
+    }
+}
+
+/// Beer–Lambert attenuation as glTF's `KHR_materials_volume` gives it: light that
+/// travels `distance` inside keeps `color` of its radiance; σ = −ln(color)/distance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Attenuation {
+    /// Remaining fraction per channel after `distance`.
+    pub color: Rgb,
+    /// Distance (scene units) at which `color` remains.
+    pub distance: f32,
+}
 
 /// The two branches at a dielectric hit.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -228,8 +266,8 @@ impl Attenuation {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::material::Ior;
     use crate::shading::fresnel::fresnel_dielectric;
+    use crate::shading::ior::Ior;
 
     fn glass(n: f32) -> Dielectric {
         Dielectric { ior: Ior::Constant(n), ..Dielectric::default() }

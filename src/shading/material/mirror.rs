@@ -1,14 +1,21 @@
 //! A perfect mirror (Rendering Algorithms, "Mirror reflection"): L(x, d) = kₛ·Lᵢ(x, r)
 //! with r = d − 2(d·n)n, traced recursively up to the render's `max_depth`. The same
-//! lobe serves [`crate::scene::material::Phong::mirror`] (Whitted's kₛ on the
+//! lobe serves [`super::Phong::mirror`] (Whitted's kₛ on the
 //! reflected ray of a shiny surface).
 //!
 //! Scene files: `model = "mirror"`, `reflectance = [0.9, 0.9, 0.9]` (kₛ per channel).
 
 use glam::Vec3;
 
-use super::normals::Normals;
-use crate::scene::Rgb;
+use super::super::normals::Normals;
+use crate::color::Rgb;
+
+/// A perfect mirror of reflectance kₛ.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Mirror {
+    /// kₛ, per channel.
+    pub reflectance: Rgb,
+}
 
 /// One traced direction with its weight.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -14,8 +14,38 @@ use std::f32::consts::{FRAC_1_PI, PI};
 
 use glam::Vec3;
 
-use crate::scene::Rgb;
-use crate::scene::material::Phong;
+use super::super::texture::TextureRef;
+use crate::color::Rgb;
+
+/// Diffuse + Blinn-Phong parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Phong {
+    /// Diffuse albedo ρ (Lambert: ρ/π).
+    pub diffuse: Rgb,
+    /// Texture multiplying `diffuse` (glTF baseColorTexture, OBJ `map_Kd`).
+    pub diffuse_texture: Option<TextureRef>,
+    /// Specular colour kₛ of the highlight.
+    pub specular: Rgb,
+    /// Texture multiplying `specular` (OBJ `map_Ks`).
+    pub specular_texture: Option<TextureRef>,
+    /// Blinn-Phong exponent (OBJ `Ns`).
+    pub shininess: f32,
+    /// Weight of a traced mirror reflection (OBJ illum 3, glTF metallic surfaces).
+    pub mirror: Rgb,
+}
+
+impl Default for Phong {
+    fn default() -> Self {
+        Phong {
+            diffuse: Rgb::splat(0.8),
+            diffuse_texture: None,
+            specular: Rgb::ZERO,
+            specular_texture: None,
+            shininess: 32.0,
+            mirror: Rgb::ZERO,
+        }
+    }
+}
 
 impl Phong {
     /// f_r(ω_o, ω_i) for unit `n` (shading normal), `wo` (toward the viewer) and `wi`
