@@ -27,7 +27,7 @@ use snell::accel::bvh::{Bvh, BvhOptions, Kernel, SpatialSplits};
 use snell::accel::workload::Workload;
 use snell::accel::{self, Accel, AccelOptions, Backend, workload};
 use snell::geom::Shape;
-use snell::scene::generate;
+use snell::geom::shape::generate;
 
 fn kernels(c: &mut Criterion) {
     let mesh = generate::triangle_soup(100_000, 2.0 / (100_000f32).sqrt(), 1);

@@ -15,8 +15,9 @@ use std::process::Command;
 use glam::{Affine3A, Vec3};
 
 use snell::accel::{self, AccelOptions, Backend, BuildQuality};
+use snell::geom::shape::generate;
 use snell::geom::{Instance, Shape};
-use snell::scene::{self, generate};
+use snell::scene;
 
 /// A `/proc/self/status` field, in bytes.
 fn status(field: &str) -> u64 {

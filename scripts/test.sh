@@ -2,7 +2,8 @@
 # The whole test suite: installs what it needs where missing, checks formatting and
 # lints, runs the tests with Embree (the system's) at its default ISA, then the
 # Embree-backed tests once per ISA Embree offers on this CPU, the BVH tests with its
-# portable kernels, the tests without Embree (pure Rust), and the agreement tests
+# portable kernels, the tests without Embree (pure Rust, with the command line:
+# `--no-default-features --features cli`), and the agreement tests
 # against Embree 4 in a Debian 13 chroot (skip with SNELL_SKIP_EMBREE4=1).
 #
 # Every step runs even after one fails; a summary of each (passed, failed or skipped,
@@ -73,6 +74,14 @@ embree_tests() {
         SNELL_EMBREE_CONFIG=$config cargo test --release --test tests -- "${EMBREE_TEST_FILTERS[@]}"
 }
 
+# The library alone pulls in none of the command line's crates.
+library_dependencies() {
+    local tree found
+    tree=$(cargo tree -e normal --no-default-features --prefix none) || return 1
+    found=$(grep -E '^(clap|anyhow|plotters|ctrlc|indicatif) ' <<<"$tree" | sort -u)
+    [[ -z $found ]] || { printf 'the library depends on:\n%s\n' "$found" >&2; return 1; }
+}
+
 bvh_portable_tests() {
     SNELL_NO_SIMD=1 cargo test --release --lib -- "${BVH_UNIT_FILTERS[@]}" &&
         SNELL_NO_SIMD=1 cargo test --release --test tests -- "${BVH_TEST_FILTERS[@]}"
@@ -83,7 +92,9 @@ embree_version=$(sed -n 's/#define RTC_VERSION_STRING "\(.*\)"/\1/p' /usr/includ
 step "setup-deps" bash scripts/setup-deps.sh --test
 step "rustfmt" cargo fmt --all --check
 step "clippy (Embree)" cargo clippy --release --all-targets -- -D warnings
-step "clippy (pure Rust)" cargo clippy --release --all-targets --no-default-features -- -D warnings
+step "clippy (pure Rust)" cargo clippy --release --all-targets --no-default-features --features cli -- -D warnings
+step "clippy (library alone)" cargo clippy --release --lib --no-default-features -- -D warnings
+step "library dependencies (no CLI crates)" library_dependencies
 step "tests (Embree ${embree_version:-?}, default ISA)" cargo test --release --no-fail-fast
 for isa in $(cpu_isas); do
     if SNELL_EMBREE_CONFIG=isa=$isa cargo run --release -q -- info >/dev/null 2>&1; then
@@ -93,7 +104,7 @@ for isa in $(cpu_isas); do
     fi
 done
 step "BVH tests, SNELL_NO_SIMD=1 (portable kernels)" bvh_portable_tests
-step "tests (pure Rust, --no-default-features)" cargo test --release --no-fail-fast --no-default-features
+step "tests (pure Rust, --no-default-features --features cli)" cargo test --release --no-fail-fast --no-default-features --features cli
 if [[ "${SNELL_SKIP_EMBREE4:-0}" != 1 ]]; then
     step "agreement tests against Embree 4 (Debian 13 chroot)" bash scripts/embree4-check.sh
 else

@@ -13,6 +13,7 @@ pub mod files;
 pub mod film;
 pub mod geom;
 pub mod integrator;
+pub mod memory;
 pub mod scene;
 pub mod shading;
 

@@ -13,9 +13,9 @@ use std::sync::Arc;
 
 use glam::Vec3;
 use snell::accel::{Accel, BuildQuality, Hit, workload};
+use snell::geom::shape::generate;
 use snell::geom::{Aabb, Ray, SplitMix64};
 use snell::geom::{Shape, Sphere, TriangleMesh};
-use snell::scene::generate;
 
 use crate::util;
 

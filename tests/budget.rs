@@ -6,12 +6,14 @@
 use std::path::{Path, PathBuf};
 
 use glam::{Affine3A, Quat, Vec3};
+use snell::geom::shape::generate;
 use snell::geom::{Instance, Shape};
 use snell::integrator::{self, RenderOptions};
 use snell::scene::budget::GIB;
-use snell::scene::{self, Camera, Scene, generate};
+use snell::scene::{self, Camera, Scene};
 use snell::shading::light::{Illuminant, Light};
 
+#[cfg(feature = "cli")]
 use crate::repro::run_limited;
 
 /// Writes `m.gltf` + `m.bin` into `dir`: an icosphere (level 1: 42 vertices with
@@ -276,6 +278,7 @@ fn a_render_over_the_memory_limit_is_refused_before_the_build() {
     assert_eq!(s.instances.len(), 0);
 }
 
+#[cfg(feature = "cli")]
 /// One error line from the binary, or the output written.
 fn snell(args: &[&str], cwd: &Path) -> (Option<i32>, String) {
     let o = run_limited(args, cwd);
@@ -283,6 +286,7 @@ fn snell(args: &[&str], cwd: &Path) -> (Option<i32>, String) {
     (o.code, lines.join("\n"))
 }
 
+#[cfg(feature = "cli")]
 #[test]
 fn flags_and_settings_set_the_memory_limit() {
     let tmp = tempfile::tempdir().unwrap();
@@ -315,6 +319,7 @@ fn flags_and_settings_set_the_memory_limit() {
     assert!(!d.join("b.png").exists());
 }
 
+#[cfg(feature = "cli")]
 #[test]
 fn flags_and_settings_set_the_texture_budget() {
     let tmp = tempfile::tempdir().unwrap();

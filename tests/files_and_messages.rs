@@ -284,12 +284,14 @@ fn unwritable_and_odd_outputs_are_named_once() {
     assert_eq!(listing(&d.join("renders")), ["latest.png"]);
 }
 
+#[cfg(feature = "cli")]
 /// `snell ARGS` in `cwd`: exit code, stdout, stderr.
 fn snell(args: &[&str], cwd: &Path) -> (Option<i32>, String, String) {
     let o = Command::new(env!("CARGO_BIN_EXE_snell")).args(args).current_dir(cwd).output().expect("snell runs");
     (o.status.code(), String::from_utf8_lossy(&o.stdout).into_owned(), String::from_utf8_lossy(&o.stderr).into_owned())
 }
 
+#[cfg(feature = "cli")]
 #[test]
 fn the_cli_names_files_once_and_checks_the_output_first() {
     let dir = tempfile::tempdir().unwrap();

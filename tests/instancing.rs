@@ -12,9 +12,10 @@ use std::path::{Path, PathBuf};
 use glam::{Affine3A, Vec3};
 use snell::accel::{self, Accel, AccelOptions, Backend, Hit};
 use snell::geom::Instance;
+use snell::geom::shape::generate;
 use snell::geom::{Ray, SplitMix64};
 use snell::integrator::{self, RenderOptions};
-use snell::scene::{self, Camera, Scene, generate};
+use snell::scene::{self, Camera, Scene};
 use snell::shading::light::{Illuminant, Light};
 
 use crate::util;

@@ -11,6 +11,7 @@ mod gltf_hardening;
 mod instancing;
 mod loaders;
 mod render;
+#[cfg(feature = "cli")]
 mod repro;
 mod spectral;
 mod stability;

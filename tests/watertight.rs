@@ -7,8 +7,8 @@ use std::sync::Arc;
 use glam::Vec3;
 use snell::accel::Accel;
 use snell::geom::Ray;
+use snell::geom::shape::generate;
 use snell::geom::{Shape, TriangleMesh};
-use snell::scene::generate;
 
 use crate::util;
 

@@ -10,6 +10,7 @@ pub mod bvh;
 pub mod embree;
 pub mod object_range;
 pub mod two_level;
+#[cfg(any(test, feature = "testing"))]
 pub mod workload;
 
 use std::fmt;

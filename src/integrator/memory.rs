@@ -45,7 +45,7 @@ fn in_scene(scene: &Scene, e: Error) -> Error {
 /// the 3.8 GiB address-space limit); raise it with --memory-limit or [render]
 /// memory_limit".
 pub fn check(scene: &Scene) -> Result<Estimate> {
-    let limits = Limits::new(&scene.settings);
+    let limits = scene.settings.limits();
     let e = estimate(scene, &limits)?;
     match e.over(&limits) {
         None => Ok(e),
@@ -79,7 +79,8 @@ mod tests {
     #[test]
     fn the_estimate_adds_the_image() {
         let s = triangle();
-        let limits = Limits::with_machine(&s.settings, &MachineMemory::default());
+        let limits =
+            Limits::with_machine(s.settings.memory_limit, s.settings.texture_budget, &MachineMemory::default());
         let e = estimate(&s, &limits).unwrap();
         // 3·12 + 12 B of mesh, 176 B of BVH, 100·50·24 B of image.
         assert_eq!((e.geometry, e.accel, e.film, e.textures), (48, 176, 120_000, 0));

@@ -6,7 +6,8 @@
 //! * Sampling: n×n stratified jittered samples per pixel, n = ⌈√spp⌉, box filter,
 //!   seeded per pixel so that renders are deterministic ([`sampler`]).
 //! * Parallelism: 16×16 tiles on [`crate::accel::thread_pool`]`(settings.threads)`
-//!   ([`tiles`]); a progress bar when asked; cancellation at tile granularity.
+//!   ([`tiles`]); progress reported per tile to a callback; cancellation at tile
+//!   granularity.
 //! * Transport: RGB, or spectral with N wavelengths per camera sample and hero-wavelength
 //!   dispersion ([`spectral`]), chosen by [`transport`] from the scene's
 //!   [`SpectralMode`]: `auto` goes spectral only when a material is dispersive.
@@ -49,11 +50,15 @@ use crate::{Error, Result};
 /// Largest image rendered, in pixels (2²⁸: 16384 × 16384).
 pub const MAX_PIXELS: u64 = 1 << 28;
 
+/// Called from the render threads each time a tile is finished, with the tiles done
+/// so far and the tiles in all (for a progress bar; it should return quickly).
+pub type Progress = Arc<dyn Fn(u64, u64) + Send + Sync>;
+
 /// How to run a render (the scene's [`RenderSettings`] say what to render).
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct RenderOptions {
-    /// Show a progress bar with an ETA on stderr (drawn only when stderr is a terminal).
-    pub progress: bool,
+    /// Told of every finished tile ([`Progress`]); `None`: nobody is.
+    pub progress: Option<Progress>,
     /// Set to stop the render after the tiles in progress; the rest stay black and
     /// [`Render::is_complete`] is false.
     pub cancel: Option<Arc<AtomicBool>>,
@@ -66,7 +71,18 @@ pub struct RenderOptions {
 
 impl Default for RenderOptions {
     fn default() -> Self {
-        RenderOptions { progress: false, cancel: None, camera_packets: true, tile_size: 16 }
+        RenderOptions { progress: None, cancel: None, camera_packets: true, tile_size: 16 }
+    }
+}
+
+impl std::fmt::Debug for RenderOptions {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RenderOptions")
+            .field("progress", &self.progress.as_ref().map(|_| "callback"))
+            .field("cancel", &self.cancel)
+            .field("camera_packets", &self.camera_packets)
+            .field("tile_size", &self.tile_size)
+            .finish()
     }
 }
 
@@ -205,34 +221,12 @@ fn render_on(pool: &rayon::ThreadPool, scene: &Scene, accel: &dyn Accel, options
     let warnings = Vec::new();
     let (wavelengths, why) = transport(scene);
     let mut film = Film::new(s.width, s.height);
-    let bar = progress_bar(options, tiles::tiles(s.width, s.height, options.tile_size).len() as u64);
-    let on_tile = || {
-        if let Some(bar) = &bar {
-            bar.inc(1);
-        }
-    };
     let stats = pool.install(|| {
         let sampling = tiles::Sampling { spp: s.spp, wavelengths: wavelengths as usize };
-        tiles::render_tiles(&whitted, accel, &camera, &mut film, sampling, options, &on_tile)
+        tiles::render_tiles(&whitted, accel, &camera, &mut film, sampling, options)
     });
     let mut stats = stats;
     stats.wavelengths = wavelengths;
     stats.transport = why;
-    if let Some(bar) = bar {
-        bar.finish_and_clear();
-    }
     Ok(Render { film, stats, accel: accel.info(), warnings })
-}
-
-fn progress_bar(options: &RenderOptions, tiles: u64) -> Option<indicatif::ProgressBar> {
-    if !options.progress {
-        return None;
-    }
-    let bar = indicatif::ProgressBar::new(tiles);
-    if let Ok(style) =
-        indicatif::ProgressStyle::with_template("{elapsed_precise} [{wide_bar}] {pos}/{len} tiles, ETA {eta}")
-    {
-        bar.set_style(style);
-    }
-    Some(bar)
 }

@@ -18,7 +18,7 @@
 //! [`crate::shading::cie::clamp_gamut`]).
 
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
 
 use super::RenderOptions;
@@ -164,7 +164,8 @@ pub(super) struct Sampling {
 }
 
 /// Renders every tile of `film` on the current rayon pool's threads, reporting each
-/// finished tile to `on_tile`. Returns the merged statistics (render time included).
+/// finished tile to the options' progress callback. Returns the merged statistics
+/// (render time included).
 pub(super) fn render_tiles(
     whitted: &Whitted,
     accel: &dyn Accel,
@@ -172,7 +173,6 @@ pub(super) fn render_tiles(
     film: &mut Film,
     sampling: Sampling,
     options: &RenderOptions,
-    on_tile: &(dyn Fn() + Sync),
 ) -> RenderStats {
     let Sampling { spp, wavelengths } = sampling;
     let job = Job {
@@ -185,24 +185,20 @@ pub(super) fn render_tiles(
         wavelengths,
     };
     match capacity(wavelengths) {
-        4 => render_job::<4>(&job, film, options, on_tile),
-        8 => render_job::<8>(&job, film, options, on_tile),
-        16 => render_job::<16>(&job, film, options, on_tile),
-        32 => render_job::<32>(&job, film, options, on_tile),
-        _ => render_job::<{ crate::shading::spectrum::MAX_WAVELENGTHS }>(&job, film, options, on_tile),
+        4 => render_job::<4>(&job, film, options),
+        8 => render_job::<8>(&job, film, options),
+        16 => render_job::<16>(&job, film, options),
+        32 => render_job::<32>(&job, film, options),
+        _ => render_job::<{ crate::shading::spectrum::MAX_WAVELENGTHS }>(&job, film, options),
     }
 }
 
 /// [`render_tiles`] with spectra of capacity `C` (any, for RGB transport).
-fn render_job<const C: usize>(
-    job: &Job,
-    film: &mut Film,
-    options: &RenderOptions,
-    on_tile: &(dyn Fn() + Sync),
-) -> RenderStats {
+fn render_job<const C: usize>(job: &Job, film: &mut Film, options: &RenderOptions) -> RenderStats {
     let (width, height) = (film.width(), film.height());
     let all = tiles(width, height, options.tile_size);
     let next = AtomicUsize::new(0);
+    let finished = AtomicU64::new(0);
     let shared_film = Mutex::new(std::mem::replace(film, Film::new(0, 0)));
     let total = Mutex::new(RenderStats { tiles_total: all.len() as u64, ..RenderStats::default() });
     let cancelled = || options.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
@@ -223,7 +219,9 @@ fn render_job<const C: usize>(
                     }
                 }
             }
-            on_tile();
+            if let Some(progress) = &options.progress {
+                progress(finished.fetch_add(1, Ordering::Relaxed) + 1, all.len() as u64);
+            }
         }
         total.lock().unwrap_or_else(std::sync::PoisonError::into_inner).merge(&stats);
     });

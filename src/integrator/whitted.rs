@@ -113,7 +113,7 @@ impl<'a> Whitted<'a> {
             acne: s.acne,
             fresnel: s.fresnel,
             transmissive_shadows: s.transmissive_shadows,
-            textures: TextureSet::load(&scene.materials, &crate::scene::budget::Limits::new(s))?,
+            textures: TextureSet::load(&scene.materials, &s.limits())?,
             light_colors: scene.lights.iter().map(|l| LightColor::new(l.illuminant())).collect(),
         })
     }

@@ -50,7 +50,7 @@ fn bytes_and_counts_display() {
 fn limits_default_to_most_of_the_machine() {
     let machine = MachineMemory { physical: Some(24 * GIB), address_space: Some(4_096_000_000), cgroup: None };
     let settings = RenderSettings::default();
-    let l = Limits::with_machine(&settings, &machine);
+    let l = Limits::with_machine(settings.memory_limit, settings.texture_budget, &machine);
     assert_eq!(l.memory, 3_276_800_000);
     assert_eq!(l.memory_source.as_deref(), Some("80% of the 3.8 GiB address-space limit"));
     assert_eq!(l.per_texture, 2 * GIB);
@@ -61,10 +61,14 @@ fn limits_default_to_most_of_the_machine() {
          raise it with --memory-limit or [render] memory_limit"
     );
     // Without ulimit: 80% of the physical memory, and 8 GiB of textures.
-    let l = Limits::with_machine(&settings, &MachineMemory { address_space: None, ..machine });
+    let l = Limits::with_machine(
+        settings.memory_limit,
+        settings.texture_budget,
+        &MachineMemory { address_space: None, ..machine },
+    );
     assert_eq!((l.memory, l.textures), (24 * GIB / 5 * 4, 8 * GIB));
     // Nothing known: no limit.
-    let l = Limits::with_machine(&settings, &MachineMemory::default());
+    let l = Limits::with_machine(settings.memory_limit, settings.texture_budget, &MachineMemory::default());
     assert_eq!((l.memory, l.memory_source.as_deref()), (u64::MAX, Some("no limit known")));
 }
 
@@ -73,7 +77,7 @@ fn settings_raise_the_limits() {
     let machine = MachineMemory { physical: Some(24 * GIB), ..MachineMemory::default() };
     let settings =
         RenderSettings { memory_limit: Some(40 * GIB), texture_budget: Some(12 * GIB), ..Default::default() };
-    let l = Limits::with_machine(&settings, &machine);
+    let l = Limits::with_machine(settings.memory_limit, settings.texture_budget, &machine);
     assert_eq!((l.memory, l.memory_source.as_deref()), (40 * GIB, None));
     assert_eq!((l.per_texture, l.textures), (12 * GIB, 12 * GIB));
     assert_eq!(
@@ -82,7 +86,7 @@ fn settings_raise_the_limits() {
     );
     // A small texture budget leaves the total at 8 GiB.
     let settings = RenderSettings { texture_budget: Some(64 * MIB), ..settings };
-    let l = Limits::with_machine(&settings, &machine);
+    let l = Limits::with_machine(settings.memory_limit, settings.texture_budget, &machine);
     assert_eq!((l.per_texture, l.textures), (64 * MIB, 8 * GIB));
 }
 

@@ -5,7 +5,6 @@ pub mod budget;
 pub mod camera;
 pub mod defaults;
 mod diag;
-pub mod generate;
 pub mod gltf;
 mod gltf_buffer;
 mod gltf_check;
@@ -14,7 +13,6 @@ mod gltf_doc;
 mod gltf_light;
 mod gltf_material;
 mod load;
-pub mod machine;
 mod meshdata;
 mod mtl;
 pub mod obj;
@@ -193,7 +191,7 @@ impl Scene {
         if self.instances.is_empty() {
             return Ok(());
         }
-        if let Some(why) = budget::Estimate::flattened(self).over(&budget::Limits::new(&self.settings)) {
+        if let Some(why) = budget::Estimate::flattened(self).over(&self.settings.limits()) {
             let n = self.instances.len();
             return Err(budget::scene_error(self, format!("flattening its {n} instances: the scene then {why}")));
         }

@@ -93,7 +93,7 @@ use super::diag::{Warnings, error_at, line_col};
 use super::load::{LoadOptions, Model, NamedCamera, load_model};
 use super::meshdata::MeshData;
 use super::scene_defs::*;
-use super::{Instance, Light, RenderSettings, Scene, Shape, Sphere, Surface, TriangleMesh};
+use super::{Instance, Light, Scene, Shape, Sphere, Surface, TriangleMesh};
 use crate::shading::material::Material;
 use crate::{Error, Result};
 
@@ -281,10 +281,7 @@ impl Builder<'_> {
     /// are checked before the render).
     fn check_memory(&self, model: &mut Model, at: Range<usize>) -> Result<()> {
         let settings = &self.scene.settings;
-        let limits = Limits::new(&RenderSettings {
-            memory_limit: self.memory_limit.or(settings.memory_limit),
-            ..settings.clone()
-        });
+        let limits = Limits::new(self.memory_limit.or(settings.memory_limit), settings.texture_budget);
         model.scene.settings = settings.clone();
         let (mut e, m) = (Estimate::of_geometry(&self.scene), Estimate::of_geometry(&model.scene));
         e.add(&m);

@@ -2,6 +2,7 @@
 
 use crate::accel::{Backend, BuildQuality};
 pub use crate::geom::offset::AcneMethod;
+use crate::memory::Limits;
 pub use crate::shading::fresnel::FresnelModel;
 
 /// How to render.
@@ -72,4 +73,12 @@ pub enum SpectralMode {
     Rgb,
     /// Always spectral, with this many wavelengths per sample.
     Wavelengths(u32),
+}
+
+impl RenderSettings {
+    /// The memory limits these settings give on this machine ([`Limits::new`]).
+    #[must_use]
+    pub fn limits(&self) -> Limits {
+        Limits::new(self.memory_limit, self.texture_budget)
+    }
 }

@@ -60,6 +60,8 @@ pub use wide::{WIDTH, WideNode};
 #[cfg(test)]
 mod tests;
 #[cfg(test)]
+mod tests_offset;
+#[cfg(test)]
 mod tests_random;
 #[cfg(test)]
 mod tests_spatial;

@@ -244,7 +244,7 @@ fn assert_watertight(mesh: &TriangleMesh, origins: &[Vec3]) {
 #[test]
 fn icosphere_is_watertight() {
     let center = Vec3::new(0.3, -0.2, 0.1);
-    let sphere = crate::scene::generate::icosphere(center, 1.5, 4);
+    let sphere = crate::geom::shape::generate::icosphere(center, 1.5, 4);
     let origins = [center, center + Vec3::new(0.2, 0.1, -0.3), center + Vec3::new(-0.7, 0.4, 0.5)];
     assert_watertight(&sphere, &origins);
 }

@@ -171,7 +171,7 @@ fn spatial_and_plain_trees_give_the_same_hits() {
     // tie at exactly the same distance, as at a shared edge).
     let mut rng = Pcg64Mcg::seed_from_u64(21);
     let shapes = vec![
-        Shape::Triangles(Arc::new(crate::scene::generate::icosphere(Vec3::new(0.1, 0.2, -0.1), 0.8, 4))),
+        Shape::Triangles(Arc::new(crate::geom::shape::generate::icosphere(Vec3::new(0.1, 0.2, -0.1), 0.8, 4))),
         Shape::Triangles(Arc::new(slivers(&mut rng, 3000, 10))),
     ];
     let plain = build_spatial_with(&shapes, &BvhOptions::default(), &SpatialSplits::OFF);

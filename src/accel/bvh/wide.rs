@@ -215,7 +215,7 @@ mod tests {
     use crate::accel::bvh::BvhOptions;
     use crate::accel::bvh::builder::{build_tree, collect_refs};
     use crate::geom::Shape;
-    use crate::scene::generate;
+    use crate::geom::shape::generate;
 
     /// The SAH cost of the wide subtree under node `i`, in [`Plan`]'s units (slot
     /// counts are still primitive counts before packing).

@@ -1,6 +1,9 @@
 //! Shapes: triangle meshes, analytic spheres and instances of them, and the hits rays make
 //! on them.
 
+#[cfg(any(test, feature = "testing"))]
+pub mod generate;
+
 use std::sync::Arc;
 
 use glam::{Affine3A, Mat3A, Vec3};

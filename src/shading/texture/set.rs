@@ -16,7 +16,7 @@ use rayon::prelude::*;
 
 use super::decode::{dimensions, pyramid_bytes};
 use super::{MaterialTextures, MipMap, Texture};
-use crate::scene::budget::{Bytes, Limits};
+use crate::memory::{Bytes, Limits};
 use crate::shading::material::Material;
 use crate::shading::material::Model;
 use crate::shading::texture::TextureRef;
@@ -191,8 +191,7 @@ impl TextureSet {
 mod tests {
     use super::*;
     use crate::color::Rgb;
-    use crate::scene::RenderSettings;
-    use crate::scene::budget::{MIB, MachineMemory};
+    use crate::memory::{MIB, MachineMemory};
     use crate::shading::material::Phong;
     use crate::shading::texture::{Bump, Pattern, Procedural, TexSpace};
 
@@ -201,7 +200,7 @@ mod tests {
     }
 
     fn limits() -> Limits {
-        Limits::with_machine(&RenderSettings::default(), &MachineMemory::default())
+        Limits::with_machine(None, None, &MachineMemory::default())
     }
 
     /// A material whose emission is the image file `path`, in sRGB when `srgb`.
@@ -268,9 +267,7 @@ mod tests {
             )
         );
         // Together: 2·87 376 + 21 840 = 196 592 B, over a memory limit of 150 000 B...
-        let settings =
-            RenderSettings { memory_limit: Some(150_000), texture_budget: Some(8 * MIB), ..Default::default() };
-        let tight = Limits::with_machine(&settings, &MachineMemory::default());
+        let tight = Limits::with_machine(Some(150_000), Some(8 * MIB), &MachineMemory::default());
         let e = TextureSet::plan(&materials, &tight).unwrap_err().to_string();
         let together = "the scene's 3 textures need 192.0 KiB together as linear float with their mip maps \
                         (this one, the largest, is 64×64: 85.3 KiB), over";

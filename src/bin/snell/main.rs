@@ -318,14 +318,19 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         eprintln!("\nsnell: interrupted: finishing the tiles in progress (Ctrl-C again to quit)");
     })
     .context("cannot install the Ctrl-C handler")?;
+    let bar = std::io::stderr().is_terminal().then(progress_bar);
     let options = RenderOptions {
-        progress: std::io::stderr().is_terminal(),
+        progress: bar.as_ref().map(|(_, p)| Arc::clone(p)),
         cancel: Some(cancel),
         camera_packets: !args.no_packets,
         ..RenderOptions::default()
     };
     let (w, h, spp) = (s.width, s.height, s.spp);
-    let render = integrator::render(&scene, &options)?;
+    let render = integrator::render(&scene, &options);
+    if let Some((bar, _)) = bar {
+        bar.finish_and_clear();
+    }
+    let render = render?;
     for w in &render.warnings {
         eprintln!("snell: warning: {w}");
     }
@@ -345,6 +350,23 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
             partial.display()
         )
     }
+}
+
+/// A progress bar on stderr with the time taken and an ETA, and the render callback that
+/// moves it.
+fn progress_bar() -> (indicatif::ProgressBar, integrator::Progress) {
+    let bar = indicatif::ProgressBar::new(0);
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{wide_bar}] {pos}/{len} tiles, ETA {eta}")
+    {
+        bar.set_style(style);
+    }
+    let shown = bar.clone();
+    let progress: integrator::Progress = Arc::new(move |done, total| {
+        shown.set_length(total);
+        shown.set_position(done);
+    });
+    (bar, progress)
 }
 
 /// A failed load as one line naming the file once. [`snell::Error::Load`] names the file

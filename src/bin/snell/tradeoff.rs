@@ -467,7 +467,7 @@ fn render_once(
 ) -> anyhow::Result<(f64, integrator::Render)> {
     let mut scene = scene.clone();
     scene.settings = settings.clone();
-    let options = RenderOptions { progress: false, ..RenderOptions::default() };
+    let options = RenderOptions::default();
     if accel_options == shared.0 && !rebuild {
         return Ok((0.0, integrator::render_with(&scene, shared.1, &options)?));
     }

@@ -1,4 +1,5 @@
-//! Generated meshes for tests and benchmarks: closed spheres and random triangle soups.
+//! Generated meshes for tests and benchmarks: closed spheres and random triangle soups
+//! (feature `testing`).
 
 use glam::Vec3;
 

@@ -26,8 +26,9 @@ use snell::accel::bvh::BvhOptions;
 use snell::accel::workload::{self, Workload};
 use snell::accel::{self, Accel, AccelOptions, Backend, BuildQuality};
 use snell::geom::Ray;
+use snell::geom::shape::generate;
 use snell::geom::{Shape, TriangleMesh};
-use snell::scene::{generate, gltf};
+use snell::scene::gltf;
 use snell::shading::{reflect, refract};
 
 #[derive(clap::Args)]
