@@ -16,6 +16,7 @@ mod load;
 mod meshdata;
 mod mtl;
 pub mod obj;
+mod obj_check;
 mod scene_defs;
 pub mod scene_file;
 mod scene_values;

@@ -108,6 +108,7 @@ pub(crate) fn load_model(path: &Path, warnings: &mut Warnings) -> Result<Model> 
         warnings.add(path, latin1_warning(line));
     }
     let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
+    super::obj_check::check_face_indices(text).map_err(|(line, message)| error_at(path, line, None, message))?;
     let dir = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
 
     let newlines = Rc::new(Cell::new(0));
