@@ -12,6 +12,9 @@
 # Test assets: SNELL_ASSETS (default ../shared/assets). Without the folder the asset
 # tests are skipped with a notice, except under CI, where that is an error.
 #
+# The fuzz corpus (fuzz/corpus, fuzz/regressions) is replayed twice: in the first
+# run, and once more with debug assertions (the dev profile), as the fuzzers run.
+#
 # Filters of the repeated runs (the first test run covers everything once):
 #   per ISA (SNELL_EMBREE_CONFIG=isa=X for X in the CPU's flags from /proc/cpuinfo
 #   ∩ {sse2, sse4.2, avx, avx2, avx512}, each kept only when Embree accepts it):
@@ -104,6 +107,9 @@ for isa in $(cpu_isas); do
     fi
 done
 step "BVH tests, SNELL_NO_SIMD=1 (portable kernels)" bvh_portable_tests
+# The fuzzers run with debug assertions, which catch integer overflow in our code and
+# in the crates we call; so is the corpus they found, and the crashes they found.
+step "fuzz corpus and regressions, with debug assertions" cargo test --no-fail-fast --test tests -- fuzz_replay::
 step "tests (pure Rust, --no-default-features --features cli)" cargo test --release --no-fail-fast --no-default-features --features cli
 if [[ "${SNELL_SKIP_EMBREE4:-0}" != 1 ]]; then
     step "agreement tests against Embree 4 (Debian 13 chroot)" bash scripts/embree4-check.sh
