@@ -6,7 +6,8 @@ use std::path::{Path, PathBuf};
 
 use glam::{Mat4, Vec3};
 use snell::geom::Shape;
-use snell::scene::{Fov, Projection, Scene, gltf, load_with_warnings};
+use snell::scene::load::gltf;
+use snell::scene::{Fov, Projection, Scene, load_with_warnings};
 use snell::shading::ior::Ior;
 use snell::shading::light::Light;
 use snell::shading::material::Attenuation;

@@ -6,7 +6,7 @@ use std::sync::{Arc, OnceLock};
 use snell::accel::{self, Accel, AccelOptions, Backend, BuildQuality};
 use snell::film::Film;
 use snell::geom::{Shape, TriangleMesh};
-use snell::scene::gltf;
+use snell::scene::load::gltf;
 
 /// The third-party asset folder (`SNELL_ASSETS`, default `../shared/assets`).
 ///

@@ -4,26 +4,9 @@
 pub mod budget;
 pub mod camera;
 pub mod defaults;
-mod diag;
-pub mod gltf;
-mod gltf_buffer;
-mod gltf_check;
-mod gltf_content;
-mod gltf_doc;
-mod gltf_light;
-mod gltf_material;
-mod load;
-mod meshdata;
-mod mtl;
-pub mod obj;
-mod obj_check;
-mod scene_defs;
-pub mod scene_file;
-mod scene_values;
+pub mod load;
 pub mod settings;
 pub mod showcase;
-mod tangents;
-mod uri;
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -226,7 +209,7 @@ fn placed(shape: &Shape, surface: &Surface, instance: &Instance) -> (Shape, Surf
     let m = Mat4::from(instance.to_world());
     match shape {
         Shape::Triangles(mesh) => {
-            let mut data = meshdata::MeshData {
+            let mut data = load::meshdata::MeshData {
                 positions: mesh.positions.clone(),
                 indices: mesh.indices.clone(),
                 normals: surface.normals.clone(),

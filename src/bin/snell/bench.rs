@@ -28,7 +28,7 @@ use snell::accel::{self, Accel, AccelOptions, Backend, BuildQuality};
 use snell::geom::Ray;
 use snell::geom::shape::generate;
 use snell::geom::{Shape, TriangleMesh};
-use snell::scene::gltf;
+use snell::scene::load::gltf;
 use snell::shading::{reflect, refract};
 
 #[derive(clap::Args)]

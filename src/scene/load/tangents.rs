@@ -13,7 +13,7 @@ use std::collections::HashMap;
 
 use glam::{Vec2, Vec3, Vec4};
 
-use super::meshdata::MeshData;
+use crate::scene::load::meshdata::MeshData;
 
 struct Corners<'a> {
     positions: &'a [Vec3],

@@ -92,7 +92,7 @@ impl<'de> Deserialize<'de> for CameraPick {
     }
 }
 
-/// `[render]`: every field of [`RenderSettings`](super::RenderSettings).
+/// `[render]`: every field of [`RenderSettings`](crate::scene::RenderSettings).
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RenderDef {
@@ -113,7 +113,7 @@ pub(crate) struct RenderDef {
 }
 
 /// A size in bytes: a number of MiB, or a string with a unit (`"4 GiB"`), as
-/// [`parse_size`](super::budget::parse_size) reads it.
+/// [`parse_size`](crate::scene::budget::parse_size) reads it.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) enum BytesDef {
     MiB(f64),
@@ -149,8 +149,8 @@ impl BytesDef {
     /// The size in bytes.
     pub(crate) fn bytes(&self) -> Result<u64, String> {
         match self {
-            BytesDef::MiB(v) => super::budget::parse_size(&v.to_string()),
-            BytesDef::Text(s) => super::budget::parse_size(s),
+            BytesDef::MiB(v) => crate::scene::budget::parse_size(&v.to_string()),
+            BytesDef::Text(s) => crate::scene::budget::parse_size(s),
         }
     }
 }

@@ -1,4 +1,4 @@
-//! `KHR_lights_punctual` lights (the units are in the [`gltf`](super::gltf) module's
+//! `KHR_lights_punctual` lights (the units are in the [`gltf`](crate::scene::load::gltf) module's
 //! documentation).
 //!
 //! A light whose values cannot be rendered as the file means them is dropped with a
@@ -9,8 +9,8 @@
 use glam::{Mat4, Vec3};
 use serde::Deserialize;
 
-use super::gltf_doc::{Doc, extension};
-use super::{Illuminant, Light};
+use super::doc::{Doc, extension};
+use crate::shading::light::{Illuminant, Light};
 use crate::{Error, Result};
 
 /// Slack above π/2 accepted (and clamped) for `outerConeAngle`: exporters round π/2.

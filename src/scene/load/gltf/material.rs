@@ -1,5 +1,5 @@
 //! glTF materials and textures to snell's Whitted models (the mapping is tabled in
-//! the [`gltf`](super::gltf) module's documentation).
+//! the [`gltf`](crate::scene::load::gltf) module's documentation).
 //!
 //! Materials are converted when a primitive first uses them; unused ones are not
 //! carried. Texture images are only referenced, never decoded here: an image that is
@@ -15,9 +15,9 @@ use glam::{Vec2, Vec3};
 use serde::Deserialize;
 use serde_json::Value;
 
-use super::diag::Warnings;
-use super::gltf_doc::Doc;
-use super::uri::{UriTarget, gltf_uri};
+use super::doc::Doc;
+use crate::scene::load::diag::Warnings;
+use crate::scene::load::uri::{UriTarget, gltf_uri};
 use crate::shading::ior::Ior;
 use crate::shading::material::{Attenuation, Dielectric, Material, Mirror, Model, Phong};
 use crate::shading::texture::{EmbeddedImage, NormalMap, TextureRef, UvTransform, Wrap};

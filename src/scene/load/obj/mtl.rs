@@ -10,8 +10,8 @@
 
 use std::path::Path;
 
-use super::diag::{Warnings, decode_text, file_problem, latin1_warning, looks_like_text, sniff};
 use crate::files;
+use crate::scene::load::diag::{Warnings, decode_text, file_problem, latin1_warning, looks_like_text, sniff};
 
 type Parsed<T> = std::result::Result<T, String>;
 

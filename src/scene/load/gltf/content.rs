@@ -1,5 +1,5 @@
 //! When two glTF primitives are the same geometry, so that the loader stores it once
-//! and draws it through instances (see [`super::gltf`]): the same mode and material,
+//! and draws it through instances (see [`crate::scene::load::gltf`]): the same mode and material,
 //! and accessors that read the same bytes.
 
 use std::collections::HashMap;
@@ -8,8 +8,8 @@ use std::sync::Arc;
 use gltf::mesh::Semantic;
 use serde_json::Value;
 
-use super::gltf_doc::Doc;
-use super::gltf_material::Needs;
+use super::doc::Doc;
+use super::material::Needs;
 
 /// What makes two primitives the same geometry: everything `gltf::primitive` reads for
 /// them (the accessors, as [`accessor_classes`], and the material that decides which

@@ -13,7 +13,7 @@
 //! anything is allocated, so a file claiming a billion vertices fails at once.
 //!
 //! The crate panics on some broken references before and after its own validation,
-//! so every index in the JSON is checked first ([`gltf_check`]). Only regular files
+//! so every index in the JSON is checked first ([`super::check`]). Only regular files
 //! are read (the model and its buffers: a FIFO would block), and a UTF-8 byte order
 //! mark before the JSON, which some editors write, is skipped.
 
@@ -23,8 +23,7 @@ use std::sync::Arc;
 use gltf::accessor::{DataType, Dimensions};
 use serde_json::Value;
 
-use super::diag::{Warnings, sniff};
-use super::{gltf_buffer, gltf_check};
+use crate::scene::load::diag::{Warnings, sniff};
 use crate::{Error, Result, files};
 
 /// Extensions whose data snell reads; files may require them.
@@ -143,7 +142,7 @@ pub(crate) fn open(path: &Path, warnings: &mut Warnings) -> Result<Doc> {
         None => return Err(Error::load(path, "no asset.version: not glTF 2.0 (glTF 1.0 is not supported)")),
     }
     drop_missing_scene(path, &mut json, warnings);
-    gltf_check::check(path, &json)?;
+    super::check::check(path, &json)?;
     patch(&mut json);
     let mut root: gltf::json::Root =
         serde_json::from_value(json.clone()).map_err(|e| Error::load(path, format!("invalid glTF: {e}")))?;
@@ -160,7 +159,7 @@ pub(crate) fn open(path: &Path, warnings: &mut Warnings) -> Result<Doc> {
     root.extensions_required.clear();
     let document = gltf::Document::from_json(root).map_err(|e| Error::load(path, validation_message(&e)))?;
     let dir = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
-    let buffers = gltf_buffer::load(path, &dir, &document, bin)?;
+    let buffers = super::buffer::load(path, &dir, &document, bin)?;
     Ok(Doc {
         path: path.to_path_buf(),
         dir,

@@ -1,5 +1,5 @@
 //! The values of a scene file: materials, dispersion, render settings, transforms,
-//! lights and the camera, checked and converted (see [`scene_file`](super::scene_file)).
+//! lights and the camera, checked and converted (see [`scene_file`](crate::scene::load::toml)).
 
 use std::f32::consts::PI;
 use std::ops::Range;
@@ -8,14 +8,15 @@ use glam::{Mat3, Mat4, Quat, Vec2, Vec3};
 use toml::Spanned;
 use toml::de::DeValue;
 
-use super::defaults::DEFAULT_FOV_X_DEGREES;
-use super::scene_defs::*;
-use super::scene_file::Builder;
-use super::settings::{AcneMethod, FresnelModel, SpectralMode};
-use super::{Camera, Fov, Light, Projection};
+use super::Builder;
+use super::defs::*;
 use crate::Result;
 use crate::accel::{Backend, BuildQuality};
+use crate::scene::defaults::DEFAULT_FOV_X_DEGREES;
+use crate::scene::settings::{AcneMethod, FresnelModel, SpectralMode};
+use crate::scene::{Camera, Fov, Projection};
 use crate::shading::ior::Ior;
+use crate::shading::light::Light;
 use crate::shading::light::{BLACKBODY_KELVIN, Illuminant};
 use crate::shading::material::{Attenuation, Dielectric, Material, Mirror, Model as Shading, Phong};
 use crate::shading::texture::{Bump, NormalMap, Pattern, Procedural, TexSpace, TextureRef, UvTransform, Wrap};
@@ -199,7 +200,7 @@ impl Builder<'_> {
             (Some(file), None) => {
                 let path = self.resolve(file)?;
                 if let Err(e) = crate::files::check_regular(&path) {
-                    return Err(bad(file.span(), &super::diag::file_problem(file.get_ref(), &e)));
+                    return Err(bad(file.span(), &crate::scene::load::diag::file_problem(file.get_ref(), &e)));
                 }
                 Ok(TextureRef {
                     path,

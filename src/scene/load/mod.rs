@@ -2,15 +2,23 @@
 //!
 //! [`load`] picks the loader by the file's extension (`.toml`, `.gltf`, `.glb`,
 //! `.obj`, any case) and checks that the content matches it. A bare model gets what it
-//! lacks from [`add_defaults`](super::defaults::add_defaults): a camera framing it, and
+//! lacks from [`add_defaults`](crate::scene::defaults::add_defaults): a camera framing it, and
 //! lights. Warnings (a missing texture, dropped triangles, an ignored extension...) are
 //! printed to standard error as `warning: file: message` by [`load`], or returned by
 //! [`load_with_warnings`].
 
+pub(crate) mod diag;
+pub mod gltf;
+pub(crate) mod meshdata;
+pub mod obj;
+pub(crate) mod tangents;
+pub mod toml;
+pub(crate) mod uri;
+
 use std::path::Path;
 
-use super::diag::Warnings;
-use super::{Camera, Scene, defaults, gltf, obj, scene_file};
+use self::diag::Warnings;
+use crate::scene::{Camera, Scene, defaults};
 use crate::{Error, Result};
 
 /// A model file's content before a scene file places it.
@@ -72,7 +80,7 @@ pub(crate) fn load_model(path: &Path, warnings: &mut Warnings) -> Result<Model> 
 pub struct LoadOptions {
     /// The memory limit that scene files' includes and meshes are held to while they
     /// load (`None`: the scene file's `[render] memory_limit`, else the default of
-    /// [`super::budget`]): set it to the limit the render will have.
+    /// [`crate::scene::budget`]): set it to the limit the render will have.
     pub memory_limit: Option<u64>,
 }
 
@@ -109,7 +117,7 @@ pub fn load_with_warnings(path: &Path) -> Result<(Scene, Vec<String>)> {
 fn load_inner(path: &Path, options: &LoadOptions) -> Result<(Scene, Vec<String>)> {
     let mut warnings = Warnings::default();
     let scene = match kind(path)? {
-        Kind::SceneFile => scene_file::load(path, options, &mut warnings)?,
+        Kind::SceneFile => toml::load(path, options, &mut warnings)?,
         Kind::Gltf | Kind::Obj => {
             let model = load_model(path, &mut warnings)?;
             let mut scene = model.scene;

@@ -2,7 +2,7 @@
 //! triangulated, one index per vertex), materials through snell's own MTL parser.
 //!
 //! Groups and objects with the same material (and the same attributes) are merged:
-//! one [`Shape`](super::Shape) per material. Normals are kept when every vertex of
+//! one [`Shape`](crate::geom::Shape) per material. Normals are kept when every vertex of
 //! the shape has one; UVs when a texture needs them, flipped to glTF's convention
 //! (v' = 1 − v); tangents (MikkTSpace) for `norm` and `bump` maps. Points and lines are
 //! skipped. A missing or unreadable `.mtl` is a warning, and the default material is
@@ -12,7 +12,7 @@
 //!
 //! OBJ and MTL files are text: UTF-8, or with a few bytes of a legacy encoding in names
 //! and comments (Blender's and 3ds Max's exporters write Latin-1), which are read as
-//! Latin-1 with a warning ([`super::diag::decode_text`]); a file that looks binary (a
+//! Latin-1 with a warning ([`crate::scene::load::diag::decode_text`]); a file that looks binary (a
 //! NUL byte, a PNG or ZIP magic, many control bytes) is refused naming what it is.
 //!
 //! # Materials
@@ -22,8 +22,8 @@
 //! | `illum` 0, 1 | Phong, diffuse = `Kd`, no highlight |
 //! | `illum` 2 (or none), 10 | Phong: `Kd`, specular `Ks`, exponent `Ns` |
 //! | `illum` 3 | as 2, plus a mirror term weighted by `Ks` |
-//! | `illum` 4, 6, 7, 9 | [`Model::Dielectric`](super::Model): n = `Ni` (1.5 when absent), tint `Tf` (white when absent or black) |
-//! | `illum` 5, 8 | [`Model::Mirror`](super::Model), reflectance `Ks` (white when absent) |
+//! | `illum` 4, 6, 7, 9 | [`Model::Dielectric`](crate::shading::material::Model): n = `Ni` (1.5 when absent), tint `Tf` (white when absent or black) |
+//! | `illum` 5, 8 | [`Model::Mirror`](crate::shading::material::Model), reflectance `Ks` (white when absent) |
 //! | `d` < 0.5 (or `Tr` > 0.5) with another illum | thin-walled dielectric (a window pane), n = `Ni` (1.5), tint `Tf` |
 //! | `d` ≥ 0.5 | opaque (partial transparency is not modelled) |
 //! | `Ke`, `map_Ke` | emission and its texture |
@@ -35,6 +35,9 @@
 //! ignore `Kd`, `Ks` textures and `Ns`. `Ka`, `map_Ka`, `map_Ns`, `map_d`, `disp`,
 //! `refl` and the PBR extension statements are ignored.
 
+mod check;
+mod mtl;
+
 use std::cell::{Cell, RefCell};
 use std::collections::HashMap;
 use std::collections::hash_map::Entry;
@@ -44,15 +47,16 @@ use std::rc::Rc;
 
 use glam::{Vec2, Vec3};
 
-use super::diag::{Warnings, decode_text, error_at, file_problem, latin1_warning, looks_like_text, sniff};
-use super::load::Model;
-use super::meshdata::{Dropped, MeshData};
-use super::mtl::{self, MtlMaterial, TexSpec};
-use super::{Scene, tangents, uri};
+use crate::scene::Scene;
+use crate::scene::load::Model;
+use crate::scene::load::diag::{Warnings, decode_text, error_at, file_problem, latin1_warning, looks_like_text, sniff};
+use crate::scene::load::meshdata::{Dropped, MeshData};
+use crate::scene::load::{tangents, uri};
 use crate::shading::ior::Ior;
 use crate::shading::material::{Dielectric, Material, Mirror, Model as Shading, Phong};
 use crate::shading::texture::{Bump, NormalMap, TextureRef, UvTransform, Wrap};
 use crate::{Error, Result, files};
+use mtl::{MtlMaterial, TexSpec};
 
 /// A `BufRead` over text that counts the lines `tobj` has consumed.
 struct CountingReader<'a> {
@@ -108,7 +112,7 @@ pub(crate) fn load_model(path: &Path, warnings: &mut Warnings) -> Result<Model> 
         warnings.add(path, latin1_warning(line));
     }
     let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
-    super::obj_check::check_face_indices(text).map_err(|(line, message)| error_at(path, line, None, message))?;
+    check::check_face_indices(text).map_err(|(line, message)| error_at(path, line, None, message))?;
     let dir = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
 
     let newlines = Rc::new(Cell::new(0));

@@ -11,7 +11,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use super::uri::{UriTarget, gltf_uri};
+use crate::scene::load::uri::{UriTarget, gltf_uri};
 use crate::{Error, Result, files};
 
 /// The buffers of a document, indexed like its `buffers`.
@@ -101,9 +101,9 @@ pub(crate) fn load(path: &Path, dir: &Path, document: &gltf::Document, bin: Opti
 
 #[cfg(test)]
 mod tests {
-    use super::super::diag::Warnings;
-    use super::super::gltf_doc;
     use super::*;
+    use crate::scene::load::diag::Warnings;
+    use crate::scene::load::gltf::doc as gltf_doc;
 
     #[cfg(unix)]
     #[test]

@@ -12,7 +12,7 @@
 //! `m.gltf: meshes[0].primitives[0].attributes.POSITION: accessor 3 does not exist (3 accessors)`
 //!
 //! Images are not checked here: one with neither `uri` nor `bufferView` is a missing
-//! texture, not a broken file (see [`super::gltf_material`]).
+//! texture, not a broken file (see [`super::material`]).
 
 use std::fmt::Write as _;
 use std::path::Path;

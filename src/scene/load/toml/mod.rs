@@ -69,7 +69,7 @@
 //! built when its estimate (geometry, acceleration structure, image and decoded
 //! textures) is over the memory limit, or a texture (linear float with its mip maps)
 //! over the texture budget; all textures together may take the larger of the texture
-//! budget and 8 GiB. See [`super::budget`].
+//! budget and 8 GiB. See [`crate::scene::budget`].
 //!
 //! Paths are relative to the scene file. A path may start with `${SNELL_ASSETS}`: the
 //! `SNELL_ASSETS` environment variable if set, else the nearest `shared/assets` folder
@@ -77,6 +77,9 @@
 //!
 //! Every unknown key is an error naming it and its place, as
 //! `file.toml:line:column: message`.
+
+mod defs;
+mod values;
 
 use std::collections::HashMap;
 use std::ops::Range;
@@ -87,15 +90,17 @@ use glam::{Affine3A, Mat3, Mat4, Vec2, Vec3};
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
-use super::budget::{Estimate, Limits};
-use super::defaults::add_defaults;
-use super::diag::{Warnings, error_at, line_col};
-use super::load::{LoadOptions, Model, NamedCamera, load_model};
-use super::meshdata::MeshData;
-use super::scene_defs::*;
-use super::{Instance, Light, Scene, Shape, Sphere, Surface, TriangleMesh};
+use crate::geom::{Instance, Shape, Sphere, TriangleMesh};
+use crate::scene::budget::{Estimate, Limits};
+use crate::scene::defaults::add_defaults;
+use crate::scene::load::diag::{Warnings, error_at, line_col};
+use crate::scene::load::meshdata::MeshData;
+use crate::scene::load::{LoadOptions, Model, NamedCamera, load_model};
+use crate::scene::{Scene, Surface};
+use crate::shading::light::Light;
 use crate::shading::material::Material;
 use crate::{Error, Result};
+use defs::*;
 
 const OBJECT_TYPES: &[&str] = &["mesh", "sphere", "plane", "quad", "checkerboard"];
 

@@ -5,7 +5,8 @@ use std::sync::Arc;
 
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 
-use super::{Shape, Surface, TriangleMesh};
+use crate::geom::{Shape, TriangleMesh};
+use crate::scene::Surface;
 
 /// UV sets a shape may carry: the sets the shading reads
 /// (`shading::texture::MAX_UV_SETS`, which a test keeps equal; defined here too so

@@ -3,7 +3,7 @@
 //! material, and the scene's cameras and `KHR_lights_punctual` lights.
 //!
 //! # Geometry
-//! A mesh under one node: one [`Shape`](super::Shape) per primitive, in world space:
+//! A mesh under one node: one [`Shape`](crate::geom::Shape) per primitive, in world space:
 //! node matrices and TRS hierarchies are applied to positions, the inverse transpose to
 //! normals, the linear part to tangents, and the winding flips under a mirroring
 //! transform (negative determinant). Geometry drawn more than once is instanced, not
@@ -32,8 +32,8 @@
 //! of range, unknown type).
 //!
 //! # Cameras
-//! Perspective cameras keep `yfov` as [`Fov::Vertical`](super::Fov) and `aspectRatio`
-//! as [`Camera::aspect`](super::Camera); orthographic ones `xmag`/`ymag` as half
+//! Perspective cameras keep `yfov` as [`Fov::Vertical`](crate::scene::Fov) and `aspectRatio`
+//! as [`Camera::aspect`](crate::scene::Camera); orthographic ones `xmag`/`ymag` as half
 //! extents. The camera's node transform, less any scale, is its pose (looking down −Z).
 //! Every camera node is listed in node order; the first one is the scene's camera
 //! unless a scene file picks another.
@@ -44,17 +44,17 @@
 //!
 //! | glTF | snell |
 //! |---|---|
-//! | `KHR_materials_transmission` factor > 0 | [`Model::Dielectric`](super::Model): tint = base, n from `KHR_materials_ior` (default 1.5; 0 ↦ ∞) |
-//! | … with `KHR_materials_dispersion` d > 0 | [`Ior::Abbe`](super::material::Ior) { n_d: ior, v_d: 20/d } |
-//! | … with `KHR_materials_volume` thickness > 0 | solid; attenuationColor/Distance ↦ [`Attenuation`](super::material::Attenuation) |
+//! | `KHR_materials_transmission` factor > 0 | [`Model::Dielectric`](crate::shading::material::Model): tint = base, n from `KHR_materials_ior` (default 1.5; 0 ↦ ∞) |
+//! | … with `KHR_materials_dispersion` d > 0 | [`Ior::Abbe`](crate::scene::material::Ior) { n_d: ior, v_d: 20/d } |
+//! | … with `KHR_materials_volume` thickness > 0 | solid; attenuationColor/Distance ↦ [`Attenuation`](crate::scene::material::Attenuation) |
 //! | … without volume, or thickness 0 | thin-walled |
-//! | m ≥ 0.5 and r < 0.3 | [`Model::Mirror`](super::Model), reflectance = base |
+//! | m ≥ 0.5 and r < 0.3 | [`Model::Mirror`](crate::shading::material::Model), reflectance = base |
 //! | m ≥ 0.5, r ≥ 0.3 | Phong: diffuse = base·(1−m), specular = 0.04·(1−m) + base·m (base texture on both), exponent 2/α² − 2 |
 //! | m < 0.5 | Phong: diffuse = base·(1−m) (base texture), specular as above, exponent 2/α² − 2; r < 0.3 adds a 0.04 mirror term |
 //! | emissiveFactor × `KHR_materials_emissive_strength` | emission (radiance), emissiveTexture multiplies it |
 //! | normalTexture (+ scale) | normal map (linear), tangents from the file or MikkTSpace |
 //! | doubleSided | `double_sided` |
-//! | no material | [`Material::default`](super::Material) (grey Lambertian) |
+//! | no material | [`Material::default`](crate::shading::material::Material) (grey Lambertian) |
 //!
 //! Exponents are clamped to [1, 10⁴]. Not mapped: metallicRoughnessTexture,
 //! occlusionTexture, transmissionTexture, roughness of transmissive and mirror
@@ -63,21 +63,30 @@
 //! `KHR_texture_transform` (offset, rotation, scale, texCoord override). Images are
 //! referenced, not decoded: a file (confined to the model's folder) or embedded bytes.
 
+mod buffer;
+mod check;
+mod content;
+mod doc;
+mod light;
+mod material;
+
 use std::collections::HashMap;
 use std::path::Path;
 
 use glam::{Affine3A, Mat4, Vec2, Vec3, Vec4};
 use gltf::mesh::{Mode, Semantic};
 
-use super::diag::Warnings;
-use super::gltf_content::{Content, accessor_classes};
-use super::gltf_doc::{self, Doc, extension};
-use super::gltf_light::{LightDef, punctual_lights};
-use super::gltf_material::{Materials, Needs, UvUse};
-use super::load::{Model, NamedCamera};
-use super::meshdata::{Dropped, MAX_UV_SETS, MeshData};
-use super::{Camera, Fov, Instance, Projection, Scene, TriangleMesh, tangents};
+use crate::geom::{Instance, TriangleMesh};
+use crate::scene::load::diag::Warnings;
+use crate::scene::load::meshdata::{Dropped, MAX_UV_SETS, MeshData};
+use crate::scene::load::tangents;
+use crate::scene::load::{Model, NamedCamera};
+use crate::scene::{Camera, Fov, Projection, Scene};
 use crate::{Error, Result};
+use content::{Content, accessor_classes};
+use doc::{Doc, extension};
+use light::{LightDef, punctual_lights};
+use material::{Materials, Needs, UvUse};
 
 /// Deepest node hierarchy followed; deeper graphs are an error.
 const MAX_NODE_DEPTH: usize = 256;
@@ -92,7 +101,7 @@ const MAX_NODE_DEPTH: usize = 256;
 /// read, is not glTF, or has out-of-range indices or missing buffers.
 pub fn load_triangles(path: &Path) -> Result<TriangleMesh> {
     let mut warnings = Warnings::default();
-    let doc = gltf_doc::open(path, &mut warnings)?;
+    let doc = doc::open(path, &mut warnings)?;
     let mut mesh = TriangleMesh::default();
     walk(&doc, &mut warnings, &mut |node, world, warnings| {
         let Some(m) = node.mesh() else { return Ok(()) };
@@ -120,7 +129,7 @@ pub fn load_triangles(path: &Path) -> Result<TriangleMesh> {
 /// or meshes repeating the same accessors) become one prototype shape with one
 /// instance per draw; content drawn once is a world-space shape.
 pub(crate) fn load_model(path: &Path, warnings: &mut Warnings) -> Result<Model> {
-    let doc = gltf_doc::open(path, warnings)?;
+    let doc = doc::open(path, warnings)?;
     let mut b = Builder {
         doc: &doc,
         materials: Materials::new(&doc),
