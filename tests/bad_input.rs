@@ -344,9 +344,11 @@ fn bad_input_obj_and_mtl() {
     let p = write(d, "f.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n");
     assert_eq!(error(&p), format!("{}:4: bad face", p.display()));
     let p = write(d, "idx.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
-    assert_eq!(error(&p), format!("{}: face vertex index out of range, in the last group of faces", p.display()));
+    // Face indices are checked line by line before the faces are read: the line is named.
+    let missing = "face corner 3: vertex index 9 does not exist (3 v in the file)";
+    assert_eq!(error(&p), format!("{}:4: {missing}", p.display()));
     let p = write(d, "idx2.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\ng next\nf 1 2 3\n");
-    assert_eq!(error(&p), format!("{}: face vertex index out of range, before line 5", p.display()));
+    assert_eq!(error(&p), format!("{}:4: {missing}", p.display()));
     let p = write(d, "text.obj", "hello world\nthis is not a model\n");
     assert_eq!(error(&p), format!("{}: nothing to render: no triangles in the model", p.display()));
 

@@ -4,7 +4,10 @@
 //! turns index 0 into "no index". Every index of every `f` statement must be a
 //! non-zero integer naming an element that exists: positive indices count from the
 //! start of the file (forward references are allowed, as `tobj` allows them), negative
-//! ones back from the elements defined before the face.
+//! ones back from the elements defined before the face. As in `tobj`, the indices of a
+//! kind the file has none of (normals, say) are ignored, and a malformed `v`, `vt` or
+//! `vn` line before the face is left for `tobj` to report, so that the first problem in
+//! the file is the one named.
 
 /// What an index of a face vertex refers to, in `v/vt/vn` order.
 const KINDS: [(&str, &str); 3] = [("v", "vertex"), ("vt", "texture coordinate"), ("vn", "normal")];
@@ -20,6 +23,9 @@ pub(crate) fn check_face_indices(text: &str) -> Result<(), (usize, String)> {
     let mut so_far = [0usize; 3];
     for (n, line) in text.lines().enumerate() {
         if let Some(k) = element_kind(line) {
+            if !well_formed(k, line) {
+                return Ok(()); // tobj stops here, before any face after it
+            }
             so_far[k] += 1;
             continue;
         }
@@ -34,6 +40,9 @@ pub(crate) fn check_face_indices(text: &str) -> Result<(), (usize, String)> {
                 }
                 // Unparsable numbers are tobj's to report (a bad face).
                 let Ok(i) = part.parse::<i64>() else { continue };
+                if total[k] == 0 {
+                    continue;
+                }
                 let (name, what) = KINDS[k];
                 let ok = match i {
                     0 => false,
@@ -55,6 +64,14 @@ pub(crate) fn check_face_indices(text: &str) -> Result<(), (usize, String)> {
     Ok(())
 }
 
+/// True when `tobj` reads the `v`, `vt` or `vn` statement `line` (kind `k`): its first 3,
+/// 2 or 3 words after the keyword are numbers.
+fn well_formed(k: usize, line: &str) -> bool {
+    let n = [3, 2, 3][k];
+    let words: Vec<&str> = line.split_whitespace().skip(1).take(n).collect();
+    words.len() == n && words.iter().all(|w| w.parse::<f32>().is_ok())
+}
+
 /// 0, 1 or 2 for a `v`, `vt` or `vn` statement.
 fn element_kind(line: &str) -> Option<usize> {
     let word = line.split_whitespace().next()?;
@@ -74,6 +91,10 @@ mod tests {
         assert_eq!(check_face_indices("f 1 2 3\nv 0 0 0\nv 1 0 0\nv 0 1 0\n"), Ok(()));
         // Unparsable words are left to tobj.
         assert_eq!(check_face_indices(&format!("{QUAD}f 1 x 3\n")), Ok(()));
+        // Normals named by a file that has none are ignored, as tobj ignores them.
+        assert_eq!(check_face_indices("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1//7 2//8 3//9\n"), Ok(()));
+        // A malformed vertex before the face is tobj's error to report, not the index.
+        assert_eq!(check_face_indices("v 0 0 0\nv 1 0\nf 1 2 3\n"), Ok(()));
     }
 
     #[test]
