@@ -25,7 +25,7 @@
 #                                              renders on the default (Embree) backend
 #   portable BVH kernels (SNELL_NO_SIMD=1; the first run used the AVX2 kernels where
 #   the CPU has them):
-#     --lib accel::bvh accel::two_level        the BVH's unit tests (which also compare
+#     --lib accel::bvh                         the BVH's unit tests (which also compare
 #                                              both kernels bit for bit)
 #     --test tests watertight::                our BVH on closed meshes
 set -uo pipefail
@@ -33,7 +33,7 @@ cd "$(dirname "$0")/.."
 
 EMBREE_UNIT_FILTERS=(accel::embree)
 EMBREE_TEST_FILTERS=(agreement:: instancing:: stability:: watertight:: render::)
-BVH_UNIT_FILTERS=(accel::bvh accel::two_level)
+BVH_UNIT_FILTERS=(accel::bvh)
 BVH_TEST_FILTERS=(watertight::)
 
 names=() results=() seconds=()

@@ -9,7 +9,6 @@ pub mod bvh;
 #[allow(unsafe_code)]
 pub mod embree;
 pub mod object_range;
-pub mod two_level;
 #[cfg(any(test, feature = "testing"))]
 pub mod workload;
 
@@ -198,7 +197,7 @@ pub fn build(shapes: &[Shape], options: &AccelOptions) -> Result<Box<dyn Accel>>
 /// Without instances this is [`build`]'s single-level structure.
 ///
 /// Embree: one child scene per prototype, instanced by `RTC_GEOMETRY_TYPE_INSTANCE`
-/// geometries. BVH: [`two_level::TwoLevel`], a top-level tree over the instances'
+/// geometries. BVH: [`bvh::TwoLevel`], a top-level tree over the instances'
 /// world bounds above one shared [`bvh::Bvh`] per prototype.
 ///
 /// # Errors
@@ -206,7 +205,7 @@ pub fn build(shapes: &[Shape], options: &AccelOptions) -> Result<Box<dyn Accel>>
 pub fn build_instanced(shapes: &[Shape], instances: &[Instance], options: &AccelOptions) -> Result<Box<dyn Accel>> {
     match options.backend {
         Backend::Bvh if instances.is_empty() => Ok(Box::new(bvh::Bvh::build(shapes, &options.bvh_options()))),
-        Backend::Bvh => Ok(Box::new(two_level::TwoLevel::build(shapes, instances, &options.bvh_options()))),
+        Backend::Bvh => Ok(Box::new(bvh::TwoLevel::build(shapes, instances, &options.bvh_options()))),
         #[cfg(feature = "embree")]
         Backend::Embree => Ok(Box::new(embree::EmbreeAccel::build_instanced(shapes, instances, options)?)),
         #[cfg(not(feature = "embree"))]

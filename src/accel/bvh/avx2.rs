@@ -24,8 +24,7 @@ use std::arch::x86_64::{
 use glam::Vec4;
 
 use super::intersect::{Axis, Watertight};
-use super::leaf::Block;
-use super::wide::{WIDTH, WideNode};
+use super::node::{Block, WIDTH, WideNode};
 use crate::geom::Ray;
 use crate::geom::float::gamma;
 

@@ -14,8 +14,8 @@
 use glam::{Vec3, Vec3A};
 use rayon::prelude::*;
 
-use super::leaf::LANES;
-use super::{BvhOptions, MAX_DEPTH, Node, NodePair};
+use super::node::{BoxA, LANES, Node, NodePair, Ref};
+use super::{BvhOptions, MAX_DEPTH};
 use crate::geom::Aabb;
 use crate::geom::Shape;
 use crate::geom::float::{next_float_down, next_float_up};
@@ -29,13 +29,6 @@ pub(super) const PARALLEL_THRESHOLD: usize = 8 * 1024;
 /// Nodes this deep split at the object median, not by the SAH. Median splits halve
 /// the count, so at most 32 more levels follow: the tree stays under [`MAX_DEPTH`].
 pub(super) const SAH_DEPTH_LIMIT: usize = MAX_DEPTH - 40;
-
-/// An axis-aligned box in SIMD registers, for the build.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) struct BoxA {
-    pub min: Vec3A,
-    pub max: Vec3A,
-}
 
 impl BoxA {
     pub const EMPTY: BoxA = BoxA { min: Vec3A::INFINITY, max: Vec3A::NEG_INFINITY };
@@ -64,17 +57,6 @@ impl BoxA {
     pub fn aabb(&self) -> Aabb {
         Aabb { min: self.min.into(), max: self.max.into() }
     }
-}
-
-/// A primitive during the build: its bounds, kept in SIMD registers' layout so
-/// that binning and partitioning convert nothing, its ids and kind (48 bytes).
-#[derive(Clone, Copy, Debug)]
-pub(super) struct Ref {
-    pub bounds: BoxA,
-    pub geom_id: u32,
-    pub prim_id: u32,
-    /// A sphere (else a triangle).
-    pub sphere: bool,
 }
 
 impl Ref {

@@ -14,7 +14,7 @@
 
 use glam::{BVec4A, Vec3, Vec4};
 
-use super::leaf::Block;
+use super::node::Block;
 
 /// A coordinate axis, so that per-ray axis choices index arrays without bounds checks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -9,52 +9,11 @@
 
 use glam::{Vec3, Vec4};
 
-use super::WideNode;
-use super::builder::Ref;
+use super::node::{Block, LANES, Ref, WIDTH, WideNode};
 use super::pages::PageArray;
-use super::wide::WIDTH;
 use crate::geom::Shape;
 
-/// Primitives per block.
-pub const LANES: usize = 4;
-
-/// Four primitives, coordinates lane by lane (176 bytes).
-///
-/// Triangle blocks: `v[k][axis]` holds coordinate `axis` of vertex `k` of each lane's
-/// triangle. Sphere blocks: `v[0]` holds the centers, `v[1][0]` the radii.
-#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-#[repr(C, align(16))]
-pub struct Block {
-    /// Per vertex, per axis, the four lanes' coordinates.
-    pub v: [[Vec4; 3]; 3],
-    /// Index of each lane's shape.
-    pub geom_id: [u32; LANES],
-    /// Index of each lane's primitive in its shape.
-    pub prim_id: [u32; LANES],
-}
-
 impl Block {
-    /// The vertices of lane `i`'s triangle.
-    #[inline]
-    #[must_use]
-    pub fn triangle(&self, i: usize) -> [[f32; 3]; 3] {
-        self.v.map(|p| [p[0][i], p[1][i], p[2][i]])
-    }
-
-    /// Center and radius of lane `i`'s sphere.
-    #[inline]
-    #[must_use]
-    pub fn sphere(&self, i: usize) -> (Vec3, f32) {
-        let c = self.v[0];
-        (Vec3::new(c[0][i], c[1][i], c[2][i]), self.v[1][0][i])
-    }
-
-    /// True when lane `i` only repeats lane `i − 1` (padding of a partial block).
-    #[must_use]
-    pub fn is_padding(&self, i: usize) -> bool {
-        i > 0 && self.geom_id[i] == self.geom_id[i - 1] && self.prim_id[i] == self.prim_id[i - 1]
-    }
-
     /// The block of `refs` (1 to 4, all triangles or all spheres), read from `shapes`.
     fn new(shapes: &[Shape], refs: &[Ref]) -> Block {
         let mut block = Block { v: [[Vec4::ZERO; 3]; 3], geom_id: [0; LANES], prim_id: [0; LANES] };

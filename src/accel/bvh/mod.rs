@@ -47,15 +47,17 @@ mod avx2;
 mod builder;
 mod intersect;
 mod leaf;
+mod node;
 mod pages;
 mod spatial;
 mod traverse;
+mod two_level;
 mod wide;
 
 pub use builder::MAX_BINS;
-pub use leaf::{Block, LANES};
+pub use node::{Block, LANES, Node, NodePair, WIDTH, WideNode};
 pub use spatial::SpatialSplits;
-pub use wide::{WIDTH, WideNode};
+pub use two_level::TwoLevel;
 
 #[cfg(test)]
 mod tests;
@@ -70,7 +72,7 @@ use std::collections::{HashMap, HashSet};
 use std::sync::OnceLock;
 use std::time::Instant;
 
-use glam::{Vec3, Vec4};
+use glam::Vec3;
 
 use crate::accel::{Accel, AccelInfo, Backend, Hit};
 use crate::geom::Shape;
@@ -95,80 +97,6 @@ pub struct BvhOptions {
 impl Default for BvhOptions {
     fn default() -> Self {
         BvhOptions { bins: 32, max_leaf_size: 16, traversal_cost: 4.0, spatial: SpatialSplits::OFF }
-    }
-}
-
-/// A node: a box and either two children or a range of primitives.
-///
-/// Interior nodes (`count == 0`) hold the index of their children's [`NodePair`] in
-/// `offset`; leaves hold their first primitive in `offset` and `count ≥ 1`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C)]
-pub struct Node {
-    /// `[min, max]` corners of the box.
-    pub bounds: [[f32; 3]; 2],
-    /// Children pair (interior) or first primitive (leaf).
-    pub offset: u32,
-    /// Number of primitives; 0 for interior nodes.
-    pub count: u32,
-}
-
-impl Node {
-    /// The empty interior placeholder.
-    pub const EMPTY: Node = Node { bounds: [[f32::INFINITY; 3], [f32::NEG_INFINITY; 3]], offset: 0, count: 0 };
-
-    /// A node over `bounds`.
-    #[must_use]
-    pub fn new(bounds: Aabb, offset: u32, count: u32) -> Self {
-        Node { bounds: [bounds.min.to_array(), bounds.max.to_array()], offset, count }
-    }
-
-    /// True for leaves.
-    #[inline]
-    #[must_use]
-    pub fn is_leaf(&self) -> bool {
-        self.count > 0
-    }
-
-    /// The node's box.
-    #[must_use]
-    pub fn aabb(&self) -> Aabb {
-        Aabb { min: Vec3::from_array(self.bounds[0]), max: Vec3::from_array(self.bounds[1]) }
-    }
-}
-
-/// The two children of an interior node: two 32-byte [`Node`]s in one 64-byte
-/// cache line, with the boxes stored plane by plane so that one 4-wide operation
-/// per axis tests both (lanes: child 0's min, child 1's min, child 0's max, child 1's max).
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C, align(64))]
-pub struct NodePair {
-    /// The x, y and z planes: `(min₀, min₁, max₀, max₁)` each.
-    pub planes: [Vec4; 3],
-    /// Each child's [`Node::offset`].
-    pub offset: [u32; 2],
-    /// Each child's [`Node::count`].
-    pub count: [u32; 2],
-}
-
-impl NodePair {
-    /// The pair holding `children`.
-    #[must_use]
-    pub fn new(children: [Node; 2]) -> Self {
-        let [a, b] = children;
-        let axis = |k: usize| Vec4::new(a.bounds[0][k], b.bounds[0][k], a.bounds[1][k], b.bounds[1][k]);
-        NodePair { planes: [axis(0), axis(1), axis(2)], offset: [a.offset, b.offset], count: [a.count, b.count] }
-    }
-
-    /// Child `i` (0 or 1) as a [`Node`].
-    #[must_use]
-    pub fn child(&self, i: usize) -> Node {
-        let [x, y, z] = self.planes.map(|p| p.to_array());
-        Node {
-            bounds: [[x[i], y[i], z[i]], [x[2 + i], y[2 + i], z[2 + i]]],
-            offset: self.offset[i],
-            count: self.count[i],
-        }
     }
 }
 

@@ -23,10 +23,10 @@ use glam::Vec3A;
 use rayon::prelude::*;
 
 use super::builder::{
-    BoxA, Ctx, Extent, MAX_BINS, PARALLEL_THRESHOLD, Ref, SAH_DEPTH_LIMIT, Tree, blocks, build_node, find_split,
-    median_split, partition, relocate,
+    Ctx, Extent, MAX_BINS, PARALLEL_THRESHOLD, SAH_DEPTH_LIMIT, Tree, blocks, build_node, find_split, median_split,
+    partition, relocate,
 };
-use super::{Node, NodePair};
+use super::node::{BoxA, Node, NodePair, Ref};
 use crate::geom::Shape;
 
 /// Settings of spatial splits, see [`super::Bvh::build_spatial`].

@@ -9,8 +9,7 @@ use std::sync::Arc;
 
 use glam::Vec3;
 
-use super::builder::Ref;
-use super::{Block, Bvh, BvhOptions, LANES, MAX_DEPTH, Node, NodePair, SpatialSplits, WideNode};
+use super::{Block, Bvh, BvhOptions, LANES, MAX_DEPTH, SpatialSplits, WideNode};
 use crate::accel::{Accel, Backend};
 use crate::geom::Ray;
 use crate::geom::{Shape, Sphere, TriangleMesh};
@@ -46,17 +45,6 @@ pub(super) fn build(shapes: &[Shape]) -> Bvh {
 
 fn ray(o: [f32; 3], d: [f32; 3]) -> Ray {
     Ray::new(Vec3::from(o), Vec3::from(d))
-}
-
-#[test]
-fn node_layout_is_compact() {
-    assert_eq!(size_of::<Node>(), 32);
-    assert_eq!(size_of::<NodePair>(), 64);
-    assert_eq!(align_of::<NodePair>(), 64);
-    assert_eq!(size_of::<WideNode>(), 96 * super::wide::GROUPS + 8 * super::WIDTH);
-    assert_eq!(align_of::<WideNode>(), 64);
-    assert_eq!(size_of::<Block>(), 176);
-    assert_eq!(size_of::<Ref>(), 48);
 }
 
 fn unit_triangle() -> Vec<Shape> {

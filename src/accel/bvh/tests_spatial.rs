@@ -7,7 +7,7 @@ use glam::{Vec3, Vec3A};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
-use super::builder::{BoxA, Ref};
+use super::node::{BoxA, Ref};
 use super::spatial::clip;
 use super::tests::{EAGER, build_spatial_with, mesh, spheres};
 use super::tests_random::{brute_force, compare, random_ray, random_scene, vec3};

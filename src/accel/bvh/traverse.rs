@@ -22,8 +22,8 @@ use super::Kernel;
 #[cfg(target_arch = "x86_64")]
 use super::avx2::{self, Slab8, Watertight8};
 use super::intersect::{Watertight, Watertight4, sphere, sphere_normal};
-use super::leaf::{self, Block, LANES};
-use super::wide::{GROUPS, WIDTH, WideNode};
+use super::leaf;
+use super::node::{Block, GROUPS, LANES, WIDTH, WideNode};
 use super::{Bvh, MAX_DEPTH};
 use crate::geom::Ray;
 use crate::geom::float::gamma;

@@ -14,58 +14,10 @@
 //! faster. The boxes are copied unchanged from the binary tree, so the wide tree
 //! bounds exactly what it did.
 
-use glam::Vec4;
-
-use super::leaf::LANES;
-use super::{Node, NodePair};
-
-/// Children per wide node.
-pub const WIDTH: usize = 8;
-
-/// 4-lane groups per plane of a wide node.
-pub const GROUPS: usize = WIDTH / 4;
-
-/// A node of the wide tree: up to [`WIDTH`] children, each an interior node (`count
-/// == 0`, `child` its index in the node array) or a leaf (`count` its leaf code,
-/// see [`super::leaf::code`], `child` its first block). Unused slots hold an empty
-/// box (min = +∞, max = −∞) that no ray hits.
-#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-#[repr(C, align(64))]
-pub struct WideNode {
-    /// Per axis, the children's box minima, four children to a group.
-    pub min: [[Vec4; GROUPS]; 3],
-    /// Per axis, the children's box maxima, four children to a group.
-    pub max: [[Vec4; GROUPS]; 3],
-    /// Per child: node index (interior) or first block (leaf).
-    pub child: [u32; WIDTH],
-    /// Per child: leaf code; 0 for interior children and unused slots.
-    pub count: [u32; WIDTH],
-}
+use super::node::{LANES, Node, NodePair, WIDTH, WideNode};
 
 impl WideNode {
-    /// A node with every slot unused.
-    pub const EMPTY: WideNode = WideNode {
-        min: [[Vec4::INFINITY; GROUPS]; 3],
-        max: [[Vec4::NEG_INFINITY; GROUPS]; 3],
-        child: [0; WIDTH],
-        count: [0; WIDTH],
-    };
-
-    /// Slot `i` as a binary [`Node`] (an unused slot gives an empty box).
-    #[must_use]
-    pub fn slot(&self, i: usize) -> Node {
-        let (g, l) = (i / 4, i % 4);
-        Node {
-            bounds: [
-                [self.min[0][g][l], self.min[1][g][l], self.min[2][g][l]],
-                [self.max[0][g][l], self.max[1][g][l], self.max[2][g][l]],
-            ],
-            offset: self.child[i],
-            count: self.count[i],
-        }
-    }
-
-    fn set(&mut self, i: usize, node: &Node) {
+    pub(super) fn set(&mut self, i: usize, node: &Node) {
         let (g, l) = (i / 4, i % 4);
         for a in 0..3 {
             self.min[a][g][l] = node.bounds[0][a];

@@ -71,7 +71,7 @@ fn probe_child() {
         // Through the public paths: rays some instance carries beyond the range miss.
         let (shapes, instances) = scaled_instance(v[6]);
         let embree = EmbreeAccel::build_instanced(&shapes, &instances, &AccelOptions::default()).unwrap();
-        let bvh = crate::accel::two_level::TwoLevel::build(&shapes, &instances, &Default::default());
+        let bvh = crate::accel::bvh::TwoLevel::build(&shapes, &instances, &Default::default());
         let (e, b) = (embree.intersect(&ray), bvh.intersect(&ray));
         assert_eq!(e.is_some(), b.is_some(), "{e:?} vs {b:?}");
         assert_eq!(embree.occluded(&ray), bvh.occluded(&ray));

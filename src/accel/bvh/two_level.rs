@@ -7,9 +7,9 @@
 //! hits compare across instances without rescaling. The bottom-level query runs with
 //! the closest `t` found so far as its `t_max`; a hit's normal goes back to world space
 //! by the inverse transpose, and its geometry id becomes the instance's
-//! (`shapes.len() + k`, see [`crate::scene::Scene`]). The hit point and its error
-//! bound are recomputed in object space and transformed by
-//! [`crate::integrator::surface::SurfacePoint`], so the robust offset holds.
+//! (`shapes.len() + k`). The hit point and its error bound are recomputed in object
+//! space and brought to world space by the instance
+//! ([`crate::geom::Instance::point_to_world`]), so the robust offset holds.
 //!
 //! The top-level tree is binary, split by the surface area heuristic over the
 //! instances' sorted centroids, leaves of up to [`TOP_LEAF_SIZE`] instances,
@@ -20,9 +20,9 @@ use std::time::Instant;
 use glam::Vec3;
 use rayon::prelude::*;
 
-use super::bvh::{Bvh, BvhOptions};
-use super::object_range::ObjectRange;
-use super::{Accel, AccelInfo, Backend, Hit};
+use super::{Bvh, BvhOptions};
+use crate::accel::object_range::ObjectRange;
+use crate::accel::{Accel, AccelInfo, Backend, Hit};
 use crate::geom::float::gamma;
 use crate::geom::{Aabb, Ray};
 use crate::geom::{Instance, Shape, TriangleMesh};
