@@ -579,7 +579,7 @@ fn robust_offsets_never_rehit_with_any_backend() {
                 if hit.prim_id as usize != i {
                     continue;
                 }
-                let sp = integrator::surface::SurfacePoint::new(&scene, &snell::geom::Ray::new(o, target - o), &hit);
+                let sp = scene.surface_point(&snell::geom::Ray::new(o, target - o), &hit);
                 for _ in 0..50 {
                     let ray = snell::geom::spawn_ray(sp.p, sp.p_error, sp.ng, rng.unit_vector(), AcneMethod::Robust);
                     rehits += usize::from(accel.intersect(&ray).is_some_and(|h| h.prim_id as usize == i));

@@ -10,7 +10,7 @@ use snell::accel::{self, AccelOptions};
 use snell::color::Rgb;
 use snell::geom::spawn_ray;
 use snell::geom::{Shape, Sphere, TriangleMesh};
-use snell::integrator::surface::SurfacePoint;
+
 use snell::integrator::{self, Render, RenderOptions};
 use snell::scene::settings::{AcneMethod, FresnelModel, SpectralMode};
 use snell::scene::{Camera, Scene, Surface};
@@ -97,7 +97,7 @@ fn prism_deviation_matches_snells_law_per_wavelength() {
         let mut exit_normal = Vec3::ZERO;
         for crossing in 0..2 {
             let hit = accel.intersect(&ray).unwrap_or_else(|| panic!("λ {lambda}: crossing {crossing} missed"));
-            let sp = SurfacePoint::new(&scene, &ray, &hit);
+            let sp = scene.surface_point(&ray, &hit);
             exit_normal = sp.ng.normalize();
             let normals = Normals::new(sp.ng, sp.ns, d);
             assert_eq!(normals.entering, crossing == 0);

@@ -320,7 +320,7 @@ fn spawned_rays_never_rehit_their_triangle_on_any_backend() {
         for accel in util::backends(&shapes, true) {
             let Some(hit) = accel.intersect(&camera) else { continue };
             tested += 1;
-            let sp = integrator::surface::SurfacePoint::new(&scene, &camera, &hit);
+            let sp = scene.surface_point(&camera, &hit);
             for (j, &d) in dirs.iter().enumerate() {
                 let ray = snell::geom::spawn_ray(sp.p, sp.p_error, sp.ng, d, AcneMethod::Robust);
                 if let Some(again) = accel.intersect(&ray) {

@@ -28,7 +28,6 @@ pub mod memory;
 pub mod sampler;
 pub mod spectral;
 pub mod stats;
-pub mod surface;
 pub mod tiles;
 pub mod whitted;
 

@@ -26,10 +26,10 @@ use glam::Vec3;
 
 use super::camera::Cone;
 use super::stats::{RayKind, RenderStats};
-use super::surface::SurfacePoint;
 use super::whitted::{MAX_SHADOW_SURFACES, Whitted};
 use crate::accel::Hit;
 use crate::color::Rgb;
+use crate::geom::shape::SurfacePoint;
 use crate::geom::{Ray, spawn_ray};
 use crate::shading::material::Model;
 use crate::shading::material::{Dielectric, Mirror, Phong};
@@ -141,7 +141,7 @@ impl Whitted<'_> {
     ) {
         stats.max_depth_reached = stats.max_depth_reached.max(b.depth);
         let Some(hit) = hit else { return };
-        let mut sp = SurfacePoint::new(self.scene, &b.ray, &hit);
+        let mut sp = self.scene.surface_point(&b.ray, &hit);
         let mut throughput = b.throughput;
         let dist = (sp.p - b.from).length();
         self.absorb(&b.media, dist, wl, &mut throughput);
@@ -368,7 +368,7 @@ impl Whitted<'_> {
             let Some(hit) = self.accel.intersect(&ray) else { return Some(Some(t)) };
             let id = self.material_id(&hit);
             let Model::Dielectric(d) = &self.material(id).model else { return None };
-            let sp = SurfacePoint::new(self.scene, &ray, &hit);
+            let sp = self.scene.surface_point(&ray, &hit);
             let normals = Normals::new(sp.ng, sp.ns, ray.d);
             let cos = normals.cos_theta(ray.d);
             if d.ior.is_dispersive() {

@@ -30,9 +30,9 @@ use glam::Vec3;
 
 use super::camera::Cone;
 use super::stats::{RayKind, RenderStats};
-use super::surface::SurfacePoint;
 use crate::accel::{Accel, Hit};
 use crate::color::Rgb;
+use crate::geom::shape::SurfacePoint;
 use crate::geom::{Ray, spawn_ray, spawn_ray_to};
 use crate::scene::Scene;
 use crate::scene::settings::{AcneMethod, FresnelModel};
@@ -133,7 +133,7 @@ impl<'a> Whitted<'a> {
     /// the normal or bump map's; `None` (and no work) for untextured materials.
     pub(super) fn textured(&self, id: u32, sp: &mut SurfacePoint, hit: &Hit, d: Vec3, width: f32) -> Textured<'_> {
         let t = self.textures.get(id)?;
-        let q = sp.tex_point(self.scene, hit, d, width);
+        let q = self.scene.tex_point(sp, hit, d, width);
         if t.perturbs_normal() {
             sp.ns = t.shading_normal(&q);
         }
@@ -165,7 +165,7 @@ impl<'a> Whitted<'a> {
     fn shade(&self, b: &Branch, hit: Option<Hit>, l: &mut Rgb, stack: &mut Vec<Branch>, stats: &mut RenderStats) {
         stats.max_depth_reached = stats.max_depth_reached.max(b.depth);
         let Some(hit) = hit else { return };
-        let mut sp = SurfacePoint::new(self.scene, &b.ray, &hit);
+        let mut sp = self.scene.surface_point(&b.ray, &hit);
         // Beer–Lambert over the segment travelled inside the current medium.
         let dist = (sp.p - b.from).length();
         let throughput = b.throughput * self.absorption(&b.media, dist);
@@ -308,7 +308,7 @@ impl<'a> Whitted<'a> {
             stats.count(RayKind::Shadow);
             let Some(hit) = self.accel.intersect(&ray) else { return t };
             let Model::Dielectric(d) = &self.material(self.material_id(&hit)).model else { return Rgb::ZERO };
-            let sp = SurfacePoint::new(self.scene, &ray, &hit);
+            let sp = self.scene.surface_point(&ray, &hit);
             let normals = Normals::new(sp.ng, sp.ns, ray.d);
             t *= d.shadow_transmittance(normals.cos_theta(ray.d), normals.entering, self.fresnel);
             if let (false, Some(a)) = (normals.entering, d.attenuation) {

@@ -19,7 +19,8 @@ use glam::{Mat4, Vec2, Vec3, Vec4};
 use rayon::prelude::*;
 
 use crate::color::Rgb;
-use crate::geom::{Aabb, Instance, Shape, Sphere, TriangleMesh, prototype_mask};
+use crate::geom::shape::{SurfacePoint, TexPoint, VertexData};
+use crate::geom::{Aabb, Hit, Instance, Ray, Shape, Sphere, TriangleMesh, prototype_mask};
 use crate::shading::light::{Illuminant, Light};
 use crate::shading::material::{Material, Model};
 
@@ -35,6 +36,15 @@ pub struct Surface {
     pub uvs: Vec<Vec<Vec2>>,
     /// Tangents per vertex, xyz unit and w = ±1 the bitangent sign (only with a normal map).
     pub tangents: Option<Vec<Vec4>>,
+}
+
+impl Surface {
+    /// The per-vertex data, as the shapes read it.
+    #[inline]
+    #[must_use]
+    pub fn vertex_data(&self) -> VertexData<'_> {
+        VertexData { normals: self.normals.as_deref(), uvs: &self.uvs, tangents: self.tangents.as_deref() }
+    }
 }
 
 /// A scene ready to render.
@@ -141,6 +151,33 @@ impl Scene {
     #[must_use]
     pub fn instance(&self, geom_id: u32) -> Option<&Instance> {
         (geom_id as usize).checked_sub(self.shapes.len()).and_then(|k| self.instances.get(k))
+    }
+
+    /// Where `hit` (of `ray`) is on the scene's geometry, ready to shade: each shape
+    /// computes its own ([`Shape::surface_point`], [`Instance::surface_point`]); a hit
+    /// whose geometry does not exist is taken at o + t·d.
+    #[must_use]
+    pub fn surface_point(&self, ray: &Ray, hit: &Hit) -> SurfacePoint {
+        let Some((shape_id, instance)) = self.placement(hit.geom_id) else { return SurfacePoint::on_ray(ray, hit) };
+        let Some(shape) = self.shapes.get(shape_id as usize) else { return SurfacePoint::on_ray(ray, hit) };
+        let vertex = self.surfaces.get(shape_id as usize).map(Surface::vertex_data).unwrap_or_default();
+        match instance {
+            Some(i) => i.surface_point(ray, hit, shape, &vertex),
+            None => shape.surface_point(ray, hit, &vertex),
+        }
+    }
+
+    /// The texture-space data of `hit` at `sp` (its [`Scene::surface_point`]) for a ray
+    /// of unit direction `d` whose cone is `width` wide there.
+    #[must_use]
+    pub fn tex_point(&self, sp: &SurfacePoint, hit: &Hit, d: Vec3, width: f32) -> TexPoint {
+        let Some((shape_id, instance)) = self.placement(hit.geom_id) else { return TexPoint::at(sp.p, sp.ns) };
+        let Some(shape) = self.shapes.get(shape_id as usize) else { return TexPoint::at(sp.p, sp.ns) };
+        let vertex = self.surfaces.get(shape_id as usize).map(Surface::vertex_data).unwrap_or_default();
+        match instance {
+            Some(i) => i.tex_point(sp, hit, shape, &vertex, (d, width)),
+            None => shape.tex_point(sp, hit, &vertex, d, width),
+        }
     }
 
     /// The shading attributes of geometry id `geom_id` (an instance's are its prototype's).

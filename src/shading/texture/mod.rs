@@ -46,65 +46,7 @@ pub use self::refs::{Bump, EmbeddedImage, NormalMap, Pattern, Procedural, TexSpa
 pub use self::set::{PlannedImage, TextureSet};
 use super::material::Phong;
 use crate::color::Rgb;
-
-/// UV sets a hit carries (glTF TEXCOORD_0 to TEXCOORD_3).
-pub const MAX_UV_SETS: usize = 4;
-
-/// The texture-space data of a hit.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TexPoint {
-    /// Position (3D procedurals).
-    pub p: Vec3,
-    /// Texture coordinates per UV set (zero for sets the surface lacks).
-    pub uv: [Vec2; MAX_UV_SETS],
-    /// ∂p/∂u and ∂p/∂v of UV set 0 (an orthogonal fallback frame when the UVs are
-    /// missing or degenerate: never NaN).
-    pub dpdu: Vec3,
-    /// See `dpdu`.
-    pub dpdv: Vec3,
-    /// The unperturbed unit shading normal.
-    pub n: Vec3,
-    /// The interpolated tangent (xyz, w = bitangent sign), when the surface has them.
-    pub tangent: Option<Vec4>,
-    /// Width of the ray's footprint in UV units (0: a point).
-    pub footprint: f32,
-}
-
-impl TexPoint {
-    /// A point with no UVs, an arbitrary frame about `n` and no footprint (3D textures).
-    #[must_use]
-    pub fn at(p: Vec3, n: Vec3) -> Self {
-        let (dpdu, dpdv) = fallback_frame(n);
-        TexPoint { p, uv: [Vec2::ZERO; MAX_UV_SETS], dpdu, dpdv, n, tangent: None, footprint: 0.0 }
-    }
-}
-
-/// Two vectors completing unit `n` to a right-handed orthonormal frame (u × v = n).
-#[must_use]
-pub fn fallback_frame(n: Vec3) -> (Vec3, Vec3) {
-    let n = if n.is_finite() && n != Vec3::ZERO { n.normalize() } else { Vec3::Z };
-    n.any_orthonormal_pair()
-}
-
-/// ∂p/∂u, ∂p/∂v of a triangle with positions `p` and texture coordinates `uv`, and
-/// √(A_uv/A_world) (UV units per scene unit); `None` when the UV triangle (or the
-/// triangle) has no area, or the result is not finite.
-#[must_use]
-pub fn triangle_frame(p: [Vec3; 3], uv: [Vec2; 3]) -> Option<(Vec3, Vec3, f32)> {
-    let (d02, d12) = (uv[0] - uv[2], uv[1] - uv[2]);
-    let (p02, p12) = (p[0] - p[2], p[1] - p[2]);
-    let det = d02.x * d12.y - d02.y * d12.x;
-    let area = p02.cross(p12).length();
-    if det.abs() < 1e-12 || area == 0.0 {
-        return None;
-    }
-    let inv = 1.0 / det;
-    let dpdu = (d12.y * p02 - d02.y * p12) * inv;
-    let dpdv = (d02.x * p12 - d12.x * p02) * inv;
-    let scale = (det.abs() / area).sqrt();
-    (dpdu.is_finite() && dpdv.is_finite() && scale.is_finite() && dpdu.cross(dpdv) != Vec3::ZERO)
-        .then_some((dpdu, dpdv, scale))
-}
+pub use crate::geom::shape::surface::{MAX_UV_SETS, TexPoint, fallback_frame, triangle_frame};
 
 #[derive(Clone, Debug)]
 enum Source {
