@@ -26,7 +26,6 @@ pub mod camera;
 pub mod extent;
 pub mod memory;
 pub mod sampler;
-pub mod spectral;
 pub mod stats;
 pub mod tiles;
 pub mod whitted;

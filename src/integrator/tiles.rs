@@ -25,13 +25,13 @@ use super::RenderOptions;
 use super::camera::CameraRays;
 use super::sampler::{hero_index, pixel_samples, strata};
 use super::stats::RenderStats;
-use super::whitted::Whitted;
+use super::whitted::{Stacks, Whitted};
 use crate::accel::{Accel, Hit};
 use crate::color::Rgb;
 use crate::film::Film;
 use crate::geom::{Ray, SplitMix64};
 use crate::shading::cie::clamp_gamut;
-use crate::shading::spectrum::{Wavelengths, capacity};
+use crate::shading::spectrum::{Spectrum, Wavelengths, capacity};
 
 /// A rectangle of pixels, `[x0, x1) × [y0, y1)`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -65,8 +65,8 @@ pub fn tiles(width: u32, height: u32, size: u32) -> Vec<Tile> {
 struct Scratch<const C: usize> {
     rays: Vec<Ray>,
     hits: Vec<Option<Hit>>,
-    branches: Vec<super::whitted::Branch>,
-    spectral: super::spectral::SpectralStacks<C>,
+    rgb: Stacks<Rgb>,
+    spectral: Stacks<Spectrum<C>>,
     /// The current camera sample's wavelengths (spectral transport).
     wavelengths: Option<Box<Wavelengths<C>>>,
     pixels: Vec<Rgb>,
@@ -77,8 +77,8 @@ impl<const C: usize> Default for Scratch<C> {
         Scratch {
             rays: Vec::new(),
             hits: Vec::new(),
-            branches: Vec::new(),
-            spectral: super::spectral::SpectralStacks::default(),
+            rgb: Stacks::default(),
+            spectral: Stacks::default(),
             wavelengths: None,
             pixels: Vec::new(),
         }
@@ -126,7 +126,7 @@ impl Job<'_> {
             let mut sum = Rgb::ZERO;
             if self.wavelengths == 0 {
                 for (ray, hit) in rays.iter().zip(hits) {
-                    sum += self.whitted.radiance(ray, *hit, cone, &mut scratch.branches, stats);
+                    sum += self.whitted.radiance(ray, *hit, cone, &(), &mut scratch.rgb, stats);
                 }
                 scratch.pixels.push(sum * inv);
                 continue;
@@ -147,7 +147,7 @@ impl Job<'_> {
                 let u = (base + hero as f32 / n as f32).min(1.0 - f32::EPSILON);
                 let wl = scratch.wavelengths.get_or_insert_with(|| Box::new(Wavelengths::sample(n, u)));
                 wl.resample(n, u);
-                let l = self.whitted.radiance_spectral(ray, *hit, cone, wl, &mut scratch.spectral, stats);
+                let l = self.whitted.radiance(ray, *hit, cone, &**wl, &mut scratch.spectral, stats);
                 sum += wl.to_rgb(&l);
             }
             scratch.pixels.push(clamp_gamut(sum * inv));

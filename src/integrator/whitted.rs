@@ -1,47 +1,62 @@
 //! Whitted's recursive ray tracer (T. Whitted, "An Improved Illumination Model for
 //! Shaded Display", CACM 23(6), 1980; Rendering Algorithms, "Shadows", "Mirror
-//! reflection", "Specular refraction", "Implementation").
+//! reflection", "Specular refraction", "Implementation"), written once over the
+//! radiance it carries ([`Radiance`]: RGB, or a spectrum of N wavelengths).
 //!
 //! The radiance arriving along a ray that hits x is
 //!
-//! L = Lₑ(x) + Σ_lights f_r·E⊥·cosθ·V + kₛ·Lᵢ(x, r) (mirrors, Phong's mirror term)
-//!   + F·Lᵢ(x, r) + (1 − F)·Lᵢ(x, t) (dielectrics; F = 1 and no t under TIR),
+//! L = Lₑ(x) + Σ_lights f_r·E⊥·cosθ·V + Σ_lobes w·Lᵢ(x, ωₗ),
 //!
 //! with V the shadow ray's visibility (0 or 1; with transmissive shadows the product
 //! of (1 − F)·tint over the dielectrics crossed, and their Beer–Lambert absorption),
-//! and each Lᵢ the same sum one level deeper, up to `max_depth` levels. Because L is
-//! linear in every Lᵢ, the recursion is run as a stack of branches, each carrying its
+//! the lobes those of the material ([`Model::scatter`]: a mirror's kₛ on the reflected
+//! ray, a dielectric's F and 1 − F on the reflected and refracted ones), and each Lᵢ
+//! the same sum one level deeper, up to `max_depth` levels. Because L is linear in
+//! every Lᵢ, the recursion is run as a stack of branches, each carrying its
 //! throughput (the product of the weights above it): a branch adds
 //! throughput·(Lₑ + direct) and pushes its children. A child whose throughput (max
 //! over channels) falls under `throughput_cutoff` is not traced; a ray travelling
 //! inside an absorbing dielectric is weighted by exp(−σ·ℓ) over its length ℓ there.
 //!
-//! What a scene does not need costs nothing: no Fresnel or media work on opaque
-//! materials, no shadow rays for lights behind the surface or for materials that
-//! reflect no light (ρ = kₛ = 0), no recursion from materials with no mirror term.
+//! # Spectral transport and the hero wavelength
 //!
-//! Textures ([`crate::shading::texture`]) are decoded when the integrator is set up;
-//! a hit on a textured material gets its texture coordinates and footprint (from the
-//! ray cone each branch carries), its shading normal from the normal and bump maps,
-//! and its diffuse, specular and emission multiplied by their textures. Hits on
-//! untextured materials do none of this.
+//! With hero-wavelength sampling (A. Wilkie et al., "Hero Wavelength Spectral
+//! Sampling", EGSR 2014; pbrt-v4 `SampledWavelengths`) all N wavelengths of a camera
+//! sample share one ray as long as they would follow the same path: non-dispersive
+//! materials and the reflection of a dispersive one (each wavelength weighted by its
+//! own F(λᵢ)) keep them all; a dispersive *refraction* bends each wavelength its own
+//! way, so the refracted child keeps the hero λ₀ alone, weighted ×N, and from then on
+//! the path is traced for λ₀ alone (later dispersive interfaces use n(λ₀)). λ₀ is
+//! uniform over 360–830 nm, so this is unbiased. That split
+//! ([`Radiance::split_dispersive`]) is the one place where the transports take
+//! different paths: a branch left with the hero is traced with spectra of one slot
+//! ([`Radiance::Hero`]), on a stack of its own, before its full siblings.
+//!
+//! # What a scene does not need costs nothing
+//!
+//! No Fresnel or media work on opaque materials, no shadow rays for lights behind the
+//! surface or for materials that reflect no light, no recursion from materials with
+//! no lobes; textures ([`crate::shading::texture`]) only on textured materials, which
+//! get their texture coordinates and footprint (from the ray cone each branch
+//! carries), their shading normal from the normal and bump maps, and their colours and
+//! emission multiplied by their textures.
+
+use std::borrow::Cow;
 
 use glam::Vec3;
 
 use super::camera::Cone;
 use super::stats::{RayKind, RenderStats};
 use crate::accel::{Accel, Hit};
-use crate::color::Rgb;
+use crate::geom::offset::AcneMethod;
 use crate::geom::shape::SurfacePoint;
 use crate::geom::{Ray, spawn_ray, spawn_ray_to};
 use crate::scene::Scene;
-use crate::scene::settings::{AcneMethod, FresnelModel};
-use crate::shading::material::Phong;
-use crate::shading::material::{Material, Mirror, Model};
-
-use crate::shading::material::mirror::mirror;
+use crate::shading::fresnel::FresnelModel;
+use crate::shading::material::{Attenuation, Incident, Lobe, LobeKind, Material, Model};
+use crate::shading::radiance::Radiance;
 use crate::shading::texture::{MaterialTextures, TexPoint, TextureSet};
-use crate::shading::{IorStack, LightColor, LightSample, Lobe, Normals};
+use crate::shading::{IorStack, LightColor, LightSample, Normals};
 use crate::{Error, Result};
 
 /// Most surfaces one transmissive shadow ray passes before it counts as blocked.
@@ -49,38 +64,81 @@ pub const MAX_SHADOW_SURFACES: usize = 64;
 
 /// A branch of the ray tree waiting to be traced.
 #[derive(Clone, Copy, Debug)]
-pub(super) struct Branch {
+pub(super) struct Branch<R> {
     ray: Ray,
     /// The surface point the ray leaves (the camera for camera rays): the segment to the
     /// next hit is measured from here, not from the offset origin.
     from: Vec3,
-    throughput: Rgb,
+    throughput: R,
     media: IorStack,
     depth: u32,
+    /// Only the hero wavelength is alive (a dispersive interface has refracted the path).
+    hero: bool,
     /// The ray's cone (texture footprints).
     cone: Cone,
 }
 
-/// The integrator over one scene and its accelerator.
-pub(super) struct Whitted<'a> {
-    pub(super) scene: &'a Scene,
-    pub(super) accel: &'a dyn Accel,
-    /// Material index per geometry; `scene.materials.len()` stands for [`Self::default`].
-    pub(super) material_of: Vec<u32>,
-    pub(super) default: Material,
-    pub(super) max_depth: u32,
-    pub(super) cutoff: f32,
-    pub(super) acne: AcneMethod,
-    pub(super) fresnel: FresnelModel,
-    pub(super) transmissive_shadows: bool,
-    /// Decoded textures per material.
-    pub(super) textures: TextureSet,
-    /// Per light of `scene.lights`, its colour.
-    pub(super) light_colors: Vec<LightColor>,
+impl<R: Radiance> Branch<R> {
+    /// This hero-only branch with its throughput cut down to the hero's slot.
+    fn to_hero(self) -> Branch<R::Hero> {
+        let Branch { ray, from, throughput, media, depth, hero, cone } = self;
+        Branch { ray, from, throughput: throughput.to_hero(), media, depth, hero, cone }
+    }
 }
 
-/// The textures of a hit and its texture-space data.
-pub(super) type Textured<'t> = Option<(&'t MaterialTextures, TexPoint)>;
+/// The branches waiting to be traced, per render thread: those that carry every
+/// wavelength, and those left with the hero alone (always empty in RGB).
+#[derive(Debug)]
+pub(super) struct Stacks<R: Radiance> {
+    full: Vec<Branch<R>>,
+    hero: Vec<Branch<R::Hero>>,
+}
+
+impl<R: Radiance> Default for Stacks<R> {
+    fn default() -> Self {
+        Stacks { full: Vec::new(), hero: Vec::new() }
+    }
+}
+
+/// What a shadow ray found between a surface point and a light.
+enum Visibility<R> {
+    /// Something opaque (or too much glass) is in the way.
+    Blocked,
+    /// Nothing is.
+    Clear,
+    /// Dielectrics are, which let this fraction through (transmissive shadows).
+    Filtered(R),
+}
+
+/// The integrator over one scene and its accelerator.
+pub(super) struct Whitted<'a> {
+    scene: &'a Scene,
+    accel: &'a dyn Accel,
+    /// Material index per geometry; `scene.materials.len()` stands for [`Self::default`].
+    material_of: Vec<u32>,
+    default: Material,
+    max_depth: u32,
+    cutoff: f32,
+    acne: AcneMethod,
+    fresnel: FresnelModel,
+    transmissive_shadows: bool,
+    /// Decoded textures per material.
+    textures: TextureSet,
+    /// Per light of `scene.lights`, its colour.
+    light_colors: Vec<LightColor>,
+}
+
+/// A hit being shaded: where it is, how the ray meets it, and the material's model
+/// there (with its textures applied).
+struct Shading<'s> {
+    sp: SurfacePoint,
+    normals: Normals,
+    /// Unit direction of the arriving ray.
+    d: Vec3,
+    material: u32,
+    model: Cow<'s, Model>,
+    emission: crate::color::Rgb,
+}
 
 impl<'a> Whitted<'a> {
     /// Sets up the integrator. Shapes without a [`crate::scene::Surface`] get a grey
@@ -119,19 +177,32 @@ impl<'a> Whitted<'a> {
     }
 
     #[inline]
-    pub(super) fn material_id(&self, hit: &Hit) -> u32 {
+    fn material_id(&self, hit: &Hit) -> u32 {
         self.material_of.get(hit.geom_id as usize).copied().unwrap_or(u32::MAX)
     }
 
     #[inline]
-    pub(super) fn material(&self, id: u32) -> &Material {
+    fn material(&self, id: u32) -> &Material {
         self.scene.materials.get(id as usize).unwrap_or(&self.default)
+    }
+
+    /// The absorbing medium a ray in `media` travels through, if any.
+    #[inline]
+    fn medium(&self, media: &IorStack) -> Option<&Attenuation> {
+        let id = media.top_material()?;
+        self.material(id).model.as_dielectric()?.attenuation.as_ref()
     }
 
     /// The textures of material `id` at the hit `sp` of a ray of unit direction `d`
     /// whose cone is `width` wide there, with the shading normal of `sp` replaced by
     /// the normal or bump map's; `None` (and no work) for untextured materials.
-    pub(super) fn textured(&self, id: u32, sp: &mut SurfacePoint, hit: &Hit, d: Vec3, width: f32) -> Textured<'_> {
+    fn textured(
+        &self,
+        id: u32,
+        sp: &mut SurfacePoint,
+        hit: &Hit,
+        (d, width): (Vec3, f32),
+    ) -> Option<(&MaterialTextures, TexPoint)> {
         let t = self.textures.get(id)?;
         let q = self.scene.tex_point(sp, hit, d, width);
         if t.perturbs_normal() {
@@ -141,106 +212,164 @@ impl<'a> Whitted<'a> {
     }
 
     /// The radiance arriving along the camera ray `ray`, whose closest hit is `hit`,
-    /// with the camera's ray `cone`. `stack` is scratch space, reused across calls.
-    pub(super) fn radiance(
+    /// with the camera's ray `cone`, at the wavelengths `wl`. `stacks` is scratch
+    /// space, reused across calls.
+    ///
+    /// Branches left with the hero are traced first, on a stack of their own with
+    /// spectra of one slot; their radiance goes to slot 0 of the sample's.
+    pub(super) fn radiance<R: Radiance>(
         &self,
         ray: &Ray,
         hit: Option<Hit>,
         cone: Cone,
-        stack: &mut Vec<Branch>,
+        wl: &R::Wavelengths,
+        stacks: &mut Stacks<R>,
         stats: &mut RenderStats,
-    ) -> Rgb {
-        stack.clear();
-        let mut l = Rgb::ZERO;
-        let camera = Branch { ray: *ray, from: ray.o, throughput: Rgb::ONE, media: IorStack::VACUUM, depth: 0, cone };
-        self.shade(&camera, hit, &mut l, stack, stats);
-        while let Some(branch) = stack.pop() {
-            let hit = self.accel.intersect(&branch.ray);
-            self.shade(&branch, hit, &mut l, stack, stats);
+    ) -> R {
+        let Stacks { full, hero } = stacks;
+        full.clear();
+        hero.clear();
+        let mut l = R::zero(wl);
+        let camera = Branch {
+            ray: *ray,
+            from: ray.o,
+            throughput: R::one(wl),
+            media: IorStack::VACUUM,
+            depth: 0,
+            hero: R::starts_hero(wl),
+            cone,
+        };
+        let route = |b: Branch<R>, full: &mut Vec<_>, hero: &mut Vec<_>| {
+            if b.hero { hero.push(b.to_hero()) } else { full.push(b) }
+        };
+        self.shade(&camera, hit, wl, &mut l, &mut |b| route(b, full, hero), stats);
+        let mut hero_wl = None;
+        loop {
+            if let Some(branch) = hero.pop() {
+                let wl = hero_wl.get_or_insert_with(|| R::hero_wavelengths(wl));
+                let hit = self.accel.intersect(&branch.ray);
+                let mut l0 = l.to_hero();
+                self.shade(&branch, hit, wl, &mut l0, &mut |b| hero.push(b), stats);
+                l.set_hero(l0);
+            } else if let Some(branch) = full.pop() {
+                let hit = self.accel.intersect(&branch.ray);
+                self.shade(&branch, hit, wl, &mut l, &mut |b| route(b, full, hero), stats);
+            } else {
+                return l;
+            }
         }
-        l
     }
 
-    /// Adds the branch's own contribution to `l` and pushes its children.
-    fn shade(&self, b: &Branch, hit: Option<Hit>, l: &mut Rgb, stack: &mut Vec<Branch>, stats: &mut RenderStats) {
+    /// Shades the hit of branch `b` (none: nothing): adds what it emits and reflects
+    /// from the lights to `l`, and passes its children to `queue`.
+    fn shade<R: Radiance>(
+        &self,
+        b: &Branch<R>,
+        hit: Option<Hit>,
+        wl: &R::Wavelengths,
+        l: &mut R,
+        queue: &mut impl FnMut(Branch<R>),
+        stats: &mut RenderStats,
+    ) {
         stats.max_depth_reached = stats.max_depth_reached.max(b.depth);
         let Some(hit) = hit else { return };
         let mut sp = self.scene.surface_point(&b.ray, &hit);
         // Beer–Lambert over the segment travelled inside the current medium.
         let dist = (sp.p - b.from).length();
-        let throughput = b.throughput * self.absorption(&b.media, dist);
-        if throughput == Rgb::ZERO {
+        let mut throughput = b.throughput;
+        if let Some(a) = self.medium(&b.media) {
+            throughput = throughput.absorbed(a, dist, wl);
+        }
+        if throughput.is_black() {
             return;
         }
-        let d = b.ray.d.normalize();
-        let id = self.material_id(&hit);
-        let material = self.material(id);
-        let textured = self.textured(id, &mut sp, &hit, d, b.cone.width_at(dist));
-        let normals = Normals::new(sp.ng, sp.ns, d);
-        let mut local = material.emission;
-        if let Some((t, q)) = &textured {
-            local = t.emission(local, q);
+        let s = self.shading(&mut sp, &hit, b.ray.d.normalize(), b.cone.width_at(dist));
+        let mut local = R::emitted(s.emission, wl);
+        if s.model.reflects_light() {
+            let direct = self.direct(&s, wl, stats);
+            local = Some(match local {
+                Some(mut e) => {
+                    e += direct;
+                    e
+                }
+                None => direct,
+            });
+        }
+        let at = Incident {
+            d: s.d,
+            normals: s.normals,
+            media: &b.media,
+            material: s.material,
+            fresnel: self.fresnel,
+            hero: b.hero,
+        };
+        let scattered = s.model.scatter(&at, throughput, wl);
+        stats.tir_events += u64::from(scattered.tir);
+        stats.hero_splits += u64::from(scattered.hero_split);
+        if let Some(e) = local {
+            *l += throughput * e;
         }
         let cone = b.cone.continued(dist);
-        let mut push = |lobe: Lobe, kind: RayKind, media: IorStack, stats: &mut RenderStats| {
-            self.push(&sp, lobe, kind, throughput, media, (b.depth, cone), stack, stats);
-        };
-        match &material.model {
-            Model::Phong(phong) => {
-                let phong = match &textured {
-                    Some((t, q)) => t.phong_at(phong, q),
-                    None => std::borrow::Cow::Borrowed(phong),
-                };
-                let phong = phong.as_ref();
-                if phong.is_lit() {
-                    local += self.direct(phong, &sp, &normals, -d, stats);
-                }
-                if phong.mirror != Rgb::ZERO {
-                    push(mirror(&normals, d, phong.mirror), RayKind::Reflection, b.media, stats);
-                }
-            }
-            Model::Mirror(Mirror { reflectance }) => {
-                push(mirror(&normals, d, *reflectance), RayKind::Reflection, b.media, stats)
-            }
-            Model::Dielectric(dielectric) => {
-                let s = dielectric.scatter(id, &normals, d, &b.media, self.fresnel);
-                stats.tir_events += u64::from(s.tir);
-                push(s.reflected, RayKind::Reflection, b.media, stats);
-                if let Some((lobe, inside)) = s.transmitted {
-                    push(lobe, RayKind::Refraction, inside, stats);
-                }
-            }
+        for lobe in scattered.lobes.into_iter().flatten() {
+            self.push(&s.sp, lobe, (b.depth, cone), wl, queue, stats);
         }
-        *l += throughput * local;
     }
 
-    /// Queues the child `lobe` unless its weight is zero, it would exceed `max_depth`
-    /// or its throughput falls under the cutoff.
-    #[allow(clippy::too_many_arguments)]
-    fn push(
+    /// The hit at `sp` of a ray of unit direction `d` whose cone is `width` wide there,
+    /// ready to shade: its material with the textures applied (the shading normal of
+    /// `sp` too), and the normals oriented for the ray.
+    fn shading(&self, sp: &mut SurfacePoint, hit: &Hit, d: Vec3, width: f32) -> Shading<'_> {
+        let id = self.material_id(hit);
+        let material = self.material(id);
+        let textured = self.textured(id, sp, hit, (d, width));
+        let (model, emission) = match &textured {
+            Some((t, q)) => (material.model.textured(t, q), t.emission(material.emission, q)),
+            None => (Cow::Borrowed(&material.model), material.emission),
+        };
+        Shading { sp: *sp, normals: Normals::new(sp.ng, sp.ns, d), d, material: id, model, emission }
+    }
+
+    /// Queues `lobe` unless its throughput is zero, it would exceed `max_depth` or its
+    /// throughput falls under the cutoff. The cutoff compares what the branch adds to
+    /// the pixel with what an RGB branch would: the max over wavelengths, except on a
+    /// hero-only branch, whose single wavelength carries N times its share (×N from
+    /// [`crate::shading::spectrum::Spectrum::hero_only`]) and is compared at 1/N of it.
+    /// Compared at full weight, hero paths ran past the cutoff and traced 19% more rays
+    /// than RGB (prism, 16 wavelengths) for contributions RGB transport drops.
+    fn push<R: Radiance>(
         &self,
         sp: &SurfacePoint,
-        lobe: Lobe,
-        kind: RayKind,
-        throughput: Rgb,
-        media: IorStack,
+        lobe: Lobe<R>,
         (depth, cone): (u32, Cone),
-        stack: &mut Vec<Branch>,
+        wl: &R::Wavelengths,
+        queue: &mut impl FnMut(Branch<R>),
         stats: &mut RenderStats,
     ) {
-        let throughput = throughput * lobe.weight;
-        if !self.admit(throughput.max_element(), depth, kind, stats) {
+        let m = lobe.throughput.max_value();
+        let share = if lobe.hero { m / R::sampled(wl) as f32 } else { m };
+        let kind = match lobe.kind {
+            LobeKind::Reflection => RayKind::Reflection,
+            LobeKind::Refraction => RayKind::Refraction,
+        };
+        if !self.admit(share, depth, kind, stats) {
             return;
         }
         let ray = spawn_ray(sp.p, sp.p_error, sp.ng, lobe.dir, self.acne);
-        stack.push(Branch { ray, from: sp.p, throughput, media, depth: depth + 1, cone });
+        queue(Branch {
+            ray,
+            from: sp.p,
+            throughput: lobe.throughput,
+            media: lobe.media,
+            depth: depth + 1,
+            hero: lobe.hero,
+            cone,
+        });
     }
 
     /// Whether a child of a branch at `depth`, with largest throughput component `m`,
     /// is traced: not when `m` is zero or NaN, past `max_depth` or under the cutoff
     /// (each counted in `stats`); an admitted child is counted as a ray of `kind`.
-    /// Shared by RGB and spectral transport.
-    pub(super) fn admit(&self, m: f32, depth: u32, kind: RayKind, stats: &mut RenderStats) -> bool {
+    fn admit(&self, m: f32, depth: u32, kind: RayKind, stats: &mut RenderStats) -> bool {
         if m.is_nan() || m <= 0.0 {
             return false;
         }
@@ -256,73 +385,80 @@ impl<'a> Whitted<'a> {
         true
     }
 
-    /// exp(−σ·ℓ) of the innermost medium over length `length`; 1 outside absorbers.
-    fn absorption(&self, media: &IorStack, length: f32) -> Rgb {
-        let Some(id) = media.top_material() else { return Rgb::ONE };
-        match &self.material(id).model {
-            Model::Dielectric(d) => d.attenuation.map_or(Rgb::ONE, |a| a.transmittance(length)),
-            _ => Rgb::ONE,
-        }
-    }
-
-    /// Σ over lights of f_r·E⊥·cosθ·V at `sp`, seen from `wo`.
-    fn direct(&self, phong: &Phong, sp: &SurfacePoint, normals: &Normals, wo: Vec3, stats: &mut RenderStats) -> Rgb {
-        let mut l = Rgb::ZERO;
+    /// Σ over lights of f_r·E⊥·cosθ·V at the hit `s`, seen along `-s.d`.
+    fn direct<R: Radiance>(&self, s: &Shading, wl: &R::Wavelengths, stats: &mut RenderStats) -> R {
+        let (normals, wo) = (&s.normals, -s.d);
+        let mut l = R::zero(wl);
+        let mut albedo = None;
         for (light, color) in self.scene.lights.iter().zip(&self.light_colors) {
-            let Some(sample) = light.sample(sp.p) else { continue };
+            let Some(sample) = light.sample(s.sp.p) else { continue };
             // Lights behind the surface (geometric or shaded) give nothing.
             if normals.ng.dot(sample.wi) <= 0.0 || normals.ns.dot(sample.wi) <= 0.0 {
                 continue;
             }
-            let f = phong.reflected(normals.ns, wo, sample.wi, sample.irradiance * color.tint);
-            if f == Rgb::ZERO {
+            let Some(brdf) = s.model.eval(normals.ns, wo, sample.wi) else { continue };
+            let cos = normals.ns.dot(sample.wi).max(0.0);
+            let albedo = albedo.get_or_insert_with(|| R::albedo(&brdf, wl));
+            let f = R::reflected(&brdf, albedo, cos, R::light(sample.irradiance, color, wl));
+            if f.is_black() {
                 continue;
             }
-            let v = self.visibility(sp, &sample, stats);
-            l += f * v;
+            match self.visibility(&s.sp, &sample, wl, stats) {
+                Visibility::Blocked => {}
+                Visibility::Clear => l += f,
+                Visibility::Filtered(t) => l += f * t,
+            }
         }
         l
     }
 
     /// The shadow ray toward `light` from `sp`: `None` when the light is no farther
     /// than the acne method's start.
-    pub(super) fn shadow_ray(&self, sp: &SurfacePoint, light: &LightSample) -> Option<Ray> {
+    fn shadow_ray(&self, sp: &SurfacePoint, light: &LightSample) -> Option<Ray> {
         match light.position {
             Some(x) => spawn_ray_to(sp.p, sp.p_error, sp.ng, x, self.acne),
             None => Some(spawn_ray(sp.p, sp.p_error, sp.ng, light.wi, self.acne)),
         }
     }
 
-    /// V: 1 (unoccluded) or 0; with transmissive shadows, the product over the
-    /// dielectrics the shadow ray passes of (1 − F)·tint and, for each segment inside
-    /// an absorbing one, exp(−σ·ℓ). Opaque surfaces block.
-    fn visibility(&self, sp: &SurfacePoint, light: &LightSample, stats: &mut RenderStats) -> Rgb {
-        let Some(mut ray) = self.shadow_ray(sp, light) else { return Rgb::ONE };
+    /// V between `sp` and `light`: blocked or clear; with transmissive shadows, the
+    /// product over the dielectrics the shadow ray passes of (1 − F)·tint and, for
+    /// each segment inside an absorbing one, exp(−σ·ℓ). Opaque surfaces block.
+    fn visibility<R: Radiance>(
+        &self,
+        sp: &SurfacePoint,
+        light: &LightSample,
+        wl: &R::Wavelengths,
+        stats: &mut RenderStats,
+    ) -> Visibility<R> {
+        let Some(mut ray) = self.shadow_ray(sp, light) else { return Visibility::Clear };
         if !self.transmissive_shadows {
             stats.count(RayKind::Shadow);
-            return if self.accel.occluded(&ray) { Rgb::ZERO } else { Rgb::ONE };
+            return if self.accel.occluded(&ray) { Visibility::Blocked } else { Visibility::Clear };
         }
-        let mut t = Rgb::ONE;
+        let mut t = R::one(wl);
         let mut from = sp.p;
         for _ in 0..MAX_SHADOW_SURFACES {
             stats.count(RayKind::Shadow);
-            let Some(hit) = self.accel.intersect(&ray) else { return t };
-            let Model::Dielectric(d) = &self.material(self.material_id(&hit)).model else { return Rgb::ZERO };
+            let Some(hit) = self.accel.intersect(&ray) else { return Visibility::Filtered(t) };
+            let Some(d) = self.material(self.material_id(&hit)).model.as_dielectric() else {
+                return Visibility::Blocked;
+            };
             let sp = self.scene.surface_point(&ray, &hit);
             let normals = Normals::new(sp.ng, sp.ns, ray.d);
-            t *= d.shadow_transmittance(normals.cos_theta(ray.d), normals.entering, self.fresnel);
-            if let (false, Some(a)) = (normals.entering, d.attenuation) {
-                t *= a.transmittance((sp.p - from).length());
+            t = t.shadow_filtered(d, (normals.cos_theta(ray.d), normals.entering), self.fresnel, wl);
+            if let (false, Some(a)) = (normals.entering, &d.attenuation) {
+                t = t.absorbed(a, (sp.p - from).length(), wl);
             }
             from = sp.p;
-            if t.max_element() <= 0.0 {
-                return Rgb::ZERO;
+            if t.max_value() <= 0.0 {
+                return Visibility::Blocked;
             }
             match self.shadow_ray(&sp, light) {
                 Some(next) => ray = next,
-                None => return t,
+                None => return Visibility::Filtered(t),
             }
         }
-        Rgb::ZERO
+        Visibility::Blocked
     }
 }

@@ -25,12 +25,14 @@
 
 use glam::Vec3;
 
-use super::super::fresnel::{FresnelModel, fresnel};
-use super::super::ior::Ior;
-use super::super::ior_stack::IorStack;
-use super::super::normals::Normals;
-use super::mirror::Lobe;
+use super::{Incident, Lobe, LobeKind, Scattered};
 use crate::color::Rgb;
+use crate::shading::fresnel::{FresnelModel, fresnel};
+use crate::shading::ior::Ior;
+use crate::shading::ior_stack::IorStack;
+use crate::shading::normals::Normals;
+use crate::shading::radiance::Radiance;
+use crate::shading::spectrum::{Spectrum, Wavelengths};
 
 /// A dielectric: index of refraction, tint and absorption.
 #[derive(Clone, Debug, PartialEq)]
@@ -71,21 +73,8 @@ pub struct Attenuation {
     pub distance: f32,
 }
 
-/// The two branches at a dielectric hit.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Scatter {
-    /// The reflection: weight F·reflection tint (1·tint under TIR); the media are unchanged.
-    pub reflected: Lobe,
-    /// The refraction and the media the refracted ray travels in; `None` under total
-    /// internal reflection and for perfect reflectors.
-    pub transmitted: Option<(Lobe, IorStack)>,
-    /// True when the ray was totally internally reflected.
-    pub tir: bool,
-}
-
 /// The geometry and scalar Fresnel weights of a dielectric hit at one index n, before
-/// the tints: what [`Dielectric::scatter`] builds on, and what spectral transport
-/// evaluates per wavelength.
+/// the tints: what [`Dielectric::scatter`] builds on.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Split {
     /// The mirror direction.
@@ -100,25 +89,74 @@ pub struct Split {
 }
 
 impl Dielectric {
-    /// Splits a ray of unit direction `d` hitting this material (index `material`) with
-    /// `normals`, travelling through the media `stack`.
+    /// The two branches of the ray `at`: the mirror reflection with weight
+    /// F·reflection tint and the refraction by Snell's law with weight (1 − F)·
+    /// transmission tint (the reflection alone, weight 1, under total internal
+    /// reflection), at one index of refraction for every wavelength the ray carries
+    /// ([`Radiance::ior`]), except where a dispersive interface refracts each its own
+    /// way ([`Radiance::split_dispersive`], [`Self::split_spectrum`]).
     ///
     /// η = n₂/n₁ with (n₁, n₂) = (n_outside, n) entering and (n, n_outside) leaving,
     /// F = [`fresnel`](model, cosθ₁, η), cosθ₁ = −d·n_s.
+    #[inline]
     #[must_use]
-    pub fn scatter(&self, material: u32, normals: &Normals, d: Vec3, stack: &IorStack, model: FresnelModel) -> Scatter {
-        let s = self.split(material, normals, d, stack, model, self.ior.rgb());
-        Scatter {
-            reflected: Lobe { dir: s.reflected, weight: s.f * self.reflection_tint },
-            transmitted: s
-                .transmitted
-                .map(|(dir, inside)| (Lobe { dir, weight: (1.0 - s.f) * self.transmission_tint }, inside)),
-            tir: s.tir,
+    pub fn scatter<R: Radiance>(&self, at: &Incident, throughput: R, wl: &R::Wavelengths) -> Scattered<R> {
+        if !at.hero
+            && let Some(s) = R::split_dispersive(self, at, throughput, wl)
+        {
+            return s;
         }
+        let s = self.split(at.material, &at.normals, at.d, at.media, at.fresnel, R::ior(&self.ior, wl));
+        let reflect = Lobe::reflection(at, s.reflected, throughput.fresnel_weighted(s.f, self.reflection_tint, wl));
+        let refract = s.transmitted.map(|(dir, media)| Lobe {
+            dir,
+            throughput: throughput.fresnel_weighted(1.0 - s.f, self.transmission_tint, wl),
+            media,
+            kind: LobeKind::Refraction,
+            hero: at.hero,
+        });
+        Scattered { lobes: [Some(reflect), refract], tir: s.tir, hero_split: false }
     }
 
-    /// [`Self::scatter`] at the index `n` (this material's n at one wavelength), without
-    /// the tints.
+    /// The branches of a dispersive interface hit by a ray carrying every wavelength
+    /// (the hero-wavelength split; see [`crate::shading::spectrum`]): the reflection
+    /// keeps every wavelength, each weighted by its own F(λᵢ); the refraction bends each
+    /// wavelength its own way, so it goes on with the hero λ₀ alone, weighted
+    /// (1 − F(λ₀))·N ([`Spectrum::hero_only`]). A thin sheet bends nothing: every
+    /// wavelength passes along d, weighted 1 − F(λᵢ).
+    #[must_use]
+    pub fn split_spectrum<const C: usize>(
+        &self,
+        at: &Incident,
+        throughput: Spectrum<C>,
+        wl: &Wavelengths<C>,
+    ) -> Scattered<Spectrum<C>> {
+        let n = self.ior.at_each(wl.lambda_slots());
+        let f =
+            Spectrum::from_slots(wl.len(), self.reflectances(at.material, &at.normals, at.d, at.media, at.fresnel, &n));
+        let reflected = (throughput * f).times_reflectance(self.reflection_tint, wl);
+        let reflect = Lobe { hero: false, ..Lobe::reflection(at, at.normals.reflect(at.d), reflected) };
+        // The hero's refraction: its F is f's first entry.
+        let s = self.split(at.material, &at.normals, at.d, at.media, at.fresnel, n[0]);
+        let refract = s.transmitted.map(|(dir, media)| {
+            let mut one_minus_f = f;
+            one_minus_f.values_mut().iter_mut().for_each(|x| *x = 1.0 - *x);
+            let t = throughput * one_minus_f;
+            let (t, hero) = if self.thin_walled { (t, false) } else { (t.hero_only(), true) };
+            Lobe {
+                dir,
+                throughput: t.times_reflectance(self.transmission_tint, wl),
+                media,
+                kind: LobeKind::Refraction,
+                hero,
+            }
+        });
+        let hero_split = refract.is_some_and(|r| r.hero);
+        Scattered { lobes: [Some(reflect), refract], tir: s.tir, hero_split }
+    }
+
+    /// The geometry and Fresnel weight of [`Self::scatter`] at the index `n` (this
+    /// material's n at one wavelength), without the tints.
     #[must_use]
     pub fn split(
         &self,
@@ -267,7 +305,6 @@ impl Attenuation {
 mod tests {
     use super::*;
     use crate::shading::fresnel::fresnel_dielectric;
-    use crate::shading::ior::Ior;
 
     fn glass(n: f32) -> Dielectric {
         Dielectric { ior: Ior::Constant(n), ..Dielectric::default() }
@@ -310,68 +347,108 @@ mod tests {
         }
     }
 
+    /// The RGB lobes of `dl` (material `id`) for a ray of direction `d` in `media`, with
+    /// throughput 1, so that their throughputs are their weights: (reflection,
+    /// refraction, TIR).
+    fn lobes(
+        dl: &Dielectric,
+        id: u32,
+        d: Vec3,
+        media: &IorStack,
+        fresnel: FresnelModel,
+    ) -> (Lobe<Rgb>, Option<Lobe<Rgb>>, bool) {
+        let at = Incident { d, normals: Normals::new(Vec3::Y, Vec3::Y, d), media, material: id, fresnel, hero: false };
+        let s = dl.scatter(&at, Rgb::ONE, &());
+        (s.lobes[0].expect("a reflection"), s.lobes[1], s.tir)
+    }
+
     #[test]
     fn entering_glass_splits_by_fresnel_and_pushes_the_medium() {
         let d = Vec3::new(0.6, -0.8, 0.0);
-        let normals = Normals::new(Vec3::Y, Vec3::Y, d);
-        let s = glass(1.5).scatter(4, &normals, d, &IorStack::VACUUM, FresnelModel::Exact);
+        let (r, t, tir) = lobes(&glass(1.5), 4, d, &IorStack::VACUUM, FresnelModel::Exact);
         let f = fresnel_dielectric(0.8, 1.5);
-        assert!(!s.tir);
-        assert_eq!(s.reflected.weight, Rgb::splat(f));
-        let (t, inside) = s.transmitted.unwrap();
-        assert_eq!(t.weight, Rgb::splat(1.0 - f));
+        assert!(!tir);
+        assert_eq!((r.throughput, r.kind), (Rgb::splat(f), LobeKind::Reflection));
+        let t = t.unwrap();
+        assert_eq!((t.throughput, t.kind), (Rgb::splat(1.0 - f), LobeKind::Refraction));
         assert!((t.dir.x - 0.6 / 1.5).abs() < 1e-6, "sinθ₂ = sinθ₁/1.5");
-        assert_eq!((inside.ior(), inside.top_material()), (1.5, Some(4)));
+        assert_eq!((t.media.ior(), t.media.top_material()), (1.5, Some(4)));
     }
 
     #[test]
     fn leaving_past_the_critical_angle_reflects_totally() {
-        // Inside glass, 60° from the normal > θ_c = 41.8°.
+        // Inside glass, 60° from the normal > θ_c = 41.8°, through the top face of a
+        // slab (outward normal +Y) from inside.
         let d = Vec3::new(60f32.to_radians().sin(), 60f32.to_radians().cos(), 0.0);
-        // The top face of a slab, outward normal +Y, hit from inside.
-        let normals = Normals::new(Vec3::Y, Vec3::Y, d);
-        assert!(!normals.entering);
+        assert!(!Normals::new(Vec3::Y, Vec3::Y, d).entering);
         let inside = IorStack::VACUUM.entered(4, 1.5);
-        let s = glass(1.5).scatter(4, &normals, d, &inside, FresnelModel::Schlick);
-        assert!(s.tir && s.transmitted.is_none());
-        assert_eq!(s.reflected.weight, Rgb::ONE);
-        assert!(s.reflected.dir.y < 0.0, "reflected back into the glass");
+        let (r, t, tir) = lobes(&glass(1.5), 4, d, &inside, FresnelModel::Schlick);
+        assert!(tir && t.is_none());
+        assert_eq!(r.throughput, Rgb::ONE);
+        assert!(r.dir.y < 0.0, "reflected back into the glass");
     }
 
     #[test]
     fn index_one_is_invisible_and_infinity_a_mirror() {
         let d = Vec3::new(0.3, -0.9, 0.1).normalize();
-        let normals = Normals::new(Vec3::Y, Vec3::Y, d);
-        let s = glass(1.0).scatter(0, &normals, d, &IorStack::VACUUM, FresnelModel::Exact);
-        assert_eq!(s.reflected.weight, Rgb::ZERO);
-        let (t, _) = s.transmitted.unwrap();
-        assert_eq!((t.dir, t.weight), (d, Rgb::ONE));
-        let m = glass(f32::INFINITY).scatter(0, &normals, d, &IorStack::VACUUM, FresnelModel::Exact);
-        assert_eq!((m.reflected.weight, m.transmitted, m.tir), (Rgb::ONE, None, false));
+        let (r, t, _) = lobes(&glass(1.0), 0, d, &IorStack::VACUUM, FresnelModel::Exact);
+        assert_eq!(r.throughput, Rgb::ZERO);
+        let t = t.unwrap();
+        assert_eq!((t.dir, t.throughput), (d, Rgb::ONE));
+        let (r, t, tir) = lobes(&glass(f32::INFINITY), 0, d, &IorStack::VACUUM, FresnelModel::Exact);
+        assert_eq!((r.throughput, t.is_none(), tir), (Rgb::ONE, true, false));
     }
 
     #[test]
     fn thin_walls_pass_straight_through() {
         let d = Vec3::new(0.6, -0.8, 0.0);
-        let normals = Normals::new(Vec3::Y, Vec3::Y, d);
         let sheet = Dielectric { thin_walled: true, ..glass(1.5) };
-        let s = sheet.scatter(2, &normals, d, &IorStack::VACUUM, FresnelModel::Exact);
-        let (t, inside) = s.transmitted.unwrap();
-        assert_eq!((t.dir, inside), (d, IorStack::VACUUM));
-        assert_eq!(t.weight + s.reflected.weight, Rgb::ONE);
+        let (r, t, _) = lobes(&sheet, 2, d, &IorStack::VACUUM, FresnelModel::Exact);
+        let t = t.unwrap();
+        assert_eq!((t.dir, t.media), (d, IorStack::VACUUM));
+        assert_eq!(t.throughput + r.throughput, Rgb::ONE);
     }
 
     #[test]
     fn nested_media_use_the_ratio_of_indices() {
         // Glass (1.5) inside water (1.33): leaving the glass at normal incidence
         // reflects ((1.33/1.5 − 1)/(1.33/1.5 + 1))², not the glass/air 4%.
-        let d = Vec3::Y;
-        let normals = Normals::new(Vec3::Y, Vec3::Y, d);
         let stack = IorStack::VACUUM.entered(1, 1.33).entered(2, 1.5);
-        let s = glass(1.5).scatter(2, &normals, d, &stack, FresnelModel::Exact);
+        let (r, t, _) = lobes(&glass(1.5), 2, Vec3::Y, &stack, FresnelModel::Exact);
         let eta = 1.33f32 / 1.5;
-        assert_eq!(s.reflected.weight.x, ((eta - 1.0) / (eta + 1.0)).powi(2));
-        assert_eq!(s.transmitted.unwrap().1.ior(), 1.33);
+        assert_eq!(r.throughput.x, ((eta - 1.0) / (eta + 1.0)).powi(2));
+        assert_eq!(t.unwrap().media.ior(), 1.33);
+    }
+
+    #[test]
+    fn a_dispersive_refraction_leaves_the_hero_alone() {
+        let d = Vec3::new(0.6, -0.8, 0.0);
+        let at = Incident {
+            d,
+            normals: Normals::new(Vec3::Y, Vec3::Y, d),
+            media: &IorStack::VACUUM,
+            material: 3,
+            fresnel: FresnelModel::Exact,
+            hero: false,
+        };
+        let flint = Dielectric { ior: Ior::Cauchy { a: 1.6, b: 0.02, c: 0.0 }, ..Dielectric::default() };
+        let wl = Wavelengths::<4>::sample(4, 0.3);
+        let s = flint.scatter(&at, Spectrum::splat(4, 1.0), &wl);
+        let (r, t) = (s.lobes[0].unwrap(), s.lobes[1].unwrap());
+        assert!(s.hero_split && t.hero && !r.hero);
+        // The reflection keeps every wavelength, each with its own F(λ).
+        for (i, &lambda) in wl.lambdas().iter().enumerate() {
+            let n = flint.ior.at(lambda);
+            assert_eq!(r.throughput.values()[i], fresnel_dielectric(0.8, n), "λ = {lambda}");
+        }
+        // The refraction carries the hero alone, ×4, bent by n(λ₀).
+        let n0 = flint.ior.at(wl.lambdas()[0]);
+        assert_eq!(t.throughput.values(), [4.0 * (1.0 - fresnel_dielectric(0.8, n0)), 0.0, 0.0, 0.0]);
+        assert!((t.dir.x - 0.6 / n0).abs() < 1e-6);
+        // On the hero's own path the same interface refracts by n(λ₀), unsplit.
+        let hero = flint.scatter(&Incident { hero: true, ..at }, Spectrum::splat(1, 1.0), &wl.hero());
+        assert!(!hero.hero_split && hero.lobes[1].unwrap().hero);
+        assert_eq!(hero.lobes[1].unwrap().dir, t.dir);
     }
 
     #[test]

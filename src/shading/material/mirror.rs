@@ -5,10 +5,9 @@
 //!
 //! Scene files: `model = "mirror"`, `reflectance = [0.9, 0.9, 0.9]` (kₛ per channel).
 
-use glam::Vec3;
-
-use super::super::normals::Normals;
+use super::{Incident, Lobe, Scattered};
 use crate::color::Rgb;
+use crate::shading::radiance::Radiance;
 
 /// A perfect mirror of reflectance kₛ.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -17,32 +16,42 @@ pub struct Mirror {
     pub reflectance: Rgb,
 }
 
-/// One traced direction with its weight.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Lobe {
-    /// Unit direction of the new ray.
-    pub dir: Vec3,
-    /// Factor on the radiance it brings back (kₛ, F, 1 − F, tints, …).
-    pub weight: Rgb,
-}
-
-/// The mirror lobe of reflectance `ks` for a ray of direction `d`: r about the shading
-/// normal ([`Normals::reflect`]), weight kₛ.
-#[inline]
-#[must_use]
-pub fn mirror(normals: &Normals, d: Vec3, ks: Rgb) -> Lobe {
-    Lobe { dir: normals.reflect(d), weight: ks }
+impl Mirror {
+    /// The reflection of `at` about the shading normal ([`super::Normals::reflect`]),
+    /// weighted by kₛ.
+    #[inline]
+    #[must_use]
+    pub fn scatter<R: Radiance>(&self, at: &Incident, throughput: R, wl: &R::Wavelengths) -> Scattered<R> {
+        let dir = at.normals.reflect(at.d);
+        Scattered::one(Some(Lobe::reflection(at, dir, throughput.times_reflectance(self.reflectance, wl))))
+    }
 }
 
 #[cfg(test)]
 mod tests {
+    use glam::Vec3;
+
     use super::*;
+    use crate::shading::fresnel::FresnelModel;
+    use crate::shading::{IorStack, Normals};
 
     #[test]
     fn mirror_reflects_with_its_reflectance() {
         let d = Vec3::new(1.0, -1.0, 0.0).normalize();
-        let lobe = mirror(&Normals::new(Vec3::Y, Vec3::Y, d), d, Rgb::new(0.9, 0.8, 0.7));
+        let at = Incident {
+            d,
+            normals: Normals::new(Vec3::Y, Vec3::Y, d),
+            media: &IorStack::VACUUM,
+            material: 0,
+            fresnel: FresnelModel::Exact,
+            hero: false,
+        };
+        let m = Mirror { reflectance: Rgb::new(0.9, 0.8, 0.7) };
+        let s = m.scatter(&at, Rgb::splat(0.5), &());
+        let lobe = s.lobes[0].unwrap();
         assert!((lobe.dir - Vec3::new(1.0, 1.0, 0.0).normalize()).length() < 1e-7);
-        assert_eq!(lobe.weight, Rgb::new(0.9, 0.8, 0.7));
+        assert_eq!(lobe.throughput, Rgb::new(0.45, 0.4, 0.35));
+        assert_eq!(lobe.kind, super::super::LobeKind::Reflection);
+        assert!(s.lobes[1].is_none() && !s.tir);
     }
 }

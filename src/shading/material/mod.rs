@@ -1,16 +1,39 @@
 //! Materials: one of the Whitted models ([`Model`], one file each) plus what every
 //! surface may have: emission, a normal map or bump map, and whether it is
 //! double-sided.
+//!
+//! # The interface
+//!
+//! Every model answers the same questions, over any transport ([`Radiance`]: RGB or
+//! a spectrum), and the integrator asks nothing else:
+//!
+//! * [`Model::scatter`]: the delta lobes a hit sends on through the Whitted tree (none,
+//!   one or two), each a direction with its throughput, its media and its kind;
+//! * [`Model::eval`]: what it reflects from a light, f_r(ω_o, ω_i) ([`Brdf`]), for
+//!   direct lighting; `None` for purely specular models;
+//! * [`Model::is_dispersive`]: whether it needs spectral transport;
+//! * [`Model::textured`]: the model with its textures applied at a hit, before it is
+//!   asked anything.
+//!
+//! Adding a model is one file and its line in each `match` here.
 
 pub mod dielectric;
 pub mod mirror;
 pub mod phong;
 
+use std::borrow::Cow;
+
+use glam::Vec3;
+
 pub use dielectric::{Attenuation, Dielectric};
 pub use mirror::Mirror;
 pub use phong::Phong;
 
-use super::texture::{Bump, NormalMap, TextureRef};
+use super::fresnel::FresnelModel;
+use super::ior_stack::IorStack;
+use super::normals::Normals;
+use super::radiance::Radiance;
+use super::texture::{Bump, MaterialTextures, NormalMap, TexPoint, TextureRef};
 use crate::color::Rgb;
 
 /// A surface's material.
@@ -53,10 +76,169 @@ pub enum Model {
     /// Lambertian diffuse (ρ/π) plus a Blinn-Phong highlight and, optionally, a perfect
     /// mirror term weighted by `mirror` (Whitted's kₛ on the reflected ray).
     Phong(Phong),
-    /// A perfect mirror: radiance kₛ·Lᵢ(r), r = d − 2(d·n)n (metals).
+    /// A perfect mirror: radiance kₛ·Lᵢ(r), r = d − 2(d·n)n.
     Mirror(Mirror),
     /// A dielectric interface (glass, water): Fresnel-weighted reflection and refraction.
     Dielectric(Dielectric),
+}
+
+/// A ray arriving at a surface, as a material is asked about it.
+#[derive(Clone, Copy, Debug)]
+pub struct Incident<'a> {
+    /// Unit direction of the ray.
+    pub d: Vec3,
+    /// The hit's normals, facing the ray.
+    pub normals: Normals,
+    /// The media the ray travels in.
+    pub media: &'a IorStack,
+    /// The material's index in the scene (what the media stack records).
+    pub material: u32,
+    /// The Fresnel equations of dielectrics.
+    pub fresnel: FresnelModel,
+    /// Only the hero wavelength is alive (a dispersive interface has refracted the
+    /// path).
+    pub hero: bool,
+}
+
+/// What a lobe's ray is, for statistics.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LobeKind {
+    /// Mirror reflection.
+    Reflection,
+    /// Refraction.
+    Refraction,
+}
+
+/// One ray a hit sends on: a delta lobe.
+#[derive(Clone, Copy, Debug)]
+pub struct Lobe<R> {
+    /// Unit direction.
+    pub dir: Vec3,
+    /// The throughput it carries: the incoming throughput times the lobe's weight.
+    pub throughput: R,
+    /// The media it travels in.
+    pub media: IorStack,
+    /// Reflection or refraction.
+    pub kind: LobeKind,
+    /// Only the hero wavelength follows it.
+    pub hero: bool,
+}
+
+impl<R> Lobe<R> {
+    /// A reflection in direction `dir` with `throughput`, in the incident ray's media.
+    #[inline]
+    #[must_use]
+    pub fn reflection(at: &Incident, dir: Vec3, throughput: R) -> Self {
+        Lobe { dir, throughput, media: *at.media, kind: LobeKind::Reflection, hero: at.hero }
+    }
+}
+
+/// The lobes of a hit, and what happened there.
+#[derive(Clone, Copy, Debug)]
+pub struct Scattered<R> {
+    /// Up to two lobes, traced in this order.
+    pub lobes: [Option<Lobe<R>>; 2],
+    /// The ray was totally internally reflected.
+    pub tir: bool,
+    /// A dispersive refraction left the hero wavelength alone on the refracted ray.
+    pub hero_split: bool,
+}
+
+impl<R> Scattered<R> {
+    /// No lobe at all (a matte surface).
+    #[must_use]
+    pub fn none() -> Self {
+        Scattered { lobes: [None, None], tir: false, hero_split: false }
+    }
+
+    /// One lobe, or none.
+    #[must_use]
+    pub fn one(lobe: Option<Lobe<R>>) -> Self {
+        Scattered { lobes: [lobe, None], tir: false, hero_split: false }
+    }
+}
+
+/// What a surface reflects from a light: f_r(ω_o, ω_i) = Σₖ cₖ·fₖ, colours cₖ times
+/// scalar lobes fₖ (Phong: ρ·1/π + kₛ·lobe), so that each transport can upsample the
+/// colours once per hit. A term whose colour is black is skipped.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Brdf {
+    /// The (colour, factor) terms.
+    pub terms: [(Rgb, f32); 2],
+}
+
+impl Model {
+    /// True when the model's behaviour depends on the wavelength (the scene then needs
+    /// spectral transport).
+    #[must_use]
+    pub fn is_dispersive(&self) -> bool {
+        match self {
+            Model::Dielectric(d) => d.ior.is_dispersive(),
+            Model::Phong(_) | Model::Mirror(_) => false,
+        }
+    }
+
+    /// True when the model reflects light from the light sources ([`Model::eval`] can
+    /// be non-zero), so shadow rays are worth tracing.
+    #[must_use]
+    pub fn reflects_light(&self) -> bool {
+        match self {
+            Model::Phong(p) => p.is_lit(),
+            Model::Mirror(_) | Model::Dielectric(_) => false,
+        }
+    }
+
+    /// f_r(ω_o, ω_i) for unit `wo` (toward the viewer) and `wi` (toward the light) about
+    /// the unit shading normal `ns`; `None` when it is zero (below the surface, or a
+    /// purely specular model).
+    #[must_use]
+    pub fn eval(&self, ns: Vec3, wo: Vec3, wi: Vec3) -> Option<Brdf> {
+        match self {
+            Model::Phong(p) => p.eval(ns, wo, wi),
+            Model::Mirror(_) | Model::Dielectric(_) => None,
+        }
+    }
+
+    /// The lobes the ray `at`, carrying `throughput` at the wavelengths `wl`, sends on.
+    #[inline]
+    #[must_use]
+    pub fn scatter<R: Radiance>(&self, at: &Incident, throughput: R, wl: &R::Wavelengths) -> Scattered<R> {
+        match self {
+            Model::Phong(p) => p.scatter(at, throughput, wl),
+            Model::Mirror(m) => m.scatter(at, throughput, wl),
+            Model::Dielectric(d) => d.scatter(at, throughput, wl),
+        }
+    }
+
+    /// The model with the colours of its textures `t` at `q` applied (itself,
+    /// borrowed, when no texture colours it).
+    #[must_use]
+    pub fn textured<'a>(&'a self, t: &MaterialTextures, q: &TexPoint) -> Cow<'a, Model> {
+        match self {
+            Model::Phong(p) if t.colors_phong() => Cow::Owned(Model::Phong(p.textured(t, q))),
+            _ => Cow::Borrowed(self),
+        }
+    }
+
+    /// The dielectric, when the model is one: what shadow rays may pass and what
+    /// absorbs inside.
+    #[inline]
+    #[must_use]
+    pub fn as_dielectric(&self) -> Option<&Dielectric> {
+        match self {
+            Model::Dielectric(d) => Some(d),
+            Model::Phong(_) | Model::Mirror(_) => None,
+        }
+    }
+
+    /// The textures of the model's own parameters (the diffuse and specular colours).
+    #[must_use]
+    pub fn color_textures(&self) -> [Option<&TextureRef>; 2] {
+        match self {
+            Model::Phong(p) => [p.diffuse_texture.as_ref(), p.specular_texture.as_ref()],
+            Model::Mirror(_) | Model::Dielectric(_) => [None, None],
+        }
+    }
 }
 
 impl Material {
@@ -68,10 +250,7 @@ impl Material {
 
     /// Every texture the material reads.
     pub fn textures(&self) -> impl Iterator<Item = &TextureRef> {
-        let (d, s) = match &self.model {
-            Model::Phong(p) => (p.diffuse_texture.as_ref(), p.specular_texture.as_ref()),
-            _ => (None, None),
-        };
+        let [d, s] = self.model.color_textures();
         [
             d,
             s,

@@ -14,8 +14,10 @@ use std::f32::consts::{FRAC_1_PI, PI};
 
 use glam::Vec3;
 
-use super::super::texture::TextureRef;
+use super::{Brdf, Incident, Lobe, Scattered};
 use crate::color::Rgb;
+use crate::shading::radiance::Radiance;
+use crate::shading::texture::{MaterialTextures, TexPoint, TextureRef};
 
 /// Diffuse + Blinn-Phong parameters.
 #[derive(Clone, Debug, PartialEq)]
@@ -95,6 +97,40 @@ impl Phong {
     #[must_use]
     pub fn is_lit(&self) -> bool {
         self.diffuse != Rgb::ZERO || self.specular != Rgb::ZERO
+    }
+
+    /// f_r as ρ·(1/π) + kₛ·lobe ([`Self::brdf_factors`]); `None` when either direction
+    /// is below the surface.
+    #[inline]
+    #[must_use]
+    pub fn eval(&self, n: Vec3, wo: Vec3, wi: Vec3) -> Option<Brdf> {
+        let (a, s) = self.brdf_factors(n, wo, wi)?;
+        Some(Brdf { terms: [(self.diffuse, a), (self.specular, s)] })
+    }
+
+    /// Whitted's mirror term: the reflection weighted by [`Self::mirror`], when it is
+    /// not black.
+    #[inline]
+    #[must_use]
+    pub fn scatter<R: Radiance>(&self, at: &Incident, throughput: R, wl: &R::Wavelengths) -> Scattered<R> {
+        Scattered::one(
+            (self.mirror != Rgb::ZERO)
+                .then(|| Lobe::reflection(at, at.normals.reflect(at.d), throughput.times_reflectance(self.mirror, wl))),
+        )
+    }
+
+    /// This material with its diffuse and specular colours multiplied by their
+    /// textures `t` at `q`.
+    #[must_use]
+    pub fn textured(&self, t: &MaterialTextures, q: &TexPoint) -> Phong {
+        Phong {
+            diffuse: t.diffuse.as_ref().map_or(self.diffuse, |t| self.diffuse * t.color(q)),
+            diffuse_texture: None,
+            specular: t.specular.as_ref().map_or(self.specular, |t| self.specular * t.color(q)),
+            specular_texture: None,
+            shininess: self.shininess,
+            mirror: self.mirror,
+        }
     }
 }
 

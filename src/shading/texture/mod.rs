@@ -44,7 +44,6 @@ use glam::{Vec2, Vec3, Vec4, Vec4Swizzles};
 pub use self::image::{MipMap, Sampler};
 pub use self::refs::{Bump, EmbeddedImage, NormalMap, Pattern, Procedural, TexSpace, TextureRef, UvTransform, Wrap};
 pub use self::set::{PlannedImage, TextureSet};
-use super::material::Phong;
 use crate::color::Rgb;
 pub use crate::geom::shape::surface::{MAX_UV_SETS, TexPoint, fallback_frame, triangle_frame};
 
@@ -220,26 +219,6 @@ impl MaterialTextures {
     #[must_use]
     pub fn colors_phong(&self) -> bool {
         self.diffuse.is_some() || self.specular.is_some()
-    }
-
-    /// `p` as seen at `q`: borrowed unchanged when no texture colours it, else
-    /// [`Self::phong`].
-    #[must_use]
-    pub fn phong_at<'a>(&self, p: &'a Phong, q: &TexPoint) -> std::borrow::Cow<'a, Phong> {
-        if self.colors_phong() { std::borrow::Cow::Owned(self.phong(p, q)) } else { std::borrow::Cow::Borrowed(p) }
-    }
-
-    /// `p` with its diffuse and specular multiplied by their textures at `q`.
-    #[must_use]
-    pub fn phong(&self, p: &Phong, q: &TexPoint) -> Phong {
-        Phong {
-            diffuse: self.diffuse.as_ref().map_or(p.diffuse, |t| p.diffuse * t.color(q)),
-            diffuse_texture: None,
-            specular: self.specular.as_ref().map_or(p.specular, |t| p.specular * t.color(q)),
-            specular_texture: None,
-            shininess: p.shininess,
-            mirror: p.mirror,
-        }
     }
 
     /// `e` multiplied by the emission texture at `q`.

@@ -18,7 +18,6 @@ use super::decode::{dimensions, pyramid_bytes};
 use super::{MaterialTextures, MipMap, Texture};
 use crate::memory::{Bytes, Limits};
 use crate::shading::material::Material;
-use crate::shading::material::Model;
 use crate::shading::texture::TextureRef;
 use crate::{Error, Result};
 
@@ -157,10 +156,7 @@ impl TextureSet {
                 if !m.is_textured() {
                     return None;
                 }
-                let (d, s) = match &m.model {
-                    Model::Phong(p) => (p.diffuse_texture.as_ref(), p.specular_texture.as_ref()),
-                    _ => (None, None),
-                };
+                let [d, s] = m.model.color_textures();
                 Some(MaterialTextures {
                     diffuse: d.map(texture),
                     specular: s.map(texture),
@@ -192,7 +188,7 @@ mod tests {
     use super::*;
     use crate::color::Rgb;
     use crate::memory::{MIB, MachineMemory};
-    use crate::shading::material::Phong;
+    use crate::shading::material::{Model, Phong};
     use crate::shading::texture::{Bump, Pattern, Procedural, TexSpace};
 
     fn dummy() -> Procedural {
