@@ -190,100 +190,160 @@ fn configs(qualities: &[BuildQuality], robust: &[bool], bvh: &BvhOptions) -> Vec
 }
 
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
-    let meshes = if args.meshes.is_empty() {
-        ["stanford_dragon_vrip.glb", "stanford_dragon_vrip_res2.obj"]
-            .map(|m| assets_dir().join("meshes").join(m).display().to_string())
-            .to_vec()
-    } else {
-        args.meshes.clone()
-    };
     let qualities: Vec<BuildQuality> =
         args.quality.iter().map(|q| q.parse()).collect::<snell::Result<_>>().context("--quality")?;
+    let bvh = BvhOptions {
+        bins: args.bvh_bins,
+        max_leaf_size: args.bvh_leaf,
+        traversal_cost: args.bvh_traversal_cost,
+        ..BvhOptions::default()
+    };
+    let configs = configs(&qualities, &args.robust, &bvh);
     let mut records = Vec::new();
-    for spec in &meshes {
+    for spec in &mesh_specs(args) {
         let t = Instant::now();
         let mesh = load_mesh(spec)?;
         let triangles = mesh.len();
         eprintln!("{spec}: {triangles} triangles, loaded in {:.2} s", t.elapsed().as_secs_f64());
         let shapes = vec![Shape::Triangles(Arc::new(mesh))];
-        let bvh = BvhOptions {
-            bins: args.bvh_bins,
-            max_leaf_size: args.bvh_leaf,
-            traversal_cost: args.bvh_traversal_cost,
-            ..BvhOptions::default()
-        };
-        let configs = configs(&qualities, &args.robust, &bvh);
-        // One set of rays for every backend, made with the first.
-        let probe = accel::build(&shapes, &configs[0].1)?;
-        let bounds = shapes_bounds(&shapes);
-        let primary = workload::primary_rays(&bounds, args.width, args.width);
-        let points = workload::surface_points(probe.as_ref(), &primary);
-        let secondary = secondary_rays(probe.as_ref(), &primary);
-        drop(probe);
-        let shadow = workload::shadow_rays(&bounds, &points);
-        let incoherent = workload::incoherent_rays(&points, 7);
+        let rays = Rays::new(&shapes, &configs[0].1, args.width)?;
         for &threads in &args.threads {
             let pool = accel::thread_pool(threads)?;
-            let nthreads = pool.current_num_threads();
-            // Every backend is built first and the measurements then go round
-            // robin, one run of each (backend, workload) in turn per repetition, so
-            // that a shared machine's changing load falls on all of them alike. The
-            // price: all the backends' structures are in memory at once.
-            let mut built = Vec::with_capacity(configs.len());
-            for (name, options) in &configs {
-                let (accel, build_s) = pool.install(|| -> anyhow::Result<_> {
-                    let mut times = Vec::new();
-                    let mut last = None;
-                    for _ in 0..args.reps.clamp(1, 3) {
-                        let a = accel::build(&shapes, options)?;
-                        times.push(a.info().build_seconds);
-                        last = Some(a);
-                    }
-                    Ok((last.expect("at least one build"), median(&mut times)))
-                })?;
-                let bytes_per_triangle = accel.info().memory_bytes as f64 / triangles.max(1) as f64;
-                built.push((name, accel, build_s, bytes_per_triangle));
-            }
-            // Packets only change camera rays; single-ray configs cover the rest.
-            let jobs: Vec<(usize, Kind)> = (0..built.len())
-                .flat_map(|b| Kind::ALL.map(|kind| (b, kind)))
-                .filter(|&(b, kind)| !built[b].0.ends_with("-packets") || kind == Kind::Base(Workload::Primary))
-                .collect();
-            let rays_of = |kind: Kind| match kind {
-                Kind::Base(Workload::Primary) => &primary,
-                Kind::Base(Workload::Shadow) => &shadow,
-                Kind::Base(Workload::Incoherent) => &incoherent,
-                Kind::Secondary => &secondary,
-            };
-            let mut times = vec![(Vec::new(), Vec::new()); jobs.len()];
-            for _ in 0..args.reps.max(1) {
-                for (&(b, kind), (secs, cpu)) in jobs.iter().zip(&mut times) {
-                    let (t, c) = (Instant::now(), cpu_seconds());
-                    std::hint::black_box(pool.install(|| trace(built[b].1.as_ref(), kind, rays_of(kind))));
-                    secs.push(t.elapsed().as_secs_f64());
-                    cpu.push(cpu_seconds() - c);
-                }
-            }
-            for (&(b, kind), (secs, cpu)) in jobs.iter().zip(&mut times) {
-                let (name, _, build_s, bytes_per_triangle) = &built[b];
-                let rays = rays_of(kind).len();
-                records.push(Record {
-                    backend: (*name).clone(),
-                    workload: kind.name(),
-                    threads: nthreads,
-                    triangles,
-                    build_s: *build_s,
-                    mrays_per_s: rays as f64 / median(secs) / 1e6,
-                    mrays_per_cpu_s: rays as f64 / median(cpu) / 1e6,
-                    bytes_per_triangle: *bytes_per_triangle,
-                    rays,
-                    vs_bvh: None,
-                    vs_bvh_cpu: None,
-                });
-            }
+            let built = build_all(&pool, &shapes, triangles, &configs, args.reps)?;
+            records.extend(measure(&pool, &built, &rays, triangles, args.reps));
         }
     }
     fill_ratios(&mut records);
+    print_notes();
+    crate::print_stdout(&table(&records))?;
+    if let Some(path) = &args.json {
+        write_json(path, &records)?;
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+/// The meshes to measure: those given, else the dragon at both resolutions.
+fn mesh_specs(args: &BenchArgs) -> Vec<String> {
+    if args.meshes.is_empty() {
+        ["stanford_dragon_vrip.glb", "stanford_dragon_vrip_res2.obj"]
+            .map(|m| assets_dir().join("meshes").join(m).display().to_string())
+            .to_vec()
+    } else {
+        args.meshes.clone()
+    }
+}
+
+/// One set of rays per workload, for every backend (made with the first).
+struct Rays {
+    primary: Vec<Ray>,
+    shadow: Vec<Ray>,
+    incoherent: Vec<Ray>,
+    secondary: Vec<Ray>,
+}
+
+impl Rays {
+    fn new(shapes: &[Shape], options: &AccelOptions, width: usize) -> anyhow::Result<Rays> {
+        let probe = accel::build(shapes, options)?;
+        let bounds = shapes_bounds(shapes);
+        let primary = workload::primary_rays(&bounds, width, width);
+        let points = workload::surface_points(probe.as_ref(), &primary);
+        let secondary = secondary_rays(probe.as_ref(), &primary);
+        let shadow = workload::shadow_rays(&bounds, &points);
+        let incoherent = workload::incoherent_rays(&points, 7);
+        Ok(Rays { primary, shadow, incoherent, secondary })
+    }
+
+    fn of(&self, kind: Kind) -> &[Ray] {
+        match kind {
+            Kind::Base(Workload::Primary) => &self.primary,
+            Kind::Base(Workload::Shadow) => &self.shadow,
+            Kind::Base(Workload::Incoherent) => &self.incoherent,
+            Kind::Secondary => &self.secondary,
+        }
+    }
+}
+
+/// A configuration's structure, built: its name, the structure, the median build time
+/// and the structure's bytes per input triangle.
+struct Built<'a> {
+    name: &'a str,
+    accel: Box<dyn Accel>,
+    build_s: f64,
+    bytes_per_triangle: f64,
+}
+
+/// Builds every configuration on `pool`, each up to three times for the median build
+/// time. Every backend is built first and the measurements then go round robin
+/// ([`measure`]); the price: all the backends' structures are in memory at once.
+fn build_all<'a>(
+    pool: &rayon::ThreadPool,
+    shapes: &[Shape],
+    triangles: usize,
+    configs: &'a [(String, AccelOptions)],
+    reps: usize,
+) -> anyhow::Result<Vec<Built<'a>>> {
+    let mut built = Vec::with_capacity(configs.len());
+    for (name, options) in configs {
+        let (accel, build_s) = pool.install(|| -> anyhow::Result<_> {
+            let mut times = Vec::new();
+            let mut last = None;
+            for _ in 0..reps.clamp(1, 3) {
+                let a = accel::build(shapes, options)?;
+                times.push(a.info().build_seconds);
+                last = Some(a);
+            }
+            Ok((last.expect("at least one build"), median(&mut times)))
+        })?;
+        let bytes_per_triangle = accel.info().memory_bytes as f64 / triangles.max(1) as f64;
+        built.push(Built { name, accel, build_s, bytes_per_triangle });
+    }
+    Ok(built)
+}
+
+/// Times every (backend, workload) `reps` times on `pool` and makes their records.
+///
+/// The measurements go round robin, one run of each (backend, workload) in turn per
+/// repetition, so that a shared machine's changing load falls on all of them alike.
+/// Packets only change camera rays; single-ray configs cover the rest.
+fn measure(pool: &rayon::ThreadPool, built: &[Built], rays: &Rays, triangles: usize, reps: usize) -> Vec<Record> {
+    let jobs: Vec<(usize, Kind)> = (0..built.len())
+        .flat_map(|b| Kind::ALL.map(|kind| (b, kind)))
+        .filter(|&(b, kind)| !built[b].name.ends_with("-packets") || kind == Kind::Base(Workload::Primary))
+        .collect();
+    let mut times = vec![(Vec::new(), Vec::new()); jobs.len()];
+    for _ in 0..reps.max(1) {
+        for (&(b, kind), (secs, cpu)) in jobs.iter().zip(&mut times) {
+            let (t, c) = (Instant::now(), cpu_seconds());
+            std::hint::black_box(pool.install(|| trace(built[b].accel.as_ref(), kind, rays.of(kind))));
+            secs.push(t.elapsed().as_secs_f64());
+            cpu.push(cpu_seconds() - c);
+        }
+    }
+    let threads = pool.current_num_threads();
+    jobs.iter()
+        .zip(&mut times)
+        .map(|(&(b, kind), (secs, cpu))| {
+            let n = rays.of(kind).len();
+            Record {
+                backend: built[b].name.to_string(),
+                workload: kind.name(),
+                threads,
+                triangles,
+                build_s: built[b].build_s,
+                mrays_per_s: n as f64 / median(secs) / 1e6,
+                mrays_per_cpu_s: n as f64 / median(cpu) / 1e6,
+                bytes_per_triangle: built[b].bytes_per_triangle,
+                rays: n,
+                vs_bvh: None,
+                vs_bvh_cpu: None,
+            }
+        })
+        .collect()
+}
+
+/// What the numbers depend on: where Embree builds, and the ISA it runs.
+fn print_notes() {
     eprintln!(
         "note: Embree builds on its own TBB pool with every core, whatever --threads says; \
          the BVH builds and both traverse on the rayon pool"
@@ -293,12 +353,6 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         let isa = config.isa().map_or_else(|| "unknown".to_string(), |(i, why)| format!("{} ({why})", i.name()));
         eprintln!("note: Embree runs {isa}, with {}", config.describe());
     }
-    crate::print_stdout(&table(&records))?;
-    if let Some(path) = &args.json {
-        write_json(path, &records)?;
-        eprintln!("wrote {}", path.display());
-    }
-    Ok(())
 }
 
 fn shapes_bounds(shapes: &[Shape]) -> snell::geom::Aabb {

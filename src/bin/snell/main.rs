@@ -1,19 +1,14 @@
-//! The `snell` command line: a thin layer over the library.
+//! The `snell` command line: arguments to the library, the library's answer to an exit
+//! code. Each command is its own module.
 
-use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::ExitCode;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Parser, Subcommand};
 
-use snell::accel::{Backend, BuildQuality};
-use snell::film::{self, ImageFormat};
-use snell::integrator::{self, RenderOptions};
-use snell::scene::settings::{AcneMethod, FresnelModel, SpectralMode};
-
 mod bench;
+mod info;
+mod render;
 mod tradeoff;
 
 /// snell: a Whitted ray tracer for real scenes (Embree or a pure-Rust BVH).
@@ -32,7 +27,7 @@ enum Command {
     Info,
     /// Render a scene file (.toml) or a model (.gltf, .glb, .obj) to PNG or EXR; flags
     /// override the scene's settings; Ctrl-C writes the tiles done to OUT.partial.EXT.
-    Render(RenderArgs),
+    Render(render::RenderArgs),
     /// Measure both backends side by side: build time and Mrays/s per workload.
     Bench(bench::BenchArgs),
     /// Sweep each quality knob alone against a reference render: time against error
@@ -40,137 +35,14 @@ enum Command {
     Tradeoff(tradeoff::TradeoffArgs),
 }
 
-#[derive(clap::Args)]
-struct RenderArgs {
-    /// Scene file (.toml) or model (.gltf, .glb, .obj); `showcase` for the built-in scene.
-    scene: PathBuf,
-    /// Output image: .png (sRGB, 8-bit) or .exr (linear float).
-    #[arg(short, long, default_value = "out.png")]
-    output: PathBuf,
-    /// Image width in pixels.
-    #[arg(long)]
-    width: Option<u32>,
-    /// Image height in pixels.
-    #[arg(long)]
-    height: Option<u32>,
-    /// Samples per pixel (rounded up to a square: n×n stratified samples).
-    #[arg(long)]
-    spp: Option<u32>,
-    /// Deepest recursion of reflected and refracted rays (0: camera rays only).
-    #[arg(long)]
-    max_depth: Option<u32>,
-    /// Intersection backend.
-    #[arg(long, value_parser = parse_backend)]
-    accel: Option<Backend>,
-    /// Build quality: Embree's, and `high` gives our BVH spatial splits too.
-    #[arg(long, value_parser = parse_quality)]
-    quality: Option<BuildQuality>,
-    /// Render threads (0: one per core).
-    #[arg(long)]
-    threads: Option<usize>,
-    /// Fresnel equations for dielectrics: exact or schlick.
-    #[arg(long, value_parser = parse_fresnel)]
-    fresnel: Option<FresnelModel>,
-    /// Shadow-acne avoidance: `robust` (Wächter & Binder offset) or an epsilon (t > ε).
-    #[arg(long, value_parser = parse_acne)]
-    acne: Option<AcneMethod>,
-    /// Let shadow rays pass dielectrics, weighted by their Fresnel transmittance.
-    #[arg(long)]
-    transmissive_shadows: bool,
-    /// Intersect camera rays one by one instead of as Embree packets.
-    #[arg(long)]
-    no_packets: bool,
-    /// Transport: `auto` (spectral only for dispersive scenes), `rgb`, or N wavelengths.
-    #[arg(long, value_parser = parse_spectral)]
-    spectral: Option<SpectralMode>,
-    /// Most memory the render may take, checked before it is spent: MiB, or a size
-    /// with a unit (`6GiB`, `6000MB`). Default: 80% of the smallest of the physical
-    /// memory, `ulimit -v` and the cgroup's limit.
-    #[arg(long, value_parser = parse_size)]
-    memory_limit: Option<u64>,
-    /// Most memory one decoded texture may take (linear float RGBA with its mip maps,
-    /// about 21 B per texel): MiB, or a size with a unit. Default 2 GiB; all textures
-    /// together may take the larger of this and 8 GiB, within the memory limit.
-    #[arg(long, value_parser = parse_size)]
-    texture_budget: Option<u64>,
-}
-
-impl RenderArgs {
-    /// `snell` without arguments: the built-in showcase to `showcase.png`.
-    fn showcase() -> Self {
-        RenderArgs {
-            scene: PathBuf::from(SHOWCASE),
-            output: PathBuf::from("showcase.png"),
-            width: None,
-            height: None,
-            spp: None,
-            max_depth: None,
-            accel: None,
-            quality: None,
-            threads: None,
-            fresnel: None,
-            acne: None,
-            transmissive_shadows: false,
-            no_packets: false,
-            spectral: None,
-            memory_limit: None,
-            texture_budget: None,
-        }
-    }
-}
-
-/// The scene name that selects the built-in showcase.
-const SHOWCASE: &str = "showcase";
-
-fn parse_fresnel(s: &str) -> Result<FresnelModel, String> {
-    match s {
-        "exact" => Ok(FresnelModel::Exact),
-        "schlick" => Ok(FresnelModel::Schlick),
-        _ => Err(format!("'{s}' is not a Fresnel model (expected 'exact' or 'schlick')")),
-    }
-}
-
-fn parse_acne(s: &str) -> Result<AcneMethod, String> {
-    if s == "robust" {
-        return Ok(AcneMethod::Robust);
-    }
-    match s.parse::<f32>() {
-        Ok(eps) if eps >= 0.0 && eps.is_finite() => Ok(AcneMethod::Epsilon(eps)),
-        _ => Err(format!("'{s}' is neither 'robust' nor a non-negative epsilon")),
-    }
-}
-
-fn parse_spectral(s: &str) -> Result<SpectralMode, String> {
-    match s {
-        "auto" => Ok(SpectralMode::Auto),
-        "rgb" => Ok(SpectralMode::Rgb),
-        _ => match s.parse::<u32>() {
-            Ok(n @ 1..=64) => Ok(SpectralMode::Wavelengths(n)),
-            _ => Err(format!("'{s}' is not 'auto', 'rgb' or a number of wavelengths from 1 to 64")),
-        },
-    }
-}
-
-fn parse_size(s: &str) -> Result<u64, String> {
-    snell::scene::budget::parse_size(s)
-}
-
-fn parse_backend(s: &str) -> Result<Backend, String> {
-    s.parse().map_err(|e: snell::Error| e.to_string())
-}
-
-fn parse_quality(s: &str) -> Result<BuildQuality, String> {
-    s.parse().map_err(|e: snell::Error| e.to_string())
-}
-
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Some(Command::Info) => info(),
-        Some(Command::Render(args)) => render(&args),
+        Some(Command::Info) => info::run(),
+        Some(Command::Render(args)) => render::run(&args),
         Some(Command::Bench(args)) => bench::run(&args),
         Some(Command::Tradeoff(args)) => tradeoff::run(&args),
-        None => render(&RenderArgs::showcase()),
+        None => render::run(&render::RenderArgs::showcase()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -189,186 +61,6 @@ fn main() -> ExitCode {
     }
 }
 
-fn info() -> anyhow::Result<()> {
-    use std::fmt::Write as _;
-    let mut out = String::new();
-    writeln!(out, "snell {}", snell::VERSION)?;
-    let names: Vec<_> = Backend::available().iter().map(|b| b.name()).collect();
-    writeln!(out, "backends: {} (default {})", names.join(", "), Backend::default_for_build())?;
-    #[cfg(feature = "embree")]
-    embree_info(&mut out)?;
-    #[cfg(not(feature = "embree"))]
-    writeln!(out, "Embree: not built in (rebuild with default features to link it)")?;
-    writeln!(out, "CPU: {}", cpu_features())?;
-    print_stdout(&out)
-}
-
-/// `snell info`'s Embree lines: the library, the configuration its devices get, the
-/// ISA that configuration runs, and what the device's packet properties say.
-#[cfg(feature = "embree")]
-fn embree_info(out: &mut String) -> anyhow::Result<()> {
-    use snell::accel::embree::{self, Config};
-    use std::fmt::Write as _;
-    let config = Config::from_env()?;
-    let d = anyhow::Context::context(embree::library_info(), "cannot start Embree")?;
-    writeln!(out, "Embree {} (API {}, tasking {})", d.version, d.api_major, d.tasking_system)?;
-    writeln!(out, "  configuration: \"{}\" ({})", config.device_string(), config.describe())?;
-    if let Some((isa, why)) = config.isa() {
-        writeln!(out, "  ISA: {} ({why})", isa.name())?;
-        if isa.native_width() != d.native_width() {
-            writeln!(
-                out,
-                "  note: {} runs {}-wide packets, but the device reports {}",
-                isa.name(),
-                isa.native_width(),
-                d.native_width()
-            )?;
-        }
-    }
-    writeln!(
-        out,
-        "  native packets: 4 {}, 8 {}, 16 {}: {} (set from the ISA the device enabled: 4 from SSE2, 8 from AVX, 16 from AVX-512)",
-        yes_no(d.native_ray4),
-        yes_no(d.native_ray8),
-        yes_no(d.native_ray16),
-        d.packet_isa()
-    )?;
-    writeln!(
-        out,
-        "  ray masks {}, back-face culling {}, ignores invalid rays {}, spheres {}",
-        yes_no(d.ray_mask),
-        yes_no(d.backface_culling),
-        yes_no(d.ignore_invalid_rays),
-        yes_no(d.point_geometry)
-    )?;
-    Ok(())
-}
-
-#[cfg(feature = "embree")]
-fn yes_no(b: bool) -> &'static str {
-    if b { "yes" } else { "no" }
-}
-
-/// The CPU's instruction sets: with Embree, those of Embree's ISAs it has (as Embree
-/// defines them); without, the ones our BVH's kernels care about.
-fn cpu_features() -> String {
-    #[cfg(feature = "embree")]
-    {
-        use snell::accel::embree::Isa;
-        let on: Vec<_> = Isa::on_this_cpu().iter().map(|i| i.name()).collect();
-        let off: Vec<_> = Isa::ALL.iter().filter(|i| !i.on_cpu()).map(|i| i.name()).collect();
-        let lacks = if off.is_empty() { String::new() } else { format!("; not {}", off.join(", ")) };
-        format!("{} (Embree's ISAs{lacks})", on.join(" "))
-    }
-    #[cfg(all(not(feature = "embree"), target_arch = "x86_64"))]
-    {
-        let mut f = Vec::new();
-        if std::arch::is_x86_feature_detected!("sse4.2") {
-            f.push("SSE4.2");
-        }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            f.push("AVX2");
-        }
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            f.push("AVX-512F");
-        }
-        f.join(" ")
-    }
-    #[cfg(all(not(feature = "embree"), not(target_arch = "x86_64")))]
-    std::env::consts::ARCH.to_string()
-}
-
-fn render(args: &RenderArgs) -> anyhow::Result<()> {
-    use anyhow::Context;
-    // Refuse a bad output before any work: its format, and whether its folder takes a
-    // file (made and removed at once), so a read-only place fails now, not after the render.
-    ImageFormat::from_path(&args.output)?;
-    film::output::check_writable(&args.output).map_err(write_error)?;
-    let mut scene = if args.scene.as_os_str() == SHOWCASE && !args.scene.exists() {
-        snell::scene::showcase::scene()
-    } else {
-        let options = snell::scene::LoadOptions { memory_limit: args.memory_limit };
-        snell::scene::load_with(&args.scene, &options).map_err(|e| load_error(&args.scene, e))?
-    };
-    let s = &mut scene.settings;
-    s.width = args.width.unwrap_or(s.width);
-    s.height = args.height.unwrap_or(s.height);
-    s.spp = args.spp.unwrap_or(s.spp);
-    s.max_depth = args.max_depth.unwrap_or(s.max_depth);
-    s.accel = args.accel.or(s.accel);
-    s.quality = args.quality.unwrap_or(s.quality);
-    s.threads = args.threads.unwrap_or(s.threads);
-    s.fresnel = args.fresnel.unwrap_or(s.fresnel);
-    s.acne = args.acne.unwrap_or(s.acne);
-    s.transmissive_shadows |= args.transmissive_shadows;
-    s.spectral = args.spectral.unwrap_or(s.spectral);
-    s.memory_limit = args.memory_limit.or(s.memory_limit);
-    s.texture_budget = args.texture_budget.or(s.texture_budget);
-    integrator::validate(s)?;
-
-    // Ctrl-C stops at tile granularity; a second Ctrl-C exits at once.
-    let cancel = Arc::new(AtomicBool::new(false));
-    let flag = Arc::clone(&cancel);
-    ctrlc::set_handler(move || {
-        if flag.swap(true, Ordering::SeqCst) {
-            // Quitting in the middle of writing the image leaves no temporary file.
-            film::output::abandon_writes();
-            std::process::exit(130);
-        }
-        eprintln!("\nsnell: interrupted: finishing the tiles in progress (Ctrl-C again to quit)");
-    })
-    .context("cannot install the Ctrl-C handler")?;
-    let bar = std::io::stderr().is_terminal().then(progress_bar);
-    let options = RenderOptions {
-        progress: bar.as_ref().map(|(_, p)| Arc::clone(p)),
-        cancel: Some(cancel),
-        camera_packets: !args.no_packets,
-        ..RenderOptions::default()
-    };
-    let (w, h, spp) = (s.width, s.height, s.spp);
-    let render = integrator::render(&scene, &options);
-    if let Some((bar, _)) = bar {
-        bar.finish_and_clear();
-    }
-    let render = render?;
-    for w in &render.warnings {
-        eprintln!("snell: warning: {w}");
-    }
-    println!("{}×{}, {} spp, {} ({} primitives)", w, h, spp, render.accel.backend, render.accel.primitives);
-    println!("{}", render.stats);
-    if render.is_complete() {
-        render.film.write(&args.output).map_err(write_error)?;
-        println!("wrote {}", args.output.display());
-        Ok(())
-    } else {
-        let partial = film::partial_path(&args.output);
-        render.film.write(&partial).map_err(write_error)?;
-        anyhow::bail!(
-            "interrupted after {}/{} tiles; wrote the tiles done to {} (the rest are black)",
-            render.stats.tiles_done,
-            render.stats.tiles_total,
-            partial.display()
-        )
-    }
-}
-
-/// A progress bar on stderr with the time taken and an ETA, and the render callback that
-/// moves it.
-fn progress_bar() -> (indicatif::ProgressBar, integrator::Progress) {
-    let bar = indicatif::ProgressBar::new(0);
-    if let Ok(style) =
-        indicatif::ProgressStyle::with_template("{elapsed_precise} [{wide_bar}] {pos}/{len} tiles, ETA {eta}")
-    {
-        bar.set_style(style);
-    }
-    let shown = bar.clone();
-    let progress: integrator::Progress = Arc::new(move |done, total| {
-        shown.set_length(total);
-        shown.set_position(done);
-    });
-    (bar, progress)
-}
-
 /// A failed load as one line naming the file once. [`snell::Error::Load`] names the file
 /// at fault itself (the scene, or a model, texture or include it names) and the place
 /// in it, compiler style; other errors get the scene's path in front.
@@ -383,7 +75,7 @@ pub(crate) fn load_error(scene: &Path, e: snell::Error) -> anyhow::Error {
 /// A failed write as one line naming the output once, with the OS error once:
 /// `cannot write out.png: Permission denied (os error 13)`. (`{:#}` of the
 /// [`snell::Error::Io`] itself would print its source a second time.)
-fn write_error(e: snell::Error) -> anyhow::Error {
+pub(crate) fn write_error(e: snell::Error) -> anyhow::Error {
     match e {
         snell::Error::Io { path, source } => anyhow::anyhow!("cannot write {}: {source}", path.display()),
         e => e.into(),

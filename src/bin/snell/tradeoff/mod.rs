@@ -26,7 +26,9 @@
 //! `summary.md`, which names per scene and knob the cheapest setting (lowest ×t) within
 //! `--budget`.
 
-use std::fmt::Write as _;
+mod report;
+mod sweep;
+
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -34,11 +36,10 @@ use anyhow::{Context, bail};
 use glam::{Mat4, Vec3};
 
 use snell::accel::bvh::BvhOptions;
-use snell::accel::{self, Accel, AccelOptions, Backend, BuildQuality};
-use snell::film::Film;
-use snell::film::metrics::{self, ImageError};
+use snell::accel::{AccelOptions, Backend, BuildQuality};
+use snell::film::metrics::ImageError;
 use snell::geom::{Shape, Sphere, TriangleMesh};
-use snell::integrator::{self, RenderOptions};
+use snell::integrator;
 use snell::scene::settings::{AcneMethod, FresnelModel, SpectralMode};
 use snell::scene::{RenderSettings, Scene};
 use snell::shading::light::Light;
@@ -244,19 +245,9 @@ pub fn run(args: &TradeoffArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
     let mut rows = Vec::new();
     for job in &jobs {
-        rows.extend(sweep(job, args)?);
+        rows.extend(sweep::sweep(job, args)?);
     }
-    let knobs: Vec<Knob> = Knob::ALL.into_iter().filter(|k| rows.iter().any(|r| r.knob == *k)).collect();
-    for &knob in &knobs {
-        let of: Vec<&Row> = rows.iter().filter(|r| r.knob == knob).collect();
-        let csv = args.out.join(format!("{}.csv", knob.name()));
-        std::fs::write(&csv, csv_text(&of)).with_context(|| format!("cannot write {}", csv.display()))?;
-        let svg = args.out.join(format!("{}.svg", knob.name()));
-        plot(&svg, knob, &of)?;
-    }
-    let summary = summary(&jobs, &rows, &knobs, args);
-    let path = args.out.join("summary.md");
-    std::fs::write(&path, &summary).with_context(|| format!("cannot write {}", path.display()))?;
+    let summary = report::write(&jobs, &rows, args)?;
     crate::print_stdout(&format!("{summary}\nwrote {}\n", args.out.display()))
 }
 
@@ -452,323 +443,6 @@ fn variants(knob: Knob, base: &RenderSettings, base_accel: &AccelOptions) -> Vec
                 .collect()
         }
     }
-}
-
-/// One render of `scene` with `settings`: on `shared` when `accel_options` are its
-/// options and `rebuild` is false, else on a structure built for it (and timed).
-/// Returns the build's seconds (0 on the shared structure) and the render.
-fn render_once(
-    scene: &Scene,
-    settings: &RenderSettings,
-    accel_options: &AccelOptions,
-    shared: (&AccelOptions, &dyn Accel),
-    rebuild: bool,
-    pool: &rayon::ThreadPool,
-) -> anyhow::Result<(f64, integrator::Render)> {
-    let mut scene = scene.clone();
-    scene.settings = settings.clone();
-    let options = RenderOptions::default();
-    if accel_options == shared.0 && !rebuild {
-        return Ok((0.0, integrator::render_with(&scene, shared.1, &options)?));
-    }
-    let start = std::time::Instant::now();
-    let built = pool.install(|| accel::build_instanced(&scene.shapes, &scene.instances, accel_options))?;
-    let build_s = start.elapsed().as_secs_f64();
-    Ok((build_s, integrator::render_with(&scene, built.as_ref(), &options)?))
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
-/// Sweeps every knob of `job`. Each setting's time is measured in `--reps` pairs with
-/// the base render (the reference's settings at `--spp`), run back to back, and its
-/// ratio to the base is the median of the pairs' ratios: the machine's load cancels.
-fn sweep(job: &Job, args: &TradeoffArgs) -> anyhow::Result<Vec<Row>> {
-    let (base, base_accel) = reference(&job.scene, args, job.width, job.spp);
-    integrator::validate(&base)?;
-    eprintln!(
-        "snell: tradeoff: {}: {}×{}, reference at {} spp ({} for the spp sweep), {}",
-        job.name, base.width, base.height, base.spp, args.reference_spp, base_accel.backend
-    );
-    let pool = accel::thread_pool(base.threads)?;
-    let start = std::time::Instant::now();
-    let shared_accel = pool.install(|| accel::build_instanced(&job.scene.shapes, &job.scene.instances, &base_accel))?;
-    let shared_build_s = start.elapsed().as_secs_f64();
-    let shared = (&base_accel, shared_accel.as_ref());
-    // The references come from `reference_scene` when there is one, on its own structure.
-    let other_accel = match &job.reference_scene {
-        Some(scene) => Some(pool.install(|| accel::build_instanced(&scene.shapes, &scene.instances, &base_accel))?),
-        None => None,
-    };
-    let (ref_scene, ref_shared) = match (&job.reference_scene, &other_accel) {
-        (Some(scene), Some(accel)) => (scene, (&base_accel, accel.as_ref())),
-        _ => (&job.scene, shared),
-    };
-    let base_film = render_once(ref_scene, &base, &base_accel, ref_shared, false, &pool)?.1.film;
-    // Times of the base render (shared structure) from every pair so far.
-    let mut base_times: Vec<f64> = Vec::new();
-    let mut base_rays = 0;
-    let mut rows = Vec::new();
-    for &knob in &job.knobs {
-        if knob == Knob::Spectral && !dispersive(&job.scene) {
-            eprintln!("snell: tradeoff: {}: no dispersive material, so no spectral sweep (auto renders RGB)", job.name);
-            continue;
-        }
-        if knob == Knob::Embree && !Backend::available().contains(&Backend::Embree) {
-            eprintln!("snell: tradeoff: {}: Embree is not built in, so no Embree sweep", job.name);
-            continue;
-        }
-        // The spp and spectral sweeps change how pixels are sampled, so their noise does
-        // not cancel against a reference at the same spp: they are measured against a
-        // converged one, at `--reference-spp` (64 wavelengths for the spectral sweep).
-        let spp_reference;
-        let reference = if knob == Knob::Spp || knob == Knob::Spectral {
-            let settings = RenderSettings { spp: args.reference_spp, ..base.clone() };
-            spp_reference = render_once(ref_scene, &settings, &base_accel, ref_shared, false, &pool)?.1.film;
-            &spp_reference
-        } else {
-            &base_film
-        };
-        if args.images {
-            write_image(args, &job.name, knob, "reference", reference)?;
-        }
-        let rebuild = knob.rebuilds();
-        for v in variants(knob, &base, &base_accel) {
-            let is_base = v.settings == base && v.accel == base_accel;
-            let (mut ratios, mut times, mut builds, mut renders) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-            let mut last = None;
-            if is_base && !rebuild && !base_times.is_empty() {
-                // Already timed in the pairs; the image is the same (renders are deterministic).
-                times.push(median(&mut base_times.clone()));
-                ratios.push(1.0);
-                renders.push(times[0]);
-                builds.push(shared_build_s);
-            } else {
-                for _ in 0..args.reps {
-                    let (b0, r0) = render_once(&job.scene, &base, &base_accel, shared, rebuild, &pool)?;
-                    let t0 = b0 + r0.stats.render_seconds;
-                    base_rays = r0.stats.total_rays();
-                    if !rebuild {
-                        base_times.push(t0);
-                    }
-                    let (b, r) = if is_base {
-                        (b0, r0)
-                    } else {
-                        render_once(&job.scene, &v.settings, &v.accel, shared, rebuild, &pool)?
-                    };
-                    let t = b + r.stats.render_seconds;
-                    ratios.push(t / t0);
-                    times.push(t);
-                    builds.push(if rebuild { b } else { shared_build_s });
-                    renders.push(r.stats.render_seconds);
-                    last = Some(r);
-                }
-            }
-            let (film, rays) = match &last {
-                Some(r) => (&r.film, r.stats.total_rays()),
-                None => (&base_film, base_rays),
-            };
-            let error = metrics::compare(film, reference)?;
-            if args.images {
-                write_image(args, &job.name, knob, &v.label, film)?;
-            }
-            let row = Row {
-                scene: job.name.clone(),
-                knob,
-                setting: v.label,
-                reference: job.reference_scene.is_none() && is_base && !matches!(knob, Knob::Spp | Knob::Spectral),
-                build_s: median(&mut builds),
-                render_s: median(&mut renders),
-                time_s: median(&mut times),
-                time_ratio: median(&mut ratios),
-                rays,
-                error,
-            };
-            eprintln!(
-                "  {:<8} {:<18} {:>8.3} s  ×{:<6.3} mean ꟻLIP {:.5}  visible {:.3}%  RMSE {:.4}",
-                knob.name(),
-                row.setting,
-                row.time_s,
-                row.time_ratio,
-                error.flip_mean,
-                100.0 * error.visible_fraction,
-                error.rmse
-            );
-            rows.push(row);
-        }
-    }
-    Ok(rows)
-}
-
-/// Writes `film` as `--out`/SCENE-KNOB-SETTING.png, the name reduced to `[A-Za-z0-9.-]`.
-fn write_image(args: &TradeoffArgs, scene: &str, knob: Knob, setting: &str, film: &Film) -> anyhow::Result<()> {
-    let scene = Path::new(scene).file_stem().map_or_else(|| scene.into(), |s| s.to_string_lossy());
-    let name: String = format!("{scene}-{}-{setting}", knob.name())
-        .chars()
-        .map(|c| if c.is_ascii_alphanumeric() || c == '.' || c == '-' { c } else { '_' })
-        .collect();
-    Ok(film.write(&args.out.join(format!("{name}.png")))?)
-}
-
-fn csv_text(rows: &[&Row]) -> String {
-    let mut s = String::from(
-        "scene,knob,setting,reference,build_s,render_s,time_s,time_vs_reference,rays,rmse,rel_mse,flip_mean,visible_fraction\n",
-    );
-    for r in rows {
-        let e = &r.error;
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{:.6},{:.6},{:.6},{:.4},{},{:.6e},{:.6e},{:.6e},{:.6e}",
-            r.scene,
-            r.knob.name(),
-            r.setting,
-            r.reference,
-            r.build_s,
-            r.render_s,
-            r.time_s,
-            r.time_ratio,
-            r.rays,
-            e.rmse,
-            e.rel_mse,
-            e.flip_mean,
-            e.visible_fraction
-        );
-    }
-    s
-}
-
-/// Mean ꟻLIP against relative time, one series per scene, each point labelled.
-fn plot(path: &Path, knob: Knob, rows: &[&Row]) -> anyhow::Result<()> {
-    use plotters::prelude::*;
-    let fail = |e: &dyn std::fmt::Display| anyhow::anyhow!("{}: cannot draw the plot: {e}", path.display());
-    let x_max = rows.iter().map(|r| r.time_ratio).fold(1.0, f64::max) * 1.15;
-    let y_max = rows.iter().map(|r| r.error.flip_mean).fold(1e-3, f64::max) * 1.15;
-    let root = SVGBackend::new(path, (800, 520)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| fail(&e))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(knob.title(), ("sans-serif", 20))
-        .margin(12)
-        .x_label_area_size(44)
-        .y_label_area_size(64)
-        .build_cartesian_2d(0.0..x_max, 0.0..y_max)
-        .map_err(|e| fail(&e))?;
-    chart
-        .configure_mesh()
-        .x_desc(if knob.rebuilds() { "build + render time / reference" } else { "render time / reference" })
-        .y_desc("mean FLIP against the reference")
-        .draw()
-        .map_err(|e| fail(&e))?;
-    let colors = [BLUE, RED, GREEN, MAGENTA, CYAN, BLACK];
-    let mut scenes: Vec<&str> = rows.iter().map(|r| r.scene.as_str()).collect();
-    scenes.dedup();
-    for (i, scene) in scenes.iter().enumerate() {
-        let color = colors[i % colors.len()];
-        let points: Vec<(f64, f64, &str)> = rows
-            .iter()
-            .filter(|r| r.scene == *scene)
-            .map(|r| (r.time_ratio, r.error.flip_mean, r.setting.as_str()))
-            .collect();
-        chart
-            .draw_series(LineSeries::new(points.iter().map(|p| (p.0, p.1)), color.stroke_width(1)))
-            .map_err(|e| fail(&e))?
-            .label(*scene)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
-        chart.draw_series(points.iter().map(|p| Circle::new((p.0, p.1), 3, color.filled()))).map_err(|e| fail(&e))?;
-        chart
-            .draw_series(points.iter().map(|p| {
-                EmptyElement::at((p.0, p.1)) + Text::new(p.2.to_string(), (5, -12), ("sans-serif", 11).into_font())
-            }))
-            .map_err(|e| fail(&e))?;
-    }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| fail(&e))?;
-    root.present().map_err(|e| fail(&e))?;
-    Ok(())
-}
-
-fn summary(jobs: &[Job], rows: &[Row], knobs: &[Knob], args: &TradeoffArgs) -> String {
-    let mut s = String::from("# Speed against accuracy, per knob\n\n");
-    let _ = writeln!(
-        s,
-        "Made by `snell tradeoff` (snell {}): each knob swept alone against a reference render \
-         by the same program (for `showcase-far`, the showcase at the origin): max depth 16, exact Fresnel, robust offset, throughput cutoff 0, \
-         64 wavelengths on dispersive scenes (RGB on the others), {} at medium quality with \
-         the robust flag, {} spp ({} spp for the spp and spectral sweeps). Width {} pixels, {} thread(s) \
-         (0: one per core). Times are render times, build included for the Embree and BVH \
-         knobs, medians of {} runs; ×t is the median of the ratios of {} runs, each timed right \
-         after a run of the base render (the reference's settings at {} spp, so for the spp \
-         sweep too), and is the figure to compare: the machine's load cancels in it.\n",
-        snell::VERSION,
-        Backend::default_for_build(),
-        args.spp,
-        args.reference_spp,
-        args.width,
-        args.threads,
-        args.reps,
-        args.reps,
-        args.spp
-    );
-    let _ = writeln!(
-        s,
-        "Metrics: RMSE and relative MSE (ε = {}) of linear radiance; ꟻLIP (LDR, on the sRGB \
-         8-bit images, {:.1} pixels per degree), its mean and the share of pixels with ꟻLIP ≥ {} \
-         (\"visible\").\n\nBudget: {}.\n",
-        metrics::REL_MSE_EPSILON,
-        metrics::FLIP_PIXELS_PER_DEGREE,
-        metrics::VISIBLE_FLIP,
-        args.budget
-    );
-    let scenes: Vec<&str> = jobs.iter().map(|j| j.name.as_str()).collect();
-    for &knob in knobs {
-        let _ = writeln!(s, "## {} (`{}`)\n\n![{}]({}.svg)\n", knob.title(), knob.name(), knob.name(), knob.name());
-        for scene in &scenes {
-            let of: Vec<&Row> = rows.iter().filter(|r| r.knob == knob && r.scene == *scene).collect();
-            if of.is_empty() {
-                continue;
-            }
-            let size = jobs.iter().find(|j| j.name == *scene).map(|j| (j.width, j.spp)).unwrap_or_default();
-            let _ = writeln!(s, "**{scene}** ({} pixels wide, base {} spp)\n", size.0, size.1);
-            s.push_str("| setting | time (s) | ×t | RMSE | relMSE | mean ꟻLIP | visible |\n");
-            s.push_str("|---|--:|--:|--:|--:|--:|--:|\n");
-            for r in &of {
-                let e = &r.error;
-                let _ = writeln!(
-                    s,
-                    "| {}{} | {:.3} | {:.3} | {:.2e} | {:.2e} | {:.5} | {:.3}% |",
-                    r.setting,
-                    if r.reference { " (reference)" } else { "" },
-                    r.time_s,
-                    r.time_ratio,
-                    e.rmse,
-                    e.rel_mse,
-                    e.flip_mean,
-                    100.0 * e.visible_fraction
-                );
-            }
-            let best =
-                of.iter().filter(|r| args.budget.admits(&r.error)).min_by(|a, b| a.time_ratio.total_cmp(&b.time_ratio));
-            let _ = match best {
-                Some(b) => writeln!(
-                    s,
-                    "\nCheapest within budget: **{}** ({:.3} s, ×{:.3}, mean ꟻLIP {:.5}, {:.3}% visible).\n",
-                    b.setting,
-                    b.time_s,
-                    b.time_ratio,
-                    b.error.flip_mean,
-                    100.0 * b.error.visible_fraction
-                ),
-                None => writeln!(s, "\nNo setting is within budget.\n"),
-            };
-        }
-    }
-    s
 }
 
 #[cfg(test)]

@@ -1,0 +1,228 @@
+//! `snell render`: a scene file or model to an image, the flags over the scene's
+//! settings, with a progress bar and Ctrl-C writing the tiles done.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use snell::accel::{Backend, BuildQuality};
+use snell::film::{self, ImageFormat};
+use snell::integrator::{self, RenderOptions};
+use snell::scene::settings::{AcneMethod, FresnelModel, SpectralMode};
+
+use crate::{load_error, write_error};
+
+#[derive(clap::Args)]
+pub struct RenderArgs {
+    /// Scene file (.toml) or model (.gltf, .glb, .obj); `showcase` for the built-in scene.
+    scene: PathBuf,
+    /// Output image: .png (sRGB, 8-bit) or .exr (linear float).
+    #[arg(short, long, default_value = "out.png")]
+    output: PathBuf,
+    /// Image width in pixels.
+    #[arg(long)]
+    width: Option<u32>,
+    /// Image height in pixels.
+    #[arg(long)]
+    height: Option<u32>,
+    /// Samples per pixel (rounded up to a square: n×n stratified samples).
+    #[arg(long)]
+    spp: Option<u32>,
+    /// Deepest recursion of reflected and refracted rays (0: camera rays only).
+    #[arg(long)]
+    max_depth: Option<u32>,
+    /// Intersection backend.
+    #[arg(long, value_parser = parse_backend)]
+    accel: Option<Backend>,
+    /// Build quality: Embree's, and `high` gives our BVH spatial splits too.
+    #[arg(long, value_parser = parse_quality)]
+    quality: Option<BuildQuality>,
+    /// Render threads (0: one per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Fresnel equations for dielectrics: exact or schlick.
+    #[arg(long, value_parser = parse_fresnel)]
+    fresnel: Option<FresnelModel>,
+    /// Shadow-acne avoidance: `robust` (Wächter & Binder offset) or an epsilon (t > ε).
+    #[arg(long, value_parser = parse_acne)]
+    acne: Option<AcneMethod>,
+    /// Let shadow rays pass dielectrics, weighted by their Fresnel transmittance.
+    #[arg(long)]
+    transmissive_shadows: bool,
+    /// Intersect camera rays one by one instead of as Embree packets.
+    #[arg(long)]
+    no_packets: bool,
+    /// Transport: `auto` (spectral only for dispersive scenes), `rgb`, or N wavelengths.
+    #[arg(long, value_parser = parse_spectral)]
+    spectral: Option<SpectralMode>,
+    /// Most memory the render may take, checked before it is spent: MiB, or a size
+    /// with a unit (`6GiB`, `6000MB`). Default: 80% of the smallest of the physical
+    /// memory, `ulimit -v` and the cgroup's limit.
+    #[arg(long, value_parser = parse_size)]
+    memory_limit: Option<u64>,
+    /// Most memory one decoded texture may take (linear float RGBA with its mip maps,
+    /// about 21 B per texel): MiB, or a size with a unit. Default 2 GiB; all textures
+    /// together may take the larger of this and 8 GiB, within the memory limit.
+    #[arg(long, value_parser = parse_size)]
+    texture_budget: Option<u64>,
+}
+
+impl RenderArgs {
+    /// `snell` without arguments: the built-in showcase to `showcase.png`.
+    pub fn showcase() -> Self {
+        RenderArgs {
+            scene: PathBuf::from(SHOWCASE),
+            output: PathBuf::from("showcase.png"),
+            width: None,
+            height: None,
+            spp: None,
+            max_depth: None,
+            accel: None,
+            quality: None,
+            threads: None,
+            fresnel: None,
+            acne: None,
+            transmissive_shadows: false,
+            no_packets: false,
+            spectral: None,
+            memory_limit: None,
+            texture_budget: None,
+        }
+    }
+}
+
+/// The scene name that selects the built-in showcase.
+const SHOWCASE: &str = "showcase";
+
+fn parse_fresnel(s: &str) -> Result<FresnelModel, String> {
+    match s {
+        "exact" => Ok(FresnelModel::Exact),
+        "schlick" => Ok(FresnelModel::Schlick),
+        _ => Err(format!("'{s}' is not a Fresnel model (expected 'exact' or 'schlick')")),
+    }
+}
+
+fn parse_acne(s: &str) -> Result<AcneMethod, String> {
+    if s == "robust" {
+        return Ok(AcneMethod::Robust);
+    }
+    match s.parse::<f32>() {
+        Ok(eps) if eps >= 0.0 && eps.is_finite() => Ok(AcneMethod::Epsilon(eps)),
+        _ => Err(format!("'{s}' is neither 'robust' nor a non-negative epsilon")),
+    }
+}
+
+fn parse_spectral(s: &str) -> Result<SpectralMode, String> {
+    match s {
+        "auto" => Ok(SpectralMode::Auto),
+        "rgb" => Ok(SpectralMode::Rgb),
+        _ => match s.parse::<u32>() {
+            Ok(n @ 1..=64) => Ok(SpectralMode::Wavelengths(n)),
+            _ => Err(format!("'{s}' is not 'auto', 'rgb' or a number of wavelengths from 1 to 64")),
+        },
+    }
+}
+
+fn parse_size(s: &str) -> Result<u64, String> {
+    snell::scene::budget::parse_size(s)
+}
+
+fn parse_backend(s: &str) -> Result<Backend, String> {
+    s.parse().map_err(|e: snell::Error| e.to_string())
+}
+
+fn parse_quality(s: &str) -> Result<BuildQuality, String> {
+    s.parse().map_err(|e: snell::Error| e.to_string())
+}
+
+pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
+    use anyhow::Context;
+    // Refuse a bad output before any work: its format, and whether its folder takes a
+    // file (made and removed at once), so a read-only place fails now, not after the render.
+    ImageFormat::from_path(&args.output)?;
+    film::output::check_writable(&args.output).map_err(write_error)?;
+    let mut scene = if args.scene.as_os_str() == SHOWCASE && !args.scene.exists() {
+        snell::scene::showcase::scene()
+    } else {
+        let options = snell::scene::LoadOptions { memory_limit: args.memory_limit };
+        snell::scene::load_with(&args.scene, &options).map_err(|e| load_error(&args.scene, e))?
+    };
+    let s = &mut scene.settings;
+    s.width = args.width.unwrap_or(s.width);
+    s.height = args.height.unwrap_or(s.height);
+    s.spp = args.spp.unwrap_or(s.spp);
+    s.max_depth = args.max_depth.unwrap_or(s.max_depth);
+    s.accel = args.accel.or(s.accel);
+    s.quality = args.quality.unwrap_or(s.quality);
+    s.threads = args.threads.unwrap_or(s.threads);
+    s.fresnel = args.fresnel.unwrap_or(s.fresnel);
+    s.acne = args.acne.unwrap_or(s.acne);
+    s.transmissive_shadows |= args.transmissive_shadows;
+    s.spectral = args.spectral.unwrap_or(s.spectral);
+    s.memory_limit = args.memory_limit.or(s.memory_limit);
+    s.texture_budget = args.texture_budget.or(s.texture_budget);
+    integrator::validate(s)?;
+
+    // Ctrl-C stops at tile granularity; a second Ctrl-C exits at once.
+    let cancel = Arc::new(AtomicBool::new(false));
+    let flag = Arc::clone(&cancel);
+    ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            // Quitting in the middle of writing the image leaves no temporary file.
+            film::output::abandon_writes();
+            std::process::exit(130);
+        }
+        eprintln!("\nsnell: interrupted: finishing the tiles in progress (Ctrl-C again to quit)");
+    })
+    .context("cannot install the Ctrl-C handler")?;
+    let bar = std::io::stderr().is_terminal().then(progress_bar);
+    let options = RenderOptions {
+        progress: bar.as_ref().map(|(_, p)| Arc::clone(p)),
+        cancel: Some(cancel),
+        camera_packets: !args.no_packets,
+        ..RenderOptions::default()
+    };
+    let (w, h, spp) = (s.width, s.height, s.spp);
+    let render = integrator::render(&scene, &options);
+    if let Some((bar, _)) = bar {
+        bar.finish_and_clear();
+    }
+    let render = render?;
+    for w in &render.warnings {
+        eprintln!("snell: warning: {w}");
+    }
+    println!("{}×{}, {} spp, {} ({} primitives)", w, h, spp, render.accel.backend, render.accel.primitives);
+    println!("{}", render.stats);
+    if render.is_complete() {
+        render.film.write(&args.output).map_err(write_error)?;
+        println!("wrote {}", args.output.display());
+        Ok(())
+    } else {
+        let partial = film::partial_path(&args.output);
+        render.film.write(&partial).map_err(write_error)?;
+        anyhow::bail!(
+            "interrupted after {}/{} tiles; wrote the tiles done to {} (the rest are black)",
+            render.stats.tiles_done,
+            render.stats.tiles_total,
+            partial.display()
+        )
+    }
+}
+
+/// A progress bar on stderr with the time taken and an ETA, and the render callback that
+/// moves it.
+fn progress_bar() -> (indicatif::ProgressBar, integrator::Progress) {
+    let bar = indicatif::ProgressBar::new(0);
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{wide_bar}] {pos}/{len} tiles, ETA {eta}")
+    {
+        bar.set_style(style);
+    }
+    let shown = bar.clone();
+    let progress: integrator::Progress = Arc::new(move |done, total| {
+        shown.set_length(total);
+        shown.set_position(done);
+    });
+    (bar, progress)
+}
