@@ -17,8 +17,8 @@ use snell::film::Film;
 use snell::geom::shape::generate;
 use snell::geom::{Shape, Sphere, TriangleMesh};
 use snell::integrator::{self, Render, RenderOptions};
+use snell::scene::builtin;
 use snell::scene::settings::{AcneMethod, FresnelModel};
-use snell::scene::showcase;
 use snell::scene::{Camera, Projection, Scene, Surface};
 use snell::shading::ior::Ior;
 use snell::shading::light::{Illuminant, Light};
@@ -330,7 +330,7 @@ fn throughput_cutoff_stops_a_hall_of_mirrors() {
 /// Floor, diffuse sphere and two lights, optionally with a dielectric sphere in front.
 fn spheres_on_a_floor(glass_ior: Option<f32>) -> Scene {
     let mut s = base(Camera::look_at(Vec3::new(0.0, 1.5, 5.0), Vec3::new(0.0, 0.6, 0.0), Vec3::Y, 50.0), 48, 4);
-    let (light, dark) = showcase::checker_floor(8, 1.0);
+    let (light, dark) = builtin::checker_floor(8, 1.0);
     add(&mut s, mesh(light), lambert(0.8));
     add(&mut s, mesh(dark), lambert(0.1));
     add(&mut s, sphere(Vec3::new(0.8, 0.7, -0.8), 0.7), lambert(0.6));
@@ -537,7 +537,7 @@ fn backends_render_the_same_image() {
     // differently (t agrees to ~1e-6 relative), so a sample within rounding of an edge
     // may pick the neighbouring triangle or slip through, and glass paths carry tiny
     // direction differences over several bounces; everything else is identical.
-    let mut showcase = showcase::scene();
+    let mut showcase = builtin::showcase();
     (showcase.settings.width, showcase.settings.height) = (160, 120);
     let mut meshes = spheres_on_a_floor(None);
     add(&mut meshes, mesh(generate::icosphere(Vec3::new(-0.3, 0.8, 0.8), 0.8, 3)), dielectric(glass(1.5)));

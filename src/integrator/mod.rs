@@ -15,7 +15,7 @@
 //!
 //! ```no_run
 //! # fn main() -> snell::Result<()> {
-//! let scene = snell::scene::showcase::scene();
+//! let scene = snell::scene::builtin::showcase();
 //! let render = snell::integrator::render(&scene, &Default::default())?;
 //! render.film.write(std::path::Path::new("showcase.png"))?;
 //! println!("{}", render.stats);

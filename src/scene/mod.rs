@@ -2,11 +2,11 @@
 //! OBJ+MTL and TOML scene files. Everything after this stage reads a [`Scene`].
 
 pub mod budget;
+pub mod builtin;
 pub mod camera;
 pub mod defaults;
 pub mod load;
 pub mod settings;
-pub mod showcase;
 
 use std::path::PathBuf;
 use std::sync::Arc;

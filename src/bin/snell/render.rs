@@ -9,13 +9,15 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use snell::accel::{Backend, BuildQuality};
 use snell::film::{self, ImageFormat};
 use snell::integrator::{self, RenderOptions};
+use snell::scene::builtin;
 use snell::scene::settings::{AcneMethod, FresnelModel, SpectralMode};
 
 use crate::{load_error, write_error};
 
 #[derive(clap::Args)]
 pub struct RenderArgs {
-    /// Scene file (.toml) or model (.gltf, .glb, .obj); `showcase` for the built-in scene.
+    /// Scene file (.toml) or model (.gltf, .glb, .obj); `showcase` or `showcase-far` for a
+    /// built-in scene.
     scene: PathBuf,
     /// Output image: .png (sRGB, 8-bit) or .exr (linear float).
     #[arg(short, long, default_value = "out.png")]
@@ -72,7 +74,7 @@ impl RenderArgs {
     /// `snell` without arguments: the built-in showcase to `showcase.png`.
     pub fn showcase() -> Self {
         RenderArgs {
-            scene: PathBuf::from(SHOWCASE),
+            scene: PathBuf::from("showcase"),
             output: PathBuf::from("showcase.png"),
             width: None,
             height: None,
@@ -91,9 +93,6 @@ impl RenderArgs {
         }
     }
 }
-
-/// The scene name that selects the built-in showcase.
-const SHOWCASE: &str = "showcase";
 
 fn parse_fresnel(s: &str) -> Result<FresnelModel, String> {
     match s {
@@ -142,11 +141,13 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     // file (made and removed at once), so a read-only place fails now, not after the render.
     ImageFormat::from_path(&args.output)?;
     film::output::check_writable(&args.output).map_err(write_error)?;
-    let mut scene = if args.scene.as_os_str() == SHOWCASE && !args.scene.exists() {
-        snell::scene::showcase::scene()
-    } else {
-        let options = snell::scene::LoadOptions { memory_limit: args.memory_limit };
-        snell::scene::load_with(&args.scene, &options).map_err(|e| load_error(&args.scene, e))?
+    let builtin = args.scene.to_str().filter(|_| !args.scene.exists()).and_then(builtin::by_name);
+    let mut scene = match builtin {
+        Some(scene) => scene,
+        None => {
+            let options = snell::scene::LoadOptions { memory_limit: args.memory_limit };
+            snell::scene::load_with(&args.scene, &options).map_err(|e| load_error(&args.scene, e))?
+        }
     };
     let s = &mut scene.settings;
     s.width = args.width.unwrap_or(s.width);

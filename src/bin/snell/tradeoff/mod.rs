@@ -30,19 +30,15 @@ mod report;
 mod sweep;
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 use anyhow::{Context, bail};
-use glam::{Mat4, Vec3};
 
 use snell::accel::bvh::BvhOptions;
 use snell::accel::{AccelOptions, Backend, BuildQuality};
 use snell::film::metrics::ImageError;
-use snell::geom::{Shape, Sphere, TriangleMesh};
 use snell::integrator;
 use snell::scene::settings::{AcneMethod, FresnelModel, SpectralMode};
-use snell::scene::{RenderSettings, Scene};
-use snell::shading::light::Light;
+use snell::scene::{RenderSettings, Scene, builtin};
 
 #[derive(clap::Args)]
 pub struct TradeoffArgs {
@@ -82,9 +78,6 @@ pub struct TradeoffArgs {
     #[arg(long)]
     images: bool,
 }
-
-/// How far `showcase-far` is moved from the origin, along each axis.
-const FAR: f32 = 1e4;
 
 /// A quality knob.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -291,7 +284,7 @@ fn jobs(args: &TradeoffArgs) -> anyhow::Result<Vec<Job>> {
 }
 
 fn job(name: &str, knobs: Vec<Knob>, args: &TradeoffArgs) -> anyhow::Result<Job> {
-    let reference_scene = (name == "showcase-far" && !Path::new(name).exists()).then(snell::scene::showcase::scene);
+    let reference_scene = (name == "showcase-far" && !Path::new(name).exists()).then(builtin::showcase);
     Ok(Job { name: name.into(), scene: load(name)?, knobs, reference_scene, width: args.width, spp: args.spp })
 }
 
@@ -301,49 +294,21 @@ fn dragon_present() -> bool {
 }
 
 fn load(name: &str) -> anyhow::Result<Scene> {
-    match name {
-        "showcase" if !Path::new(name).exists() => Ok(snell::scene::showcase::scene()),
-        "showcase-far" if !Path::new(name).exists() => {
-            Ok(translated(snell::scene::showcase::scene(), Vec3::splat(FAR)))
-        }
-        _ => {
-            // The default scenes live in the repository: found from its root or, when
-            // run elsewhere, from the source tree.
-            let mut path = PathBuf::from(name);
-            if !path.exists() {
-                let in_tree = Path::new(env!("CARGO_MANIFEST_DIR")).join(name);
-                if in_tree.exists() {
-                    path = in_tree;
-                }
-            }
-            snell::scene::load(&path).map_err(|e| crate::load_error(&path, e))
+    if !Path::new(name).exists()
+        && let Some(scene) = builtin::by_name(name)
+    {
+        return Ok(scene);
+    }
+    // The default scenes live in the repository: found from its root or, when run
+    // elsewhere, from the source tree.
+    let mut path = PathBuf::from(name);
+    if !path.exists() {
+        let in_tree = Path::new(env!("CARGO_MANIFEST_DIR")).join(name);
+        if in_tree.exists() {
+            path = in_tree;
         }
     }
-}
-
-/// `scene` moved by `t`: geometry, lights and camera.
-fn translated(mut scene: Scene, t: Vec3) -> Scene {
-    for shape in &mut scene.shapes {
-        *shape = match shape {
-            Shape::Triangles(m) => Shape::Triangles(Arc::new(TriangleMesh::new(
-                m.positions.iter().map(|&p| p + t).collect(),
-                m.indices.clone(),
-            ))),
-            Shape::Spheres(s) => {
-                Shape::Spheres(Arc::new(s.iter().map(|s| Sphere { center: s.center + t, radius: s.radius }).collect()))
-            }
-        };
-    }
-    for light in &mut scene.lights {
-        match light {
-            Light::Point { position, .. } | Light::Spot { position, .. } => *position += t,
-            Light::Directional { .. } => {}
-        }
-    }
-    if let Some(c) = &mut scene.camera {
-        c.to_world = Mat4::from_translation(t) * c.to_world;
-    }
-    scene
+    snell::scene::load(&path).map_err(|e| crate::load_error(&path, e))
 }
 
 /// True when `auto` renders the scene spectrally (a dispersive material).
@@ -459,20 +424,6 @@ mod tests {
         assert!(parse_budget("flip").unwrap_err().contains("METRIC=MAX"));
         assert!(parse_budget("psnr=3").unwrap_err().contains("'psnr'"));
         assert!(parse_budget("rmse=-1").unwrap_err().contains("≥ 0"));
-    }
-
-    #[test]
-    fn translation_moves_geometry_lights_and_camera() {
-        let s = snell::scene::showcase::scene();
-        let t = Vec3::new(10.0, -20.0, 30.0);
-        let m = translated(s.clone(), t);
-        let d = m.bounds().center() - s.bounds().center();
-        assert!((d - t).abs().max_element() < 1e-3, "{d}");
-        let eye = |s: &Scene| s.camera.as_ref().unwrap().to_world.w_axis.truncate();
-        assert!((eye(&m) - eye(&s) - t).abs().max_element() < 1e-4);
-        let Light::Point { position: p, .. } = m.lights[0] else { panic!("the showcase has point lights") };
-        let Light::Point { position: q, .. } = s.lights[0] else { panic!("the showcase has point lights") };
-        assert!((p - q - t).abs().max_element() < 1e-4);
     }
 
     #[test]

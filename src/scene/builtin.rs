@@ -1,26 +1,46 @@
-//! The built-in showcase: the classic Whitted scene, built in code.
+//! The built-in scenes, built in code, by name ([`by_name`]; `snell render NAME` and
+//! `snell tradeoff NAME` take these names when no file of that name exists):
 //!
-//! A glass sphere (n = 1.5), a mirror sphere and a glossy red sphere on a checkerboard
-//! floor, with a tinted, absorbing glass prism whose faces show total internal
-//! reflection, under a faint sky dome (an emissive sphere around everything, seen in
-//! reflections and refractions) and two point lights. 640×480, 4 spp, depth 8.
-//!
-//! The checkerboard is a grid of quads in two materials (textures come later).
+//! * `showcase` ([`showcase`]): the classic Whitted scene. A glass sphere (n = 1.5), a
+//!   mirror sphere and a glossy red sphere on a checkerboard floor, with a tinted,
+//!   absorbing glass prism whose faces show total internal reflection, under a faint
+//!   sky dome (an emissive sphere around everything, seen in reflections and
+//!   refractions) and two point lights. 640×480, 4 spp, depth 8. The checkerboard is a
+//!   grid of quads in two materials.
+//! * `showcase-far` ([`showcase_far`]): the showcase moved [`FAR`] units from the origin
+//!   along each axis, where a fixed ε against shadow acne fails and the robust offset
+//!   must not.
 
 use std::sync::Arc;
 
-use glam::Vec3;
+use glam::{Mat4, Vec3};
 
 use super::{Camera, Illuminant, Light, Material, Model, Rgb, Scene, Shape, Sphere, Surface, TriangleMesh};
 use crate::shading::ior::Ior;
 use crate::shading::material::{Attenuation, Dielectric, Mirror, Phong};
+
+/// The names [`by_name`] knows, in the order listed by `--help` texts.
+pub const NAMES: [&str; 2] = ["showcase", "showcase-far"];
+
+/// How far `showcase-far` is moved from the origin, along each axis.
+pub const FAR: f32 = 1e4;
+
+/// The built-in scene called `name` (one of [`NAMES`]), or `None`.
+#[must_use]
+pub fn by_name(name: &str) -> Option<Scene> {
+    match name {
+        "showcase" => Some(showcase()),
+        "showcase-far" => Some(showcase_far()),
+        _ => None,
+    }
+}
 
 /// Squares per side of the floor.
 pub const FLOOR_SQUARES: i32 = 24;
 
 /// The showcase scene.
 #[must_use]
-pub fn scene() -> Scene {
+pub fn showcase() -> Scene {
     let mut s = Scene::default();
     let mut add = |shape: Shape, material: Material| {
         s.surfaces.push(Surface { material: s.materials.len() as u32, ..Surface::default() });
@@ -84,6 +104,38 @@ pub fn scene() -> Scene {
     ];
     s.camera = Some(Camera::look_at(Vec3::new(0.0, 2.9, 8.2), Vec3::new(-0.6, 0.7, 0.0), Vec3::Y, 56.0));
     s
+}
+
+/// The showcase moved by [`FAR`] along each axis: geometry, lights and camera.
+#[must_use]
+pub fn showcase_far() -> Scene {
+    translated(showcase(), Vec3::splat(FAR))
+}
+
+/// `scene` (without instances) moved by `t`: geometry, lights and camera.
+fn translated(mut scene: Scene, t: Vec3) -> Scene {
+    debug_assert!(scene.instances.is_empty(), "instances are not moved");
+    for shape in &mut scene.shapes {
+        *shape = match shape {
+            Shape::Triangles(m) => Shape::Triangles(Arc::new(TriangleMesh::new(
+                m.positions.iter().map(|&p| p + t).collect(),
+                m.indices.clone(),
+            ))),
+            Shape::Spheres(s) => {
+                Shape::Spheres(Arc::new(s.iter().map(|s| Sphere { center: s.center + t, radius: s.radius }).collect()))
+            }
+        };
+    }
+    for light in &mut scene.lights {
+        match light {
+            Light::Point { position, .. } | Light::Spot { position, .. } => *position += t,
+            Light::Directional { .. } => {}
+        }
+    }
+    if let Some(c) = &mut scene.camera {
+        c.to_world = Mat4::from_translation(t) * c.to_world;
+    }
+    scene
 }
 
 /// A `squares`×`squares` checkerboard of `size`-unit squares on y = 0, centred on the
@@ -175,9 +227,45 @@ mod tests {
 
     #[test]
     fn showcase_is_consistent() {
-        let s = scene();
+        let s = showcase();
         assert_eq!(s.shapes.len(), s.surfaces.len());
         assert!(s.surfaces.iter().all(|x| (x.material as usize) < s.materials.len()));
         assert!(s.camera.is_some() && s.lights.len() == 2);
+    }
+
+    #[test]
+    fn every_name_gives_its_scene() {
+        for name in NAMES {
+            assert!(by_name(name).is_some(), "{name}");
+        }
+        assert!(by_name("showcase.toml").is_none());
+        assert_eq!(by_name("showcase").unwrap().shapes.len(), showcase().shapes.len());
+    }
+
+    #[test]
+    fn showcase_far_is_the_showcase_moved_far() {
+        let (s, m) = (showcase(), showcase_far());
+        let t = Vec3::splat(FAR);
+        let d = m.bounds().center() - s.bounds().center();
+        assert!((d - t).abs().max_element() < 1e-2, "{d}");
+        let eye = |s: &Scene| s.camera.as_ref().unwrap().to_world.w_axis.truncate();
+        assert_eq!(eye(&m), eye(&s) + t);
+        let Light::Point { position: p, .. } = m.lights[0] else { panic!("the showcase has point lights") };
+        let Light::Point { position: q, .. } = s.lights[0] else { panic!("the showcase has point lights") };
+        assert_eq!(p, q + t);
+    }
+
+    #[test]
+    fn translation_moves_geometry_lights_and_camera() {
+        let s = showcase();
+        let t = Vec3::new(10.0, -20.0, 30.0);
+        let m = translated(s.clone(), t);
+        let d = m.bounds().center() - s.bounds().center();
+        assert!((d - t).abs().max_element() < 1e-3, "{d}");
+        let eye = |s: &Scene| s.camera.as_ref().unwrap().to_world.w_axis.truncate();
+        assert!((eye(&m) - eye(&s) - t).abs().max_element() < 1e-4);
+        let Light::Point { position: p, .. } = m.lights[0] else { panic!("the showcase has point lights") };
+        let Light::Point { position: q, .. } = s.lights[0] else { panic!("the showcase has point lights") };
+        assert!((p - q - t).abs().max_element() < 1e-4);
     }
 }
