@@ -33,6 +33,15 @@ pub enum Error {
     /// A backend that this build does not have was asked for.
     #[error("backend '{0}' is not available in this build (built without the `embree` feature?)")]
     BackendUnavailable(String),
+    /// A render setting out of its range, or a word that is none of its values.
+    #[error("{message}")]
+    Setting {
+        /// The setting: its [`RenderSettings`](crate::scene::RenderSettings) field, which
+        /// is its key in a scene file's `[render]` table (`width`, `throughput_cutoff`).
+        key: &'static str,
+        /// What is wrong, one line, naming the setting and the value.
+        message: String,
+    },
     /// An invalid argument or setting.
     #[error("{0}")]
     Invalid(String),
@@ -45,5 +54,10 @@ impl Error {
     /// A [`Error::Load`] for `path` with `message`.
     pub fn load(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
         Error::Load { path: path.into(), message: message.into() }
+    }
+
+    /// A [`Error::Setting`] for `key` with `message`.
+    pub fn setting(key: &'static str, message: impl Into<String>) -> Self {
+        Error::Setting { key, message: message.into() }
     }
 }

@@ -438,11 +438,11 @@ fn bad_input_scene_file_errors() {
     );
     assert_eq!(
         toml_error(d, &format!("{SPHERE}[render]\naccel = \"optix\"\n")),
-        "s.toml:6:9: unknown variant `optix`, expected `embree` or `bvh`"
+        "s.toml:6:9: unknown backend 'optix' (expected 'embree' or 'bvh')"
     );
     assert_eq!(
         toml_error(d, &format!("{SPHERE}[render]\nspectral = 0\n")),
-        "s.toml:6:12: spectral: the number of wavelengths must be 1 to 1024"
+        "s.toml:6:12: spectral: 0 wavelengths; spectral transport takes 1 to 64"
     );
     assert_eq!(
         toml_error(d, "[[object]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nradius = \"big\"\n"),
@@ -492,6 +492,62 @@ fn bad_input_scene_file_errors() {
         ),
         "s.toml:5:1: light temperature NaN K: give kelvin from 500 to 100000"
     );
+}
+
+/// `[render]` reads each value as the command line's flag of the same name does: the
+/// settings' own parsers, the same ranges, the errors at the value's place.
+#[test]
+fn scene_file_settings_read_as_the_flags_do() {
+    use snell::scene::RenderSettings;
+    use snell::scene::settings::{AcneMethod, Backend, BuildQuality, Overrides, SpectralMode};
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let with = |line: &str| loads(&write(d, "s.toml", format!("{SPHERE}[render]\n{line}\n"))).0.settings;
+    let applied = |o: Overrides| {
+        let mut s = RenderSettings::default();
+        s.apply(&o);
+        s
+    };
+    let none = Overrides::default();
+    let cases = [
+        ("accel = \"bvh\"", Overrides { accel: Some("bvh".parse().unwrap()), ..none.clone() }),
+        ("quality = \"low\"", Overrides { quality: Some(BuildQuality::Low), ..none.clone() }),
+        ("fresnel = \"schlick\"", Overrides { fresnel: Some("schlick".parse().unwrap()), ..none.clone() }),
+        ("acne = \"robust\"", Overrides { acne: Some(AcneMethod::Robust), ..none.clone() }),
+        ("acne = 1e-4", Overrides { acne: Some("1e-4".parse().unwrap()), ..none.clone() }),
+        ("acne = \"1e-4\"", Overrides { acne: Some(AcneMethod::Epsilon(1e-4)), ..none.clone() }),
+        ("acne = { epsilon = 1e-4 }", Overrides { acne: Some(AcneMethod::Epsilon(1e-4)), ..none.clone() }),
+        ("acne = 0", Overrides { acne: Some(AcneMethod::Epsilon(0.0)), ..none.clone() }),
+        ("spectral = \"rgb\"", Overrides { spectral: Some(SpectralMode::Rgb), ..none.clone() }),
+        ("spectral = 64", Overrides { spectral: Some("64".parse().unwrap()), ..none.clone() }),
+        ("spectral = \"16\"", Overrides { spectral: Some(SpectralMode::Wavelengths(16)), ..none.clone() }),
+        ("transmissive_shadows = true", Overrides { transmissive_shadows: Some(true), ..none.clone() }),
+        ("memory_limit = 4096", Overrides { memory_limit: Some(4 << 30), ..none.clone() }),
+    ];
+    for (line, o) in cases {
+        assert_eq!(with(line), applied(o), "{line}");
+    }
+    assert_eq!(with("accel = \"embree\"").accel, Some(Backend::Embree), "a backend this build may lack still parses");
+    let bad = |line: &str| toml_error(d, &format!("{SPHERE}[render]\n{line}\n"));
+    assert_eq!(
+        bad("quality = \"best\""),
+        "s.toml:6:11: unknown build quality 'best' (expected 'low', 'medium' or 'high')"
+    );
+    assert_eq!(bad("fresnel = \"fast\""), "s.toml:6:11: unknown Fresnel model 'fast' (expected 'exact' or 'schlick')");
+    assert_eq!(bad("acne = -1"), "s.toml:6:8: acne epsilon -1 must be finite and ≥ 0");
+    assert_eq!(bad("acne = { epsilon = -1 }"), "s.toml:6:8: acne epsilon -1 must be finite and ≥ 0");
+    assert_eq!(
+        bad("acne = \"sometimes\""),
+        "s.toml:6:8: 'sometimes' is neither 'robust' nor an epsilon (a number ≥ 0)"
+    );
+    assert_eq!(bad("spectral = 65"), "s.toml:6:12: spectral: 65 wavelengths; spectral transport takes 1 to 64");
+    assert_eq!(
+        bad("spectral = \"RGB\""),
+        "s.toml:6:12: 'RGB' is not 'auto', 'rgb' or a number of wavelengths from 1 to 64"
+    );
+    assert_eq!(bad("width = 0"), "s.toml:6:9: width 0 must be between 1 and 65536");
+    assert_eq!(bad("spp = 70000"), "s.toml:6:7: spp 70000 must be between 1 and 65536");
+    assert_eq!(bad("throughput_cutoff = -1"), "s.toml:6:21: throughput cutoff -1 must be finite and ≥ 0");
 }
 
 #[test]

@@ -14,7 +14,6 @@ pub mod two_level;
 pub mod workload;
 
 use std::fmt;
-use std::str::FromStr;
 
 pub use crate::geom::Hit;
 use crate::geom::{Instance, Ray, Shape};
@@ -89,7 +88,8 @@ impl Backend {
         Self::available()[0]
     }
 
-    /// The backend's name as the CLI and scene files spell it.
+    /// The backend's name as the CLI and scene files spell it (read back by its
+    /// `FromStr`, in [`crate::scene::settings`]).
     #[must_use]
     pub fn name(self) -> &'static str {
         match self {
@@ -102,17 +102,6 @@ impl Backend {
 impl fmt::Display for Backend {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.name())
-    }
-}
-
-impl FromStr for Backend {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "embree" => Ok(Backend::Embree),
-            "bvh" => Ok(Backend::Bvh),
-            other => Err(Error::Invalid(format!("unknown backend '{other}' (expected 'embree' or 'bvh')"))),
-        }
     }
 }
 
@@ -129,15 +118,22 @@ pub enum BuildQuality {
     High,
 }
 
-impl FromStr for BuildQuality {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "low" => Ok(BuildQuality::Low),
-            "medium" => Ok(BuildQuality::Medium),
-            "high" => Ok(BuildQuality::High),
-            other => Err(Error::Invalid(format!("unknown build quality '{other}' (expected low, medium or high)"))),
+impl BuildQuality {
+    /// The quality's name in scene files and on the command line (read back by its
+    /// `FromStr`, in [`crate::scene::settings`]).
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            BuildQuality::Low => "low",
+            BuildQuality::Medium => "medium",
+            BuildQuality::High => "high",
         }
+    }
+}
+
+impl fmt::Display for BuildQuality {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
     }
 }
 

@@ -26,6 +26,8 @@
 //!   rounded away from the surface, with δp = γ₇·Σₖ|bₖpₖ| for triangles (§6.8.5). For
 //!   ordinary triangles δ is ~100× below W&B's offset and changes nothing.
 
+use std::fmt;
+
 use glam::Vec3;
 
 use super::Ray;
@@ -41,6 +43,17 @@ pub enum AcneMethod {
     Robust,
     /// The lecture's bias: accept hits only at t > ε.
     Epsilon(f32),
+}
+
+/// `robust`, or the epsilon as a number (read back by its `FromStr`, in
+/// `scene::settings`).
+impl fmt::Display for AcneMethod {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            AcneMethod::Robust => f.write_str("robust"),
+            AcneMethod::Epsilon(eps) => write!(f, "{eps}"),
+        }
+    }
 }
 
 /// Below this magnitude a coordinate is offset by a fixed distance, not in ulps

@@ -39,16 +39,13 @@ use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
+#[cfg(doc)]
+use crate::Error;
+use crate::Result;
 use crate::accel::{self, Accel, AccelInfo, AccelOptions, Backend};
 use crate::film::Film;
-use crate::scene::settings::{AcneMethod, SpectralMode};
+use crate::scene::settings::SpectralMode;
 use crate::scene::{RenderSettings, Scene};
-
-use crate::shading::spectrum::MAX_WAVELENGTHS;
-use crate::{Error, Result};
-
-/// Largest image rendered, in pixels (2²⁸: 16384 × 16384).
-pub const MAX_PIXELS: u64 = 1 << 28;
 
 /// Called from the render threads each time a tile is finished, with the tiles done
 /// so far and the tiles in all (for a progress bar; it should return quickly).
@@ -118,39 +115,6 @@ pub fn accel_options(settings: &RenderSettings) -> AccelOptions {
     }
 }
 
-/// Checks the settings before anything expensive is done.
-///
-/// # Errors
-/// [`Error::Invalid`] naming the setting.
-pub fn validate(settings: &RenderSettings) -> Result<()> {
-    let s = settings;
-    if s.width == 0 || s.height == 0 || u64::from(s.width) * u64::from(s.height) > MAX_PIXELS {
-        return Err(Error::Invalid(format!(
-            "image size {}×{} must be at least 1×1 and at most {MAX_PIXELS} pixels",
-            s.width, s.height
-        )));
-    }
-    if s.spp == 0 || s.spp > 1 << 16 {
-        return Err(Error::Invalid(format!("spp {} must be between 1 and 65536", s.spp)));
-    }
-    if !(s.throughput_cutoff >= 0.0 && s.throughput_cutoff.is_finite()) {
-        return Err(Error::Invalid(format!("throughput cutoff {} must be finite and ≥ 0", s.throughput_cutoff)));
-    }
-    if let SpectralMode::Wavelengths(n) = s.spectral
-        && !(1..=MAX_WAVELENGTHS as u32).contains(&n)
-    {
-        return Err(Error::Invalid(format!(
-            "spectral: {n} wavelengths; spectral transport takes 1 to {MAX_WAVELENGTHS}"
-        )));
-    }
-    if let AcneMethod::Epsilon(eps) = s.acne
-        && !(eps >= 0.0 && eps.is_finite())
-    {
-        return Err(Error::Invalid(format!("acne epsilon {eps} must be finite and ≥ 0")));
-    }
-    Ok(())
-}
-
 /// Wavelengths per camera sample when `spectral = "auto"` finds a dispersive material.
 pub const AUTO_WAVELENGTHS: u32 = 16;
 
@@ -184,11 +148,12 @@ pub fn transport(scene: &Scene) -> (u32, String) {
 /// Builds the accelerator the scene's settings ask for and renders the scene.
 ///
 /// # Errors
-/// [`Error::Invalid`] for invalid settings, camera or material references, or a scene
-/// beyond what f32 renders ([`extent::check_scene`]);
-/// [`Error::BackendUnavailable`] or [`Error::Embree`] from the build.
+/// [`Error::Setting`] for settings out of range ([`RenderSettings::check`]);
+/// [`Error::Invalid`] for invalid camera or material references, or a scene beyond
+/// what f32 renders ([`extent::check_scene`]); [`Error::BackendUnavailable`] or
+/// [`Error::Embree`] from the build.
 pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Render> {
-    validate(&scene.settings)?;
+    scene.settings.check()?;
     extent::check_scene(scene)?;
     memory::check(scene)?;
     let pool = accel::thread_pool(scene.settings.threads)?;
@@ -208,7 +173,7 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Render> {
 /// # Errors
 /// As [`render`], without the build's.
 pub fn render_with(scene: &Scene, accel: &dyn Accel, options: &RenderOptions) -> Result<Render> {
-    validate(&scene.settings)?;
+    scene.settings.check()?;
     extent::check_scene(scene)?;
     let pool = accel::thread_pool(scene.settings.threads)?;
     render_on(&pool, scene, accel, options)

@@ -5,6 +5,8 @@
 //! Symbols as in [`super::refraction`]: cosθ₁ = −v·n ≥ 0 on the incident side,
 //! η = n₂/n₁, cosθ₂ from Snell's law.
 
+use std::fmt;
+
 use super::refraction::sin2_theta_t;
 
 /// Fresnel reflectance of dielectrics.
@@ -15,6 +17,24 @@ pub enum FresnelModel {
     Exact,
     /// Schlick's approximation F = f + (1 − f)(1 − cosθ)⁵.
     Schlick,
+}
+
+impl FresnelModel {
+    /// The model's name in scene files and on the command line (read back by its
+    /// `FromStr`, in `scene::settings`).
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            FresnelModel::Exact => "exact",
+            FresnelModel::Schlick => "schlick",
+        }
+    }
+}
+
+impl fmt::Display for FresnelModel {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 /// Exact unpolarized dielectric Fresnel reflectance (Whitted 1980; M. Pharr, W. Jakob,

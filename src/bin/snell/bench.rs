@@ -170,7 +170,7 @@ fn configs(qualities: &[BuildQuality], robust: &[bool], bvh: &BvhOptions) -> Vec
     if Backend::available().contains(&Backend::Embree) {
         for &q in qualities {
             for &rb in robust {
-                let name = format!("embree-{}{}", format!("{q:?}").to_lowercase(), if rb { "-robust" } else { "" });
+                let name = format!("embree-{q}{}", if rb { "-robust" } else { "" });
                 let base = AccelOptions { backend: Backend::Embree, quality: q, robust: rb, ..Default::default() };
                 configs.push((name.clone(), AccelOptions { packet_width: Some(1), ..base.clone() }));
                 if rb {

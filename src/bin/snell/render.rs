@@ -6,11 +6,10 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use snell::accel::{Backend, BuildQuality};
 use snell::film::{self, ImageFormat};
 use snell::integrator::{self, RenderOptions};
 use snell::scene::builtin;
-use snell::scene::settings::{AcneMethod, FresnelModel, SpectralMode};
+use snell::scene::settings::{AcneMethod, Backend, BuildQuality, FresnelModel, Overrides, SpectralMode};
 
 use crate::{load_error, write_error};
 
@@ -22,6 +21,17 @@ pub struct RenderArgs {
     /// Output image: .png (sRGB, 8-bit) or .exr (linear float).
     #[arg(short, long, default_value = "out.png")]
     output: PathBuf,
+    /// Intersect camera rays one by one instead of as Embree packets.
+    #[arg(long)]
+    no_packets: bool,
+    #[command(flatten)]
+    settings: SettingsArgs,
+}
+
+/// The flags that override the scene's settings: a scene file's `[render]` keys, with
+/// the same values (`--max-depth 3` is `max_depth = 3`).
+#[derive(clap::Args, Default)]
+struct SettingsArgs {
     /// Image width in pixels.
     #[arg(long)]
     width: Option<u32>,
@@ -34,40 +44,64 @@ pub struct RenderArgs {
     /// Deepest recursion of reflected and refracted rays (0: camera rays only).
     #[arg(long)]
     max_depth: Option<u32>,
-    /// Intersection backend.
-    #[arg(long, value_parser = parse_backend)]
+    /// Intersection backend: embree or bvh.
+    #[arg(long)]
     accel: Option<Backend>,
-    /// Build quality: Embree's, and `high` gives our BVH spatial splits too.
-    #[arg(long, value_parser = parse_quality)]
+    /// Build quality: Embree's (low, medium, high), and `high` gives our BVH spatial
+    /// splits too.
+    #[arg(long)]
     quality: Option<BuildQuality>,
     /// Render threads (0: one per core).
     #[arg(long)]
     threads: Option<usize>,
     /// Fresnel equations for dielectrics: exact or schlick.
-    #[arg(long, value_parser = parse_fresnel)]
+    #[arg(long)]
     fresnel: Option<FresnelModel>,
     /// Shadow-acne avoidance: `robust` (Wächter & Binder offset) or an epsilon (t > ε).
-    #[arg(long, value_parser = parse_acne)]
+    #[arg(long)]
     acne: Option<AcneMethod>,
-    /// Let shadow rays pass dielectrics, weighted by their Fresnel transmittance.
+    /// Let shadow rays pass dielectrics, weighted by their Fresnel transmittance
+    /// (`--transmissive-shadows=false` turns it off).
+    #[arg(long, value_name = "BOOL", num_args = 0..=1, require_equals = true, default_missing_value = "true")]
+    transmissive_shadows: Option<bool>,
+    /// Branches whose throughput falls below this (max over channels) are not traced.
     #[arg(long)]
-    transmissive_shadows: bool,
-    /// Intersect camera rays one by one instead of as Embree packets.
+    throughput_cutoff: Option<f32>,
+    /// Transport: `auto` (spectral only for dispersive scenes), `rgb`, or N wavelengths
+    /// (1 to 64).
     #[arg(long)]
-    no_packets: bool,
-    /// Transport: `auto` (spectral only for dispersive scenes), `rgb`, or N wavelengths.
-    #[arg(long, value_parser = parse_spectral)]
     spectral: Option<SpectralMode>,
     /// Most memory the render may take, checked before it is spent: MiB, or a size
     /// with a unit (`6GiB`, `6000MB`). Default: 80% of the smallest of the physical
     /// memory, `ulimit -v` and the cgroup's limit.
-    #[arg(long, value_parser = parse_size)]
+    #[arg(long, value_parser = snell::scene::budget::parse_size)]
     memory_limit: Option<u64>,
     /// Most memory one decoded texture may take (linear float RGBA with its mip maps,
     /// about 21 B per texel): MiB, or a size with a unit. Default 2 GiB; all textures
     /// together may take the larger of this and 8 GiB, within the memory limit.
-    #[arg(long, value_parser = parse_size)]
+    #[arg(long, value_parser = snell::scene::budget::parse_size)]
     texture_budget: Option<u64>,
+}
+
+impl SettingsArgs {
+    fn overrides(&self) -> Overrides {
+        Overrides {
+            width: self.width,
+            height: self.height,
+            spp: self.spp,
+            max_depth: self.max_depth,
+            accel: self.accel,
+            quality: self.quality,
+            fresnel: self.fresnel,
+            acne: self.acne,
+            spectral: self.spectral,
+            throughput_cutoff: self.throughput_cutoff,
+            transmissive_shadows: self.transmissive_shadows,
+            threads: self.threads,
+            memory_limit: self.memory_limit,
+            texture_budget: self.texture_budget,
+        }
+    }
 }
 
 impl RenderArgs {
@@ -76,63 +110,10 @@ impl RenderArgs {
         RenderArgs {
             scene: PathBuf::from("showcase"),
             output: PathBuf::from("showcase.png"),
-            width: None,
-            height: None,
-            spp: None,
-            max_depth: None,
-            accel: None,
-            quality: None,
-            threads: None,
-            fresnel: None,
-            acne: None,
-            transmissive_shadows: false,
             no_packets: false,
-            spectral: None,
-            memory_limit: None,
-            texture_budget: None,
+            settings: SettingsArgs::default(),
         }
     }
-}
-
-fn parse_fresnel(s: &str) -> Result<FresnelModel, String> {
-    match s {
-        "exact" => Ok(FresnelModel::Exact),
-        "schlick" => Ok(FresnelModel::Schlick),
-        _ => Err(format!("'{s}' is not a Fresnel model (expected 'exact' or 'schlick')")),
-    }
-}
-
-fn parse_acne(s: &str) -> Result<AcneMethod, String> {
-    if s == "robust" {
-        return Ok(AcneMethod::Robust);
-    }
-    match s.parse::<f32>() {
-        Ok(eps) if eps >= 0.0 && eps.is_finite() => Ok(AcneMethod::Epsilon(eps)),
-        _ => Err(format!("'{s}' is neither 'robust' nor a non-negative epsilon")),
-    }
-}
-
-fn parse_spectral(s: &str) -> Result<SpectralMode, String> {
-    match s {
-        "auto" => Ok(SpectralMode::Auto),
-        "rgb" => Ok(SpectralMode::Rgb),
-        _ => match s.parse::<u32>() {
-            Ok(n @ 1..=64) => Ok(SpectralMode::Wavelengths(n)),
-            _ => Err(format!("'{s}' is not 'auto', 'rgb' or a number of wavelengths from 1 to 64")),
-        },
-    }
-}
-
-fn parse_size(s: &str) -> Result<u64, String> {
-    snell::scene::budget::parse_size(s)
-}
-
-fn parse_backend(s: &str) -> Result<Backend, String> {
-    s.parse().map_err(|e: snell::Error| e.to_string())
-}
-
-fn parse_quality(s: &str) -> Result<BuildQuality, String> {
-    s.parse().map_err(|e: snell::Error| e.to_string())
 }
 
 pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
@@ -145,25 +126,13 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let mut scene = match builtin {
         Some(scene) => scene,
         None => {
-            let options = snell::scene::LoadOptions { memory_limit: args.memory_limit };
+            let options = snell::scene::LoadOptions { memory_limit: args.settings.memory_limit };
             snell::scene::load_with(&args.scene, &options).map_err(|e| load_error(&args.scene, e))?
         }
     };
-    let s = &mut scene.settings;
-    s.width = args.width.unwrap_or(s.width);
-    s.height = args.height.unwrap_or(s.height);
-    s.spp = args.spp.unwrap_or(s.spp);
-    s.max_depth = args.max_depth.unwrap_or(s.max_depth);
-    s.accel = args.accel.or(s.accel);
-    s.quality = args.quality.unwrap_or(s.quality);
-    s.threads = args.threads.unwrap_or(s.threads);
-    s.fresnel = args.fresnel.unwrap_or(s.fresnel);
-    s.acne = args.acne.unwrap_or(s.acne);
-    s.transmissive_shadows |= args.transmissive_shadows;
-    s.spectral = args.spectral.unwrap_or(s.spectral);
-    s.memory_limit = args.memory_limit.or(s.memory_limit);
-    s.texture_budget = args.texture_budget.or(s.texture_budget);
-    integrator::validate(s)?;
+    scene.settings.apply(&args.settings.overrides());
+    let s = &scene.settings;
+    s.check()?;
 
     // Ctrl-C stops at tile granularity; a second Ctrl-C exits at once.
     let cancel = Arc::new(AtomicBool::new(false));

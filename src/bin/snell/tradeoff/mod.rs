@@ -374,11 +374,9 @@ fn variants(knob: Knob, base: &RenderSettings, base_accel: &AccelOptions) -> Vec
         }
         Knob::Embree => {
             let mut v = Vec::new();
-            for (q, name) in
-                [(BuildQuality::Low, "low"), (BuildQuality::Medium, "medium"), (BuildQuality::High, "high")]
-            {
+            for q in [BuildQuality::Low, BuildQuality::Medium, BuildQuality::High] {
                 for robust in [true, false] {
-                    let label = format!("{name}{}", if robust { " robust" } else { "" });
+                    let label = format!("{q}{}", if robust { " robust" } else { "" });
                     v.push(with(label, &|s, a| {
                         (s.accel, s.quality) = (Some(Backend::Embree), q);
                         (a.backend, a.quality, a.robust) = (Backend::Embree, q, robust);

@@ -90,7 +90,7 @@ impl<'a> Sweep<'a> {
     /// Builds the shared structures and renders the base image.
     fn new(job: &'a Job, args: &'a TradeoffArgs) -> anyhow::Result<Self> {
         let (base, base_accel) = reference(&job.scene, args, job.width, job.spp);
-        integrator::validate(&base)?;
+        base.check()?;
         eprintln!(
             "snell: tradeoff: {}: {}×{}, reference at {} spp ({} for the spp sweep), {}",
             job.name, base.width, base.height, base.spp, args.reference_spp, base_accel.backend

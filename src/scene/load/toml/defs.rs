@@ -92,7 +92,9 @@ impl<'de> Deserialize<'de> for CameraPick {
     }
 }
 
-/// `[render]`: every field of [`RenderSettings`](crate::scene::RenderSettings).
+/// `[render]`: every field of [`RenderSettings`](crate::scene::RenderSettings), as
+/// [`Overrides`](crate::scene::settings::Overrides). Words are read by the settings'
+/// own parsers ([`FromStr`](std::str::FromStr)), as the command line's flags are.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RenderDef {
@@ -100,9 +102,9 @@ pub(crate) struct RenderDef {
     pub height: Option<Spanned<u32>>,
     pub spp: Option<Spanned<u32>>,
     pub max_depth: Option<u32>,
-    pub accel: Option<AccelDef>,
-    pub quality: Option<QualityDef>,
-    pub fresnel: Option<FresnelDef>,
+    pub accel: Option<Spanned<String>>,
+    pub quality: Option<Spanned<String>>,
+    pub fresnel: Option<Spanned<String>>,
     pub acne: Option<Spanned<AcneDef>>,
     pub spectral: Option<Spanned<SpectralDef>>,
     pub throughput_cutoff: Option<Spanned<f32>>,
@@ -155,41 +157,54 @@ impl BytesDef {
     }
 }
 
-#[derive(Deserialize, Clone, Copy)]
-#[serde(rename_all = "lowercase")]
-pub(crate) enum AccelDef {
-    Embree,
-    Bvh,
-}
-
-#[derive(Deserialize, Clone, Copy)]
-#[serde(rename_all = "lowercase")]
-pub(crate) enum QualityDef {
-    Low,
-    Medium,
-    High,
-}
-
-#[derive(Deserialize, Clone, Copy)]
-#[serde(rename_all = "lowercase")]
-pub(crate) enum FresnelDef {
-    Exact,
-    Schlick,
-}
-
-/// `acne = "robust"` or `acne = { epsilon = 1e-5 }`.
-#[derive(Deserialize, Clone, Copy)]
-#[serde(rename_all = "lowercase", deny_unknown_fields)]
+/// `acne = "robust"`, an epsilon (`1e-4` or `"1e-4"`), or the older `{ epsilon = 1e-4 }`.
+#[derive(Clone, Debug, PartialEq)]
 pub(crate) enum AcneDef {
-    Robust,
-    Epsilon(f32),
+    /// A string, for [`AcneMethod`](crate::scene::settings::AcneMethod)'s parser.
+    Word(String),
+    /// A number or `{ epsilon = number }`: the epsilon.
+    Epsilon(f64),
+}
+
+impl<'de> Deserialize<'de> for AcneDef {
+    fn deserialize<D: de::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct Table {
+            epsilon: f64,
+        }
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = AcneDef;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("\"robust\" or an epsilon")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<AcneDef, E> {
+                Ok(AcneDef::Epsilon(v))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<AcneDef, E> {
+                Ok(AcneDef::Epsilon(v as f64))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<AcneDef, E> {
+                Ok(AcneDef::Epsilon(v as f64))
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<AcneDef, E> {
+                Ok(AcneDef::Word(v.to_owned()))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<AcneDef, A::Error> {
+                Table::deserialize(MapAccessDeserializer::new(map)).map(|t| AcneDef::Epsilon(t.epsilon))
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 /// `spectral = "auto" | "rgb" | N`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub(crate) enum SpectralDef {
-    Auto,
-    Rgb,
+    /// A string, for [`SpectralMode`](crate::scene::settings::SpectralMode)'s parser.
+    Word(String),
+    /// A number of wavelengths.
     Wavelengths(i64),
 }
 
@@ -208,11 +223,7 @@ impl<'de> Deserialize<'de> for SpectralDef {
                 Ok(SpectralDef::Wavelengths(i64::try_from(v).unwrap_or(i64::MAX)))
             }
             fn visit_str<E: de::Error>(self, v: &str) -> Result<SpectralDef, E> {
-                match v {
-                    "auto" => Ok(SpectralDef::Auto),
-                    "rgb" => Ok(SpectralDef::Rgb),
-                    _ => Err(E::invalid_value(de::Unexpected::Str(v), &self)),
-                }
+                Ok(SpectralDef::Word(v.to_owned()))
             }
         }
         d.deserialize_any(V)

@@ -8,15 +8,15 @@
 //! fov = 40                       # horizontal, degrees (default 40); or fov_y; or half_width (+ half_height) for orthographic
 //!
 //! [render]                       # every field of RenderSettings, all optional
-//! width = 640
+//! width = 640                    # 1 to 65536, as height
 //! height = 480
-//! spp = 16
+//! spp = 16                       # 1 to 65536
 //! max_depth = 8
 //! accel = "bvh"                  # or "embree"
 //! quality = "high"               # low | medium | high
 //! fresnel = "schlick"            # or "exact"
-//! acne = { epsilon = 1e-4 }      # or "robust"
-//! spectral = "auto"              # "rgb", or a number of wavelengths
+//! acne = 1e-4                    # an epsilon ≥ 0 (also "1e-4" or { epsilon = 1e-4 }), or "robust"
+//! spectral = "auto"              # "rgb", or a number of wavelengths (1 to 64)
 //! throughput_cutoff = 1e-3
 //! transmissive_shadows = false
 //! threads = 0
@@ -51,6 +51,10 @@
 //! file = "${SNELL_ASSETS}/gltf/Box/glTF-Binary/Box.glb"
 //! transform = { translate = [0, 1, 0], rotate = { axis = [0, 1, 0], angle = 30 }, scale = 2 }
 //! ```
+//!
+//! `[render]` and the command line's flags are one thing: the flag of a key's name
+//! (`--max-depth` for `max_depth`) overrides it and takes the same values, read by the
+//! same parsers ([`crate::scene::settings`]).
 //!
 //! Colours and scales are one number or `[r, g, b]`. `rotate = [x, y, z]` turns about
 //! X, then Y, then Z (degrees); a transform is T·R·S, or `matrix` (four rows as

@@ -3,6 +3,7 @@
 
 use std::f32::consts::PI;
 use std::ops::Range;
+use std::str::FromStr;
 
 use glam::{Mat3, Mat4, Quat, Vec2, Vec3};
 use toml::Spanned;
@@ -11,9 +12,8 @@ use toml::de::DeValue;
 use super::Builder;
 use super::defs::*;
 use crate::Result;
-use crate::accel::{Backend, BuildQuality};
 use crate::scene::defaults::DEFAULT_FOV_X_DEGREES;
-use crate::scene::settings::{AcneMethod, FresnelModel, SpectralMode};
+use crate::scene::settings::{Overrides, acne_epsilon, spectral_wavelengths};
 use crate::scene::{Camera, Fov, Projection};
 use crate::shading::ior::Ior;
 use crate::shading::light::Light;
@@ -264,87 +264,71 @@ impl Builder<'_> {
         Ok(ior)
     }
 
+    /// Applies `[render]` to the scene's settings, as the command line's flags are:
+    /// read into [`Overrides`], checked ([`Overrides::check`]), applied.
     pub(super) fn settings(&mut self, r: &RenderDef) -> Result<()> {
-        let check = |v: &Spanned<u32>, lo: u32, hi: u32, name: &str| -> Result<u32> {
-            let x = *v.get_ref();
-            if x < lo || x > hi {
-                return Err(self.err(v.span(), format!("{name} must be between {lo} and {hi}")));
+        let overrides = self.overrides(r)?;
+        overrides.check().map_err(|e| {
+            let crate::Error::Setting { key, message } = e else { return e };
+            let span = match key {
+                "width" => r.width.as_ref().map(Spanned::span),
+                "height" => r.height.as_ref().map(Spanned::span),
+                "spp" => r.spp.as_ref().map(Spanned::span),
+                "throughput_cutoff" => r.throughput_cutoff.as_ref().map(Spanned::span),
+                "acne" => r.acne.as_ref().map(Spanned::span),
+                "spectral" => r.spectral.as_ref().map(Spanned::span),
+                _ => None,
+            };
+            match span {
+                Some(span) => self.err(span, message),
+                None => crate::Error::load(self.path, message),
             }
-            Ok(x)
-        };
-        let mut out = self.scene.settings.clone();
-        if let Some(w) = &r.width {
-            out.width = check(w, 1, 1 << 16, "width")?;
-        }
-        if let Some(h) = &r.height {
-            out.height = check(h, 1, 1 << 16, "height")?;
-        }
-        if let Some(spp) = &r.spp {
-            out.spp = check(spp, 1, 1 << 16, "spp")?;
-        }
-        if let Some(d) = r.max_depth {
-            out.max_depth = d;
-        }
-        if let Some(a) = r.accel {
-            out.accel = Some(match a {
-                AccelDef::Embree => Backend::Embree,
-                AccelDef::Bvh => Backend::Bvh,
-            });
-        }
-        if let Some(q) = r.quality {
-            out.quality = match q {
-                QualityDef::Low => BuildQuality::Low,
-                QualityDef::Medium => BuildQuality::Medium,
-                QualityDef::High => BuildQuality::High,
-            };
-        }
-        if let Some(f) = r.fresnel {
-            out.fresnel = match f {
-                FresnelDef::Exact => FresnelModel::Exact,
-                FresnelDef::Schlick => FresnelModel::Schlick,
-            };
-        }
-        if let Some(a) = &r.acne {
-            out.acne = match *a.get_ref() {
-                AcneDef::Robust => AcneMethod::Robust,
-                AcneDef::Epsilon(e) if e.is_finite() && e > 0.0 => AcneMethod::Epsilon(e),
-                AcneDef::Epsilon(_) => return Err(self.err(a.span(), "acne epsilon must be positive")),
-            };
-        }
-        if let Some(sp) = &r.spectral {
-            out.spectral = match *sp.get_ref() {
-                SpectralDef::Auto => SpectralMode::Auto,
-                SpectralDef::Rgb => SpectralMode::Rgb,
-                SpectralDef::Wavelengths(n @ 1..=1024) => SpectralMode::Wavelengths(n as u32),
-                SpectralDef::Wavelengths(_) => {
-                    return Err(self.err(sp.span(), "spectral: the number of wavelengths must be 1 to 1024"));
-                }
-            };
-        }
-        if let Some(t) = &r.throughput_cutoff {
-            let v = *t.get_ref();
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(self.err(t.span(), "throughput_cutoff must be 0 or more"));
-            }
-            out.throughput_cutoff = v;
-        }
-        if let Some(t) = r.transmissive_shadows {
-            out.transmissive_shadows = t;
-        }
-        if let Some(t) = r.threads {
-            out.threads = t;
-        }
-        let size = |v: &Spanned<BytesDef>, name: &str| {
-            v.get_ref().bytes().map_err(|e| self.err(v.span(), format!("{name}: {e}")))
-        };
-        if let Some(m) = &r.memory_limit {
-            out.memory_limit = Some(size(m, "memory_limit")?);
-        }
-        if let Some(t) = &r.texture_budget {
-            out.texture_budget = Some(size(t, "texture_budget")?);
-        }
-        self.scene.settings = out;
+        })?;
+        self.scene.settings.apply(&overrides);
         Ok(())
+    }
+
+    /// `[render]`'s values, each parsed as the command line's flag is.
+    fn overrides(&self, r: &RenderDef) -> Result<Overrides> {
+        let value = |v: &Option<Spanned<u32>>| v.as_ref().map(|v| *v.get_ref());
+        let size = |v: &Option<Spanned<BytesDef>>, name: &str| {
+            v.as_ref().map(|v| v.get_ref().bytes().map_err(|e| self.err(v.span(), format!("{name}: {e}")))).transpose()
+        };
+        let acne = r.acne.as_ref().map(|a| {
+            match a.get_ref() {
+                AcneDef::Word(w) => w.parse(),
+                AcneDef::Epsilon(e) => acne_epsilon(*e as f32),
+            }
+            .map_err(|e| self.err(a.span(), e.to_string()))
+        });
+        let spectral = r.spectral.as_ref().map(|sp| {
+            match sp.get_ref() {
+                SpectralDef::Word(w) => w.parse(),
+                SpectralDef::Wavelengths(n) => spectral_wavelengths(*n),
+            }
+            .map_err(|e| self.err(sp.span(), e.to_string()))
+        });
+        Ok(Overrides {
+            width: value(&r.width),
+            height: value(&r.height),
+            spp: value(&r.spp),
+            max_depth: r.max_depth,
+            accel: self.word(&r.accel)?,
+            quality: self.word(&r.quality)?,
+            fresnel: self.word(&r.fresnel)?,
+            acne: acne.transpose()?,
+            spectral: spectral.transpose()?,
+            throughput_cutoff: r.throughput_cutoff.as_ref().map(|t| *t.get_ref()),
+            transmissive_shadows: r.transmissive_shadows,
+            threads: r.threads,
+            memory_limit: size(&r.memory_limit, "memory_limit")?,
+            texture_budget: size(&r.texture_budget, "texture_budget")?,
+        })
+    }
+
+    /// A setting's word, read by its type's parser, an error at its place.
+    fn word<T: FromStr<Err = crate::Error>>(&self, w: &Option<Spanned<String>>) -> Result<Option<T>> {
+        w.as_ref().map(|w| w.get_ref().parse().map_err(|e: crate::Error| self.err(w.span(), e.to_string()))).transpose()
     }
 
     pub(super) fn transform(&self, t: Option<&Spanned<TransformDef>>) -> Result<Mat4> {
