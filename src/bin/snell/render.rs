@@ -1,0 +1,198 @@
+//! `snell render`: a scene file or model to an image, the flags over the scene's
+//! settings, with a progress bar and Ctrl-C writing the tiles done.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use snell::film::{self, ImageFormat};
+use snell::integrator::{self, RenderOptions};
+use snell::scene::builtin;
+use snell::scene::settings::{AcneMethod, Backend, BuildQuality, FresnelModel, Overrides, SpectralMode};
+
+use crate::{load_error, write_error};
+
+#[derive(clap::Args)]
+pub struct RenderArgs {
+    /// Scene file (.toml) or model (.gltf, .glb, .obj); `showcase` or `showcase-far` for a
+    /// built-in scene.
+    scene: PathBuf,
+    /// Output image: .png (sRGB, 8-bit) or .exr (linear float).
+    #[arg(short, long, default_value = "out.png")]
+    output: PathBuf,
+    /// Intersect camera rays one by one instead of as Embree packets.
+    #[arg(long)]
+    no_packets: bool,
+    #[command(flatten)]
+    settings: SettingsArgs,
+}
+
+/// The flags that override the scene's settings: a scene file's `[render]` keys, with
+/// the same values (`--max-depth 3` is `max_depth = 3`).
+#[derive(clap::Args, Default)]
+struct SettingsArgs {
+    /// Image width in pixels.
+    #[arg(long)]
+    width: Option<u32>,
+    /// Image height in pixels.
+    #[arg(long)]
+    height: Option<u32>,
+    /// Samples per pixel (rounded up to a square: n×n stratified samples).
+    #[arg(long)]
+    spp: Option<u32>,
+    /// Deepest recursion of reflected and refracted rays (0: camera rays only).
+    #[arg(long)]
+    max_depth: Option<u32>,
+    /// Intersection backend: embree or bvh.
+    #[arg(long)]
+    accel: Option<Backend>,
+    /// Build quality: Embree's (low, medium, high), and `high` gives our BVH spatial
+    /// splits too.
+    #[arg(long)]
+    quality: Option<BuildQuality>,
+    /// Render threads (0: one per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Fresnel equations for dielectrics: exact or schlick.
+    #[arg(long)]
+    fresnel: Option<FresnelModel>,
+    /// Shadow-acne avoidance: `robust` (Wächter & Binder offset) or an epsilon (t > ε).
+    #[arg(long)]
+    acne: Option<AcneMethod>,
+    /// Let shadow rays pass dielectrics, weighted by their Fresnel transmittance
+    /// (`--transmissive-shadows=false` turns it off).
+    #[arg(long, value_name = "BOOL", num_args = 0..=1, require_equals = true, default_missing_value = "true")]
+    transmissive_shadows: Option<bool>,
+    /// Branches whose throughput falls below this (max over channels) are not traced.
+    #[arg(long)]
+    throughput_cutoff: Option<f32>,
+    /// Transport: `auto` (spectral only for dispersive scenes), `rgb`, or N wavelengths
+    /// (1 to 64).
+    #[arg(long)]
+    spectral: Option<SpectralMode>,
+    /// Most memory the render may take, checked before it is spent: MiB, or a size
+    /// with a unit (`6GiB`, `6000MB`). Default: 80% of the smallest of the physical
+    /// memory, `ulimit -v` and the cgroup's limit.
+    #[arg(long, value_parser = snell::scene::budget::parse_size)]
+    memory_limit: Option<u64>,
+    /// Most memory one decoded texture may take (linear float RGBA with its mip maps,
+    /// about 21 B per texel): MiB, or a size with a unit. Default 2 GiB; all textures
+    /// together may take the larger of this and 8 GiB, within the memory limit.
+    #[arg(long, value_parser = snell::scene::budget::parse_size)]
+    texture_budget: Option<u64>,
+}
+
+impl SettingsArgs {
+    fn overrides(&self) -> Overrides {
+        Overrides {
+            width: self.width,
+            height: self.height,
+            spp: self.spp,
+            max_depth: self.max_depth,
+            accel: self.accel,
+            quality: self.quality,
+            fresnel: self.fresnel,
+            acne: self.acne,
+            spectral: self.spectral,
+            throughput_cutoff: self.throughput_cutoff,
+            transmissive_shadows: self.transmissive_shadows,
+            threads: self.threads,
+            memory_limit: self.memory_limit,
+            texture_budget: self.texture_budget,
+        }
+    }
+}
+
+impl RenderArgs {
+    /// `snell` without arguments: the built-in showcase to `showcase.png`.
+    pub fn showcase() -> Self {
+        RenderArgs {
+            scene: PathBuf::from("showcase"),
+            output: PathBuf::from("showcase.png"),
+            no_packets: false,
+            settings: SettingsArgs::default(),
+        }
+    }
+}
+
+pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
+    use anyhow::Context;
+    // Refuse a bad output before any work: its format, and whether its folder takes a
+    // file (made and removed at once), so a read-only place fails now, not after the render.
+    ImageFormat::from_path(&args.output)?;
+    film::output::check_writable(&args.output).map_err(write_error)?;
+    let builtin = args.scene.to_str().filter(|_| !args.scene.exists()).and_then(builtin::by_name);
+    let mut scene = match builtin {
+        Some(scene) => scene,
+        None => {
+            let options = snell::scene::LoadOptions { memory_limit: args.settings.memory_limit };
+            snell::scene::load_with(&args.scene, &options).map_err(|e| load_error(&args.scene, e))?
+        }
+    };
+    scene.settings.apply(&args.settings.overrides());
+    let s = &scene.settings;
+    s.check()?;
+
+    // Ctrl-C stops at tile granularity; a second Ctrl-C exits at once.
+    let cancel = Arc::new(AtomicBool::new(false));
+    let flag = Arc::clone(&cancel);
+    ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            // Quitting in the middle of writing the image leaves no temporary file.
+            film::output::abandon_writes();
+            std::process::exit(130);
+        }
+        eprintln!("\nsnell: interrupted: finishing the tiles in progress (Ctrl-C again to quit)");
+    })
+    .context("cannot install the Ctrl-C handler")?;
+    let bar = std::io::stderr().is_terminal().then(progress_bar);
+    let options = RenderOptions {
+        progress: bar.as_ref().map(|(_, p)| Arc::clone(p)),
+        cancel: Some(cancel),
+        camera_packets: !args.no_packets,
+        ..RenderOptions::default()
+    };
+    let (w, h, spp) = (s.width, s.height, s.spp);
+    let render = integrator::render(&scene, &options);
+    if let Some((bar, _)) = bar {
+        bar.finish_and_clear();
+    }
+    let render = render?;
+    for w in &render.warnings {
+        eprintln!("snell: warning: {w}");
+    }
+    println!("{}×{}, {} spp, {} ({} primitives)", w, h, spp, render.accel.backend, render.accel.primitives);
+    println!("{}", render.stats);
+    if render.is_complete() {
+        render.film.write(&args.output).map_err(write_error)?;
+        println!("wrote {}", args.output.display());
+        Ok(())
+    } else {
+        let partial = film::partial_path(&args.output);
+        render.film.write(&partial).map_err(write_error)?;
+        anyhow::bail!(
+            "interrupted after {}/{} tiles; wrote the tiles done to {} (the rest are black)",
+            render.stats.tiles_done,
+            render.stats.tiles_total,
+            partial.display()
+        )
+    }
+}
+
+/// A progress bar on stderr with the time taken and an ETA, and the render callback that
+/// moves it.
+fn progress_bar() -> (indicatif::ProgressBar, integrator::Progress) {
+    let bar = indicatif::ProgressBar::new(0);
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{wide_bar}] {pos}/{len} tiles, ETA {eta}")
+    {
+        bar.set_style(style);
+    }
+    let shown = bar.clone();
+    let progress: integrator::Progress = Arc::new(move |done, total| {
+        shown.set_length(total);
+        shown.set_position(done);
+    });
+    (bar, progress)
+}
