@@ -4,6 +4,11 @@
 //! line, where glass catalogues quote "n_D"); spectral rendering evaluates it per
 //! wavelength.
 
+use std::fmt;
+
+use serde::Deserialize;
+use serde::de::{self, MapAccess, Visitor, value::MapAccessDeserializer};
+
 use super::cie::{LAMBDA_MAX, LAMBDA_MIN};
 
 /// The wavelength RGB rendering evaluates IORs at: the sodium D line, 589.3 nm.
@@ -254,6 +259,125 @@ fn abbe_cauchy(n_d: f32, v_d: f32) -> Option<(f64, f64)> {
 fn abbe_at((a, b): (f64, f64), lambda_nm: f32) -> f32 {
     let l = f64::from(lambda_nm) * 1e-3;
     (a + b / (l * l)).max(1.0) as f32
+}
+
+/// Named dispersion presets (Sellmeier, except water: a Cauchy fit to n_F and n_C at
+/// 20 °C).
+pub const PRESETS: &[(&str, Ior)] = &[
+    (
+        "bk7",
+        Ior::Sellmeier { b: [1.039_612, 0.231_792_34, 1.010_469_5], c: [0.006_000_699, 0.020_017_914, 103.560_65] },
+    ),
+    (
+        "fused_silica",
+        Ior::Sellmeier { b: [0.696_166_3, 0.407_942_6, 0.897_479_4], c: [0.004_679_148, 0.013_512_063, 97.934] },
+    ),
+    ("water", Ior::Cauchy { a: 1.3239, b: 0.003_141, c: 0.0 }),
+    ("diamond", Ior::Sellmeier { b: [0.3306, 4.3356, 0.0], c: [0.030_625, 0.011_236, 0.0] }),
+];
+
+/// An IOR as scene files write it: `ior = 1.5`, `"bk7"`, `{ cauchy = {...} }`,
+/// `{ sellmeier = {...} }` or `{ abbe = {...} }`.
+#[derive(Debug)]
+pub enum IorDef {
+    /// A constant n.
+    Number(f32),
+    /// A name of [`PRESETS`].
+    Preset(String),
+    /// A dispersion formula.
+    Table(IorTable),
+}
+
+/// A dispersion formula's table (λ in µm).
+#[derive(Debug, Deserialize)]
+#[serde(rename_all = "lowercase", deny_unknown_fields)]
+pub enum IorTable {
+    /// n = A + B/λ² + C/λ⁴.
+    Cauchy {
+        /// A.
+        a: f32,
+        /// B (µm²).
+        b: f32,
+        /// C (µm⁴), default 0.
+        #[serde(default)]
+        c: f32,
+    },
+    /// n² = 1 + Σ Bᵢλ²/(λ² − Cᵢ).
+    Sellmeier {
+        /// B₁..B₃.
+        b: [f32; 3],
+        /// C₁..C₃ (µm²).
+        c: [f32; 3],
+    },
+    /// n_d at 587.6 nm and the Abbe number V_d.
+    Abbe {
+        /// n at the helium d line.
+        n_d: f32,
+        /// Abbe number.
+        v_d: f32,
+    },
+}
+
+impl<'de> Deserialize<'de> for IorDef {
+    fn deserialize<D: de::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = IorDef;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a number, a preset name, or { cauchy | sellmeier | abbe = { ... } }")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<IorDef, E> {
+                Ok(IorDef::Number(v as f32))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<IorDef, E> {
+                Ok(IorDef::Number(v as f32))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<IorDef, E> {
+                Ok(IorDef::Number(v as f32))
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<IorDef, E> {
+                Ok(IorDef::Preset(v.to_owned()))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<IorDef, A::Error> {
+                IorTable::deserialize(MapAccessDeserializer::new(map)).map(IorDef::Table)
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+impl Ior {
+    /// The IOR `def` describes: a number, a preset ([`PRESETS`]) or a formula, positive
+    /// and finite, and a glass over 360–830 nm ([`Ior::check`]).
+    ///
+    /// # Errors
+    /// What is wrong with it, one line.
+    pub fn from_def(def: &IorDef) -> Result<Ior, String> {
+        let ior = match def {
+            IorDef::Number(n) => Ior::Constant(*n),
+            IorDef::Preset(name) => match PRESETS.iter().find(|(n, _)| n == name) {
+                Some((_, ior)) => *ior,
+                None => {
+                    let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
+                    return Err(format!("unknown preset `{name}`, expected one of {}", names.join(", ")));
+                }
+            },
+            IorDef::Table(IorTable::Cauchy { a, b, c }) => Ior::Cauchy { a: *a, b: *b, c: *c },
+            IorDef::Table(IorTable::Sellmeier { b, c }) => Ior::Sellmeier { b: *b, c: *c },
+            IorDef::Table(IorTable::Abbe { n_d, v_d }) => Ior::Abbe { n_d: *n_d, v_d: *v_d },
+        };
+        let ok = match ior {
+            Ior::Constant(n) => n.is_finite() && n > 0.0,
+            Ior::Cauchy { a, b, c } => a > 0.0 && a.is_finite() && b.is_finite() && c.is_finite(),
+            Ior::Sellmeier { b, c } => b.iter().chain(&c).all(|x| x.is_finite() && *x >= 0.0),
+            Ior::Abbe { n_d, v_d } => n_d.is_finite() && n_d > 0.0 && v_d.is_finite() && v_d > 0.0,
+        };
+        if !ok {
+            return Err("must be positive and finite".into());
+        }
+        ior.check()?;
+        Ok(ior)
+    }
 }
 
 #[cfg(test)]

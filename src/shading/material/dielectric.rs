@@ -20,15 +20,22 @@
 //! Radiance is not scaled by η² across the interface (Whitted's model; the factors
 //! cancel on paths that enter and leave a closed object).
 //!
-//! Scene files: `model = "dielectric"`, `ior = 1.5`, `transmission_tint = [1, 1, 1]`,
+//! Scene files: `type = "dielectric"`, `ior = 1.5` (or a preset, or a dispersion
+//! formula: see [`IorDef`]), `tint = [1, 1, 1]`, `reflection_tint = [1, 1, 1]`,
 //! `attenuation = { color = [0.8, 0.9, 1.0], distance = 2.0 }`, `thin_walled = false`.
 
 use glam::Vec3;
 
-use super::{Incident, Lobe, LobeKind, Scattered};
+use serde::Deserialize;
+use serde::de::IgnoredAny;
+use toml::Spanned;
+
+use super::params::{Params, Surface, Triple};
+use super::{Incident, Lobe, LobeKind, Model, Scattered};
+use crate::Result;
 use crate::color::Rgb;
 use crate::shading::fresnel::{FresnelModel, fresnel};
-use crate::shading::ior::Ior;
+use crate::shading::ior::{Ior, IorDef};
 use crate::shading::ior_stack::IorStack;
 use crate::shading::normals::Normals;
 use crate::shading::radiance::Radiance;
@@ -299,6 +306,55 @@ impl Attenuation {
         let t = |s: f32| if s == 0.0 || length == 0.0 { 1.0 } else { (-s * length).exp() };
         Rgb::new(t(sigma.x), t(sigma.y), t(sigma.z))
     }
+}
+
+/// `[material.NAME] type = "dielectric"`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct DielectricDef {
+    ior: Option<Spanned<IorDef>>,
+    tint: Option<Triple>,
+    reflection_tint: Option<Triple>,
+    attenuation: Option<AttenuationDef>,
+    #[serde(default)]
+    thin_walled: bool,
+    emission: Option<Triple>,
+    texture: Option<Spanned<IgnoredAny>>,
+}
+
+/// Beer–Lambert: `color` remains after `distance`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AttenuationDef {
+    color: Triple,
+    distance: Spanned<f32>,
+}
+
+/// Reads a dielectric: `ior` (1.5; see [`IorDef`]), `tint` and `reflection_tint`
+/// (white), `attenuation = { color, distance }`, `thin_walled` (false).
+pub(super) fn from_params<'i>(d: DielectricDef, p: &impl Params<'i>) -> Result<(Model, Surface)> {
+    p.no_texture(&d.texture)?;
+    let ior = match &d.ior {
+        Some(i) => {
+            Ior::from_def(i.get_ref()).map_err(|m| p.error(Some(i.span()), format!("{}: {m}", p.what("ior"))))?
+        }
+        None => Ior::Constant(1.5),
+    };
+    let attenuation = match &d.attenuation {
+        Some(a) => Some(Attenuation {
+            distance: p.positive(Some(&a.distance), 1.0, "attenuation distance")?,
+            color: p.color(Some(a.color), Rgb::ONE, "attenuation color")?,
+        }),
+        None => None,
+    };
+    let model = Model::Dielectric(Dielectric {
+        ior,
+        transmission_tint: p.color(d.tint, Rgb::ONE, "tint")?,
+        reflection_tint: p.color(d.reflection_tint, Rgb::ONE, "reflection_tint")?,
+        attenuation,
+        thin_walled: d.thin_walled,
+    });
+    Ok((model, Surface { emission: d.emission, ..Surface::default() }))
 }
 
 #[cfg(test)]

@@ -3,9 +3,16 @@
 //! lobe serves [`super::Phong::mirror`] (Whitted's kₛ on the
 //! reflected ray of a shiny surface).
 //!
-//! Scene files: `model = "mirror"`, `reflectance = [0.9, 0.9, 0.9]` (kₛ per channel).
+//! Scene files: `type = "mirror"`, `reflectance = [0.9, 0.9, 0.9]` (kₛ per channel,
+//! default 0.9).
 
-use super::{Incident, Lobe, Scattered};
+use serde::Deserialize;
+use serde::de::IgnoredAny;
+use toml::Spanned;
+
+use super::params::{Params, Surface, TextureDef, Triple};
+use super::{Incident, Lobe, Model, Scattered};
+use crate::Result;
 use crate::color::Rgb;
 use crate::shading::radiance::Radiance;
 
@@ -25,6 +32,27 @@ impl Mirror {
         let dir = at.normals.reflect(at.d);
         Scattered::one(Some(Lobe::reflection(at, dir, throughput.times_reflectance(self.reflectance, wl))))
     }
+}
+
+/// `[material.NAME] type = "mirror"`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct MirrorDef {
+    reflectance: Option<Triple>,
+    emission: Option<Triple>,
+    texture: Option<Spanned<IgnoredAny>>,
+    bump: Option<Spanned<TextureDef>>,
+    normal_map: Option<Spanned<TextureDef>>,
+}
+
+/// Reads a mirror: `reflectance` (0.9).
+pub(super) fn from_params<'i>(d: MirrorDef, p: &impl Params<'i>) -> Result<(Model, Surface)> {
+    p.no_texture(&d.texture)?;
+    let reflectance = p.color(d.reflectance, Rgb::splat(0.9), "reflectance")?;
+    Ok((
+        Model::Mirror(Mirror { reflectance }),
+        Surface { emission: d.emission, normal_map: d.normal_map, bump: d.bump },
+    ))
 }
 
 #[cfg(test)]

@@ -19,6 +19,7 @@
 
 pub mod dielectric;
 pub mod mirror;
+pub mod params;
 pub mod phong;
 
 use std::borrow::Cow;

@@ -9,12 +9,29 @@
 //! "Real-Time Rendering", 3rd ed., §7.6, eq. 7.49; F. Giesen, "The Blinn-Phong
 //! Normalization Zoo", 2009). A light of irradiance E⊥ at angle θ then reflects
 //! L_o = f_r·E⊥·cosθ (Rendering Algorithms, "Diffuse and Phong/Blinn illumination").
+//!
+//! Scene files:
+//!
+//! ```toml
+//! [material.red]
+//! type = "phong"
+//! diffuse = [0.8, 0.1, 0.1]   # ρ, default 0.8
+//! specular = 0.04             # kₛ of the highlight, default 0
+//! shininess = 64              # s, default 32
+//! mirror = 0                  # Whitted's kₛ on a traced reflection, default 0
+//! texture = { file = "wood.png" }   # multiplies diffuse; also specular_texture
+//! ```
 
 use std::f32::consts::{FRAC_1_PI, PI};
 
 use glam::Vec3;
 
-use super::{Brdf, Incident, Lobe, Scattered};
+use serde::Deserialize;
+use toml::Spanned;
+
+use super::params::{Params, Surface, TextureDef, Triple};
+use super::{Brdf, Incident, Lobe, Model, Scattered};
+use crate::Result;
 use crate::color::Rgb;
 use crate::shading::radiance::Radiance;
 use crate::shading::texture::{MaterialTextures, TexPoint, TextureRef};
@@ -132,6 +149,42 @@ impl Phong {
             mirror: self.mirror,
         }
     }
+}
+
+/// `[material.NAME] type = "phong"`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct PhongDef {
+    diffuse: Option<Triple>,
+    specular: Option<Triple>,
+    shininess: Option<Spanned<f32>>,
+    mirror: Option<Triple>,
+    emission: Option<Triple>,
+    /// Multiplies `diffuse`.
+    texture: Option<Spanned<TextureDef>>,
+    /// Multiplies `specular`.
+    specular_texture: Option<Spanned<TextureDef>>,
+    bump: Option<Spanned<TextureDef>>,
+    normal_map: Option<Spanned<TextureDef>>,
+}
+
+/// Reads a Phong material: `diffuse` (0.8), `specular` (0), `shininess` (32), `mirror`
+/// (0), and colour textures `texture` (on the diffuse) and `specular_texture`.
+pub(super) fn from_params<'i>(d: PhongDef, p: &impl Params<'i>) -> Result<(Model, Surface)> {
+    let tex = |t: &Option<Spanned<TextureDef>>, field: &str| {
+        t.as_ref().map(|t| p.texture(t, true, &p.what(field))).transpose()
+    };
+    let (diffuse_texture, specular_texture) =
+        (tex(&d.texture, "texture")?, tex(&d.specular_texture, "specular_texture")?);
+    let phong = Phong {
+        shininess: p.positive(d.shininess.as_ref(), 32.0, "shininess")?,
+        diffuse: p.color(d.diffuse, Rgb::splat(0.8), "diffuse")?,
+        specular: p.color(d.specular, Rgb::ZERO, "specular")?,
+        mirror: p.color(d.mirror, Rgb::ZERO, "mirror")?,
+        diffuse_texture,
+        specular_texture,
+    };
+    Ok((Model::Phong(phong), Surface { emission: d.emission, normal_map: d.normal_map, bump: d.bump }))
 }
 
 #[cfg(test)]

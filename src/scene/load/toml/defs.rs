@@ -8,41 +8,12 @@
 use std::fmt;
 use std::ops::Range;
 
-use glam::Vec3;
 use serde::Deserialize;
 use serde::de::{self, IgnoredAny, MapAccess, SeqAccess, Visitor, value::MapAccessDeserializer};
 use toml::Spanned;
 use toml::de::{DeTable, DeValue, ValueDeserializer};
 
-/// A colour or scale: one number for all three channels, or `[r, g, b]`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Triple(pub Vec3);
-
-impl<'de> Deserialize<'de> for Triple {
-    fn deserialize<D: de::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> Visitor<'de> for V {
-            type Value = Triple;
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("a number or an array of 3 numbers")
-            }
-            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Triple, E> {
-                Ok(Triple(Vec3::splat(v as f32)))
-            }
-            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Triple, E> {
-                Ok(Triple(Vec3::splat(v as f32)))
-            }
-            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Triple, E> {
-                Ok(Triple(Vec3::splat(v as f32)))
-            }
-            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<Triple, A::Error> {
-                let a = <[f32; 3]>::deserialize(de::value::SeqAccessDeserializer::new(seq))?;
-                Ok(Triple(Vec3::from(a)))
-            }
-        }
-        d.deserialize_any(V)
-    }
-}
+pub(crate) use crate::shading::material::params::{TextureDef as TexDef, Triple};
 
 /// `[camera]`.
 #[derive(Deserialize)]
@@ -272,132 +243,6 @@ impl<'de> Deserialize<'de> for RotateDef {
         }
         d.deserialize_any(V)
     }
-}
-
-/// `ior = 1.5`, `"bk7"`, `{ cauchy = {...} }`, `{ sellmeier = {...} }`, `{ abbe = {...} }`.
-pub(crate) enum IorDef {
-    Number(f32),
-    Preset(String),
-    Table(IorTable),
-}
-
-#[derive(Deserialize)]
-#[serde(rename_all = "lowercase", deny_unknown_fields)]
-pub(crate) enum IorTable {
-    Cauchy {
-        a: f32,
-        b: f32,
-        #[serde(default)]
-        c: f32,
-    },
-    Sellmeier {
-        b: [f32; 3],
-        c: [f32; 3],
-    },
-    Abbe {
-        n_d: f32,
-        v_d: f32,
-    },
-}
-
-impl<'de> Deserialize<'de> for IorDef {
-    fn deserialize<D: de::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> Visitor<'de> for V {
-            type Value = IorDef;
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("a number, a preset name, or { cauchy | sellmeier | abbe = { ... } }")
-            }
-            fn visit_f64<E: de::Error>(self, v: f64) -> Result<IorDef, E> {
-                Ok(IorDef::Number(v as f32))
-            }
-            fn visit_i64<E: de::Error>(self, v: i64) -> Result<IorDef, E> {
-                Ok(IorDef::Number(v as f32))
-            }
-            fn visit_u64<E: de::Error>(self, v: u64) -> Result<IorDef, E> {
-                Ok(IorDef::Number(v as f32))
-            }
-            fn visit_str<E: de::Error>(self, v: &str) -> Result<IorDef, E> {
-                Ok(IorDef::Preset(v.to_owned()))
-            }
-            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<IorDef, A::Error> {
-                IorTable::deserialize(MapAccessDeserializer::new(map)).map(IorDef::Table)
-            }
-        }
-        d.deserialize_any(V)
-    }
-}
-
-/// `[material.NAME] type = "phong"`.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct PhongDef {
-    pub diffuse: Option<Triple>,
-    pub specular: Option<Triple>,
-    pub shininess: Option<Spanned<f32>>,
-    pub mirror: Option<Triple>,
-    pub emission: Option<Triple>,
-    /// Multiplies `diffuse`.
-    pub texture: Option<Spanned<TexDef>>,
-    /// Multiplies `specular`.
-    pub specular_texture: Option<Spanned<TexDef>>,
-    pub bump: Option<Spanned<TexDef>>,
-    pub normal_map: Option<Spanned<TexDef>>,
-}
-
-/// A texture: an image `file`, or a procedural `pattern`.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct TexDef {
-    pub file: Option<Spanned<String>>,
-    pub pattern: Option<Spanned<String>>,
-    /// The two colours a pattern mixes.
-    pub colors: Option<[Triple; 2]>,
-    /// A pattern's frequency; an image's UV scale.
-    pub scale: Option<Spanned<f32>>,
-    pub octaves: Option<Spanned<u32>>,
-    pub strength: Option<Spanned<f32>>,
-    /// "uv" or "object".
-    pub space: Option<Spanned<String>>,
-    /// "repeat", "clamp" or "mirror".
-    pub wrap: Option<Spanned<String>>,
-    /// "linear" or "nearest".
-    pub filter: Option<Spanned<String>>,
-    /// Bump maps: scene units per unit of height.
-    pub height: Option<Spanned<f32>>,
-}
-
-/// `[material.NAME] type = "mirror"`.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct MirrorDef {
-    pub reflectance: Option<Triple>,
-    pub emission: Option<Triple>,
-    pub texture: Option<Spanned<IgnoredAny>>,
-    pub bump: Option<Spanned<TexDef>>,
-    pub normal_map: Option<Spanned<TexDef>>,
-}
-
-/// `[material.NAME] type = "dielectric"`.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct DielectricDef {
-    pub ior: Option<Spanned<IorDef>>,
-    pub tint: Option<Triple>,
-    pub reflection_tint: Option<Triple>,
-    pub attenuation: Option<AttenuationDef>,
-    #[serde(default)]
-    pub thin_walled: bool,
-    pub emission: Option<Triple>,
-    pub texture: Option<Spanned<IgnoredAny>>,
-}
-
-/// Beer–Lambert: `color` remains after `distance`.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct AttenuationDef {
-    pub color: Triple,
-    pub distance: Spanned<f32>,
 }
 
 /// `[[light]] type = "point"`.

@@ -15,28 +15,12 @@ use crate::Result;
 use crate::scene::defaults::DEFAULT_FOV_X_DEGREES;
 use crate::scene::settings::{Overrides, acne_epsilon, spectral_wavelengths};
 use crate::scene::{Camera, Fov, Projection};
-use crate::shading::ior::Ior;
 use crate::shading::light::Light;
 use crate::shading::light::{BLACKBODY_KELVIN, Illuminant};
-use crate::shading::material::{Attenuation, Dielectric, Material, Mirror, Model as Shading, Phong};
-use crate::shading::texture::{Bump, NormalMap, Pattern, Procedural, TexSpace, TextureRef, UvTransform, Wrap};
+use crate::shading::material::Material;
+use crate::shading::material::params::{MODEL_TYPES, Params};
+use crate::shading::texture::{Pattern, Procedural, TexSpace, TextureRef, UvTransform, Wrap};
 
-/// Named dispersion presets (Sellmeier, except water: a Cauchy fit to n_F and n_C at
-/// 20 °C).
-pub(crate) const IOR_PRESETS: &[(&str, Ior)] = &[
-    (
-        "bk7",
-        Ior::Sellmeier { b: [1.039_612, 0.231_792_34, 1.010_469_5], c: [0.006_000_699, 0.020_017_914, 103.560_65] },
-    ),
-    (
-        "fused_silica",
-        Ior::Sellmeier { b: [0.696_166_3, 0.407_942_6, 0.897_479_4], c: [0.004_679_148, 0.013_512_063, 97.934] },
-    ),
-    ("water", Ior::Cauchy { a: 1.3239, b: 0.003_141, c: 0.0 }),
-    ("diamond", Ior::Sellmeier { b: [0.3306, 4.3356, 0.0], c: [0.030_625, 0.011_236, 0.0] }),
-];
-
-const MATERIAL_TYPES: &[&str] = &["phong", "mirror", "dielectric"];
 /// Procedural texture patterns, in [`Pattern`]'s order.
 const PATTERNS: &[&str] = &["checker", "noise", "fbm", "turbulence", "marble", "wood"];
 const LIGHT_TYPES: &[&str] = &["point", "spot", "directional"];
@@ -49,118 +33,28 @@ impl Builder<'_> {
         Ok(v)
     }
 
+    /// `[material.NAME]` tables: each model reads its own keys
+    /// ([`Material::from_params`]).
     pub(super) fn materials(&mut self, value: Spanned<DeValue<'_>>) -> Result<()> {
         let span = value.span();
         let DeValue::Table(table) = value.into_inner() else {
             return Err(self.err(span, "`material` must be a table of named materials: write [material.NAME]"));
         };
         for (name, def) in table.iter() {
-            let tagged = Tagged::split(def.clone(), &format!("material `{}`", name.get_ref()), MATERIAL_TYPES)
+            let tagged = Tagged::split(def.clone(), &format!("material `{}`", name.get_ref()), MODEL_TYPES)
                 .map_err(|e| self.def_error(e))?;
+            let kind = tagged.kind.clone();
             let span = tagged.span.clone();
-            let what = |field: &str| format!("material `{}`: {field}", name.get_ref());
-            let no_texture = |t: &Option<Spanned<serde::de::IgnoredAny>>| match t {
-                Some(t) => {
-                    Err(self.err(t.span(), format!("{}: only phong materials take a colour texture", what("texture"))))
-                }
-                None => Ok(()),
-            };
-            let (mut normal_map, mut bump) = (None, None);
-            let (model, emission) = match tagged.kind.as_str() {
-                "phong" => {
-                    let d: PhongDef = tagged.parse().map_err(|e| self.toml_error(e))?;
-                    let tex = |t: &Option<Spanned<TexDef>>, srgb, f: &str| {
-                        t.as_ref().map(|t| self.texture(t, srgb, &what(f))).transpose()
-                    };
-                    let (diffuse_texture, specular_texture) =
-                        (tex(&d.texture, true, "texture")?, tex(&d.specular_texture, true, "specular_texture")?);
-                    normal_map =
-                        tex(&d.normal_map, false, "normal_map")?.map(|texture| NormalMap { texture, scale: 1.0 });
-                    bump = self.bump(d.bump.as_ref(), &what("bump"))?;
-                    let shininess = d.shininess.as_ref().map_or(32.0, |s| *s.get_ref());
-                    if !(shininess.is_finite() && shininess > 0.0) {
-                        let s = d.shininess.as_ref().map_or(span.clone(), Spanned::span);
-                        return Err(self.err(s, what("shininess must be positive")));
-                    }
-                    let model = Shading::Phong(Phong {
-                        diffuse: self.color(d.diffuse, Vec3::splat(0.8), span.clone(), &what("diffuse"))?,
-                        specular: self.color(d.specular, Vec3::ZERO, span.clone(), &what("specular"))?,
-                        mirror: self.color(d.mirror, Vec3::ZERO, span.clone(), &what("mirror"))?,
-                        shininess,
-                        diffuse_texture,
-                        specular_texture,
-                    });
-                    (model, d.emission)
-                }
-                "mirror" => {
-                    let d: MirrorDef = tagged.parse().map_err(|e| self.toml_error(e))?;
-                    no_texture(&d.texture)?;
-                    normal_map = match &d.normal_map {
-                        Some(t) => {
-                            Some(NormalMap { texture: self.texture(t, false, &what("normal_map"))?, scale: 1.0 })
-                        }
-                        None => None,
-                    };
-                    bump = self.bump(d.bump.as_ref(), &what("bump"))?;
-                    let reflectance =
-                        self.color(d.reflectance, Vec3::splat(0.9), span.clone(), &what("reflectance"))?;
-                    (Shading::Mirror(Mirror { reflectance }), d.emission)
-                }
-                _ => {
-                    let d: DielectricDef = tagged.parse().map_err(|e| self.toml_error(e))?;
-                    no_texture(&d.texture)?;
-                    let ior = match &d.ior {
-                        Some(i) => self.ior(i, &what("ior"))?,
-                        None => Ior::Constant(1.5),
-                    };
-                    let attenuation = match &d.attenuation {
-                        Some(a) => {
-                            let distance = *a.distance.get_ref();
-                            if !(distance.is_finite() && distance > 0.0) {
-                                return Err(self.err(a.distance.span(), what("attenuation distance must be positive")));
-                            }
-                            let color =
-                                self.color(Some(a.color), Vec3::ONE, span.clone(), &what("attenuation color"))?;
-                            Some(Attenuation { color, distance })
-                        }
-                        None => None,
-                    };
-                    let model = Shading::Dielectric(Dielectric {
-                        ior,
-                        transmission_tint: self.color(d.tint, Vec3::ONE, span.clone(), &what("tint"))?,
-                        reflection_tint: self.color(
-                            d.reflection_tint,
-                            Vec3::ONE,
-                            span.clone(),
-                            &what("reflection_tint"),
-                        )?,
-                        attenuation,
-                        thin_walled: d.thin_walled,
-                    });
-                    (model, d.emission)
-                }
-            };
-            let emission = self.color(emission, Vec3::ZERO, span, &what("emission"))?;
-            let material =
-                Material { name: name.get_ref().to_string(), model, emission, normal_map, bump, ..Material::default() };
+            let mut params = MaterialParams { builder: self, name: name.get_ref(), span, table: Some(tagged) };
+            let material = Material::from_params(&kind, &mut params)?;
             self.scene.materials.push(material);
             self.names.insert(name.get_ref().to_string(), (self.scene.materials.len() - 1) as u32);
         }
         Ok(())
     }
 
-    /// A `bump = { ..., height = h }` table.
-    fn bump(&self, def: Option<&Spanned<TexDef>>, what: &str) -> Result<Option<Bump>> {
-        let Some(def) = def else { return Ok(None) };
-        let scale = def.get_ref().height.as_ref().map_or(Ok(0.01), |h| {
-            let v = *h.get_ref();
-            if v.is_finite() { Ok(v) } else { Err(self.err(h.span(), format!("{what}: height must be finite"))) }
-        })?;
-        Ok(Some(Bump { texture: self.texture(def, false, what)?, scale }))
-    }
-
     /// A texture table: `file` (an image, relative to the scene file) or `pattern`.
-    fn texture(&self, def: &Spanned<TexDef>, srgb: bool, what: &str) -> Result<TextureRef> {
+    pub(super) fn texture(&self, def: &Spanned<TexDef>, srgb: bool, what: &str) -> Result<TextureRef> {
         let d = def.get_ref();
         let bad = |span: Range<usize>, m: &str| self.err(span, format!("{what}: {m}"));
         let word = |w: &Option<Spanned<String>>, options: &[&str]| -> Result<Option<usize>> {
@@ -236,36 +130,6 @@ impl Builder<'_> {
         }
     }
 
-    pub(super) fn ior(&self, def: &Spanned<IorDef>, what: &str) -> Result<Ior> {
-        let bad = |m: &str| self.err(def.span(), format!("{what}: {m}"));
-        let ior = match def.get_ref() {
-            IorDef::Number(n) => Ior::Constant(*n),
-            IorDef::Preset(name) => match IOR_PRESETS.iter().find(|(n, _)| n == name) {
-                Some((_, ior)) => *ior,
-                None => {
-                    let names: Vec<&str> = IOR_PRESETS.iter().map(|(n, _)| *n).collect();
-                    return Err(bad(&format!("unknown preset `{name}`, expected one of {}", names.join(", "))));
-                }
-            },
-            IorDef::Table(IorTable::Cauchy { a, b, c }) => Ior::Cauchy { a: *a, b: *b, c: *c },
-            IorDef::Table(IorTable::Sellmeier { b, c }) => Ior::Sellmeier { b: *b, c: *c },
-            IorDef::Table(IorTable::Abbe { n_d, v_d }) => Ior::Abbe { n_d: *n_d, v_d: *v_d },
-        };
-        let ok = match ior {
-            Ior::Constant(n) => n.is_finite() && n > 0.0,
-            Ior::Cauchy { a, b, c } => a > 0.0 && a.is_finite() && b.is_finite() && c.is_finite(),
-            Ior::Sellmeier { b, c } => b.iter().chain(&c).all(|x| x.is_finite() && *x >= 0.0),
-            Ior::Abbe { n_d, v_d } => n_d.is_finite() && n_d > 0.0 && v_d.is_finite() && v_d > 0.0,
-        };
-        if !ok {
-            return Err(bad("must be positive and finite"));
-        }
-        ior.check().map_err(|m| bad(&m))?;
-        Ok(ior)
-    }
-
-    /// Applies `[render]` to the scene's settings, as the command line's flags are:
-    /// read into [`Overrides`], checked ([`Overrides::check`]), applied.
     pub(super) fn settings(&mut self, r: &RenderDef) -> Result<()> {
         let overrides = self.overrides(r)?;
         overrides.check().map_err(|e| {
@@ -505,5 +369,32 @@ impl Builder<'_> {
             camera.projection
         };
         Ok(camera)
+    }
+}
+
+/// One `[material.NAME]` table as its model reads it.
+struct MaterialParams<'b, 'a, 'i> {
+    builder: &'b Builder<'a>,
+    name: &'b str,
+    span: Range<usize>,
+    table: Option<Tagged<'i>>,
+}
+
+impl<'i> Params<'i> for MaterialParams<'_, '_, 'i> {
+    fn parse<T: serde::Deserialize<'i>>(&mut self) -> Result<T> {
+        let table = self.table.take().ok_or_else(|| self.builder.err(self.span.clone(), "material read twice"))?;
+        table.parse().map_err(|e| self.builder.toml_error(e))
+    }
+
+    fn name(&self) -> &str {
+        self.name
+    }
+
+    fn error(&self, span: Option<Range<usize>>, message: String) -> crate::Error {
+        self.builder.err(span.unwrap_or_else(|| self.span.clone()), message)
+    }
+
+    fn texture(&self, def: &Spanned<TexDef>, srgb: bool, what: &str) -> Result<TextureRef> {
+        self.builder.texture(def, srgb, what)
     }
 }
