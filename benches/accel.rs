@@ -65,7 +65,7 @@ fn interleaved(path: &std::path::Path) {
     let rounds: usize = std::env::var("SNELL_BENCH_ROUNDS").ok().and_then(|r| r.parse().ok()).unwrap_or(11);
     let width: usize = std::env::var("SNELL_BENCH_WIDTH").ok().and_then(|r| r.parse().ok()).unwrap_or(384);
     let threads: usize = std::env::var("SNELL_BENCH_THREADS").ok().and_then(|r| r.parse().ok()).unwrap_or(1);
-    let mesh = snell::scene::load::gltf::load_triangles(path).expect("load the mesh");
+    let mesh = snell::scene::load::gltf::load_triangles(path).expect("load the mesh").0;
     let shapes = vec![Shape::Triangles(Arc::new(mesh))];
     let bounds = shapes[0].bounds();
     let mut backends: Vec<(String, Box<dyn Accel>)> = Vec::new();

@@ -33,11 +33,11 @@ fn mesh(spec: &str) -> anyhow::Result<Vec<Shape>> {
     if let Some(l) = spec.strip_prefix("sphere:") {
         return Ok(vec![Shape::Triangles(generate::icosphere(Vec3::ZERO, 1.0, l.parse()?).into())]);
     }
-    Ok(scene::load(std::path::Path::new(spec))?
-        .shapes
-        .into_iter()
-        .filter(|s| matches!(s, Shape::Triangles(_)))
-        .collect())
+    let loaded = scene::load(std::path::Path::new(spec), &scene::LoadOptions::default())?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(loaded.scene.shapes.into_iter().filter(|s| matches!(s, Shape::Triangles(_))).collect())
 }
 
 fn one(backend: &str, quality: &str, spec: &str, instances: usize) -> anyhow::Result<()> {

@@ -17,7 +17,11 @@ fn main() -> anyhow::Result<()> {
     let out = std::env::args_os().nth(1).map_or_else(|| PathBuf::from("dragon_glass.png"), PathBuf::from);
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/glass-dragon.toml");
     let start = Instant::now();
-    let scene = snell::scene::load(&path)?;
+    let loaded = snell::scene::load(&path, &snell::scene::LoadOptions::default())?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {w}");
+    }
+    let scene = loaded.scene;
     println!("loaded {} in {:.2} s", path.display(), start.elapsed().as_secs_f64());
     for &backend in Backend::available() {
         let options = AccelOptions { backend, ..integrator::accel_options(&scene.settings) };

@@ -17,7 +17,11 @@ fn main() -> anyhow::Result<()> {
         && flag == "--one"
     {
         let t = Instant::now();
-        let s = scene::load(std::path::Path::new(file))?;
+        let loaded = scene::load(std::path::Path::new(file), &scene::LoadOptions::default())?;
+        for w in &loaded.warnings {
+            eprintln!("warning: {w}");
+        }
+        let s = loaded.scene;
         let seconds = t.elapsed().as_secs_f64();
         let triangles: usize = s.shapes.iter().map(|s| if let Shape::Triangles(m) = s { m.len() } else { 0 }).sum();
         let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();

@@ -80,7 +80,11 @@ pub fn run(format: Format, data: &[u8]) {
             return;
         }
     }
-    let Ok((mut scene, _warnings)) = snell::scene::load_with_warnings(&dir.path().join(names[0])) else { return };
+    let Ok(snell::scene::Loaded { mut scene, .. }) =
+        snell::scene::load(&dir.path().join(names[0]), &Default::default())
+    else {
+        return;
+    };
     // Small budgets, so that a scene asking for gigabytes is refused quickly (the
     // refusal is what is being tested), not slowly granted.
     let s = &mut scene.settings;

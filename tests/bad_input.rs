@@ -7,7 +7,9 @@ use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
 use snell::geom::Shape;
-use snell::scene::{Scene, load_with_warnings};
+use snell::scene::Scene;
+
+use crate::util::load_warned;
 use snell::shading::ior::Ior;
 use snell::shading::material::Model;
 
@@ -19,14 +21,14 @@ fn write(dir: &Path, name: &str, bytes: impl AsRef<[u8]>) -> PathBuf {
 
 /// The error message for loading `path`.
 fn error(path: &Path) -> String {
-    match load_with_warnings(path) {
+    match load_warned(path) {
         Ok(_) => panic!("{} loaded", path.display()),
         Err(e) => e.to_string(),
     }
 }
 
 fn loads(path: &Path) -> (Scene, Vec<String>) {
-    load_with_warnings(path).unwrap_or_else(|e| panic!("{e}"))
+    load_warned(path).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn triangles(s: &Scene) -> usize {

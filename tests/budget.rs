@@ -15,6 +15,7 @@ use snell::shading::light::{Illuminant, Light};
 
 #[cfg(feature = "cli")]
 use crate::repro::run_limited;
+use crate::util::load;
 
 /// Writes `m.gltf` + `m.bin` into `dir`: an icosphere (level 1: 42 vertices with
 /// normals, 80 triangles) under three nodes (a translation; a rotation and scale; a
@@ -111,9 +112,9 @@ fn render(s: &Scene) -> snell::film::Film {
 #[test]
 fn an_included_instanced_model_renders_as_the_model_bare() {
     let tmp = tempfile::tempdir().unwrap();
-    let bare = small(scene::load(&instanced_gltf(tmp.path())).unwrap());
+    let bare = small(load(&instanced_gltf(tmp.path())).unwrap());
     let toml = write(tmp.path(), "s.toml", &format!("{RENDER}[[include]]\nfile = \"m.gltf\"\n"));
-    let included = small(scene::load(&toml).unwrap());
+    let included = small(load(&toml).unwrap());
     // The sphere is stored once and drawn by three instances; the floor is drawn once.
     assert_eq!((bare.instances.len(), bare.triangle_counts()), (3, (82, 242)));
     assert_eq!((included.instances.len(), included.triangle_counts()), (3, (82, 242)));
@@ -135,13 +136,13 @@ fn an_include_transform_composes_with_each_instance() {
     let q = Quat::from_axis_angle(Vec3::Y, angle);
     let root =
         serde_json::json!({ "translation": t.to_array(), "rotation": q.to_array(), "scale": [scale, scale, scale] });
-    let placed_bare = scene::load(&instanced_gltf_under(d, "placed", Some(root))).unwrap();
-    let bare = scene::load(&d.join("m.gltf")).unwrap();
+    let placed_bare = load(&instanced_gltf_under(d, "placed", Some(root))).unwrap();
+    let bare = load(&d.join("m.gltf")).unwrap();
     let text = format!(
         "{RENDER}[[include]]\nfile = \"m.gltf\"\n\
          transform = {{ translate = [0.5, 1, -2], rotate = {{ axis = [0, 1, 0], angle = 30 }}, scale = 1.5 }}\n"
     );
-    let included = scene::load(&write(d, "s.toml", &text)).unwrap();
+    let included = load(&write(d, "s.toml", &text)).unwrap();
     let m = Affine3A::from_scale_rotation_translation(Vec3::splat(scale), q, t);
     assert_eq!((included.instances.len(), included.triangle_counts()), (3, (82, 242)));
     for ((got, glb), was) in included.instances.iter().zip(&placed_bare.instances).zip(&bare.instances) {
@@ -185,7 +186,7 @@ fn include_material_overrides_apply_to_instances() {
     instanced_gltf(tmp.path());
     let text = "[material.red]\ntype = \"phong\"\ndiffuse = [0.8, 0.1, 0.1]\n\
                 [[include]]\nfile = \"m.gltf\"\nmaterial = \"red\"\nlights = false\n";
-    let s = scene::load(&write(tmp.path(), "s.toml", text)).unwrap();
+    let s = load(&write(tmp.path(), "s.toml", text)).unwrap();
     assert_eq!(s.instances.len(), 3);
     assert_eq!(s.materials.len(), 1, "the model's materials are not taken");
     assert!(s.surfaces.iter().all(|x| x.material == 0));
@@ -197,7 +198,7 @@ fn render_settings_take_sizes() {
     instanced_gltf(tmp.path());
     let load = |render: &str| {
         let text = format!("[render]\n{render}\n[[include]]\nfile = \"m.gltf\"\n");
-        scene::load(&write(tmp.path(), "s.toml", &text)).map(|s| (s.settings.memory_limit, s.settings.texture_budget))
+        load(&write(tmp.path(), "s.toml", &text)).map(|s| (s.settings.memory_limit, s.settings.texture_budget))
     };
     assert_eq!(load("memory_limit = 4096\ntexture_budget = \"512 MiB\"").unwrap(), (Some(4 * GIB), Some(512 << 20)));
     assert_eq!(load("memory_limit = \"6GiB\"").unwrap(), (Some(6 * GIB), None));
@@ -227,7 +228,7 @@ fn includes_are_held_to_the_memory_limit_while_loading() {
     instanced_gltf(tmp.path());
     let toml =
         write(tmp.path(), "s.toml", &format!("{RENDER}memory_limit = \"16 KiB\"\n[[include]]\nfile = \"m.gltf\"\n"));
-    let e = scene::load(&toml).unwrap_err().to_string();
+    let e = load(&toml).unwrap_err().to_string();
     assert_eq!(
         e,
         format!(
@@ -238,14 +239,14 @@ fn includes_are_held_to_the_memory_limit_while_loading() {
     );
     // The limit the caller gives wins over the file's.
     let options = scene::LoadOptions { memory_limit: Some(1 << 20) };
-    assert_eq!(scene::load_with(&toml, &options).unwrap().instances.len(), 3);
+    assert_eq!(scene::load(&toml, &options).unwrap().scene.instances.len(), 3);
 }
 
 #[test]
 fn a_render_over_the_memory_limit_is_refused_before_the_build() {
     let tmp = tempfile::tempdir().unwrap();
     let gltf = instanced_gltf(tmp.path());
-    let mut s = small(scene::load(&gltf).unwrap());
+    let mut s = small(load(&gltf).unwrap());
     // With the image: 18 584 + 64·48·24 = 92 312 B (90.1 KiB).
     s.settings.memory_limit = Some(90_000);
     let e = integrator::render(&s, &RenderOptions::default()).unwrap_err().to_string();

@@ -10,7 +10,9 @@ use std::process::Command;
 use std::time::{Duration, SystemTime};
 
 use snell::film::{Film, output};
-use snell::scene::{Scene, load_with_warnings};
+use snell::scene::Scene;
+
+use crate::util::load_warned;
 use snell::shading::material::Model;
 
 fn write(dir: &Path, name: &str, bytes: impl AsRef<[u8]>) -> PathBuf {
@@ -30,7 +32,7 @@ fn load(path: &Path) -> Result<(Scene, Vec<String>), String> {
     let (send, receive) = std::sync::mpsc::channel();
     let p = path.to_path_buf();
     std::thread::spawn(move || {
-        let _ = send.send(load_with_warnings(&p).map_err(|e| e.to_string()));
+        let _ = send.send(load_warned(&p).map_err(|e| e.to_string()));
     });
     receive.recv_timeout(Duration::from_secs(10)).unwrap_or_else(|_| panic!("loading {} hung", path.display()))
 }
@@ -330,10 +332,17 @@ fn the_cli_names_files_once_and_checks_the_output_first() {
     assert_eq!(std::fs::read_to_string(d.join("out.png")).unwrap(), "what the user had");
     assert_eq!(listing(d), ["bad.obj", "out.png", "quad.obj"]);
     // And a render replaces it, leaving nothing else.
-    let (code, stdout, _) = run("quad.obj", "out.png");
-    assert_eq!(code, Some(0));
+    let (code, stdout, stderr) = run("quad.obj", "out.png");
+    assert_eq!((code, stderr.as_str()), (Some(0), ""));
     assert!(stdout.ends_with("wrote out.png\n"), "{stdout}");
     assert_eq!(listing(d), ["bad.obj", "out.png", "quad.obj"]);
+    // The render's warnings are printed, one line each.
+    let (code, stdout, stderr) = snell(&["render", "quad.obj", "-o", "out.png", "--height", "6", "--spp", "5"], d);
+    assert_eq!(
+        (code, stderr.as_str()),
+        (Some(0), "warning: spp 5 is not a square: 9 samples per pixel are taken (3×3 stratified)\n")
+    );
+    assert!(stdout.starts_with("640×6, 5 spp, "), "{stdout}");
 }
 
 /// A process ID no process can have: above Linux's PID_MAX_LIMIT (2²²).

@@ -8,7 +8,9 @@ use std::path::{Path, PathBuf};
 
 use serde_json::{Value, json};
 use snell::integrator::{self, RenderOptions};
-use snell::scene::{self, Scene, load_with_warnings};
+use snell::scene::Scene;
+
+use crate::util::{load, load_warned};
 use snell::shading::material::Model;
 
 fn write(dir: &Path, name: &str, bytes: impl AsRef<[u8]>) -> PathBuf {
@@ -18,14 +20,14 @@ fn write(dir: &Path, name: &str, bytes: impl AsRef<[u8]>) -> PathBuf {
 }
 
 fn error(path: &Path) -> String {
-    match load_with_warnings(path) {
+    match load_warned(path) {
         Ok(_) => panic!("{} loaded", path.display()),
         Err(e) => e.to_string(),
     }
 }
 
 fn loads(path: &Path) -> (Scene, Vec<String>) {
-    load_with_warnings(path).unwrap_or_else(|e| panic!("{e}"))
+    load_warned(path).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// The warnings about `path`, without its name.
@@ -384,12 +386,12 @@ fn gltf_hardening_meshes_sharing_accessors_are_instanced() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
     // g_amp_1000meshes in small: 1000 meshes over one accessor set.
-    let mut meshes = scene::load(&repeated(d, "meshes.gltf", 1000, false)).unwrap();
+    let mut meshes = load(&repeated(d, "meshes.gltf", 1000, false)).unwrap();
     assert_eq!((meshes.shapes.len(), meshes.instances.len()), (1, 1000));
     assert!(meshes.instances.iter().all(|i| i.shape() == 0));
     assert_eq!(meshes.triangle_counts(), (4, 4000));
     // The node-instanced equivalent loads to the same geometry and renders the same image.
-    let mut nodes = scene::load(&repeated(d, "nodes.gltf", 1000, true)).unwrap();
+    let mut nodes = load(&repeated(d, "nodes.gltf", 1000, true)).unwrap();
     assert_eq!((nodes.shapes.len(), nodes.instances.len()), (1, 1000));
     for s in [&mut meshes, &mut nodes] {
         (s.settings.width, s.settings.height, s.settings.spp, s.settings.threads) = (64, 16, 1, 2);
@@ -399,7 +401,7 @@ fn gltf_hardening_meshes_sharing_accessors_are_instanced() {
     assert!(a.pixels().iter().any(|p| p.max_element() > 0.0), "something is lit");
     assert!(a.pixels() == b.pixels(), "the two files render differently");
     // Drawn once, a primitive stays a world-space shape.
-    let once = scene::load(&repeated(d, "once.gltf", 1, false)).unwrap();
+    let once = load(&repeated(d, "once.gltf", 1, false)).unwrap();
     assert_eq!((once.shapes.len(), once.instances.len()), (1, 0));
 }
 
@@ -531,7 +533,7 @@ fn gltf_hardening_repeated_accessor_definitions_are_instanced() {
     doc["nodes"].as_array_mut().unwrap().push(json!({ "mesh": 3, "translation": [0, 3, 0] }));
     doc["scenes"][0]["nodes"] = json!([0, 1, 2, 3]);
     let p = write_doc(d, "dup.gltf", &doc);
-    let s = scene::load(&p).unwrap();
+    let s = load(&p).unwrap();
     assert_eq!((s.shapes.len(), s.instances.len()), (2, 3));
     assert_eq!(s.prototypes(), vec![true, false]);
 }

@@ -18,7 +18,7 @@ use snell::integrator::{self, RenderOptions};
 use snell::scene::{self, Camera, Scene};
 use snell::shading::light::{Illuminant, Light};
 
-use crate::util;
+use crate::util::{self, load, load_warned};
 
 /// Bytes of a little-endian f32/u32 buffer.
 fn bytes<T: Copy, const N: usize>(items: &[[T; N]], to: impl Fn(T) -> [u8; 4]) -> Vec<u8> {
@@ -97,7 +97,7 @@ const ROOTS: &str = "[0,1,3,4,5]";
 
 /// The test scene, instanced as loaded, lit and framed.
 fn scene(dir: &Path) -> Scene {
-    let mut s = scene::load(&write_gltf(dir, NODES, ROOTS)).unwrap_or_else(|e| panic!("{e}"));
+    let mut s = load(&write_gltf(dir, NODES, ROOTS)).unwrap_or_else(|e| panic!("{e}"));
     s.camera = Some(Camera::look_at(Vec3::new(0.5, 3.0, 9.0), Vec3::new(0.0, -0.2, -0.8), Vec3::Y, 60.0));
     s.lights = vec![Light::Point {
         position: Vec3::new(4.0, 8.0, 6.0),
@@ -287,7 +287,7 @@ fn instanced_renders_equal_flattened_renders_on_both_backends() {
     for (nodes, max_rmse) in [(RIGID_NODES, 1e-5), (NODES, 5e-4)] {
         let tmp = tempfile::tempdir().unwrap();
         let mut s = scene(tmp.path());
-        let loaded = scene::load(&write_gltf(tmp.path(), nodes, ROOTS)).unwrap();
+        let loaded = load(&write_gltf(tmp.path(), nodes, ROOTS)).unwrap();
         (s.shapes, s.surfaces, s.instances) = (loaded.shapes, loaded.surfaces, loaded.instances);
         assert_eq!(s.instances.len(), 4);
         let f = flattened(&s);
@@ -319,17 +319,17 @@ fn bad_instance_transforms_are_reported_with_the_node() {
     // A singular (zero-scale) node is skipped with a warning naming it; the rest stays.
     let nodes =
         r#"[{"mesh":0},{"mesh":0,"scale":[1,0,1],"translation":[3,0,0]},{"mesh":0,"translation":[-3,0,0]},{"mesh":1}]"#;
-    let (s, warnings) = scene::load_with_warnings(&write_gltf(tmp.path(), nodes, "[0,1,2,3]")).unwrap();
+    let (s, warnings) = load_warned(&write_gltf(tmp.path(), nodes, "[0,1,2,3]")).unwrap();
     assert_eq!(s.instances.len(), 2, "{warnings:?}");
     assert!(warnings.iter().any(|w| w.contains("node 1") && w.contains("singular")), "{warnings:?}");
     // So is one whose scale underflows the determinant (1e-15³ = 0 in f32).
     let nodes = r#"[{"mesh":0},{"mesh":0,"scale":[1e-15,1e-15,1e-15]},{"mesh":1}]"#;
-    let (s, warnings) = scene::load_with_warnings(&write_gltf(tmp.path(), nodes, "[0,1,2]")).unwrap();
+    let (s, warnings) = load_warned(&write_gltf(tmp.path(), nodes, "[0,1,2]")).unwrap();
     assert_eq!(s.instances.len(), 1, "{warnings:?}");
     assert!(warnings.iter().any(|w| w.contains("node 1") && w.contains("singular")), "{warnings:?}");
     // A transform that is not finite (1e39 overflows f32) is an error naming the node.
     let nodes = r#"[{"mesh":0},{"mesh":0,"matrix":[1e39,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]},{"mesh":1}]"#;
-    let e = scene::load(&write_gltf(tmp.path(), nodes, "[0,1,2]")).unwrap_err().to_string();
+    let e = load(&write_gltf(tmp.path(), nodes, "[0,1,2]")).unwrap_err().to_string();
     assert!(e.contains("scene.gltf") && e.contains("node 1") && e.contains("not finite"), "{e}");
     // Instances are validated on construction too.
     assert!(Instance::new(0, Affine3A::from_scale(Vec3::new(1.0, 0.0, 1.0))).is_none());
@@ -343,7 +343,7 @@ fn a_scene_file_including_an_instanced_model_keeps_its_instances() {
     write_gltf(tmp.path(), NODES, ROOTS);
     let toml = tmp.path().join("scene.toml");
     std::fs::write(&toml, "[[include]]\nfile = \"scene.gltf\"\n").unwrap();
-    let s = scene::load(&toml).unwrap_or_else(|e| panic!("{e}"));
+    let s = load(&toml).unwrap_or_else(|e| panic!("{e}"));
     // The sphere once (1280 triangles) drawn by four instances, the floor (2) once.
     assert_eq!((s.instances.len(), s.triangle_counts()), (4, (1282, 5122)));
 }

@@ -7,7 +7,9 @@ use std::path::{Path, PathBuf};
 use glam::{Mat4, Vec3};
 use snell::geom::Shape;
 use snell::scene::load::gltf;
-use snell::scene::{Fov, Projection, Scene, load_with_warnings};
+use snell::scene::{Fov, Projection, Scene};
+
+use crate::util::load_warned;
 use snell::shading::ior::Ior;
 use snell::shading::light::Light;
 use snell::shading::material::Attenuation;
@@ -41,7 +43,7 @@ fn load_corpus(dir: &Path) -> (usize, usize) {
     assert!(!files.is_empty(), "no models under {}", dir.display());
     let (mut loaded, mut rejected, mut panics) = (0, 0, Vec::new());
     for file in &files {
-        match catch_unwind(AssertUnwindSafe(|| load_with_warnings(file))) {
+        match catch_unwind(AssertUnwindSafe(|| load_warned(file))) {
             Ok(Ok((scene, _))) => {
                 assert!(!scene.shapes.is_empty() && scene.camera.is_some() && !scene.lights.is_empty());
                 loaded += 1;
@@ -79,7 +81,7 @@ fn loaders_assimp_models_load_or_fail_clearly() {
 }
 
 fn load(path: &Path) -> (Scene, Vec<String>) {
-    load_with_warnings(path).unwrap_or_else(|e| panic!("{e}"))
+    load_warned(path).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn triangles(s: &Scene) -> usize {
@@ -327,7 +329,7 @@ fn loaders_dragons() {
     assert_eq!(warnings, vec![format!("{}: dropped 108 zero-area triangles", glb.display())]);
     assert_eq!((s.shapes.len(), triangles(&s)), (1, 871_306));
     assert!(s.surfaces[0].normals.is_none(), "positions only: flat shading");
-    assert_eq!(gltf::load_triangles(&glb).unwrap().len(), 871_414, "load_triangles keeps every triangle");
+    assert_eq!(gltf::load_triangles(&glb).unwrap().0.len(), 871_414, "load_triangles keeps every triangle");
     let t = std::time::Instant::now();
     let (s, warnings) = load(&dir.join("meshes/stanford_dragon_vrip_res2.obj"));
     let obj_seconds = t.elapsed().as_secs_f64();

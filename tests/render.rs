@@ -11,7 +11,7 @@ use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 use glam::Vec3;
-use snell::accel::{self, AccelOptions, Backend};
+use snell::accel::{self, AccelOptions, Backend, BuildQuality};
 use snell::color::Rgb;
 use snell::film::Film;
 use snell::geom::shape::generate;
@@ -588,4 +588,26 @@ fn robust_offsets_never_rehit_with_any_backend() {
             assert_eq!(rehits, 0, "{backend} at scale 1e{exp}");
         }
     }
+}
+
+// ---------------------------------------------------------------- warnings
+
+/// What a render approximates comes back in its warnings (the library prints nothing);
+/// a render on a structure the caller built has none about the build.
+#[test]
+fn render_warnings_say_what_was_approximated() {
+    let mut s = base(Camera::look_at(Vec3::new(0.0, 0.0, 3.0), Vec3::ZERO, Vec3::Y, 40.0), 8, 4);
+    add(&mut s, sphere(Vec3::ZERO, 1.0), lambert(0.5));
+    s.lights.push(Light::Point {
+        position: Vec3::new(0.0, 2.0, 2.0),
+        intensity: Rgb::splat(5.0),
+        range: None,
+        illuminant: Illuminant::D65,
+    });
+    s.settings.accel = Some(Backend::Bvh);
+    assert_eq!(render(&s).warnings, Vec::<String>::new());
+    (s.settings.spp, s.settings.quality) = (5, BuildQuality::Low);
+    let spp = "spp 5 is not a square: 9 samples per pixel are taken (3×3 stratified)";
+    assert_eq!(render(&s).warnings, [spp, "quality low: the BVH has no faster build, so it is built as at medium"]);
+    assert_eq!(render_on(&s, Backend::Bvh).warnings, [spp]);
 }

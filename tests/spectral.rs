@@ -323,7 +323,7 @@ fn reflectance_plus_transmittance_is_one_per_wavelength() {
 fn dispersive_scenes_have_no_negative_or_nan_pixels() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
     for name in ["prism.toml", "dispersive-gem.toml"] {
-        let mut scene = snell::scene::load(&dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let mut scene = crate::util::load(&dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
         (scene.settings.width, scene.settings.height, scene.settings.spp, scene.settings.threads) = (48, 36, 4, 2);
         let r = render(&scene);
         assert_eq!(r.stats.wavelengths, 16, "{name}: {}", r.stats.transport);

@@ -464,7 +464,7 @@ fn render_obj(obj: &str, camera: &str) -> Vec<Film> {
     );
     let path = dir.path().join("scene.toml");
     std::fs::write(&path, toml).unwrap();
-    let scene = snell::scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let scene = crate::util::load(&path).unwrap_or_else(|e| panic!("{e}"));
     Backend::available()
         .iter()
         .map(|&backend| {

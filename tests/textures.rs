@@ -29,7 +29,7 @@ fn render(scene: &Scene) -> Film {
 }
 
 fn load(path: &Path) -> Scene {
-    snell::scene::load(path).unwrap_or_else(|e| panic!("{e}"))
+    crate::util::load(path).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// The pixel of `film` seeing world point (x, y) through the orthographic `front_camera`.
@@ -160,7 +160,7 @@ fn scene_file(text: &str) -> snell::Result<Scene> {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("s.toml");
     std::fs::write(&path, text).unwrap();
-    snell::scene::load(&path)
+    crate::util::load(&path)
 }
 
 const PLANE: &str = "[camera]\neye = [0, 0, 4]\ntarget = [0, 0, 0]\nhalf_width = 1\n\
@@ -238,7 +238,7 @@ fn textures_distant_checkerboard_is_filtered() {
         [material.m]\ntype = \"phong\"\ndiffuse = 1\ntexture = { file = \"checker.png\", scale = 8, filter = \"nearest\" }\n\
         [[object]]\ntype = \"plane\"\npoint = [0, 0, -50]\nnormal = [0, 1, 0]\nsize = 100\nmaterial = \"m\"\n";
     std::fs::write(dir.path().join("s.toml"), text).unwrap();
-    let scene = snell::scene::load(&dir.path().join("s.toml")).unwrap_or_else(|e| panic!("{e}"));
+    let scene = crate::util::load(&dir.path().join("s.toml")).unwrap_or_else(|e| panic!("{e}"));
     let film = render(&scene);
     // Rows just below the horizon see hundreds of texels per pixel: near 0.5, not 0 or 1.
     for y in 17..20 {

@@ -1,12 +1,23 @@
 //! Shared helpers: the asset folder, cached meshes, seeded rays.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::{Arc, OnceLock};
 
 use snell::accel::{self, Accel, AccelOptions, Backend, BuildQuality};
 use snell::film::Film;
 use snell::geom::{Shape, TriangleMesh};
 use snell::scene::load::gltf;
+use snell::scene::{LoadOptions, Scene};
+
+/// `path` loaded with the default options: the scene and its warnings.
+pub fn load_warned(path: &Path) -> snell::Result<(Scene, Vec<String>)> {
+    snell::scene::load(path, &LoadOptions::default()).map(|l| (l.scene, l.warnings))
+}
+
+/// `path` loaded with the default options: the scene (its warnings are not looked at).
+pub fn load(path: &Path) -> snell::Result<Scene> {
+    snell::scene::load(path, &LoadOptions::default()).map(|l| l.scene)
+}
 
 /// The third-party asset folder (`SNELL_ASSETS`, default `../shared/assets`).
 ///
@@ -32,7 +43,7 @@ pub fn dragon(test: &str) -> Option<Arc<TriangleMesh>> {
         DRAGON
             .get_or_init(|| {
                 let path = dir.join("meshes/stanford_dragon_vrip.glb");
-                Arc::new(gltf::load_triangles(&path).unwrap_or_else(|e| panic!("{e}")))
+                Arc::new(gltf::load_triangles(&path).unwrap_or_else(|e| panic!("{e}")).0)
             })
             .clone(),
     )

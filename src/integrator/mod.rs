@@ -30,6 +30,7 @@ pub mod spectral;
 pub mod stats;
 pub mod surface;
 pub mod tiles;
+mod warnings;
 pub mod whitted;
 
 pub use stats::{RayKind, RenderStats};
@@ -92,7 +93,11 @@ pub struct Render {
     pub stats: RenderStats,
     /// The accelerator that answered the rays.
     pub accel: AccelInfo,
-    /// Things the user should know (unsupported settings that were approximated).
+    /// What the render could not do exactly as asked, and did instead, one line each:
+    /// spp that is not a square (rounded up), a camera made for another aspect ratio
+    /// than the image's, an orthographic view that stretches the image, a texture on a
+    /// UV set past the last one kept; and, from [`render`]'s build, `quality = low` on
+    /// our BVH and `threads` with Embree's build. The library prints nothing.
     pub warnings: Vec<String>,
 }
 
@@ -163,12 +168,14 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Render> {
     let build_seconds = start.elapsed().as_secs_f64();
     let mut render = render_on(&pool, scene, accel.as_ref(), options)?;
     render.stats.build_seconds = build_seconds;
+    render.warnings.extend(warnings::of_build(&scene.settings, render.accel.backend));
     Ok(render)
 }
 
 /// Renders `scene` with an accelerator already built over `scene.shapes` and
 /// `scene.instances` ([`accel::build_instanced`]; on a new
-/// [`accel::thread_pool`]); `build_seconds` stays 0.
+/// [`accel::thread_pool`]); `build_seconds` stays 0, and the warnings are the scene's
+/// alone (none about a build the caller made).
 ///
 /// # Errors
 /// As [`render`], without the build's.
@@ -183,7 +190,7 @@ fn render_on(pool: &rayon::ThreadPool, scene: &Scene, accel: &dyn Accel, options
     let s = &scene.settings;
     let camera = camera::CameraRays::new(&crate::scene::defaults::render_camera(scene), s.width, s.height)?;
     let whitted = whitted::Whitted::new(scene, accel)?;
-    let warnings = Vec::new();
+    let warnings = warnings::of_scene(scene);
     let (wavelengths, why) = transport(scene);
     let mut film = Film::new(s.width, s.height);
     let stats = pool.install(|| {

@@ -12,7 +12,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 pub use camera::{Camera, Fov, Projection};
-pub use load::{LoadOptions, load, load_with, load_with_warnings};
+pub use load::{LoadOptions, Loaded, load};
 pub use settings::RenderSettings;
 
 use glam::{Mat4, Vec2, Vec3, Vec4};

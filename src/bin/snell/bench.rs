@@ -127,7 +127,7 @@ fn load_mesh(spec: &str) -> anyhow::Result<TriangleMesh> {
     let path = Path::new(spec);
     if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj")) {
         // Every triangle of the model, merged into one mesh.
-        let scene = snell::scene::load(path).map_err(|e| crate::load_error(path, e))?;
+        let scene = crate::load(path, &Default::default())?;
         let mut mesh = TriangleMesh::default();
         for shape in &scene.shapes {
             if let Shape::Triangles(m) = shape {
@@ -138,7 +138,9 @@ fn load_mesh(spec: &str) -> anyhow::Result<TriangleMesh> {
         }
         return Ok(mesh);
     }
-    Ok(gltf::load_triangles(path)?)
+    let (mesh, warnings) = gltf::load_triangles(path)?;
+    crate::warn(&warnings);
+    Ok(mesh)
 }
 
 /// The first-bounce secondary rays of a glass render: at each camera hit, the mirror

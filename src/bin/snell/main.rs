@@ -47,13 +47,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         // A closed pipe (`snell info | head`) is not an error.
-        Err(e)
-            if e.chain().any(|c| {
-                c.downcast_ref::<std::io::Error>().is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe)
-            }) =>
-        {
-            ExitCode::SUCCESS
-        }
+        Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("snell: {e:#}");
             ExitCode::from(2)
@@ -61,10 +55,27 @@ fn main() -> ExitCode {
     }
 }
 
+/// Loads `path` and prints its warnings ([`warn`]).
+///
+/// # Errors
+/// The load's error, as one line naming the file once ([`load_error`]).
+pub(crate) fn load(path: &Path, options: &snell::scene::LoadOptions) -> anyhow::Result<snell::scene::Scene> {
+    let loaded = snell::scene::load(path, options).map_err(|e| load_error(path, e))?;
+    warn(&loaded.warnings);
+    Ok(loaded.scene)
+}
+
+/// Prints the library's warnings to standard error, `warning: ` before each.
+pub(crate) fn warn(warnings: &[String]) {
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+}
+
 /// A failed load as one line naming the file once. [`snell::Error::Load`] names the file
 /// at fault itself (the scene, or a model, texture or include it names) and the place
 /// in it, compiler style; other errors get the scene's path in front.
-pub(crate) fn load_error(scene: &Path, e: snell::Error) -> anyhow::Error {
+fn load_error(scene: &Path, e: snell::Error) -> anyhow::Error {
     if matches!(e, snell::Error::Load { .. }) {
         e.into()
     } else {
@@ -80,6 +91,11 @@ pub(crate) fn write_error(e: snell::Error) -> anyhow::Error {
         snell::Error::Io { path, source } => anyhow::anyhow!("cannot write {}: {source}", path.display()),
         e => e.into(),
     }
+}
+
+/// True when `e` comes from writing to a closed pipe.
+pub(crate) fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| c.downcast_ref::<std::io::Error>().is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe))
 }
 
 /// Writes `text` to standard output; a closed pipe comes back as an error that

@@ -11,7 +11,7 @@ use snell::integrator::{self, RenderOptions};
 use snell::scene::builtin;
 use snell::scene::settings::{AcneMethod, Backend, BuildQuality, FresnelModel, Overrides, SpectralMode};
 
-use crate::{load_error, write_error};
+use crate::write_error;
 
 #[derive(clap::Args)]
 pub struct RenderArgs {
@@ -117,24 +117,63 @@ impl RenderArgs {
 }
 
 pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
-    use anyhow::Context;
     // Refuse a bad output before any work: its format, and whether its folder takes a
     // file (made and removed at once), so a read-only place fails now, not after the render.
     ImageFormat::from_path(&args.output)?;
     film::output::check_writable(&args.output).map_err(write_error)?;
-    let builtin = args.scene.to_str().filter(|_| !args.scene.exists()).and_then(builtin::by_name);
-    let mut scene = match builtin {
-        Some(scene) => scene,
-        None => {
-            let options = snell::scene::LoadOptions { memory_limit: args.settings.memory_limit };
-            snell::scene::load_with(&args.scene, &options).map_err(|e| load_error(&args.scene, e))?
-        }
-    };
+    let mut scene = scene(args)?;
     scene.settings.apply(&args.settings.overrides());
+    scene.settings.check()?;
+    let cancel = on_interrupt()?;
+    let bar = std::io::stderr().is_terminal().then(progress_bar);
+    let options = RenderOptions {
+        progress: bar.as_ref().map(|(_, p)| Arc::clone(p)),
+        cancel: Some(cancel),
+        camera_packets: !args.no_packets,
+        ..RenderOptions::default()
+    };
+    let render = integrator::render(&scene, &options);
+    if let Some((bar, _)) = bar {
+        bar.finish_and_clear();
+    }
+    let render = render?;
+    crate::warn(&render.warnings);
     let s = &scene.settings;
-    s.check()?;
+    say(&format!(
+        "{}×{}, {} spp, {} ({} primitives)\n{}\n",
+        s.width, s.height, s.spp, render.accel.backend, render.accel.primitives, render.stats
+    ))?;
+    if render.is_complete() {
+        render.film.write(&args.output).map_err(write_error)?;
+        say(&format!("wrote {}\n", args.output.display()))
+    } else {
+        let partial = film::partial_path(&args.output);
+        render.film.write(&partial).map_err(write_error)?;
+        anyhow::bail!(
+            "interrupted after {}/{} tiles; wrote the tiles done to {} (the rest are black)",
+            render.stats.tiles_done,
+            render.stats.tiles_total,
+            partial.display()
+        )
+    }
+}
 
-    // Ctrl-C stops at tile granularity; a second Ctrl-C exits at once.
+/// The scene `args` name: a built-in one when no file has its name, else the file's
+/// (its warnings printed), loaded within the memory limit the render will have.
+fn scene(args: &RenderArgs) -> anyhow::Result<snell::scene::Scene> {
+    if !args.scene.exists()
+        && let Some(scene) = args.scene.to_str().and_then(builtin::by_name)
+    {
+        return Ok(scene);
+    }
+    let options = snell::scene::LoadOptions { memory_limit: args.settings.memory_limit };
+    crate::load(&args.scene, &options)
+}
+
+/// Ctrl-C stops the render at tile granularity (the flag returned is its
+/// [`RenderOptions::cancel`]); a second Ctrl-C exits at once.
+fn on_interrupt() -> anyhow::Result<Arc<AtomicBool>> {
+    use anyhow::Context;
     let cancel = Arc::new(AtomicBool::new(false));
     let flag = Arc::clone(&cancel);
     ctrlc::set_handler(move || {
@@ -146,37 +185,15 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         eprintln!("\nsnell: interrupted: finishing the tiles in progress (Ctrl-C again to quit)");
     })
     .context("cannot install the Ctrl-C handler")?;
-    let bar = std::io::stderr().is_terminal().then(progress_bar);
-    let options = RenderOptions {
-        progress: bar.as_ref().map(|(_, p)| Arc::clone(p)),
-        cancel: Some(cancel),
-        camera_packets: !args.no_packets,
-        ..RenderOptions::default()
-    };
-    let (w, h, spp) = (s.width, s.height, s.spp);
-    let render = integrator::render(&scene, &options);
-    if let Some((bar, _)) = bar {
-        bar.finish_and_clear();
-    }
-    let render = render?;
-    for w in &render.warnings {
-        eprintln!("snell: warning: {w}");
-    }
-    println!("{}×{}, {} spp, {} ({} primitives)", w, h, spp, render.accel.backend, render.accel.primitives);
-    println!("{}", render.stats);
-    if render.is_complete() {
-        render.film.write(&args.output).map_err(write_error)?;
-        println!("wrote {}", args.output.display());
-        Ok(())
-    } else {
-        let partial = film::partial_path(&args.output);
-        render.film.write(&partial).map_err(write_error)?;
-        anyhow::bail!(
-            "interrupted after {}/{} tiles; wrote the tiles done to {} (the rest are black)",
-            render.stats.tiles_done,
-            render.stats.tiles_total,
-            partial.display()
-        )
+    Ok(cancel)
+}
+
+/// Writes a report to standard output. A closed pipe (`snell render ... | head -1`) is
+/// no reason not to write the image: it is ignored here.
+fn say(text: &str) -> anyhow::Result<()> {
+    match crate::print_stdout(text) {
+        Err(e) if crate::is_broken_pipe(&e) => Ok(()),
+        other => other,
     }
 }
 

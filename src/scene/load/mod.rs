@@ -4,8 +4,8 @@
 //! `.obj`, any case) and checks that the content matches it. A bare model gets what it
 //! lacks from [`add_defaults`](crate::scene::defaults::add_defaults): a camera framing it, and
 //! lights. Warnings (a missing texture, dropped triangles, an ignored extension...) are
-//! printed to standard error as `warning: file: message` by [`load`], or returned by
-//! [`load_with_warnings`].
+//! returned with the scene ([`Loaded::warnings`], one line each, `file: message`); the
+//! library prints nothing.
 
 pub(crate) mod diag;
 pub mod gltf;
@@ -75,7 +75,7 @@ pub(crate) fn load_model(path: &Path, warnings: &mut Warnings) -> Result<Model> 
     }
 }
 
-/// How [`load_with`] loads a scene.
+/// How [`load`] loads a scene.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct LoadOptions {
     /// The memory limit that scene files' includes and meshes are held to while they
@@ -84,37 +84,21 @@ pub struct LoadOptions {
     pub memory_limit: Option<u64>,
 }
 
+/// A loaded scene, and what the loader has to say about it.
+#[derive(Clone, Debug)]
+pub struct Loaded {
+    /// The scene, ready to render.
+    pub scene: Scene,
+    /// What was approximated or left out (a missing texture, dropped triangles, an
+    /// ignored extension...), one line each, naming the file: `file: message`.
+    pub warnings: Vec<String>,
+}
+
 /// Loads `path` as a scene: a `.toml` scene file, or a `.gltf`/`.glb`/`.obj` model.
-/// Warnings are printed to standard error.
 ///
 /// # Errors
 /// [`Error::Load`] naming the file and the place in it.
-pub fn load(path: &Path) -> Result<Scene> {
-    load_with(path, &LoadOptions::default())
-}
-
-/// As [`load`], with `options`.
-///
-/// # Errors
-/// As [`load`].
-pub fn load_with(path: &Path, options: &LoadOptions) -> Result<Scene> {
-    let (scene, warnings) = load_inner(path, options)?;
-    for w in warnings {
-        eprintln!("warning: {w}");
-    }
-    Ok(scene)
-}
-
-/// As [`load`], returning the warnings (one line each, naming the file) instead of
-/// printing them.
-///
-/// # Errors
-/// [`Error::Load`] naming the file and the place in it.
-pub fn load_with_warnings(path: &Path) -> Result<(Scene, Vec<String>)> {
-    load_inner(path, &LoadOptions::default())
-}
-
-fn load_inner(path: &Path, options: &LoadOptions) -> Result<(Scene, Vec<String>)> {
+pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
     let mut warnings = Warnings::default();
     let scene = match kind(path)? {
         Kind::SceneFile => toml::load(path, options, &mut warnings)?,
@@ -131,5 +115,5 @@ fn load_inner(path: &Path, options: &LoadOptions) -> Result<(Scene, Vec<String>)
             scene
         }
     };
-    Ok((scene, warnings.into_lines()))
+    Ok(Loaded { scene, warnings: warnings.into_lines() })
 }

@@ -308,7 +308,7 @@ fn load(name: &str) -> anyhow::Result<Scene> {
             path = in_tree;
         }
     }
-    snell::scene::load(&path).map_err(|e| crate::load_error(&path, e))
+    crate::load(&path, &Default::default())
 }
 
 /// True when `auto` renders the scene spectrally (a dispersive material).

@@ -93,13 +93,13 @@ const MAX_NODE_DEPTH: usize = 256;
 
 /// Loads all triangles of the default scene (or the first scene) of a `.gltf`/`.glb`
 /// file into one world-space mesh, applying node transforms. Positions and indices
-/// only; invalid triangles are kept (the accelerators skip them). Warnings go to
-/// standard error.
+/// only; invalid triangles are kept (the accelerators skip them). Returns the mesh and
+/// the warnings (one line each, naming the file).
 ///
 /// # Errors
 /// [`Error::Load`] naming the file, and the mesh or accessor, when the file cannot be
 /// read, is not glTF, or has out-of-range indices or missing buffers.
-pub fn load_triangles(path: &Path) -> Result<TriangleMesh> {
+pub fn load_triangles(path: &Path) -> Result<(TriangleMesh, Vec<String>)> {
     let mut warnings = Warnings::default();
     let doc = doc::open(path, &mut warnings)?;
     let mut mesh = TriangleMesh::default();
@@ -117,10 +117,7 @@ pub fn load_triangles(path: &Path) -> Result<TriangleMesh> {
         }
         Ok(())
     })?;
-    for w in warnings.into_lines() {
-        eprintln!("warning: {w}");
-    }
-    Ok(mesh)
+    Ok((mesh, warnings.into_lines()))
 }
 
 /// Loads a glTF model: shapes, surfaces, materials, lights and all cameras.
