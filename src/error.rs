@@ -14,13 +14,16 @@ pub enum Error {
         /// What is wrong, and where in the file.
         message: String,
     },
-    /// An I/O error on a file.
-    #[error("{}: {source}", path.display())]
+    /// A file could not be written (the image, or its folder when checked before the
+    /// render): `cannot write out.png: Permission denied (os error 13)`. The OS error
+    /// is part of the message and not also a [`source`](std::error::Error::source), so
+    /// that printing the error with its chain shows it once.
+    #[error("cannot write {}: {error}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
+        /// What went wrong.
+        error: std::io::Error,
     },
     /// Embree reported an error.
     #[error("Embree error {code}: {message}")]

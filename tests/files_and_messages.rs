@@ -261,19 +261,21 @@ fn unwritable_and_odd_outputs_are_named_once() {
     // A folder that does not exist, a folder in the way, a FIFO in the way (not waited on).
     let p = d.join("missing/out.png");
     let e = film.write(&p).unwrap_err().to_string();
-    assert_eq!(e, format!("{}: folder {} does not exist", p.display(), d.join("missing").display()));
+    assert_eq!(e, format!("cannot write {}: folder {} does not exist", p.display(), d.join("missing").display()));
     std::fs::create_dir(d.join("dir.png")).unwrap();
     let e = output::check_writable(&d.join("dir.png")).unwrap_err().to_string();
-    assert_eq!(e, format!("{}: is not a regular file (it is a folder)", d.join("dir.png").display()));
+    assert_eq!(e, format!("cannot write {}: is not a regular file (it is a folder)", d.join("dir.png").display()));
     mkfifo(&d.join("fifo.png"));
     let e = film.write(&d.join("fifo.png")).unwrap_err().to_string();
-    assert_eq!(e, format!("{}: is not a regular file (it is a FIFO)", d.join("fifo.png").display()));
+    assert_eq!(e, format!("cannot write {}: is not a regular file (it is a FIFO)", d.join("fifo.png").display()));
     // A place the OS refuses: named as given, never the temporary file.
     if Path::new("/sys/kernel").is_dir() {
-        let e = output::check_writable(Path::new("/sys/snell-out.png")).unwrap_err().to_string();
-        assert_eq!(e, "/sys/snell-out.png: Permission denied (os error 13)");
+        let e = output::check_writable(Path::new("/sys/snell-out.png")).unwrap_err();
+        assert_eq!(e.to_string(), "cannot write /sys/snell-out.png: Permission denied (os error 13)");
+        // The OS error is in the message, not also a source that would print it twice.
+        assert!(std::error::Error::source(&e).is_none());
         let e = film.write(Path::new("/sys/snell-out.png")).unwrap_err().to_string();
-        assert_eq!(e, "/sys/snell-out.png: Permission denied (os error 13)");
+        assert_eq!(e, "cannot write /sys/snell-out.png: Permission denied (os error 13)");
     }
     assert_eq!(listing(d), ["dir.png", "fifo.png"], "nothing left behind");
     // A symbolic link is kept, and its target replaced.

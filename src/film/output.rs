@@ -115,7 +115,7 @@ impl Destination {
     /// target replaced) and checks what a write needs: a folder that exists, and no
     /// folder, FIFO or device at the path. Removes stale temporary files beside it.
     fn of(path: &Path) -> Result<Destination> {
-        let io = |source| Error::Io { path: path.to_path_buf(), source };
+        let io = |error| Error::Io { path: path.to_path_buf(), error };
         let other = |message: String| io(std::io::Error::other(message));
         let mut file = path.to_path_buf();
         if fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink()) {
@@ -197,7 +197,7 @@ fn remove_stale_temporaries(dir: &Path, name: &str) {
 /// a folder)`.
 pub fn check_writable(path: &Path) -> Result<()> {
     let to = Destination::of(path)?;
-    Temporary::create(&to.dir, &to.name).map(drop).map_err(|source| Error::Io { path: path.to_path_buf(), source })
+    Temporary::create(&to.dir, &to.name).map(drop).map_err(|error| Error::Io { path: path.to_path_buf(), error })
 }
 
 /// Writes `path` atomically: `write` fills a temporary file next to it, which is then
@@ -207,7 +207,7 @@ pub fn check_writable(path: &Path) -> Result<()> {
 /// [`Error::Io`] naming `path` (never the temporary file) when a step fails, or what
 /// `write` returns.
 pub fn write_atomic(path: &Path, write: impl FnOnce(&mut BufWriter<File>) -> Result<()>) -> Result<()> {
-    let io = |source| Error::Io { path: path.to_path_buf(), source };
+    let io = |error| Error::Io { path: path.to_path_buf(), error };
     let to = Destination::of(path)?;
     let (tmp, file) = Temporary::create(&to.dir, &to.name).map_err(io)?;
     let mut w = BufWriter::new(file);
@@ -226,7 +226,7 @@ pub fn write_png(film: &Film, path: &Path, w: &mut impl Write) -> Result<()> {
     let bytes = film.to_srgb8();
     PngEncoder::new(w)
         .write_image(&bytes, film.width(), film.height(), image::ExtendedColorType::Rgb8)
-        .map_err(|e| Error::Io { path: path.to_path_buf(), source: std::io::Error::other(e) })
+        .map_err(|e| Error::Io { path: path.to_path_buf(), error: std::io::Error::other(e) })
 }
 
 /// Encodes `film` as a linear float RGB OpenEXR image (the exr crate's defaults:
@@ -245,7 +245,7 @@ pub fn write_exr(film: &Film, path: &Path, w: &mut (impl Write + Seek)) -> Resul
         .write()
         .non_parallel()
         .to_buffered(w)
-        .map_err(|e| Error::Io { path: path.to_path_buf(), source: std::io::Error::other(e.to_string()) })
+        .map_err(|e| Error::Io { path: path.to_path_buf(), error: std::io::Error::other(e.to_string()) })
 }
 
 #[cfg(test)]

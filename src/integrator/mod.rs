@@ -1,17 +1,18 @@
-//! Rendering a [`Scene`] with Whitted's recursive ray tracer ([`whitted`]) into a
+//! Rendering a [`Scene`] with Whitted's recursive ray tracer (`whitted.rs`) into a
 //! [`Film`].
 //!
 //! * Camera: pinhole or orthographic ([`camera`]); scenes without a camera get
 //!   [`crate::scene::defaults::framing_camera`] around their bounds.
 //! * Sampling: n×n stratified jittered samples per pixel, n = ⌈√spp⌉, box filter,
-//!   seeded per pixel so that renders are deterministic ([`sampler`]).
+//!   seeded per pixel so that renders are deterministic (`sampler.rs`).
 //! * Parallelism: 16×16 tiles on [`crate::accel::thread_pool`]`(settings.threads)`
-//!   ([`tiles`]); progress reported per tile to a callback; cancellation at tile
+//!   (`tiles.rs`); progress reported per tile to a callback; cancellation at tile
 //!   granularity.
 //! * Transport: RGB, or spectral with N wavelengths per camera sample and hero-wavelength
-//!   dispersion ([`spectral`]), chosen by [`transport`] from the scene's
+//!   dispersion (`spectral.rs`), chosen by [`transport`] from the scene's
 //!   [`SpectralMode`]: `auto` goes spectral only when a material is dispersive.
-//! * Statistics: rays by kind, cut branches, TIR events, depth, time ([`stats`]).
+//! * Statistics: rays by kind, cut branches, TIR events, depth, time ([`RenderStats`]).
+//! * Warnings: what the render approximates, returned in [`Render::warnings`].
 //!
 //! ```no_run
 //! # fn main() -> snell::Result<()> {
@@ -25,16 +26,15 @@
 pub mod camera;
 pub mod extent;
 pub mod memory;
-pub mod sampler;
-pub mod spectral;
-pub mod stats;
+pub(crate) mod sampler;
+pub(crate) mod spectral;
+pub(crate) mod stats;
 pub mod surface;
-pub mod tiles;
+pub(crate) mod tiles;
 mod warnings;
-pub mod whitted;
+pub(crate) mod whitted;
 
 pub use stats::{RayKind, RenderStats};
-pub use whitted::MAX_SHADOW_SURFACES;
 
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;

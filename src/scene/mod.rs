@@ -3,7 +3,7 @@
 
 pub mod budget;
 pub mod builtin;
-pub mod camera;
+pub(crate) mod camera;
 pub mod defaults;
 pub mod load;
 pub mod settings;

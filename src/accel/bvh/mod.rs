@@ -52,10 +52,9 @@ mod spatial;
 mod traverse;
 mod wide;
 
-pub use builder::MAX_BINS;
-pub use leaf::{Block, LANES};
+pub(crate) use leaf::{Block, LANES};
 pub use spatial::SpatialSplits;
-pub use wide::{WIDTH, WideNode};
+pub(crate) use wide::{WIDTH, WideNode};
 
 #[cfg(test)]
 mod tests;

@@ -59,8 +59,8 @@ fn main() -> ExitCode {
 ///
 /// # Errors
 /// The load's error, as one line naming the file once ([`load_error`]).
-pub(crate) fn load(path: &Path, options: &snell::scene::LoadOptions) -> anyhow::Result<snell::scene::Scene> {
-    let loaded = snell::scene::load(path, options).map_err(|e| load_error(path, e))?;
+pub(crate) fn load(path: &Path, options: &snell::LoadOptions) -> anyhow::Result<snell::Scene> {
+    let loaded = snell::load(path, options).map_err(|e| load_error(path, e))?;
     warn(&loaded.warnings);
     Ok(loaded.scene)
 }
@@ -80,16 +80,6 @@ fn load_error(scene: &Path, e: snell::Error) -> anyhow::Error {
         e.into()
     } else {
         anyhow::Error::new(e).context(format!("cannot load {}", scene.display()))
-    }
-}
-
-/// A failed write as one line naming the output once, with the OS error once:
-/// `cannot write out.png: Permission denied (os error 13)`. (`{:#}` of the
-/// [`snell::Error::Io`] itself would print its source a second time.)
-pub(crate) fn write_error(e: snell::Error) -> anyhow::Error {
-    match e {
-        snell::Error::Io { path, source } => anyhow::anyhow!("cannot write {}: {source}", path.display()),
-        e => e.into(),
     }
 }
 

@@ -7,11 +7,10 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use snell::film::{self, ImageFormat};
-use snell::integrator::{self, RenderOptions};
+use snell::integrator;
 use snell::scene::builtin;
+use snell::{LoadOptions, RenderOptions, Scene};
 use snell::scene::settings::{AcneMethod, Backend, BuildQuality, FresnelModel, Overrides, SpectralMode};
-
-use crate::write_error;
 
 #[derive(clap::Args)]
 pub struct RenderArgs {
@@ -120,7 +119,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     // Refuse a bad output before any work: its format, and whether its folder takes a
     // file (made and removed at once), so a read-only place fails now, not after the render.
     ImageFormat::from_path(&args.output)?;
-    film::output::check_writable(&args.output).map_err(write_error)?;
+    film::output::check_writable(&args.output)?;
     let mut scene = scene(args)?;
     scene.settings.apply(&args.settings.overrides());
     scene.settings.check()?;
@@ -132,7 +131,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         camera_packets: !args.no_packets,
         ..RenderOptions::default()
     };
-    let render = integrator::render(&scene, &options);
+    let render = snell::render(&scene, &options);
     if let Some((bar, _)) = bar {
         bar.finish_and_clear();
     }
@@ -144,11 +143,11 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         s.width, s.height, s.spp, render.accel.backend, render.accel.primitives, render.stats
     ))?;
     if render.is_complete() {
-        render.film.write(&args.output).map_err(write_error)?;
+        render.film.write(&args.output)?;
         say(&format!("wrote {}\n", args.output.display()))
     } else {
         let partial = film::partial_path(&args.output);
-        render.film.write(&partial).map_err(write_error)?;
+        render.film.write(&partial)?;
         anyhow::bail!(
             "interrupted after {}/{} tiles; wrote the tiles done to {} (the rest are black)",
             render.stats.tiles_done,
@@ -160,13 +159,13 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
 
 /// The scene `args` name: a built-in one when no file has its name, else the file's
 /// (its warnings printed), loaded within the memory limit the render will have.
-fn scene(args: &RenderArgs) -> anyhow::Result<snell::scene::Scene> {
+fn scene(args: &RenderArgs) -> anyhow::Result<Scene> {
     if !args.scene.exists()
         && let Some(scene) = args.scene.to_str().and_then(builtin::by_name)
     {
         return Ok(scene);
     }
-    let options = snell::scene::LoadOptions { memory_limit: args.settings.memory_limit };
+    let options = LoadOptions { memory_limit: args.settings.memory_limit };
     crate::load(&args.scene, &options)
 }
 
