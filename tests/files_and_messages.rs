@@ -10,7 +10,9 @@ use std::process::Command;
 use std::time::{Duration, SystemTime};
 
 use snell::film::{Film, output};
-use snell::scene::{Scene, load_with_warnings};
+use snell::scene::Scene;
+
+use crate::util::load_warned;
 use snell::shading::material::Model;
 
 fn write(dir: &Path, name: &str, bytes: impl AsRef<[u8]>) -> PathBuf {
@@ -30,7 +32,7 @@ fn load(path: &Path) -> Result<(Scene, Vec<String>), String> {
     let (send, receive) = std::sync::mpsc::channel();
     let p = path.to_path_buf();
     std::thread::spawn(move || {
-        let _ = send.send(load_with_warnings(&p).map_err(|e| e.to_string()));
+        let _ = send.send(load_warned(&p).map_err(|e| e.to_string()));
     });
     receive.recv_timeout(Duration::from_secs(10)).unwrap_or_else(|_| panic!("loading {} hung", path.display()))
 }
@@ -259,19 +261,21 @@ fn unwritable_and_odd_outputs_are_named_once() {
     // A folder that does not exist, a folder in the way, a FIFO in the way (not waited on).
     let p = d.join("missing/out.png");
     let e = film.write(&p).unwrap_err().to_string();
-    assert_eq!(e, format!("{}: folder {} does not exist", p.display(), d.join("missing").display()));
+    assert_eq!(e, format!("cannot write {}: folder {} does not exist", p.display(), d.join("missing").display()));
     std::fs::create_dir(d.join("dir.png")).unwrap();
     let e = output::check_writable(&d.join("dir.png")).unwrap_err().to_string();
-    assert_eq!(e, format!("{}: is not a regular file (it is a folder)", d.join("dir.png").display()));
+    assert_eq!(e, format!("cannot write {}: is not a regular file (it is a folder)", d.join("dir.png").display()));
     mkfifo(&d.join("fifo.png"));
     let e = film.write(&d.join("fifo.png")).unwrap_err().to_string();
-    assert_eq!(e, format!("{}: is not a regular file (it is a FIFO)", d.join("fifo.png").display()));
+    assert_eq!(e, format!("cannot write {}: is not a regular file (it is a FIFO)", d.join("fifo.png").display()));
     // A place the OS refuses: named as given, never the temporary file.
     if Path::new("/sys/kernel").is_dir() {
-        let e = output::check_writable(Path::new("/sys/snell-out.png")).unwrap_err().to_string();
-        assert_eq!(e, "/sys/snell-out.png: Permission denied (os error 13)");
+        let e = output::check_writable(Path::new("/sys/snell-out.png")).unwrap_err();
+        assert_eq!(e.to_string(), "cannot write /sys/snell-out.png: Permission denied (os error 13)");
+        // The OS error is in the message, not also a source that would print it twice.
+        assert!(std::error::Error::source(&e).is_none());
         let e = film.write(Path::new("/sys/snell-out.png")).unwrap_err().to_string();
-        assert_eq!(e, "/sys/snell-out.png: Permission denied (os error 13)");
+        assert_eq!(e, "cannot write /sys/snell-out.png: Permission denied (os error 13)");
     }
     assert_eq!(listing(d), ["dir.png", "fifo.png"], "nothing left behind");
     // A symbolic link is kept, and its target replaced.
@@ -330,10 +334,17 @@ fn the_cli_names_files_once_and_checks_the_output_first() {
     assert_eq!(std::fs::read_to_string(d.join("out.png")).unwrap(), "what the user had");
     assert_eq!(listing(d), ["bad.obj", "out.png", "quad.obj"]);
     // And a render replaces it, leaving nothing else.
-    let (code, stdout, _) = run("quad.obj", "out.png");
-    assert_eq!(code, Some(0));
+    let (code, stdout, stderr) = run("quad.obj", "out.png");
+    assert_eq!((code, stderr.as_str()), (Some(0), ""));
     assert!(stdout.ends_with("wrote out.png\n"), "{stdout}");
     assert_eq!(listing(d), ["bad.obj", "out.png", "quad.obj"]);
+    // The render's warnings are printed, one line each.
+    let (code, stdout, stderr) = snell(&["render", "quad.obj", "-o", "out.png", "--height", "6", "--spp", "5"], d);
+    assert_eq!(
+        (code, stderr.as_str()),
+        (Some(0), "warning: spp 5 is not a square: 9 samples per pixel are taken (3×3 stratified)\n")
+    );
+    assert!(stdout.starts_with("640×6, 5 spp, "), "{stdout}");
 }
 
 /// A process ID no process can have: above Linux's PID_MAX_LIMIT (2²²).

@@ -1,17 +1,19 @@
-//! Rendering a [`Scene`] with Whitted's recursive ray tracer ([`whitted`]) into a
+//! Rendering a [`Scene`] with Whitted's recursive ray tracer (`whitted.rs`) into a
 //! [`Film`].
 //!
 //! * Camera: pinhole or orthographic ([`camera`]); scenes without a camera get
 //!   [`crate::scene::defaults::framing_camera`] around their bounds.
 //! * Sampling: n×n stratified jittered samples per pixel, n = ⌈√spp⌉, box filter,
-//!   seeded per pixel so that renders are deterministic ([`sampler`]).
+//!   seeded per pixel so that renders are deterministic (`sampler.rs`).
 //! * Parallelism: 16×16 tiles on [`crate::accel::thread_pool`]`(settings.threads)`
-//!   ([`tiles`]); progress reported per tile to a callback; cancellation at tile
+//!   (`tiles.rs`); progress reported per tile to a callback; cancellation at tile
 //!   granularity.
 //! * Transport: RGB, or spectral with N wavelengths per camera sample and hero-wavelength
-//!   dispersion ([`spectral`]), chosen by [`transport`] from the scene's
+//!   dispersion: one `Whitted` integrator generic over the [`crate::shading::radiance::Radiance`]
+//!   it carries (`whitted.rs`), chosen by [`transport`] from the scene's
 //!   [`SpectralMode`]: `auto` goes spectral only when a material is dispersive.
-//! * Statistics: rays by kind, cut branches, TIR events, depth, time ([`stats`]).
+//! * Statistics: rays by kind, cut branches, TIR events, depth, time ([`RenderStats`]).
+//! * Warnings: what the render approximates, returned in [`Render::warnings`].
 //!
 //! ```no_run
 //! # fn main() -> snell::Result<()> {
@@ -25,13 +27,13 @@
 pub mod camera;
 pub mod extent;
 pub mod memory;
-pub mod sampler;
-pub mod stats;
-pub mod tiles;
-pub mod whitted;
+pub(crate) mod sampler;
+pub(crate) mod stats;
+pub(crate) mod tiles;
+mod warnings;
+pub(crate) mod whitted;
 
 pub use stats::{RayKind, RenderStats};
-pub use whitted::MAX_SHADOW_SURFACES;
 
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
@@ -90,7 +92,11 @@ pub struct Render {
     pub stats: RenderStats,
     /// The accelerator that answered the rays.
     pub accel: AccelInfo,
-    /// Things the user should know (unsupported settings that were approximated).
+    /// What the render could not do exactly as asked, and did instead, one line each:
+    /// spp that is not a square (rounded up), a camera made for another aspect ratio
+    /// than the image's, an orthographic view that stretches the image, a texture on a
+    /// UV set past the last one kept; and, from [`render`]'s build, `quality = low` on
+    /// our BVH and `threads` with Embree's build. The library prints nothing.
     pub warnings: Vec<String>,
 }
 
@@ -161,12 +167,14 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Render> {
     let build_seconds = start.elapsed().as_secs_f64();
     let mut render = render_on(&pool, scene, accel.as_ref(), options)?;
     render.stats.build_seconds = build_seconds;
+    render.warnings.extend(warnings::of_build(&scene.settings, render.accel.backend));
     Ok(render)
 }
 
 /// Renders `scene` with an accelerator already built over `scene.shapes` and
 /// `scene.instances` ([`accel::build_instanced`]; on a new
-/// [`accel::thread_pool`]); `build_seconds` stays 0.
+/// [`accel::thread_pool`]); `build_seconds` stays 0, and the warnings are the scene's
+/// alone (none about a build the caller made).
 ///
 /// # Errors
 /// As [`render`], without the build's.
@@ -181,7 +189,7 @@ fn render_on(pool: &rayon::ThreadPool, scene: &Scene, accel: &dyn Accel, options
     let s = &scene.settings;
     let camera = camera::CameraRays::new(&crate::scene::defaults::render_camera(scene), s.width, s.height)?;
     let whitted = whitted::Whitted::new(scene, accel)?;
-    let warnings = Vec::new();
+    let warnings = warnings::of_scene(scene);
     let (wavelengths, why) = transport(scene);
     let mut film = Film::new(s.width, s.height);
     let stats = pool.install(|| {

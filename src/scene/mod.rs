@@ -3,7 +3,7 @@
 
 pub mod budget;
 pub mod builtin;
-pub mod camera;
+pub(crate) mod camera;
 pub mod defaults;
 pub mod load;
 pub mod settings;
@@ -12,7 +12,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 pub use camera::{Camera, Fov, Projection};
-pub use load::{LoadOptions, load, load_with, load_with_warnings};
+pub use load::{LoadOptions, Loaded, load};
 pub use settings::RenderSettings;
 
 use glam::{Mat4, Vec2, Vec3, Vec4};

@@ -55,7 +55,7 @@ mod two_level;
 mod wide;
 
 pub use builder::MAX_BINS;
-pub use node::{Block, LANES, Node, NodePair, WIDTH, WideNode};
+pub(crate) use node::{Block, LANES, WIDTH, WideNode};
 pub use spatial::SpatialSplits;
 pub use two_level::TwoLevel;
 
