@@ -98,6 +98,7 @@ step "clippy (Embree)" cargo clippy --release --all-targets -- -D warnings
 step "clippy (pure Rust)" cargo clippy --release --all-targets --no-default-features --features cli -- -D warnings
 step "clippy (library alone)" cargo clippy --release --lib --no-default-features -- -D warnings
 step "library dependencies (no CLI crates)" library_dependencies
+step "rustdoc (no broken or private links)" env RUSTDOCFLAGS="-D warnings" cargo doc --release --no-deps --lib
 step "tests (Embree ${embree_version:-?}, default ISA)" cargo test --release --no-fail-fast
 for isa in $(cpu_isas); do
     if SNELL_EMBREE_CONFIG=isa=$isa cargo run --release -q -- info >/dev/null 2>&1; then

@@ -42,7 +42,7 @@ fn in_scene(scene: &Scene, e: Error) -> Error {
 /// As [`estimate`]; and when the whole is over the memory limit, [`Error::Load`]
 /// naming the scene's file ([`Error::Invalid`] for a scene without one): "the scene
 /// needs about 5.2 GiB (87.0M triangles: ...), over the memory limit of 3.0 GiB (80% of
-/// the 3.8 GiB address-space limit); raise it with --memory-limit or [render]
+/// the 3.8 GiB address-space limit); raise it with --memory-limit or `[render]`
 /// memory_limit".
 pub fn check(scene: &Scene) -> Result<Estimate> {
     let limits = scene.settings.limits();

@@ -5,7 +5,7 @@
 //! # The limits
 //!
 //! * **Memory limit** (`--memory-limit`, `[render] memory_limit`,
-//!   [`RenderSettings::memory_limit`]): by default 80% ([`MEMORY_PERCENT`]) of the
+//!   [`RenderSettings::memory_limit`]): by default 80% ([`MEMORY_PERCENT`](crate::memory::MEMORY_PERCENT)) of the
 //!   smallest limit the machine sets the process ([`MachineMemory`]: physical memory,
 //!   `ulimit -v`, cgroup). The other 20% is for what the estimate does not count: the
 //!   program, its libraries and thread stacks (10–13 MB resident), the allocator's
@@ -14,11 +14,11 @@
 //!   100 MB), fragmentation, and the rest of the machine.
 //! * **Texture budget** (`--texture-budget`, `[render] texture_budget`,
 //!   [`RenderSettings::texture_budget`]): the most one decoded texture may take, 2 GiB
-//!   by default ([`DEFAULT_TEXTURE_BUDGET`]). Textures are decoded to linear float RGBA
+//!   by default ([`DEFAULT_TEXTURE_BUDGET`](crate::memory::DEFAULT_TEXTURE_BUDGET)). Textures are decoded to linear float RGBA
 //!   (16 B per texel) with their mip pyramid (about 4/3 of that): an 8192² texture, the
 //!   largest size in common use, takes 1.43 GB (1.33 GiB) and fits; 11500² (2.63 GiB) and
 //!   16384² (5.33 GiB) must be asked for. All the textures of a scene together may take
-//!   the larger of 8 GiB ([`DEFAULT_TEXTURES_TOTAL`]) and the texture budget, and never
+//!   the larger of 8 GiB ([`DEFAULT_TEXTURES_TOTAL`](crate::memory::DEFAULT_TEXTURES_TOTAL)) and the texture budget, and never
 //!   more than the memory limit. A setting raises (or lowers) the per-texture budget
 //!   and with it that total.
 //!

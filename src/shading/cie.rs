@@ -2,7 +2,7 @@
 //! CIE standard illuminant D65, and XYZ → linear sRGB.
 //!
 //! * Colour matching functions x̄, ȳ, z̄: the CIE 1931 2° table at 1 nm
-//!   ([`super::cie_1931`]), linearly interpolated between its samples.
+//!   (`cie_1931.rs`), linearly interpolated between its samples.
 //! * D65: the CIE relative spectral power distribution (ISO 11664-2), 360–830 nm at
 //!   10 nm, linearly interpolated.
 //! * Blackbody emitters: Planck's law B(λ, T) ∝ λ⁻⁵/(exp(c₂/(λT)) − 1), with

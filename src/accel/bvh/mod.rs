@@ -10,12 +10,12 @@
 //!   on the dragon they gain a few percent on incoherent rays for over twice
 //!   Embree's build time.
 //! * Layout: 32-byte nodes; the two children of an interior node are adjacent
-//!   and share one 64-byte, cache-line-aligned [`NodePair`], stored plane by
+//!   and share one 64-byte, cache-line-aligned `NodePair`, stored plane by
 //!   plane so one 4-wide SIMD test covers both boxes; the binary tree is then
-//!   collapsed into 8-wide nodes ([`WideNode`]) with the children that minimise
+//!   collapsed into 8-wide nodes (`WideNode`) with the children that minimise
 //!   the wide tree's SAH (a dynamic program over the binary tree, H. Ylitie, T.
 //!   Karras, S. Laine, HPG 2017), tested four children at a time. Primitives are
-//!   copied into leaf order four to a [`Block`], coordinates lane by lane, so a leaf is a run of
+//!   copied into leaf order four to a `Block`, coordinates lane by lane, so a leaf is a run of
 //!   blocks and one 4-wide watertight test covers four triangles; the SAH counts
 //!   leaf cost in blocks (Embree's triangle4 leaves). Nodes and blocks of a large
 //!   tree live on transparent huge pages where the system has them (`pages.rs`),
@@ -246,7 +246,7 @@ impl Bvh {
         self.primitives
     }
 
-    /// Number of primitive blocks (each holds one to [`LANES`] primitives).
+    /// Number of primitive blocks (each holds one to four primitives).
     #[must_use]
     pub fn block_count(&self) -> usize {
         self.blocks.len()

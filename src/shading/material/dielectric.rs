@@ -9,7 +9,7 @@
 //! material (n₂); a ray leaving goes from the material into the medium outside it.
 //!
 //! * `ior`: n (dispersive models are evaluated at 589.3 nm in RGB, per wavelength in
-//!   spectral transport; see [`super::ior`] and [`Split`]);
+//!   spectral transport; see [`crate::shading::ior`] and [`Split`]);
 //!   `Ior::Constant(∞)` is a perfect reflector (F = 1, nothing transmitted).
 //! * `transmission_tint`, `reflection_tint`: multiply the two branches (default white).
 //! * `attenuation`: Beer–Lambert absorption inside, σ = −ln(color)/distance per

@@ -41,7 +41,7 @@ impl Procedural {
         self.pattern.value(p * self.frequency)
     }
 
-    /// The colour at `p`: (1 − f)·colors[0] + f·colors[1].
+    /// The colour at `p`: (1 − f)·`colors[0]` + f·`colors[1]`.
     #[must_use]
     pub fn color(&self, p: Vec3) -> Rgb {
         self.colors[0].lerp(self.colors[1], self.value(p))

@@ -45,8 +45,8 @@
 //! | glTF | snell |
 //! |---|---|
 //! | `KHR_materials_transmission` factor > 0 | [`Model::Dielectric`](crate::shading::material::Model): tint = base, n from `KHR_materials_ior` (default 1.5; 0 ↦ ∞) |
-//! | … with `KHR_materials_dispersion` d > 0 | [`Ior::Abbe`](crate::scene::material::Ior) { n_d: ior, v_d: 20/d } |
-//! | … with `KHR_materials_volume` thickness > 0 | solid; attenuationColor/Distance ↦ [`Attenuation`](crate::scene::material::Attenuation) |
+//! | … with `KHR_materials_dispersion` d > 0 | [`Ior::Abbe`](crate::shading::ior::Ior) { n_d: ior, v_d: 20/d } |
+//! | … with `KHR_materials_volume` thickness > 0 | solid; attenuationColor/Distance ↦ [`Attenuation`](crate::shading::material::Attenuation) |
 //! | … without volume, or thickness 0 | thin-walled |
 //! | m ≥ 0.5 and r < 0.3 | [`Model::Mirror`](crate::shading::material::Model), reflectance = base |
 //! | m ≥ 0.5, r ≥ 0.3 | Phong: diffuse = base·(1−m), specular = 0.04·(1−m) + base·m (base texture on both), exponent 2/α² − 2 |

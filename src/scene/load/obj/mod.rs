@@ -12,7 +12,7 @@
 //!
 //! OBJ and MTL files are text: UTF-8, or with a few bytes of a legacy encoding in names
 //! and comments (Blender's and 3ds Max's exporters write Latin-1), which are read as
-//! Latin-1 with a warning ([`crate::scene::load::diag::decode_text`]); a file that looks binary (a
+//! Latin-1 with a warning (`decode_text` in `scene/load/diag.rs`); a file that looks binary (a
 //! NUL byte, a PNG or ZIP magic, many control bytes) is refused naming what it is.
 //!
 //! # Materials
