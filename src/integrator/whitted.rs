@@ -136,7 +136,9 @@ struct Shading<'s> {
     /// Unit direction of the arriving ray.
     d: Vec3,
     material: u32,
-    model: Cow<'s, Model>,
+    /// The material's model, or its textured copy (in the caller's slot, so that an
+    /// untextured hit copies no model).
+    model: &'s Model,
     emission: crate::color::Rgb,
 }
 
@@ -283,7 +285,8 @@ impl<'a> Whitted<'a> {
         if throughput.is_black() {
             return;
         }
-        let s = self.shading(&mut sp, &hit, b.ray.d.normalize(), b.cone.width_at(dist));
+        let mut textured = None;
+        let s = self.shading(&mut sp, &hit, b.ray.d.normalize(), b.cone.width_at(dist), &mut textured);
         let mut local = R::emitted(s.emission, wl);
         if s.model.reflects_light() {
             let direct = self.direct(&s, wl, stats);
@@ -318,13 +321,27 @@ impl<'a> Whitted<'a> {
     /// The hit at `sp` of a ray of unit direction `d` whose cone is `width` wide there,
     /// ready to shade: its material with the textures applied (the shading normal of
     /// `sp` too), and the normals oriented for the ray.
-    fn shading(&self, sp: &mut SurfacePoint, hit: &Hit, d: Vec3, width: f32) -> Shading<'_> {
+    #[inline(always)]
+    fn shading<'s>(
+        &'s self,
+        sp: &mut SurfacePoint,
+        hit: &Hit,
+        d: Vec3,
+        width: f32,
+        slot: &'s mut Option<Model>,
+    ) -> Shading<'s> {
         let id = self.material_id(hit);
         let material = self.material(id);
         let textured = self.textured(id, sp, hit, (d, width));
         let (model, emission) = match &textured {
-            Some((t, q)) => (material.model.textured(t, q), t.emission(material.emission, q)),
-            None => (Cow::Borrowed(&material.model), material.emission),
+            Some((t, q)) => {
+                let model = match material.model.textured(t, q) {
+                    Cow::Borrowed(m) => m,
+                    Cow::Owned(m) => &*slot.insert(m),
+                };
+                (model, t.emission(material.emission, q))
+            }
+            None => (&material.model, material.emission),
         };
         Shading { sp: *sp, normals: Normals::new(sp.ng, sp.ns, d), d, material: id, model, emission }
     }

@@ -201,7 +201,7 @@ impl Model {
     }
 
     /// The lobes the ray `at`, carrying `throughput` at the wavelengths `wl`, sends on.
-    #[inline]
+    #[inline(always)]
     #[must_use]
     pub fn scatter<R: Radiance>(&self, at: &Incident, throughput: R, wl: &R::Wavelengths) -> Scattered<R> {
         match self {
