@@ -52,6 +52,7 @@ mod pages;
 mod spatial;
 mod traverse;
 mod two_level;
+mod validate;
 mod wide;
 
 pub use builder::MAX_BINS;
@@ -68,15 +69,11 @@ mod tests_random;
 #[cfg(test)]
 mod tests_spatial;
 
-use std::collections::{HashMap, HashSet};
 use std::sync::OnceLock;
 use std::time::Instant;
 
-use glam::Vec3;
-
 use crate::accel::{Accel, AccelInfo, Backend, Hit};
-use crate::geom::Shape;
-use crate::geom::{Aabb, Ray};
+use crate::geom::{Ray, Shape};
 use pages::PageArray;
 
 /// Build parameters of the BVH.
@@ -269,131 +266,6 @@ impl Bvh {
     #[must_use]
     pub fn memory_bytes(&self) -> usize {
         size_of::<Bvh>() + self.nodes.bytes() + self.blocks.bytes()
-    }
-
-    /// Checks the tree's invariants, for tests and debugging: every node's box
-    /// holds its children's (or its primitives'), the leaves' block ranges cover
-    /// every block exactly once, every node is referenced once, leaves respect the
-    /// size bound, the depth fits the traversal stack, and every primitive is
-    /// stored once (a partial block's padding lanes repeat their previous lane).
-    ///
-    /// # Errors
-    /// A description of the first violation found.
-    pub fn validate(&self) -> Result<(), String> {
-        if self.primitives == 0 {
-            return if self.nodes.is_empty() && self.blocks.is_empty() {
-                Ok(())
-            } else {
-                Err("empty tree with nodes".into())
-            };
-        }
-        let contains =
-            |outer: &Aabb, inner: &Aabb| outer.min.cmple(inner.min).all() && outer.max.cmpge(inner.max).all();
-        let mut block_seen = vec![false; self.blocks.len()];
-        let mut node_seen = vec![false; self.nodes.len()];
-        let mut ids = HashSet::with_capacity(self.primitives);
-        // With spatial splits: per primitive, its box and the union of its leaves' boxes.
-        let mut covered: HashMap<(u32, u32), (Aabb, Aabb)> = HashMap::new();
-        let mut max_depth = 0;
-        // (node index, its box in the parent, or none for the root; depth)
-        let mut stack: Vec<(usize, Option<Aabb>, usize)> = vec![(0, None, 1)];
-        while let Some((n, parent, depth)) = stack.pop() {
-            let Some(node) = self.nodes.get(n) else {
-                return Err(format!("child node {n} outside {} nodes", self.nodes.len()));
-            };
-            if std::mem::replace(&mut node_seen[n], true) {
-                return Err(format!("node {n} referenced twice"));
-            }
-            let mut used = 0;
-            for i in 0..WIDTH {
-                let slot = node.slot(i);
-                let bounds = slot.aabb();
-                if bounds.is_empty() {
-                    if slot.count != 0 {
-                        return Err(format!("empty box with primitives in node {n}"));
-                    }
-                    continue;
-                }
-                used += 1;
-                if let Some(p) = parent
-                    && !contains(&p, &bounds)
-                {
-                    return Err(format!("child {i} of node {n} outside its parent's box"));
-                }
-                if !slot.is_leaf() {
-                    stack.push((slot.offset as usize, Some(bounds), depth + 1));
-                    continue;
-                }
-                max_depth = max_depth.max(depth);
-                let (triangles, spheres) = leaf::parts(slot.count);
-                let first = slot.offset as usize;
-                let Some(range) = self.blocks.get(first..first + triangles + spheres) else {
-                    return Err(format!("leaf blocks {first}+{} outside {}", triangles + spheres, self.blocks.len()));
-                };
-                let mut count = 0;
-                let mut in_leaf = HashSet::new();
-                for (j, block) in range.iter().enumerate() {
-                    if std::mem::replace(&mut block_seen[first + j], true) {
-                        return Err(format!("block {} in two leaves", first + j));
-                    }
-                    for lane in (0..LANES).filter(|&l| !block.is_padding(l)) {
-                        count += 1;
-                        let b = if j < triangles {
-                            Aabb::from_points(block.triangle(lane).map(Vec3::from_array))
-                        } else {
-                            let (c, r) = block.sphere(lane);
-                            builder::sphere_bounds(c, r)
-                        };
-                        let id = (block.geom_id[lane], block.prim_id[lane]);
-                        if self.spatial {
-                            // A piece of the primitive: the leaf's box meets its box.
-                            let meet = Aabb { min: bounds.min.max(b.min), max: bounds.max.min(b.max) };
-                            if meet.min.cmpgt(meet.max).any() {
-                                return Err(format!("lane {lane} of block {} misses its leaf's box", first + j));
-                            }
-                            let c = covered.entry(id).or_insert((b, bounds));
-                            c.1 = c.1.union(bounds);
-                            if !in_leaf.insert(id) {
-                                return Err(format!("primitive ({}, {}) twice in one leaf", id.0, id.1));
-                            }
-                            ids.insert(id);
-                            continue;
-                        }
-                        if !contains(&bounds, &b) {
-                            return Err(format!("lane {lane} of block {} outside its leaf's box", first + j));
-                        }
-                        if !ids.insert(id) {
-                            return Err(format!(
-                                "primitive ({}, {}) stored twice",
-                                block.geom_id[lane], block.prim_id[lane]
-                            ));
-                        }
-                    }
-                }
-                if count > self.options.max_leaf_size {
-                    return Err(format!("leaf of {count} > {} primitives", self.options.max_leaf_size));
-                }
-            }
-            if used == 0 || (used == 1 && n != 0) {
-                return Err(format!("node {n} with {used} children"));
-            }
-        }
-        if let Some(i) = block_seen.iter().position(|&s| !s) {
-            return Err(format!("block {i} in no leaf"));
-        }
-        if let Some(n) = node_seen.iter().position(|&s| !s) {
-            return Err(format!("node {n} unreachable"));
-        }
-        if let Some((id, _)) = covered.iter().find(|(_, (b, leaves))| !contains(leaves, b)) {
-            return Err(format!("primitive ({}, {}) not covered by its leaves' boxes", id.0, id.1));
-        }
-        if ids.len() != self.primitives {
-            return Err(format!("{} primitives stored, {} built", ids.len(), self.primitives));
-        }
-        if max_depth > self.depth + 1 || self.depth >= MAX_DEPTH {
-            return Err(format!("wide depth {max_depth} (binary {}, limit {MAX_DEPTH})", self.depth));
-        }
-        Ok(())
     }
 }
 

@@ -276,84 +276,155 @@ const SBIN_EMPTY: SBin = SBin { bounds: BoxA::EMPTY, entry: 0, exit: 0 };
 
 type SBins = [[SBin; MAX_BINS]; 3];
 
+/// The spatial bins of a node: `nb` equal slabs of its extent per axis, on the axes
+/// where the extent is neither flat nor infinite (`ok`).
+struct Grid {
+    nb: usize,
+    lo: [f32; 3],
+    extent: [f32; 3],
+    ok: [bool; 3],
+    scale: [f32; 3],
+}
+
+impl Grid {
+    fn new(nb: usize, ext: &Extent) -> Grid {
+        let extent = (ext.bounds.max - ext.bounds.min).to_array();
+        Grid {
+            nb,
+            lo: ext.bounds.min.to_array(),
+            extent,
+            ok: extent.map(|e| e > 0.0 && e.is_finite()),
+            scale: extent.map(|e| nb as f32 / e),
+        }
+    }
+
+    /// The plane on `axis` below bin `i` (`nb`: the extent's upper side).
+    fn plane(&self, axis: usize, i: usize) -> f32 {
+        self.lo[axis] + self.extent[axis] * (i as f32 / self.nb as f32)
+    }
+
+    /// The bin of coordinate `c` on `axis`.
+    fn bin(&self, axis: usize, c: f32) -> usize {
+        (((c - self.lo[axis]) * self.scale[axis]) as usize).min(self.nb - 1)
+    }
+}
+
+/// Per axis the bins, and the scratch boxes of one triangle's parts per bin (boxed:
+/// too large for the stacks of rayon's folds).
+type Binned = Box<(SBins, [BoxA; MAX_BINS])>;
+
+fn no_bins() -> Binned {
+    Box::new(([[SBIN_EMPTY; MAX_BINS]; 3], [BoxA::EMPTY; MAX_BINS]))
+}
+
 /// The cheapest spatial split that duplicates at most `budget` references.
 fn find_spatial(s: &SCtx, refs: &[Ref], ext: &Extent, budget: usize) -> Option<SpatialSplit> {
-    let nb = s.bins;
-    let lo = ext.bounds.min.to_array();
-    let extent = (ext.bounds.max - ext.bounds.min).to_array();
-    let ok = extent.map(|e| e > 0.0 && e.is_finite());
-    let scale = extent.map(|e| nb as f32 / e);
-    let plane = |axis: usize, i: usize| lo[axis] + extent[axis] * (i as f32 / nb as f32);
-    let bin = |axis: usize, c: f32| (((c - lo[axis]) * scale[axis]) as usize).min(nb - 1);
-    let fill = |mut acc: Box<(SBins, [BoxA; MAX_BINS])>, r: &Ref| {
-        let (bins, parts) = &mut *acc;
-        let span = [0, 1, 2]
-            .map(|axis| if ok[axis] { (bin(axis, r.bounds.min[axis]), bin(axis, r.bounds.max[axis])) } else { (0, 0) });
-        let v = if span.iter().any(|&(b0, b1)| b0 != b1) { vertices(s.shapes, r) } else { None };
-        for axis in (0..3).filter(|&a| ok[a]) {
-            let (b0, b1) = span[axis];
-            let axis_bins = &mut bins[axis];
-            axis_bins[b0].entry += 1;
-            axis_bins[b1].exit += 1;
-            if b0 == b1 {
-                axis_bins[b0].bounds = axis_bins[b0].bounds.union(r.bounds);
-            } else {
-                let Some(v) = &v else {
-                    for (b, sb) in axis_bins.iter_mut().enumerate().take(b1 + 1).skip(b0) {
-                        sb.bounds = sb.bounds.union(clip(r, None, axis, plane(axis, b), plane(axis, b + 1)));
-                    }
-                    continue;
-                };
-                // The triangle's vertices and its edges' crossings of the planes
-                // between, each in the bins it bounds, then cut to the slabs.
-                let vb = v.map(|p| bin(axis, p[axis]).clamp(b0, b1));
-                for (p, &b) in v.iter().zip(&vb) {
-                    parts[b] = parts[b].grow(*p);
-                }
-                for i in 0..3 {
-                    let (j, k) = (i, (i + 1) % 3);
-                    let (p, q) = (v[j], v[k]);
-                    for c in vb[j].min(vb[k]) + 1..=vb[j].max(vb[k]) {
-                        let pl = plane(axis, c);
-                        if (p[axis] < pl && pl < q[axis]) || (q[axis] < pl && pl < p[axis]) {
-                            let x = edge_point(p, q, axis, pl);
-                            parts[c - 1] = parts[c - 1].grow(x.0).grow(x.1);
-                            parts[c] = parts[c].grow(x.0).grow(x.1);
-                        }
-                    }
-                }
-                for (b, sb) in axis_bins.iter_mut().enumerate().take(b1 + 1).skip(b0) {
-                    let mut slab = r.bounds;
-                    slab.min[axis] = slab.min[axis].max(plane(axis, b));
-                    slab.max[axis] = slab.max[axis].min(plane(axis, b + 1));
-                    let part = intersection(std::mem::replace(&mut parts[b], BoxA::EMPTY), slab);
-                    if !is_empty(&part) {
-                        sb.bounds = sb.bounds.union(part);
-                    }
-                }
-            }
-        }
-        acc
-    };
-    let merge = |mut a: Box<(SBins, [BoxA; MAX_BINS])>, b: Box<(SBins, [BoxA; MAX_BINS])>| {
-        for (x, y) in a.0.iter_mut().flatten().zip(b.0.iter().flatten()) {
-            x.bounds = x.bounds.union(y.bounds);
-            x.entry += y.entry;
-            x.exit += y.exit;
-        }
-        a
-    };
-    let empty = || Box::new(([[SBIN_EMPTY; MAX_BINS]; 3], [BoxA::EMPTY; MAX_BINS]));
+    let grid = Grid::new(s.bins, ext);
+    let fill = |acc: Binned, r: &Ref| bin_reference(s, &grid, acc, r);
     let bins = if refs.len() >= PARALLEL_THRESHOLD {
-        refs.par_chunks(4096).map(|c| c.iter().fold(empty(), fill)).reduce(empty, merge)
+        refs.par_chunks(4096).map(|c| c.iter().fold(no_bins(), fill)).reduce(no_bins, merge_bins)
     } else {
-        refs.iter().fold(empty(), fill)
+        refs.iter().fold(no_bins(), fill)
     };
-    let n = refs.len();
     let inv_area = 1.0 / ext.bounds.half_area().max(f32::MIN_POSITIVE);
     let mut best: Option<SpatialSplit> = None;
-    for (axis, axis_bins) in bins.0.iter().enumerate().filter(|&(a, _)| ok[a]) {
-        let axis_bins = &axis_bins[..nb];
+    for (axis, axis_bins) in bins.0.iter().enumerate().filter(|&(a, _)| grid.ok[a]) {
+        let sweep = Sweep { grid: &grid, axis, max_refs: refs.len() + budget, inv_area };
+        sweep.best_plane(s, &axis_bins[..grid.nb], &mut best);
+    }
+    best
+}
+
+/// Bins one reference on every axis: an entry in its first bin, an exit in its last,
+/// and its part in each bin it spans grown into that bin's box.
+fn bin_reference(s: &SCtx, grid: &Grid, mut acc: Binned, r: &Ref) -> Binned {
+    let (bins, parts) = &mut *acc;
+    let span = [0, 1, 2].map(|axis| {
+        if grid.ok[axis] { (grid.bin(axis, r.bounds.min[axis]), grid.bin(axis, r.bounds.max[axis])) } else { (0, 0) }
+    });
+    let v = if span.iter().any(|&(b0, b1)| b0 != b1) { vertices(s.shapes, r) } else { None };
+    for axis in (0..3).filter(|&a| grid.ok[a]) {
+        let (b0, b1) = span[axis];
+        let axis_bins = &mut bins[axis];
+        axis_bins[b0].entry += 1;
+        axis_bins[b1].exit += 1;
+        if b0 == b1 {
+            axis_bins[b0].bounds = axis_bins[b0].bounds.union(r.bounds);
+        } else if let Some(v) = &v {
+            bin_triangle_parts(grid, axis, r, v, (b0, b1), axis_bins, parts);
+        } else {
+            for (b, sb) in axis_bins.iter_mut().enumerate().take(b1 + 1).skip(b0) {
+                sb.bounds = sb.bounds.union(clip(r, None, axis, grid.plane(axis, b), grid.plane(axis, b + 1)));
+            }
+        }
+    }
+    acc
+}
+
+/// Grows the bins `b0..=b1` on `axis` by the parts of triangle `v` (reference `r`)
+/// in their slabs: its vertices and its edges' crossings of the planes between, each
+/// in the bins it bounds, then cut to the slabs. `parts` is left empty.
+fn bin_triangle_parts(
+    grid: &Grid,
+    axis: usize,
+    r: &Ref,
+    v: &[Vec3A; 3],
+    (b0, b1): (usize, usize),
+    axis_bins: &mut [SBin; MAX_BINS],
+    parts: &mut [BoxA; MAX_BINS],
+) {
+    let vb = v.map(|p| grid.bin(axis, p[axis]).clamp(b0, b1));
+    for (p, &b) in v.iter().zip(&vb) {
+        parts[b] = parts[b].grow(*p);
+    }
+    for i in 0..3 {
+        let (j, k) = (i, (i + 1) % 3);
+        let (p, q) = (v[j], v[k]);
+        for c in vb[j].min(vb[k]) + 1..=vb[j].max(vb[k]) {
+            let pl = grid.plane(axis, c);
+            if (p[axis] < pl && pl < q[axis]) || (q[axis] < pl && pl < p[axis]) {
+                let x = edge_point(p, q, axis, pl);
+                parts[c - 1] = parts[c - 1].grow(x.0).grow(x.1);
+                parts[c] = parts[c].grow(x.0).grow(x.1);
+            }
+        }
+    }
+    for (b, sb) in axis_bins.iter_mut().enumerate().take(b1 + 1).skip(b0) {
+        let mut slab = r.bounds;
+        slab.min[axis] = slab.min[axis].max(grid.plane(axis, b));
+        slab.max[axis] = slab.max[axis].min(grid.plane(axis, b + 1));
+        let part = intersection(std::mem::replace(&mut parts[b], BoxA::EMPTY), slab);
+        if !is_empty(&part) {
+            sb.bounds = sb.bounds.union(part);
+        }
+    }
+}
+
+/// Two halves' bins as one: boxes united, entries and exits added.
+fn merge_bins(mut a: Binned, b: Binned) -> Binned {
+    for (x, y) in a.0.iter_mut().flatten().zip(b.0.iter().flatten()) {
+        x.bounds = x.bounds.union(y.bounds);
+        x.entry += y.entry;
+        x.exit += y.exit;
+    }
+    a
+}
+
+/// The SAH sweep over one axis's spatial bins.
+struct Sweep<'a> {
+    grid: &'a Grid,
+    axis: usize,
+    /// Most references both sides may hold together (the node's plus the budget).
+    max_refs: usize,
+    /// 1 / the node's half area.
+    inv_area: f32,
+}
+
+impl Sweep<'_> {
+    /// Replaces `best` by this axis's cheapest plane where it is cheaper: the sides'
+    /// boxes and counts swept from the right, then each plane costed from the left.
+    fn best_plane(&self, s: &SCtx, axis_bins: &[SBin], best: &mut Option<SpatialSplit>) {
+        let nb = axis_bins.len();
         let mut right_box = [BoxA::EMPTY; MAX_BINS];
         let mut right_count = [0usize; MAX_BINS];
         let (mut acc, mut count) = (BoxA::EMPTY, 0);
@@ -368,15 +439,15 @@ fn find_spatial(s: &SCtx, refs: &[Ref], ext: &Extent, budget: usize) -> Option<S
             acc = acc.union(axis_bins[i - 1].bounds);
             count += axis_bins[i - 1].entry as usize;
             let (nl, nr) = (count, right_count[i]);
-            if nl == 0 || nr == 0 || nl + nr > n + budget {
+            if nl == 0 || nr == 0 || nl + nr > self.max_refs {
                 continue;
             }
             let cost = s.ctx.traversal_cost
-                + (acc.half_area() * blocks(nl) + right_box[i].half_area() * blocks(nr)) * inv_area;
+                + (acc.half_area() * blocks(nl) + right_box[i].half_area() * blocks(nr)) * self.inv_area;
             if best.is_none_or(|b| cost < b.cost) {
-                best = Some(SpatialSplit {
-                    axis,
-                    plane: plane(axis, i),
+                *best = Some(SpatialSplit {
+                    axis: self.axis,
+                    plane: self.grid.plane(self.axis, i),
                     cost,
                     left: acc,
                     right: right_box[i],
@@ -386,7 +457,6 @@ fn find_spatial(s: &SCtx, refs: &[Ref], ext: &Extent, budget: usize) -> Option<S
             }
         }
     }
-    best
 }
 
 /// Distributes `refs` by the spatial split `sp`, clipping or unsplitting the

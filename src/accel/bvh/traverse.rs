@@ -22,12 +22,10 @@ use super::Kernel;
 #[cfg(target_arch = "x86_64")]
 use super::avx2::{self, Slab8, Watertight8};
 use super::intersect::{Watertight, Watertight4, sphere, sphere_normal};
-use super::leaf;
 use super::node::{Block, GROUPS, LANES, WIDTH, WideNode};
-use super::{Bvh, MAX_DEPTH};
-use crate::geom::Ray;
+use super::{Bvh, MAX_DEPTH, leaf};
 use crate::geom::float::gamma;
-use crate::geom::{Hit, triangle_normal};
+use crate::geom::{Hit, Ray, triangle_normal};
 
 /// The per-ray constants of the slab test.
 #[derive(Clone, Copy, Debug)]
@@ -103,6 +101,39 @@ fn prefetch(p: *const u8, bytes: usize) {
         avx2::prefetch(p.wrapping_add(line));
         #[cfg(not(target_arch = "x86_64"))]
         let _ = p;
+    }
+}
+
+/// Starts fetching the children of `node` that `mask` says are hit (an interior
+/// child's node, a leaf's first two blocks). Worth it when several are: the nearest is
+/// needed next, the others overlap their cache misses with its subtree.
+#[inline(always)]
+fn prefetch_children(node: &WideNode, mask: u32, nodes: &[WideNode], blocks: &[Block]) {
+    let mut bits = mask;
+    while bits != 0 {
+        let i = bits.trailing_zeros() as usize & (WIDTH - 1);
+        bits &= bits - 1;
+        let (child, count) = (node.child[i] as usize, node.count[i]);
+        if count == 0 {
+            prefetch(nodes.as_ptr().wrapping_add(child).cast(), size_of::<WideNode>());
+        } else {
+            let (tb, sb) = leaf::parts(count);
+            let bytes = (tb + sb).min(2) * size_of::<Block>();
+            prefetch(blocks.as_ptr().wrapping_add(child).cast(), bytes);
+        }
+    }
+}
+
+/// Sorts a node's hit children on the stack by distance, farthest first, so that the
+/// nearest comes off next (an insertion sort: at most [`WIDTH`] entries, mostly few).
+#[inline(always)]
+fn nearest_last(hits: &mut [Entry]) {
+    for i in 1..hits.len() {
+        let mut j = i;
+        while j > 0 && hits[j - 1].2 < hits[j].2 {
+            hits.swap(j - 1, j);
+            j -= 1;
+        }
     }
 }
 
@@ -416,21 +447,10 @@ impl Bvh {
                 let node = &nodes[offset];
                 let (mut mask, t) = enter(node, *t_max);
                 if mask != 0 {
-                    // With several children hit, start fetching them all now: the
-                    // nearest is needed next, the others overlap their misses with its
-                    // subtree. A lone hit child is loaded right away anyway.
-                    let mut bits = if mask & (mask - 1) != 0 { mask } else { 0 };
-                    while bits != 0 {
-                        let i = bits.trailing_zeros() as usize & (WIDTH - 1);
-                        bits &= bits - 1;
-                        let (child, count) = (node.child[i] as usize, node.count[i]);
-                        if count == 0 {
-                            prefetch(nodes.as_ptr().wrapping_add(child).cast(), size_of::<WideNode>());
-                        } else {
-                            let (tb, sb) = leaf::parts(count);
-                            let bytes = (tb + sb).min(2) * size_of::<Block>();
-                            prefetch(blocks.as_ptr().wrapping_add(child).cast(), bytes);
-                        }
+                    // With several children hit, start fetching them all now; a lone
+                    // hit child is loaded right away anyway.
+                    if mask & (mask - 1) != 0 {
+                        prefetch_children(node, mask, nodes, blocks);
                     }
                     // One child hit (the common case): visit it; two: the nearer
                     // first; more: sort them on the stack, farthest deepest.
@@ -460,14 +480,7 @@ impl Bvh {
                         sp += 1;
                     }
                     if ORDERED {
-                        let hits = &mut stack[base..sp];
-                        for i in 1..hits.len() {
-                            let mut j = i;
-                            while j > 0 && hits[j - 1].2 < hits[j].2 {
-                                hits.swap(j - 1, j);
-                                j -= 1;
-                            }
-                        }
+                        nearest_last(&mut stack[base..sp]);
                     }
                     sp -= 1;
                     cur = stack[sp];

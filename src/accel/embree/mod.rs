@@ -20,9 +20,7 @@ use glam::Vec3;
 
 use super::object_range::ObjectRange;
 use super::{Accel, AccelInfo, AccelOptions, Backend, BuildQuality, Hit};
-use crate::geom::Ray;
-use crate::geom::shadow_t_max;
-use crate::geom::{Instance, Shape};
+use crate::geom::{Instance, Ray, Shape, shadow_t_max};
 use crate::{Error, Result};
 
 #[allow(
@@ -112,23 +110,8 @@ impl EmbreeAccel {
     pub fn build_instanced(shapes: &[Shape], instances: &[Instance], options: &AccelOptions) -> Result<EmbreeAccel> {
         let start = Instant::now();
         let device = Device::configured()?;
-        // SAFETY: `device.raw` is live.
-        let scene = Scene { raw: unsafe { sys::rtcNewScene(device.raw) } };
-        device.check("rtcNewScene")?;
-        let flags = if options.robust { sys::RTC_SCENE_FLAG_ROBUST } else { sys::RTC_SCENE_FLAG_NONE };
-        let quality = match options.quality {
-            BuildQuality::Low => sys::RTC_BUILD_QUALITY_LOW,
-            BuildQuality::Medium => sys::RTC_BUILD_QUALITY_MEDIUM,
-            BuildQuality::High => sys::RTC_BUILD_QUALITY_HIGH,
-        };
-        let configure = |scene: &Scene| {
-            // SAFETY: `scene.raw` is a live, uncommitted scene.
-            unsafe {
-                sys::rtcSetSceneFlags(scene.raw, flags);
-                sys::rtcSetSceneBuildQuality(scene.raw, quality);
-            }
-        };
-        configure(&scene);
+        let settings = SceneSettings::of(options);
+        let scene = settings.new_scene(&device)?;
         let first_instance = u32::try_from(shapes.len())
             .ok()
             .filter(|_| shapes.len().checked_add(instances.len()).is_some_and(|n| u32::try_from(n).is_ok()))
@@ -137,44 +120,19 @@ impl EmbreeAccel {
         let mut primitives = 0;
         for (id, shape) in shapes.iter().enumerate() {
             if !prototype[id] {
-                primitives += attach(&device, &scene, id as u32, shape, quality)?;
+                primitives += attach(&device, &scene, id as u32, shape, settings.quality)?;
             }
         }
-        // Child scenes, one per prototype in order of first use (`None`: nothing to hit).
-        let mut child_of: Vec<Option<Option<usize>>> = vec![None; shapes.len()];
-        let mut children = Vec::new();
-        for (k, instance) in instances.iter().enumerate() {
-            let Some(slot) = child_of.get_mut(instance.shape() as usize) else { continue };
-            let child = match *slot {
-                Some(c) => c,
-                None => {
-                    // SAFETY: `device.raw` is live.
-                    let child = Scene { raw: unsafe { sys::rtcNewScene(device.raw) } };
-                    device.check("rtcNewScene")?;
-                    configure(&child);
-                    let valid = attach(&device, &child, 0, &shapes[instance.shape() as usize], quality)?;
-                    // SAFETY: `child.raw` is live; its geometry is committed.
-                    unsafe { sys::rtcCommitScene(child.raw) };
-                    device.check("rtcCommitScene (instanced)")?;
-                    primitives += valid;
-                    let c = (valid > 0).then_some(children.len());
-                    children.push(child);
-                    *slot = Some(c);
-                    c
-                }
-            };
-            if let Some(c) = child {
-                attach_instance(&device, &scene, &children[c], first_instance + k as u32, instance)?;
-            }
-        }
+        let (children, instanced) =
+            attach_instances(&device, &scene, settings, shapes, instances.iter().zip(first_instance..))?;
+        primitives += instanced;
         // SAFETY: `scene.raw` is live; all attached geometries are committed.
         unsafe { sys::rtcCommitScene(scene.raw) };
         device.check("rtcCommitScene")?;
-        let native = device.info().native_width();
         let packet_width = match options.packet_width {
             Some(w @ (1 | 4 | 8 | 16)) => w,
             Some(w) => return Err(Error::Invalid(format!("packet width {w}: expected 1, 4, 8 or 16"))),
-            None => native,
+            None => device.info().native_width(),
         };
         let info = AccelInfo {
             backend: Backend::Embree,
@@ -205,6 +163,78 @@ impl EmbreeAccel {
     pub fn packet_width(&self) -> usize {
         self.packet_width
     }
+}
+
+/// The scene flags and build quality of [`AccelOptions`], for the top scene and each
+/// child scene alike.
+#[derive(Clone, Copy)]
+struct SceneSettings {
+    flags: sys::RTCSceneFlags,
+    quality: sys::RTCBuildQuality,
+}
+
+impl SceneSettings {
+    fn of(options: &AccelOptions) -> SceneSettings {
+        let flags = if options.robust { sys::RTC_SCENE_FLAG_ROBUST } else { sys::RTC_SCENE_FLAG_NONE };
+        let quality = match options.quality {
+            BuildQuality::Low => sys::RTC_BUILD_QUALITY_LOW,
+            BuildQuality::Medium => sys::RTC_BUILD_QUALITY_MEDIUM,
+            BuildQuality::High => sys::RTC_BUILD_QUALITY_HIGH,
+        };
+        SceneSettings { flags, quality }
+    }
+
+    /// A new, empty scene on `device` with these settings.
+    fn new_scene(self, device: &Device) -> Result<Scene> {
+        // SAFETY: `device.raw` is live.
+        let scene = Scene { raw: unsafe { sys::rtcNewScene(device.raw) } };
+        device.check("rtcNewScene")?;
+        // SAFETY: `scene.raw` is a live, uncommitted scene.
+        unsafe {
+            sys::rtcSetSceneFlags(scene.raw, self.flags);
+            sys::rtcSetSceneBuildQuality(scene.raw, self.quality);
+        }
+        Ok(scene)
+    }
+}
+
+/// Attaches each instance, with its geometry id, to `scene`, through child scenes: one
+/// per prototype in order of first use, built and committed when first needed; none
+/// for a prototype with nothing to hit, whose instances are left out. Returns the
+/// child scenes (which must outlive `scene`) and the primitives they hold.
+fn attach_instances<'a>(
+    device: &Device,
+    scene: &Scene,
+    settings: SceneSettings,
+    shapes: &[Shape],
+    instances: impl Iterator<Item = (&'a Instance, u32)>,
+) -> Result<(Vec<Scene>, usize)> {
+    // Per shape: not yet a child scene, or the index of its child scene (`None`: empty).
+    let mut child_of: Vec<Option<Option<usize>>> = vec![None; shapes.len()];
+    let mut children = Vec::new();
+    let mut primitives = 0;
+    for (instance, id) in instances {
+        let Some(slot) = child_of.get_mut(instance.shape() as usize) else { continue };
+        let child = match *slot {
+            Some(c) => c,
+            None => {
+                let child = settings.new_scene(device)?;
+                let valid = attach(device, &child, 0, &shapes[instance.shape() as usize], settings.quality)?;
+                // SAFETY: `child.raw` is live; its geometry is committed.
+                unsafe { sys::rtcCommitScene(child.raw) };
+                device.check("rtcCommitScene (instanced)")?;
+                primitives += valid;
+                let c = (valid > 0).then_some(children.len());
+                children.push(child);
+                *slot = Some(c);
+                c
+            }
+        };
+        if let Some(c) = child {
+            attach_instance(device, scene, &children[c], id, instance)?;
+        }
+    }
+    Ok((children, primitives))
 }
 
 /// Attaches `shape` to `scene` as geometry `id`; returns how many valid primitives it has.

@@ -79,8 +79,7 @@ use gltf::mesh::{Mode, Semantic};
 use crate::geom::{Instance, TriangleMesh};
 use crate::scene::load::diag::Warnings;
 use crate::scene::load::meshdata::{Dropped, MAX_UV_SETS, MeshData};
-use crate::scene::load::tangents;
-use crate::scene::load::{Model, NamedCamera};
+use crate::scene::load::{Model, NamedCamera, tangents};
 use crate::scene::{Camera, Fov, Projection, Scene};
 use crate::{Error, Result};
 use content::{Content, accessor_classes};
@@ -386,7 +385,18 @@ fn primitive(
     if let Some(bad) = indices.iter().find(|&&i| i >= n32) {
         return Err(Error::load(&doc.path, format!("{place}: index {bad} out of range ({n} vertices)")));
     }
-    let tris: Vec<[u32; 3]> = match mode {
+    let tris = triangles(doc, &place, mode, &indices, warnings);
+    let mut data = MeshData { positions, indices: tris, ..MeshData::default() };
+    if let Some(needs) = needs {
+        Attributes { doc, prim, place: &place, n }.read_shading(needs, &mut data, warnings)?;
+    }
+    Ok(Some(data))
+}
+
+/// The triangles of a primitive's `indices` in `mode`: a list, a strip (every other
+/// triangle turned back to the strip's winding) or a fan.
+fn triangles(doc: &Doc, place: &str, mode: Mode, indices: &[u32], warnings: &mut Warnings) -> Vec<[u32; 3]> {
+    match mode {
         Mode::TriangleStrip => (2..indices.len())
             .map(|k| {
                 let (a, b, c) = (indices[k - 2], indices[k - 1], indices[k]);
@@ -400,47 +410,67 @@ fn primitive(
             }
             indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect()
         }
-    };
-    let mut data = MeshData { positions, indices: tris, ..MeshData::default() };
-    let Some(needs) = needs else { return Ok(Some(data)) };
-    let attribute = |semantic: Semantic, name: &str| -> Result<Option<gltf::Accessor>> {
-        let Some(acc) = prim.get(&semantic) else { return Ok(None) };
-        if acc.count() != n {
+    }
+}
+
+/// The vertex attributes of a primitive being read: its document, the primitive, its
+/// place for messages and its vertex count.
+struct Attributes<'a> {
+    doc: &'a Doc,
+    prim: &'a gltf::Primitive<'a>,
+    place: &'a str,
+    n: usize,
+}
+
+impl Attributes<'_> {
+    /// The attribute `semantic` (called `name` in messages), if present: one element
+    /// per vertex, or an error.
+    fn attribute(&self, semantic: Semantic, name: &str) -> Result<Option<gltf::Accessor<'_>>> {
+        let Some(acc) = self.prim.get(&semantic) else { return Ok(None) };
+        if acc.count() != self.n {
             return Err(Error::load(
-                &doc.path,
-                format!("{place}: {name} has {} elements, POSITION has {n}", acc.count()),
+                &self.doc.path,
+                format!("{}: {name} has {} elements, POSITION has {}", self.place, acc.count(), self.n),
             ));
         }
         Ok(Some(acc))
-    };
-    if let Some(acc) = attribute(Semantic::Normals, "NORMAL")? {
-        data.normals = Some(doc.read_floats::<3>(&acc, "NORMAL")?.into_iter().map(Vec3::from).collect());
     }
-    for uv in &needs.uv_sets {
-        let name = format!("TEXCOORD_{}", uv.set);
-        let present = has_uv_set(doc, prim, &place, needs, uv)?;
-        let acc = if present { attribute(Semantic::TexCoords(uv.set as u32), &name)? } else { None };
-        let uvs = match acc {
-            Some(acc) => doc.read_floats::<2>(&acc, &name)?.into_iter().map(Vec2::from).collect(),
-            None => {
-                warnings.add(&doc.path, format!("{place}: the material reads {name}, which is missing; zeros used"));
-                vec![Vec2::ZERO; n]
+
+    /// What the material `needs` into `data`: the normals, its UV sets (zeros, with a
+    /// warning, for one that is missing) and the tangents of its normal map (generated
+    /// when the file has none).
+    fn read_shading(&self, needs: &Needs, data: &mut MeshData, warnings: &mut Warnings) -> Result<()> {
+        let (doc, place) = (self.doc, self.place);
+        if let Some(acc) = self.attribute(Semantic::Normals, "NORMAL")? {
+            data.normals = Some(doc.read_floats::<3>(&acc, "NORMAL")?.into_iter().map(Vec3::from).collect());
+        }
+        for uv in &needs.uv_sets {
+            let name = format!("TEXCOORD_{}", uv.set);
+            let present = has_uv_set(doc, self.prim, place, needs, uv)?;
+            let acc = if present { self.attribute(Semantic::TexCoords(uv.set as u32), &name)? } else { None };
+            let uvs = match acc {
+                Some(acc) => doc.read_floats::<2>(&acc, &name)?.into_iter().map(Vec2::from).collect(),
+                None => {
+                    warnings
+                        .add(&doc.path, format!("{place}: the material reads {name}, which is missing; zeros used"));
+                    vec![Vec2::ZERO; self.n]
+                }
+            };
+            let set = uv.set as usize; // below MAX_UV_SETS: checked by `has_uv_set`
+            if data.uvs.len() <= set {
+                data.uvs.resize(set + 1, Vec::new());
             }
-        };
-        let set = uv.set as usize; // below MAX_UV_SETS: checked by `has_uv_set`
-        if data.uvs.len() <= set {
-            data.uvs.resize(set + 1, Vec::new());
+            data.uvs[set] = uvs;
         }
-        data.uvs[set] = uvs;
-    }
-    if let Some(set) = needs.normal_map_set {
-        if let Some(acc) = attribute(Semantic::Tangents, "TANGENT")? {
-            data.tangents = Some(doc.read_floats::<4>(&acc, "TANGENT")?.into_iter().map(Vec4::from).collect());
-        } else if !tangents::generate(&mut data, set as usize) {
-            warnings.add(&doc.path, format!("{place}: cannot generate tangents; normal map ignored"));
+        if let Some(set) = needs.normal_map_set {
+            if let Some(acc) = self.attribute(Semantic::Tangents, "TANGENT")? {
+                data.tangents = Some(doc.read_floats::<4>(&acc, "TANGENT")?.into_iter().map(Vec4::from).collect());
+            } else if !tangents::generate(data, set as usize) {
+                warnings.add(&doc.path, format!("{place}: cannot generate tangents; normal map ignored"));
+            }
         }
+        Ok(())
     }
-    Ok(Some(data))
 }
 
 /// Whether the primitive at `place` has the UV set `uv` its material reads, which

@@ -48,10 +48,9 @@ use std::rc::Rc;
 use glam::{Vec2, Vec3};
 
 use crate::scene::Scene;
-use crate::scene::load::Model;
 use crate::scene::load::diag::{Warnings, decode_text, error_at, file_problem, latin1_warning, looks_like_text, sniff};
 use crate::scene::load::meshdata::{Dropped, MeshData};
-use crate::scene::load::{tangents, uri};
+use crate::scene::load::{Model, tangents, uri};
 use crate::shading::ior::Ior;
 use crate::shading::material::{Dielectric, Material, Mirror, Model as Shading, Phong};
 use crate::shading::texture::{Bump, NormalMap, TextureRef, UvTransform, Wrap};
@@ -211,6 +210,10 @@ fn warn_unknown_materials(path: &Path, text: &str, libraries: &[(PathBuf, MtlMat
     }
 }
 
+/// A group of `tobj`'s meshes that become one shape: their material (its index in
+/// the libraries, if any) and whether they all have normals.
+type GroupKey = (Option<usize>, bool);
+
 /// Shapes from `tobj`'s models, merged per material.
 fn build(
     path: &Path,
@@ -220,10 +223,10 @@ fn build(
 ) -> Result<Model> {
     let mut scene = Scene { source: Some(path.to_path_buf()), ..Scene::default() };
     let mut converted: HashMap<Option<usize>, Converted> = HashMap::new();
-    let mut groups: Vec<((Option<usize>, bool), MeshData)> = Vec::new();
+    let mut groups: Vec<(GroupKey, MeshData)> = Vec::new();
     let mut missing_uvs = false;
     for model in models {
-        let mesh = model.mesh;
+        let mesh = &model.mesh;
         let n = mesh.positions.len() / 3;
         if mesh.indices.is_empty() || n == 0 {
             continue;
@@ -231,72 +234,105 @@ fn build(
         let id = mesh.material_id.filter(|&i| i < libraries.len());
         let conv = match converted.entry(id) {
             Entry::Occupied(e) => e.into_mut(),
-            Entry::Vacant(e) => {
-                let (material, uvs, tangent_frame) = match id {
-                    Some(i) => material(&libraries[i].0, &libraries[i].1, warnings)?,
-                    None => (Material::default(), false, false),
-                };
-                scene.materials.push(material);
-                e.insert(Converted { index: (scene.materials.len() - 1) as u32, uvs, tangent_frame })
-            }
+            Entry::Vacant(e) => e.insert(convert_material(&mut scene, id.map(|i| &libraries[i]), warnings)?),
         };
-        let has_normals = mesh.normals.len() == 3 * n;
         if let Some(bad) = mesh.indices.iter().find(|&&i| i as usize >= n) {
             return Err(Error::load(path, format!("object '{}': index {bad} out of range ({n} vertices)", model.name)));
         }
-        let key = (id, has_normals);
-        let at = match groups.iter().position(|(k, _)| *k == key) {
-            Some(at) => at,
-            None => {
-                let data = MeshData {
-                    normals: has_normals.then(Vec::new),
-                    uvs: if conv.uvs { vec![Vec::new()] } else { Vec::new() },
-                    ..MeshData::default()
-                };
-                groups.push((key, data));
-                groups.len() - 1
-            }
-        };
-        let data = &mut groups[at].1;
-        let offset = u32::try_from(data.positions.len())
-            .ok()
-            .filter(|o| o.checked_add(n as u32).is_some())
-            .ok_or_else(|| Error::load(path, "more than 2³² vertices"))?;
-        data.positions.extend(mesh.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])));
-        data.indices.extend(mesh.indices.chunks_exact(3).map(|t| [t[0] + offset, t[1] + offset, t[2] + offset]));
-        if let Some(normals) = &mut data.normals {
-            normals.extend(mesh.normals.chunks_exact(3).map(|v| Vec3::new(v[0], v[1], v[2])));
-        }
-        if let Some(set) = data.uvs.first_mut() {
-            if mesh.texcoords.len() == 2 * n {
-                set.extend(mesh.texcoords.chunks_exact(2).map(|t| Vec2::new(t[0], 1.0 - t[1])));
-            } else {
-                missing_uvs = true;
-                set.extend(std::iter::repeat_n(Vec2::ZERO, n));
-            }
-        }
+        let data = group(&mut groups, (id, mesh.normals.len() == 3 * n), conv.uvs);
+        missing_uvs |= append(path, data, mesh)?;
     }
     if missing_uvs {
         warnings.add(path, "textured faces without texture coordinates (vt); zeros used");
     }
     let mut dropped = Dropped::default();
-    for ((id, _), mut data) in groups {
-        let conv = &converted[&id];
-        if conv.tangent_frame && !tangents::generate(&mut data, 0) {
-            warnings.add(path, "cannot generate tangents; normal/bump map ignored");
-        }
-        data.clean(&mut dropped);
-        if data.indices.is_empty() {
-            continue;
-        }
-        let (shape, surface) = data.into_shape(conv.index);
-        scene.shapes.push(shape);
-        scene.surfaces.push(surface);
+    for ((id, _), data) in groups {
+        add_shape(path, &mut scene, data, &converted[&id], &mut dropped, warnings);
     }
     if let Some(d) = dropped.describe() {
         warnings.add(path, d);
     }
     Ok(Model { scene, cameras: Vec::new() })
+}
+
+/// The material `library` (a library's path and material; `None`: the default
+/// material) converted and added to `scene`.
+fn convert_material(
+    scene: &mut Scene,
+    library: Option<&(PathBuf, MtlMaterial)>,
+    warnings: &mut Warnings,
+) -> Result<Converted> {
+    let (material, uvs, tangent_frame) = match library {
+        Some((mtl_path, mtl)) => material(mtl_path, mtl, warnings)?,
+        None => (Material::default(), false, false),
+    };
+    scene.materials.push(material);
+    Ok(Converted { index: (scene.materials.len() - 1) as u32, uvs, tangent_frame })
+}
+
+/// The mesh data of the group `key`, new (with normals if the key says so, and one UV
+/// set if the material reads one) if there is none yet.
+fn group(groups: &mut Vec<(GroupKey, MeshData)>, key: GroupKey, uvs: bool) -> &mut MeshData {
+    let at = match groups.iter().position(|(k, _)| *k == key) {
+        Some(at) => at,
+        None => {
+            let data = MeshData {
+                normals: key.1.then(Vec::new),
+                uvs: if uvs { vec![Vec::new()] } else { Vec::new() },
+                ..MeshData::default()
+            };
+            groups.push((key, data));
+            groups.len() - 1
+        }
+    };
+    &mut groups[at].1
+}
+
+/// Appends `mesh` (its indices checked) to its group's `data`: positions, triangles
+/// renumbered after the group's vertices, normals and UVs as the group keeps them
+/// (V flipped: OBJ's origin is the image's bottom). True when the group keeps UVs and
+/// the mesh has none, so zeros stand in.
+fn append(path: &Path, data: &mut MeshData, mesh: &tobj::Mesh) -> Result<bool> {
+    let n = mesh.positions.len() / 3;
+    let offset = u32::try_from(data.positions.len())
+        .ok()
+        .filter(|o| o.checked_add(n as u32).is_some())
+        .ok_or_else(|| Error::load(path, "more than 2³² vertices"))?;
+    data.positions.extend(mesh.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])));
+    data.indices.extend(mesh.indices.chunks_exact(3).map(|t| [t[0] + offset, t[1] + offset, t[2] + offset]));
+    if let Some(normals) = &mut data.normals {
+        normals.extend(mesh.normals.chunks_exact(3).map(|v| Vec3::new(v[0], v[1], v[2])));
+    }
+    let Some(set) = data.uvs.first_mut() else { return Ok(false) };
+    if mesh.texcoords.len() == 2 * n {
+        set.extend(mesh.texcoords.chunks_exact(2).map(|t| Vec2::new(t[0], 1.0 - t[1])));
+        Ok(false)
+    } else {
+        set.extend(std::iter::repeat_n(Vec2::ZERO, n));
+        Ok(true)
+    }
+}
+
+/// One group's mesh data, with tangents if its material needs them and cleaned
+/// ([`MeshData::clean`]), as a shape of `scene` (none if no triangle is left).
+fn add_shape(
+    path: &Path,
+    scene: &mut Scene,
+    mut data: MeshData,
+    conv: &Converted,
+    dropped: &mut Dropped,
+    warnings: &mut Warnings,
+) {
+    if conv.tangent_frame && !tangents::generate(&mut data, 0) {
+        warnings.add(path, "cannot generate tangents; normal/bump map ignored");
+    }
+    data.clean(dropped);
+    if data.indices.is_empty() {
+        return;
+    }
+    let (shape, surface) = data.into_shape(conv.index);
+    scene.shapes.push(shape);
+    scene.surfaces.push(surface);
 }
 
 fn texture_ref(mtl_path: &Path, spec: &TexSpec, srgb: bool, warnings: &mut Warnings) -> Option<TextureRef> {
