@@ -1,6 +1,6 @@
 //! Malformed input, made by hand in a temporary folder: every error is one line naming
 //! the file and the place, every recoverable problem a warning, and nothing panics or
-//! hangs.
+//! hangs. Bad scene files are in `bad_scene_file.rs`.
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -13,21 +13,21 @@ use crate::util::load_warned;
 use snell::shading::ior::Ior;
 use snell::shading::material::Model;
 
-fn write(dir: &Path, name: &str, bytes: impl AsRef<[u8]>) -> PathBuf {
+pub(crate) fn write(dir: &Path, name: &str, bytes: impl AsRef<[u8]>) -> PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, bytes).unwrap();
     p
 }
 
 /// The error message for loading `path`.
-fn error(path: &Path) -> String {
+pub(crate) fn error(path: &Path) -> String {
     match load_warned(path) {
         Ok(_) => panic!("{} loaded", path.display()),
         Err(e) => e.to_string(),
     }
 }
 
-fn loads(path: &Path) -> (Scene, Vec<String>) {
+pub(crate) fn loads(path: &Path) -> (Scene, Vec<String>) {
     load_warned(path).unwrap_or_else(|e| panic!("{e}"))
 }
 
@@ -36,7 +36,7 @@ fn triangles(s: &Scene) -> usize {
 }
 
 /// A glTF document over `mesh.bin` holding `positions` and u16 `indices`.
-fn gltf_doc(positions: &[[f32; 3]], indices: &[u16]) -> (Value, Vec<u8>) {
+pub(crate) fn gltf_doc(positions: &[[f32; 3]], indices: &[u16]) -> (Value, Vec<u8>) {
     let mut bin: Vec<u8> = positions.iter().flatten().flat_map(|f| f.to_le_bytes()).collect();
     let pos_len = bin.len();
     bin.extend(indices.iter().flat_map(|i| i.to_le_bytes()));
@@ -64,9 +64,9 @@ fn gltf_doc(positions: &[[f32; 3]], indices: &[u16]) -> (Value, Vec<u8>) {
     (doc, bin)
 }
 
-const TRI: [[f32; 3]; 3] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+pub(crate) const TRI: [[f32; 3]; 3] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
 
-fn write_gltf(dir: &Path, name: &str, doc: &Value, bin: &[u8]) -> PathBuf {
+pub(crate) fn write_gltf(dir: &Path, name: &str, doc: &Value, bin: &[u8]) -> PathBuf {
     write(dir, "mesh.bin", bin);
     write(dir, name, serde_json::to_vec(doc).unwrap())
 }
@@ -397,190 +397,4 @@ fn bad_input_obj_and_mtl() {
         s.surfaces[1].uvs[0],
         vec![glam::Vec2::new(0.0, 1.0), glam::Vec2::new(0.0, 0.0), glam::Vec2::new(1.0, 1.0)]
     );
-}
-
-fn toml_error(dir: &Path, text: &str) -> String {
-    let p = write(dir, "s.toml", text);
-    error(&p).replacen(&p.display().to_string(), "s.toml", 1)
-}
-
-const SPHERE: &str = "[[object]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\n";
-
-#[test]
-fn bad_input_scene_file_errors() {
-    let tmp = tempfile::tempdir().unwrap();
-    let d = tmp.path();
-    assert_eq!(
-        toml_error(d, "[camera]\neye = [0, 0, 5]\ntarget = [0, 0, 0]\ncolour = 3\n"),
-        "s.toml:4:1: unknown field `colour`, expected one of `eye`, `target`, `up`, `fov`, `fov_y`, `half_width`, `half_height`, `gltf`"
-    );
-    assert_eq!(
-        toml_error(d, &format!("{SPHERE}colour = 3\n")),
-        "s.toml:5:1: unknown field `colour`, expected one of `center`, `radius`, `material`"
-    );
-    assert_eq!(
-        toml_error(d, "[[object]]\ntype = \"cube\"\n"),
-        "s.toml:2:8: unknown object type `cube`, expected one of `mesh`, `sphere`, `plane`, `quad`, `checkerboard`"
-    );
-    assert_eq!(
-        toml_error(d, "[[object]]\ncenter = [0, 0, 0]\n"),
-        "s.toml:1:1: object: missing field `type` (one of `mesh`, `sphere`, `plane`, `quad`, `checkerboard`)"
-    );
-    assert_eq!(
-        toml_error(d, &format!("[material.glass]\ntype = \"dielectric\"\n{SPHERE}material = \"glas\"\n")),
-        "s.toml:7:12: unknown material `glas` (defined: glass)"
-    );
-    assert_eq!(
-        toml_error(d, "[material.wood]\ntype = \"mirror\"\ntexture = { file = \"wood.png\" }\n"),
-        "s.toml:3:11: material `wood`: texture: only phong materials take a colour texture"
-    );
-    assert_eq!(
-        toml_error(d, "[lights]\nx = 1\n"),
-        "s.toml:1:2: unknown field `lights`, expected one of `camera`, `render`, `include`, `material`, `light`, `object`"
-    );
-    assert_eq!(
-        toml_error(d, &format!("{SPHERE}[render]\naccel = \"optix\"\n")),
-        "s.toml:6:9: unknown backend 'optix' (expected 'embree' or 'bvh')"
-    );
-    assert_eq!(
-        toml_error(d, &format!("{SPHERE}[render]\nspectral = 0\n")),
-        "s.toml:6:12: spectral: 0 wavelengths; spectral transport takes 1 to 64"
-    );
-    assert_eq!(
-        toml_error(d, "[[object]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nradius = \"big\"\n"),
-        "s.toml:4:10: invalid type: string \"big\", expected f32"
-    );
-    assert_eq!(
-        toml_error(d, "[[object]]\ntype = \"sphere\"\ncenter = [0, 0]\nradius = 1\n"),
-        "s.toml:3:10: invalid length 2, expected an array of length 3"
-    );
-    assert_eq!(
-        toml_error(d, "[[object]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nradius = -1\n"),
-        "s.toml:4:10: sphere: the radius must be positive (and the center finite)"
-    );
-    assert_eq!(toml_error(d, "[camera\n"), "s.toml:1:8: unclosed table, expected `]`");
-    assert_eq!(
-        toml_error(d, &format!("{SPHERE}[material.g]\ntype = \"dielectric\"\nior = \"glass\"\n")),
-        "s.toml:7:7: material `g`: ior: unknown preset `glass`, expected one of bk7, fused_silica, water, diamond"
-    );
-    assert_eq!(
-        toml_error(d, &format!("{SPHERE}[camera]\ngltf = 3\n")),
-        "s.toml:6:8: camera: no such camera in the included models (they have: none)"
-    );
-    let missing = d.join("nope.glb");
-    assert_eq!(
-        toml_error(d, "[[object]]\ntype = \"mesh\"\nfile = \"nope.glb\"\n"),
-        format!("s.toml:3:8: {}: not found", missing.display())
-    );
-    assert_eq!(
-        toml_error(d, "[[object]]\ntype = \"mesh\"\nfile = \"${HOME}/x.glb\"\n"),
-        "s.toml:3:8: unknown variable in '${HOME}/x.glb' (only ${SNELL_ASSETS} is known)"
-    );
-    assert_eq!(
-        toml_error(d, &format!("{SPHERE}[[light]]\ntype = \"spot\"\nposition = [0, 1, 0]\nintensity = 1\n")),
-        "s.toml:5:1: spot light: give either `direction` or `target`"
-    );
-    assert_eq!(
-        toml_error(
-            d,
-            &format!("{SPHERE}[[light]]\ntype = \"point\"\nposition = [0, 1, 0]\nintensity = 1\ntemperature = 20\n")
-        ),
-        "s.toml:5:1: light temperature 20 K: give kelvin from 500 to 100000"
-    );
-    assert_eq!(
-        toml_error(
-            d,
-            &format!("{SPHERE}[[light]]\ntype = \"point\"\nposition = [0, 1, 0]\nintensity = 1\ntemperature = nan\n")
-        ),
-        "s.toml:5:1: light temperature NaN K: give kelvin from 500 to 100000"
-    );
-}
-
-/// `[render]` reads each value as the command line's flag of the same name does: the
-/// settings' own parsers, the same ranges, the errors at the value's place.
-#[test]
-fn scene_file_settings_read_as_the_flags_do() {
-    use snell::scene::RenderSettings;
-    use snell::scene::settings::{AcneMethod, Backend, BuildQuality, Overrides, SpectralMode};
-    let tmp = tempfile::tempdir().unwrap();
-    let d = tmp.path();
-    let with = |line: &str| loads(&write(d, "s.toml", format!("{SPHERE}[render]\n{line}\n"))).0.settings;
-    let applied = |o: Overrides| {
-        let mut s = RenderSettings::default();
-        s.apply(&o);
-        s
-    };
-    let none = Overrides::default();
-    let cases = [
-        ("accel = \"bvh\"", Overrides { accel: Some("bvh".parse().unwrap()), ..none.clone() }),
-        ("quality = \"low\"", Overrides { quality: Some(BuildQuality::Low), ..none.clone() }),
-        ("fresnel = \"schlick\"", Overrides { fresnel: Some("schlick".parse().unwrap()), ..none.clone() }),
-        ("acne = \"robust\"", Overrides { acne: Some(AcneMethod::Robust), ..none.clone() }),
-        ("acne = 1e-4", Overrides { acne: Some("1e-4".parse().unwrap()), ..none.clone() }),
-        ("acne = \"1e-4\"", Overrides { acne: Some(AcneMethod::Epsilon(1e-4)), ..none.clone() }),
-        ("acne = { epsilon = 1e-4 }", Overrides { acne: Some(AcneMethod::Epsilon(1e-4)), ..none.clone() }),
-        ("acne = 0", Overrides { acne: Some(AcneMethod::Epsilon(0.0)), ..none.clone() }),
-        ("spectral = \"rgb\"", Overrides { spectral: Some(SpectralMode::Rgb), ..none.clone() }),
-        ("spectral = 64", Overrides { spectral: Some("64".parse().unwrap()), ..none.clone() }),
-        ("spectral = \"16\"", Overrides { spectral: Some(SpectralMode::Wavelengths(16)), ..none.clone() }),
-        ("transmissive_shadows = true", Overrides { transmissive_shadows: Some(true), ..none.clone() }),
-        ("memory_limit = 4096", Overrides { memory_limit: Some(4 << 30), ..none.clone() }),
-    ];
-    for (line, o) in cases {
-        assert_eq!(with(line), applied(o), "{line}");
-    }
-    assert_eq!(with("accel = \"embree\"").accel, Some(Backend::Embree), "a backend this build may lack still parses");
-    let bad = |line: &str| toml_error(d, &format!("{SPHERE}[render]\n{line}\n"));
-    assert_eq!(
-        bad("quality = \"best\""),
-        "s.toml:6:11: unknown build quality 'best' (expected 'low', 'medium' or 'high')"
-    );
-    assert_eq!(bad("fresnel = \"fast\""), "s.toml:6:11: unknown Fresnel model 'fast' (expected 'exact' or 'schlick')");
-    assert_eq!(bad("acne = -1"), "s.toml:6:8: acne epsilon -1 must be finite and ≥ 0");
-    assert_eq!(bad("acne = { epsilon = -1 }"), "s.toml:6:8: acne epsilon -1 must be finite and ≥ 0");
-    assert_eq!(
-        bad("acne = \"sometimes\""),
-        "s.toml:6:8: 'sometimes' is neither 'robust' nor an epsilon (a number ≥ 0)"
-    );
-    assert_eq!(bad("spectral = 65"), "s.toml:6:12: spectral: 65 wavelengths; spectral transport takes 1 to 64");
-    assert_eq!(
-        bad("spectral = \"RGB\""),
-        "s.toml:6:12: 'RGB' is not 'auto', 'rgb' or a number of wavelengths from 1 to 64"
-    );
-    assert_eq!(bad("width = 0"), "s.toml:6:9: width 0 must be between 1 and 65536");
-    assert_eq!(bad("spp = 70000"), "s.toml:6:7: spp 70000 must be between 1 and 65536");
-    assert_eq!(bad("throughput_cutoff = -1"), "s.toml:6:21: throughput cutoff -1 must be finite and ≥ 0");
-}
-
-#[test]
-fn bad_input_scene_file_settings_and_transforms() {
-    let tmp = tempfile::tempdir().unwrap();
-    let d = tmp.path();
-    let (doc, bin) = gltf_doc(&TRI, &[0, 1, 2]);
-    write_gltf(d, "tri.gltf", &doc, &bin);
-    let text = "[render]\nwidth = 320\nheight = 200\nspp = 9\nmax_depth = 3\naccel = \"bvh\"\nquality = \"high\"\n\
-        fresnel = \"schlick\"\nacne = { epsilon = 1e-4 }\nspectral = 8\nthroughput_cutoff = 0.01\n\
-        transmissive_shadows = true\nthreads = 2\n\
-        [[object]]\ntype = \"mesh\"\nfile = \"tri.gltf\"\ntransform = { translate = [1, 2, 3], scale = [-2, 1, 1] }\n";
-    let p = write(d, "ok.toml", text);
-    let (s, w) = loads(&p);
-    assert_eq!(w, Vec::<String>::new());
-    use snell::scene::settings::{AcneMethod, FresnelModel, SpectralMode};
-    let r = &s.settings;
-    assert_eq!((r.width, r.height, r.spp, r.max_depth), (320, 200, 9, 3));
-    assert_eq!((r.accel, r.quality), (Some(snell::accel::Backend::Bvh), snell::accel::BuildQuality::High));
-    assert_eq!(
-        (r.fresnel, r.acne, r.spectral),
-        (FresnelModel::Schlick, AcneMethod::Epsilon(1e-4), SpectralMode::Wavelengths(8))
-    );
-    assert_eq!((r.throughput_cutoff, r.transmissive_shadows, r.threads), (0.01, true, 2));
-    let Shape::Triangles(m) = &s.shapes[0] else { panic!() };
-    // Mirrored by scale x = −2: positions moved, winding flipped so the face still points +z.
-    assert_eq!(
-        m.positions,
-        vec![glam::Vec3::new(1.0, 2.0, 3.0), glam::Vec3::new(-1.0, 2.0, 3.0), glam::Vec3::new(1.0, 3.0, 3.0)]
-    );
-    assert_eq!(m.indices, vec![[0, 2, 1]]);
-    let p = write(d, "bad.toml", "[[object]]\ntype = \"mesh\"\nfile = \"tri.gltf\"\ntransform = { scale = 0 }\n");
-    assert_eq!(error(&p), format!("{}:4:13: transform: must be finite and invertible (no zero scale)", p.display()));
 }

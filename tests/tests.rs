@@ -4,6 +4,7 @@ mod util;
 
 mod agreement;
 mod bad_input;
+mod bad_scene_file;
 mod budget;
 mod files_and_messages;
 mod fuzz_replay;
@@ -11,6 +12,7 @@ mod gltf_hardening;
 mod instancing;
 mod loaders;
 mod render;
+mod render_glass;
 #[cfg(feature = "cli")]
 mod repro;
 mod spectral;
