@@ -7,8 +7,7 @@
 //! one instance, so a ray that some instance could carry beyond ±[`MAX_COORDINATE`]
 //! is answered as a miss whole, by both backends alike.
 
-use crate::geom::Instance;
-use crate::geom::{MAX_COORDINATE, Ray};
+use crate::geom::{Instance, MAX_COORDINATE, Ray};
 
 /// How far the instances' inverse transforms can carry a point or a direction.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -30,9 +30,8 @@ use std::fmt;
 
 use glam::Vec3;
 
-use super::Ray;
 use super::float::{gamma, next_float_down, next_float_up};
-use super::shadow_t_max;
+use super::{Ray, shadow_t_max};
 
 /// Shadow-acne avoidance.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

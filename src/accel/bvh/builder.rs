@@ -16,9 +16,8 @@ use rayon::prelude::*;
 
 use super::node::{BoxA, LANES, Node, NodePair, Ref};
 use super::{BvhOptions, MAX_DEPTH};
-use crate::geom::Aabb;
-use crate::geom::Shape;
 use crate::geom::float::{next_float_down, next_float_up};
+use crate::geom::{Aabb, Shape};
 
 /// Most SAH bins per axis that [`super::BvhOptions::bins`] may ask for.
 pub const MAX_BINS: usize = 32;

@@ -11,8 +11,7 @@ use glam::Vec3;
 
 use super::{Block, Bvh, BvhOptions, LANES, MAX_DEPTH, SpatialSplits, WideNode};
 use crate::accel::{Accel, Backend};
-use crate::geom::Ray;
-use crate::geom::{Shape, Sphere, TriangleMesh};
+use crate::geom::{Ray, Shape, Sphere, TriangleMesh};
 
 pub(super) fn mesh(positions: Vec<Vec3>, indices: Vec<[u32; 3]>) -> Shape {
     Shape::Triangles(Arc::new(TriangleMesh::new(positions, indices)))

@@ -10,8 +10,7 @@ use super::intersect::{Watertight, sphere};
 use super::tests::{build_with, spheres};
 use super::{Bvh, BvhOptions, Kernel};
 use crate::accel::Accel;
-use crate::geom::Ray;
-use crate::geom::{Shape, TriangleMesh};
+use crate::geom::{Ray, Shape, TriangleMesh};
 
 pub(super) fn vec3(rng: &mut Pcg64Mcg, lo: f32, hi: f32) -> Vec3 {
     Vec3::new(rng.random_range(lo..hi), rng.random_range(lo..hi), rng.random_range(lo..hi))

@@ -13,8 +13,7 @@ use super::tests::{EAGER, build_spatial_with, mesh, spheres};
 use super::tests_random::{brute_force, compare, random_ray, random_scene, vec3};
 use super::{Bvh, BvhOptions, LANES, SpatialSplits};
 use crate::accel::Accel;
-use crate::geom::Ray;
-use crate::geom::{Shape, TriangleMesh};
+use crate::geom::{Ray, Shape, TriangleMesh};
 
 /// Primitives stored in the leaves, counting each leaf's copy.
 fn stored(bvh: &Bvh) -> usize {

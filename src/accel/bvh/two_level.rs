@@ -24,8 +24,7 @@ use super::{Bvh, BvhOptions};
 use crate::accel::object_range::ObjectRange;
 use crate::accel::{Accel, AccelInfo, Backend, Hit};
 use crate::geom::float::gamma;
-use crate::geom::{Aabb, Ray};
-use crate::geom::{Instance, Shape, TriangleMesh};
+use crate::geom::{Aabb, Instance, Ray, Shape, TriangleMesh};
 
 /// Most instances in one top-level leaf.
 pub const TOP_LEAF_SIZE: usize = 2;

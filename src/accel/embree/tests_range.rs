@@ -11,9 +11,8 @@ use std::sync::Arc;
 
 use super::*;
 use crate::accel::bvh::Bvh;
-use crate::geom::MAX_COORDINATE;
-use crate::geom::TriangleMesh;
 use crate::geom::float::{assert_ulps, next_float_up};
+use crate::geom::{MAX_COORDINATE, TriangleMesh};
 
 /// The variable that tells `probe_child` what to trace.
 const PROBE_VAR: &str = "SNELL_EMBREE_PROBE";

@@ -25,9 +25,8 @@ use anyhow::{Context, bail};
 use snell::accel::bvh::BvhOptions;
 use snell::accel::workload::{self, Workload};
 use snell::accel::{self, Accel, AccelOptions, Backend, BuildQuality};
-use snell::geom::Ray;
 use snell::geom::shape::generate;
-use snell::geom::{Shape, TriangleMesh};
+use snell::geom::{Ray, Shape, TriangleMesh};
 use snell::scene::load::gltf;
 use snell::shading::{reflect, refract};
 

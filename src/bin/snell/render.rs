@@ -7,10 +7,9 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use snell::film::{self, ImageFormat};
-use snell::integrator;
 use snell::scene::builtin;
 use snell::scene::settings::{AcneMethod, Backend, BuildQuality, FresnelModel, Overrides, SpectralMode};
-use snell::{LoadOptions, RenderOptions, Scene};
+use snell::{LoadOptions, RenderOptions, Scene, integrator};
 
 #[derive(clap::Args)]
 pub struct RenderArgs {

@@ -7,8 +7,7 @@ use std::path::Path;
 use anyhow::Context;
 
 use snell::accel::Backend;
-use snell::film::Film;
-use snell::film::metrics;
+use snell::film::{Film, metrics};
 
 use super::{Job, Knob, Row, TradeoffArgs};
 

@@ -2,8 +2,7 @@
 //! of every knob, timed in pairs with the base render and compared with its reference.
 
 use snell::accel::{self, Accel, AccelOptions, Backend};
-use snell::film::Film;
-use snell::film::metrics;
+use snell::film::{Film, metrics};
 use snell::integrator::{self, RenderOptions};
 use snell::scene::{RenderSettings, Scene};
 
