@@ -10,6 +10,7 @@ mod files_and_messages;
 mod fuzz_replay;
 mod gltf_hardening;
 mod instancing;
+mod layers;
 mod loaders;
 mod render;
 mod render_glass;
