@@ -405,7 +405,7 @@ fn triangles(doc: &Doc, place: &str, mode: Mode, indices: &[u32], warnings: &mut
             .collect(),
         Mode::TriangleFan => (2..indices.len()).map(|k| [indices[0], indices[k - 1], indices[k]]).collect(),
         _ => {
-            if indices.len() % 3 != 0 {
+            if !indices.len().is_multiple_of(3) {
                 warnings.add(&doc.path, format!("{place}: {} indices, not a multiple of 3", indices.len()));
             }
             indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect()
