@@ -4,13 +4,16 @@ mod util;
 
 mod agreement;
 mod bad_input;
+mod bad_scene_file;
 mod budget;
 mod files_and_messages;
 mod fuzz_replay;
 mod gltf_hardening;
 mod instancing;
+mod layers;
 mod loaders;
 mod render;
+mod render_glass;
 #[cfg(feature = "cli")]
 mod repro;
 mod spectral;
