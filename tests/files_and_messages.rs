@@ -423,7 +423,7 @@ fn abandoned_writes_leave_no_temporary_file() {
         Ok(())
     })
     .unwrap_err();
-    assert_eq!(e.to_string(), format!("{}: the write was abandoned", path.display()));
+    assert_eq!(e.to_string(), format!("cannot write {}: the write was abandoned", path.display()));
     assert_eq!(std::fs::read_to_string(&path).unwrap(), "what the user had");
     assert_eq!(listing(&dir), ["out.png"]);
     // The next write works.
