@@ -17,6 +17,7 @@
 //!
 //! Adding a model is one file and its line in each `match` here.
 
+pub mod conductor;
 pub mod dielectric;
 pub mod mirror;
 pub mod params;
@@ -26,6 +27,7 @@ use std::borrow::Cow;
 
 use glam::Vec3;
 
+pub use conductor::Conductor;
 pub use dielectric::{Attenuation, Dielectric};
 pub use mirror::Mirror;
 pub use phong::Phong;
@@ -81,6 +83,9 @@ pub enum Model {
     Mirror(Mirror),
     /// A dielectric interface (glass, water): Fresnel-weighted reflection and refraction.
     Dielectric(Dielectric),
+    /// A polished metal: mirror reflection weighted by the Fresnel reflectance of its
+    /// complex index of refraction η + i·k.
+    Conductor(Conductor),
 }
 
 /// A ray arriving at a surface, as a material is asked about it.
@@ -175,7 +180,7 @@ impl Model {
     pub fn is_dispersive(&self) -> bool {
         match self {
             Model::Dielectric(d) => d.ior.is_dispersive(),
-            Model::Phong(_) | Model::Mirror(_) => false,
+            Model::Phong(_) | Model::Mirror(_) | Model::Conductor(_) => false,
         }
     }
 
@@ -185,7 +190,7 @@ impl Model {
     pub fn reflects_light(&self) -> bool {
         match self {
             Model::Phong(p) => p.is_lit(),
-            Model::Mirror(_) | Model::Dielectric(_) => false,
+            Model::Mirror(_) | Model::Dielectric(_) | Model::Conductor(_) => false,
         }
     }
 
@@ -196,7 +201,7 @@ impl Model {
     pub fn eval(&self, ns: Vec3, wo: Vec3, wi: Vec3) -> Option<Brdf> {
         match self {
             Model::Phong(p) => p.eval(ns, wo, wi),
-            Model::Mirror(_) | Model::Dielectric(_) => None,
+            Model::Mirror(_) | Model::Dielectric(_) | Model::Conductor(_) => None,
         }
     }
 
@@ -208,6 +213,7 @@ impl Model {
             Model::Phong(p) => p.scatter(at, throughput, wl),
             Model::Mirror(m) => m.scatter(at, throughput, wl),
             Model::Dielectric(d) => d.scatter(at, throughput, wl),
+            Model::Conductor(c) => c.scatter(at, throughput, wl),
         }
     }
 
@@ -228,7 +234,7 @@ impl Model {
     pub fn as_dielectric(&self) -> Option<&Dielectric> {
         match self {
             Model::Dielectric(d) => Some(d),
-            Model::Phong(_) | Model::Mirror(_) => None,
+            Model::Phong(_) | Model::Mirror(_) | Model::Conductor(_) => None,
         }
     }
 
@@ -237,7 +243,7 @@ impl Model {
     pub fn color_textures(&self) -> [Option<&TextureRef>; 2] {
         match self {
             Model::Phong(p) => [p.diffuse_texture.as_ref(), p.specular_texture.as_ref()],
-            Model::Mirror(_) | Model::Dielectric(_) => [None, None],
+            Model::Mirror(_) | Model::Dielectric(_) | Model::Conductor(_) => [None, None],
         }
     }
 }

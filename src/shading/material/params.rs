@@ -151,7 +151,7 @@ pub trait Params<'i> {
 }
 
 /// The models a scene file's `type` may name.
-pub const MODEL_TYPES: &[&str] = &["phong", "mirror", "dielectric"];
+pub const MODEL_TYPES: &[&str] = &["phong", "mirror", "dielectric", "conductor"];
 
 impl Material {
     /// The material of `type = kind` read from `p`'s table: each model reads its own
@@ -164,6 +164,7 @@ impl Material {
             "phong" => super::phong::from_params(p.parse()?, p)?,
             "mirror" => super::mirror::from_params(p.parse()?, p)?,
             "dielectric" => super::dielectric::from_params(p.parse()?, p)?,
+            "conductor" => super::conductor::from_params(p.parse()?, p)?,
             _ => return Err(p.error(None, format!("{}: `{kind}` is not a material type", p.what("type")))),
         };
         let normal_map = match &surface.normal_map {
