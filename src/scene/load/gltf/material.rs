@@ -19,13 +19,13 @@ use super::doc::Doc;
 use crate::scene::load::diag::Warnings;
 use crate::scene::load::uri::{UriTarget, gltf_uri};
 use crate::shading::ior::Ior;
-use crate::shading::material::{Attenuation, Dielectric, Material, Mirror, Model, Phong};
+use crate::shading::material::{Attenuation, Conductor, Dielectric, Material, Model, Phong};
 use crate::shading::texture::{EmbeddedImage, NormalMap, TextureRef, UvTransform, Wrap};
 use crate::{Error, Result, files};
 
 /// Metallic at or above this is a metal.
 pub(crate) const METAL_THRESHOLD: f32 = 0.5;
-/// Metals smoother than this are perfect mirrors.
+/// Metals smoother than this are polished conductors (perfect specular reflection).
 pub(crate) const MIRROR_ROUGHNESS: f32 = 0.3;
 /// Specular reflectance of dielectrics at normal incidence (n = 1.5).
 const DIELECTRIC_F0: f32 = 0.04;
@@ -288,7 +288,9 @@ impl<'a> Materials<'a> {
                 thin_walled: volume.is_none(),
             })
         } else if metallic >= METAL_THRESHOLD && roughness < MIRROR_ROUGHNESS {
-            Model::Mirror(Mirror { reflectance: base })
+            // The base colour is the metal's reflectance at normal incidence (glTF's
+            // metallic BRDF, F₀ = base); its F rises to white at grazing incidence.
+            Model::Conductor(Conductor::from_f0(base))
         } else {
             let texture =
                 pbr.base_color_texture.as_ref().and_then(|t| self.texture(t, BASE_COLOR, &mut needs, warnings));

@@ -48,7 +48,7 @@
 //! | … with `KHR_materials_dispersion` d > 0 | [`Ior::Abbe`](crate::shading::ior::Ior) { n_d: ior, v_d: 20/d } |
 //! | … with `KHR_materials_volume` thickness > 0 | solid; attenuationColor/Distance ↦ [`Attenuation`](crate::shading::material::Attenuation) |
 //! | … without volume, or thickness 0 | thin-walled |
-//! | m ≥ 0.5 and r < 0.3 | [`Model::Mirror`](crate::shading::material::Model), reflectance = base |
+//! | m ≥ 0.5 and r < 0.3 | [`Model::Conductor`](crate::shading::material::Model) with F₀ = base ([`Conductor::from_f0`](crate::shading::material::Conductor::from_f0): η = 1, k = 2√(F₀/(1 − F₀)), clamped to [0, 1]) |
 //! | m ≥ 0.5, r ≥ 0.3 | Phong: diffuse = base·(1−m), specular = 0.04·(1−m) + base·m (base texture on both), exponent 2/α² − 2 |
 //! | m < 0.5 | Phong: diffuse = base·(1−m) (base texture), specular as above, exponent 2/α² − 2; r < 0.3 adds a 0.04 mirror term |
 //! | emissiveFactor × `KHR_materials_emissive_strength` | emission (radiance), emissiveTexture multiplies it |
@@ -57,8 +57,8 @@
 //! | no material | [`Material::default`](crate::shading::material::Material) (grey Lambertian) |
 //!
 //! Exponents are clamped to [1, 10⁴]. Not mapped: metallicRoughnessTexture,
-//! occlusionTexture, transmissionTexture, roughness of transmissive and mirror
-//! surfaces, base color textures of mirrors and dielectrics, alpha modes.
+//! occlusionTexture, transmissionTexture, roughness of transmissive and polished-metal
+//! surfaces, base color textures of polished metals and dielectrics, alpha modes.
 //! Textures keep their sampler (wrap modes, nearest magnification), UV set and
 //! `KHR_texture_transform` (offset, rotation, scale, texCoord override). Images are
 //! referenced, not decoded: a file (confined to the model's folder) or embedded bytes.
