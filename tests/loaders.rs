@@ -350,6 +350,7 @@ fn loaders_scene_files_load() {
         ("glass-sphere-two-lights.toml", 3, 2, 3),
         ("mirror-glass.toml", 8, 2, 7),
         ("cornell-box.toml", 8, 1, 6),
+        ("conductors.toml", 8, 2, 8),
     ];
     for (file, shapes, lights, materials) in expect {
         let (s, warnings) = load(&scenes_dir().join(file));

@@ -5,6 +5,7 @@ mod util;
 mod agreement;
 mod bad_input;
 mod budget;
+mod conductor;
 mod files_and_messages;
 mod fuzz_replay;
 mod gltf_hardening;
