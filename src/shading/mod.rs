@@ -3,7 +3,7 @@
 //! One concept per file: [`refraction`] (reflect, Snell's law), [`fresnel`](mod@fresnel) (exact and
 //! Schlick), [`ior`] (n(λ)), [`ior_stack`] (nested media), [`normals`] (oriented
 //! geometric and shading normals), [`light`] (irradiance from each light), and one file
-//! per material model: [`material`] (`phong`, `mirror`, `dielectric`, behind one interface). Spectral transport:
+//! per material model: [`material`] (`phong`, `mirror`, `dielectric`, `conductor`, behind one interface). Spectral transport:
 //! [`spectrum`] (sampled wavelengths), [`rgb_to_spectrum`] (Smits), [`cie`] (CMFs, D65, sRGB; the CIE 1931 table in `cie_1931`).
 //! Textures, normal and bump maps, Perlin noise: [`texture`].
 

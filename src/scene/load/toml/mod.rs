@@ -24,9 +24,14 @@
 //! texture_budget = "4 GiB"       # most one decoded texture may take (default 2 GiB)
 //!
 //! [material.glass]
-//! type = "dielectric"            # phong | mirror | dielectric
+//! type = "dielectric"            # phong | mirror | dielectric | conductor
 //! ior = "bk7"                    # a number, a preset (bk7, fused_silica, water, diamond),
 //!                                # { cauchy = { a, b, c } }, { sellmeier = { b = [..], c = [..] } }, { abbe = { n_d, v_d } }
+//!
+//! [material.gold]
+//! type = "conductor"             # a polished metal of complex IOR η + i·k
+//! preset = "gold"                # gold | silver | copper | aluminium (aluminum); or eta = [r, g, b] and k = [r, g, b]
+//! tint = [1, 1, 1]               # multiplies the reflection
 //!
 //! [material.marble]              # textures (phong: texture, specular_texture; all but dielectrics: bump, normal_map)
 //! type = "phong"
