@@ -6,6 +6,7 @@ mod agreement;
 mod bad_input;
 mod bad_scene_file;
 mod budget;
+mod conductor;
 mod files_and_messages;
 mod fuzz_replay;
 mod gltf_hardening;
