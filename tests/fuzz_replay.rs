@@ -20,18 +20,25 @@ fn inputs(kind: &str, target: &str) -> Vec<PathBuf> {
     files
 }
 
+/// Replays the regressions and the saved corpus of `target`. The corpus is in git: an
+/// empty one means it was lost (a bad checkout, a move), and the test says so rather
+/// than pass having replayed nothing.
 fn replay(target: &str, format: Format) {
-    let mut count = 0;
-    for kind in ["regressions", "corpus"] {
+    let mut count = [0; 2];
+    for (i, kind) in ["regressions", "corpus"].into_iter().enumerate() {
         for path in inputs(kind, target) {
             let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             eprintln!("replaying {}", path.display());
             harness::run(format, &bytes);
-            count += 1;
+            count[i] += 1;
         }
     }
-    eprintln!("{target}: {count} inputs replayed");
+    eprintln!("{target}: {} regressions and {} corpus inputs replayed", count[0], count[1]);
+    assert!(count[1] >= MIN_CORPUS, "fuzz/corpus/{target} has {} inputs, expected at least {MIN_CORPUS}", count[1]);
 }
+
+/// The fewest inputs a saved corpus may have: each holds a few hundred after `cmin`.
+const MIN_CORPUS: usize = 50;
 
 #[test]
 fn obj_corpus_replays() {

@@ -313,7 +313,8 @@ impl<'a> Whitted<'a> {
             *l += throughput * e;
         }
         let cone = b.cone.continued(dist);
-        for lobe in scattered.lobes.into_iter().flatten() {
+        // By reference: moving the lobes into an iterator copies them (two IorStacks).
+        for lobe in scattered.lobes.iter().flatten() {
             self.push(&s.sp, lobe, (b.depth, cone), wl, queue, stats);
         }
     }
@@ -356,7 +357,7 @@ impl<'a> Whitted<'a> {
     fn push<R: Radiance>(
         &self,
         sp: &SurfacePoint,
-        lobe: Lobe<R>,
+        lobe: &Lobe<R>,
         (depth, cone): (u32, Cone),
         wl: &R::Wavelengths,
         queue: &mut impl FnMut(Branch<R>),
