@@ -11,7 +11,9 @@
 # backend. `run` reads fuzz/corpus/TARGET (kept in git, minimized) and fuzz/seeds/TARGET
 # (made by `seeds` from scenes/, the shared assets in SNELL_ASSETS and the bad-input
 # reproductions in SNELL_REPRO, which stay out of git), adds what it finds to
-# fuzz/corpus/TARGET, and leaves crashes in fuzz/artifacts/TARGET/. A crash, once fixed,
+# fuzz/corpus/TARGET, and leaves crashes in fuzz/artifacts/TARGET/. `cmin` keeps inputs
+# up to 16 KiB (CORPUS_CAP_KIB) in fuzz/corpus/TARGET and moves larger ones to
+# fuzz/corpus-large/TARGET (out of git; `run` reads it too). A crash, once fixed,
 # goes to fuzz/regressions/TARGET/ under a name that says what it was; the ordinary test
 # `fuzz_replay` (stable toolchain, part of the suite) replays the corpus and the
 # regressions.
@@ -20,6 +22,8 @@ cd "$(dirname "$0")/.."
 assets="${SNELL_ASSETS:-$(cd .. && pwd)/shared/assets}"
 repro="${SNELL_REPRO:-$assets/../repro}"
 part=$'\n--snell-fuzz-part--\n'
+# The largest input kept in git's corpus, in KiB.
+CORPUS_CAP_KIB=${CORPUS_CAP_KIB:-16}
 
 # join OUT FILE... : the files (or empty parts, for "-") joined by the separator.
 join() {
@@ -107,19 +111,26 @@ case "${1:-}" in
         target=${2:?target: obj, gltf or toml}
         secs=${3:?seconds}
         [[ -d fuzz/seeds/$target ]] || seeds
-        mkdir -p "fuzz/corpus/$target" "fuzz/artifacts/$target"
+        mkdir -p "fuzz/corpus/$target" "fuzz/corpus-large/$target" "fuzz/artifacts/$target"
         cd fuzz
-        cargo +nightly fuzz run "$target" "corpus/$target" "seeds/$target" -- \
+        cargo +nightly fuzz run "$target" "corpus/$target" "corpus-large/$target" "seeds/$target" -- \
             -max_total_time="$secs" -max_len=65536 -rss_limit_mb=4096 -timeout=20 \
             -print_final_stats=1
         ;;
     cmin)
         target=${2:?target: obj, gltf or toml}
         cd fuzz
+        mkdir -p "corpus/$target" "corpus-large/$target"
+        find "corpus-large/$target" -type f -exec mv -t "corpus/$target" {} +
         cargo +nightly fuzz cmin "$target" "corpus/$target" -- -max_len=65536 -rss_limit_mb=4096 -timeout=20
+        # Inputs over the cap stay here, out of git (most are the assets' models with
+        # their buffers and images, which `seeds` rebuilds); `run` still reads them.
+        find "corpus/$target" -type f -size +"${CORPUS_CAP_KIB}"k -exec mv -t "corpus-large/$target" {} +
+        echo "cmin: $(ls "corpus/$target" | wc -l) inputs kept in fuzz/corpus/$target (git)," \
+            "$(ls "corpus-large/$target" | wc -l) over ${CORPUS_CAP_KIB} KiB in fuzz/corpus-large/$target" >&2
         ;;
     *)
-        sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'
+        sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'
         exit 2
         ;;
 esac
