@@ -17,7 +17,7 @@ use snell::scene::{Camera, Scene, Surface};
 use snell::shading::fresnel::fresnel_transmittance;
 use snell::shading::ior::Ior;
 use snell::shading::light::{Illuminant, Light};
-use snell::shading::material::{Dielectric, Phong};
+use snell::shading::material::{Dielectric, Incident, Phong};
 use snell::shading::material::{Material, Model};
 use snell::shading::spectrum::Wavelengths;
 use snell::shading::{IorStack, Normals};
@@ -101,7 +101,8 @@ fn prism_deviation_matches_snells_law_per_wavelength() {
             exit_normal = sp.ng.normalize();
             let normals = Normals::new(sp.ng, sp.ns, d);
             assert_eq!(normals.entering, crossing == 0);
-            let s = glass.split(0, &normals, d, &stack, FresnelModel::Exact, n);
+            let at = Incident { d, normals, media: &stack, material: 0, fresnel: FresnelModel::Exact, hero: false };
+            let s = glass.split(&at, n);
             let (t, media) = s.transmitted.unwrap_or_else(|| panic!("λ {lambda}: TIR at crossing {crossing}"));
             (d, stack) = (t, media);
             ray = spawn_ray(sp.p, sp.p_error, sp.ng, d, AcneMethod::Robust);
@@ -308,7 +309,15 @@ fn reflectance_plus_transmittance_is_one_per_wavelength() {
             let cos = i as f32 / 50.0;
             let d = Vec3::new((1.0 - cos * cos).max(0.0).sqrt(), -cos, 0.0);
             let normals = Normals::new(Vec3::Y, Vec3::Y, d);
-            let s = glass.split(0, &normals, d, &IorStack::VACUUM, FresnelModel::Exact, n);
+            let at = Incident {
+                d,
+                normals,
+                media: &IorStack::VACUUM,
+                material: 0,
+                fresnel: FresnelModel::Exact,
+                hero: false,
+            };
+            let s = glass.split(&at, n);
             // R from the split, T from the transmission amplitudes, independently.
             let t = fresnel_transmittance(cos, n);
             assert!((s.f + t - 1.0).abs() < 2e-5, "λ {lambda}, cosθ {cos}: R {} + T {t}", s.f);

@@ -37,7 +37,6 @@ use crate::color::Rgb;
 use crate::shading::fresnel::{FresnelModel, fresnel};
 use crate::shading::ior::{Ior, IorDef};
 use crate::shading::ior_stack::IorStack;
-use crate::shading::normals::Normals;
 use crate::shading::radiance::Radiance;
 use crate::shading::spectrum::{Spectrum, Wavelengths};
 
@@ -113,7 +112,7 @@ impl Dielectric {
         {
             return s;
         }
-        let s = self.split(at.material, &at.normals, at.d, at.media, at.fresnel, R::ior(&self.ior, wl));
+        let s = self.split(at, R::ior(&self.ior, wl));
         let reflect = Lobe::reflection(at, s.reflected, throughput.fresnel_weighted(s.f, self.reflection_tint, wl));
         let refract = s.transmitted.map(|(dir, media)| Lobe {
             dir,
@@ -139,12 +138,11 @@ impl Dielectric {
         wl: &Wavelengths<C>,
     ) -> Scattered<Spectrum<C>> {
         let n = self.ior.at_each(wl.lambda_slots());
-        let f =
-            Spectrum::from_slots(wl.len(), self.reflectances(at.material, &at.normals, at.d, at.media, at.fresnel, &n));
+        let f = Spectrum::from_slots(wl.len(), self.reflectances(at, &n));
         let reflected = (throughput * f).times_reflectance(self.reflection_tint, wl);
         let reflect = Lobe { hero: false, ..Lobe::reflection(at, at.normals.reflect(at.d), reflected) };
         // The hero's refraction: its F is f's first entry.
-        let s = self.split(at.material, &at.normals, at.d, at.media, at.fresnel, n[0]);
+        let s = self.split(at, n[0]);
         let refract = s.transmitted.map(|(dir, media)| {
             let mut one_minus_f = f;
             one_minus_f.values_mut().iter_mut().for_each(|x| *x = 1.0 - *x);
@@ -162,23 +160,16 @@ impl Dielectric {
         Scattered { lobes: [Some(reflect), refract], tir: s.tir, hero_split }
     }
 
-    /// The geometry and Fresnel weight of [`Self::scatter`] at the index `n` (this
-    /// material's n at one wavelength), without the tints.
+    /// The geometry and Fresnel weight of [`Self::scatter`] for the ray `at` at the
+    /// index `n` (this material's n at one wavelength), without the tints.
     #[must_use]
-    pub fn split(
-        &self,
-        material: u32,
-        normals: &Normals,
-        d: Vec3,
-        stack: &IorStack,
-        model: FresnelModel,
-        n: f32,
-    ) -> Split {
+    pub fn split(&self, at: &Incident, n: f32) -> Split {
+        let Incident { d, normals, media: stack, material, fresnel: model, .. } = *at;
         let reflected = normals.reflect(d);
         if n.is_infinite() {
             return Split { reflected, f: 1.0, transmitted: None, tir: false };
         }
-        let (into, outer) = self.side(material, normals, stack);
+        let (into, outer) = self.side(at);
         let inside = if self.thin_walled {
             *stack
         } else if into {
@@ -198,18 +189,12 @@ impl Dielectric {
     }
 
     /// F of [`Self::split`] as a function of the index n, for one hit: the same value
-    /// as `split(material, normals, d, stack, model, n).f` for every n, without the
-    /// directions and media that `split` builds. The outer medium's index is looked up
-    /// once; spectral transport calls it for each wavelength at a dispersive hit.
-    pub fn reflectance_at<'a>(
-        &self,
-        material: u32,
-        normals: &'a Normals,
-        d: Vec3,
-        stack: &IorStack,
-        model: FresnelModel,
-    ) -> impl Fn(f32) -> f32 + 'a {
-        let (into, outer) = self.side(material, normals, stack);
+    /// as `split(at, n).f` for every n, without the directions and media that `split`
+    /// builds. The outer medium's index is looked up once; spectral transport calls it
+    /// for each wavelength at a dispersive hit.
+    pub fn reflectance_at(&self, at: &Incident) -> impl Fn(f32) -> f32 {
+        let (into, outer) = self.side(at);
+        let Incident { d, normals, fresnel: model, .. } = *at;
         let cos_theta_1 = normals.cos_theta(d);
         move |n: f32| {
             if n.is_infinite() {
@@ -226,22 +211,15 @@ impl Dielectric {
     /// refracted direction and the wavelengths are computed side by side; elsewhere
     /// each takes [`Self::reflectance_at`]'s path.
     #[must_use]
-    pub fn reflectances<const C: usize>(
-        &self,
-        material: u32,
-        normals: &Normals,
-        d: Vec3,
-        stack: &IorStack,
-        model: FresnelModel,
-        n: &[f32; C],
-    ) -> [f32; C] {
+    pub fn reflectances<const C: usize>(&self, at: &Incident, n: &[f32; C]) -> [f32; C] {
+        let Incident { d, normals, fresnel: model, .. } = *at;
         let cos_theta_1 = normals.cos_theta(d);
         if normals.ns != normals.ng || cos_theta_1.is_nan() {
-            return n.map(self.reflectance_at(material, normals, d, stack, model));
+            return n.map(self.reflectance_at(at));
         }
         // With n_s = n_g, `Normals::refract` fails exactly when sin²θ₂ (from the same
         // cosθ₁) is NaN or above 1, where `fresnel` gives 1.
-        let (into, outer) = self.side(material, normals, stack);
+        let (into, outer) = self.side(at);
         let mut f = [0.0; C];
         for (f, &n) in f.iter_mut().zip(n) {
             let x = fresnel(model, cos_theta_1, eta(into, outer, n));
@@ -253,11 +231,11 @@ impl Dielectric {
     /// Which way a hit crosses this material, for [`Self::split`] and
     /// [`Self::reflectance_at`]: whether the ray goes into it (always, for a thin
     /// sheet, which has no inside), and the index of the medium on the other side of
-    /// the interface from the material (the top of `stack` going in, the medium
-    /// around the material coming out).
-    fn side(&self, material: u32, normals: &Normals, stack: &IorStack) -> (bool, f32) {
-        let into = self.thin_walled || normals.entering;
-        (into, if into { stack.ior() } else { stack.ior_outside(material) })
+    /// the interface from the material (the top of the ray's media going in, the
+    /// medium around the material coming out).
+    fn side(&self, at: &Incident) -> (bool, f32) {
+        let into = self.thin_walled || at.normals.entering;
+        (into, if into { at.media.ior() } else { at.media.ior_outside(at.material) })
     }
 
     /// What a shadow ray keeps crossing this surface when shadows are transmissive:
@@ -361,6 +339,7 @@ pub(super) fn from_params<'i>(d: DielectricDef, p: &impl Params<'i>) -> Result<(
 mod tests {
     use super::*;
     use crate::shading::fresnel::fresnel_dielectric;
+    use crate::shading::normals::Normals;
 
     fn glass(n: f32) -> Dielectric {
         Dielectric { ior: Ior::Constant(n), ..Dielectric::default() }
@@ -387,10 +366,11 @@ mod tests {
                 let indices = [1.0, 1.2, 1.5, 2.42, f32::INFINITY, 1.0 / 1.33, 1.33, 1.7];
                 // Also with n_s = n_g, where `reflectances` takes its shortcut.
                 for (normals, flat) in [(normals, false), (Normals { ns: normals.ng, ..normals }, true)] {
-                    let f = dl.reflectance_at(2, &normals, d, &inside, model);
-                    let all = dl.reflectances(2, &normals, d, &inside, model, &indices);
+                    let at = Incident { d, normals, media: &inside, material: 2, fresnel: model, hero: false };
+                    let f = dl.reflectance_at(&at);
+                    let all = dl.reflectances(&at, &indices);
                     for (&n, f_all) in indices.iter().zip(all) {
-                        let split = dl.split(2, &normals, d, &inside, model, n);
+                        let split = dl.split(&at, n);
                         assert_eq!(f(n).to_bits(), split.f.to_bits(), "case {k}, n = {n}, {model:?}, flat {flat}");
                         assert_eq!(
                             f_all.to_bits(),
