@@ -22,9 +22,15 @@ pub const F_LINE_NM: f32 = 486.13;
 pub const C_LINE_NM: f32 = 656.27;
 
 /// Index of refraction n(λ), λ in nanometres.
-#[derive(Clone, Copy, Debug, PartialEq)]
+///
+/// Scene files write the dispersion formulas as tables (`{ cauchy = { a, b, c } }`,
+/// λ in µm), read by this type's own `Deserialize`; a constant is a plain number
+/// ([`IorDef::Number`]).
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(rename_all = "lowercase", deny_unknown_fields)]
 pub enum Ior {
     /// The same n at every wavelength. glTF's `ior = 0` (infinite) is `f32::INFINITY`.
+    #[serde(skip_deserializing)]
     Constant(f32),
     /// Cauchy: n = A + B/λ² + C/λ⁴, λ in micrometres.
     Cauchy {
@@ -32,7 +38,8 @@ pub enum Ior {
         a: f32,
         /// B (µm²).
         b: f32,
-        /// C (µm⁴).
+        /// C (µm⁴), default 0 in scene files.
+        #[serde(default)]
         c: f32,
     },
     /// Sellmeier: n² = 1 + Σ Bᵢλ²/(λ² − Cᵢ), λ in micrometres.
@@ -284,38 +291,8 @@ pub enum IorDef {
     Number(f32),
     /// A name of [`PRESETS`].
     Preset(String),
-    /// A dispersion formula.
-    Table(IorTable),
-}
-
-/// A dispersion formula's table (λ in µm).
-#[derive(Debug, Deserialize)]
-#[serde(rename_all = "lowercase", deny_unknown_fields)]
-pub enum IorTable {
-    /// n = A + B/λ² + C/λ⁴.
-    Cauchy {
-        /// A.
-        a: f32,
-        /// B (µm²).
-        b: f32,
-        /// C (µm⁴), default 0.
-        #[serde(default)]
-        c: f32,
-    },
-    /// n² = 1 + Σ Bᵢλ²/(λ² − Cᵢ).
-    Sellmeier {
-        /// B₁..B₃.
-        b: [f32; 3],
-        /// C₁..C₃ (µm²).
-        c: [f32; 3],
-    },
-    /// n_d at 587.6 nm and the Abbe number V_d.
-    Abbe {
-        /// n at the helium d line.
-        n_d: f32,
-        /// Abbe number.
-        v_d: f32,
-    },
+    /// A dispersion formula (never [`Ior::Constant`]).
+    Table(Ior),
 }
 
 impl<'de> Deserialize<'de> for IorDef {
@@ -339,7 +316,7 @@ impl<'de> Deserialize<'de> for IorDef {
                 Ok(IorDef::Preset(v.to_owned()))
             }
             fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<IorDef, A::Error> {
-                IorTable::deserialize(MapAccessDeserializer::new(map)).map(IorDef::Table)
+                Ior::deserialize(MapAccessDeserializer::new(map)).map(IorDef::Table)
             }
         }
         d.deserialize_any(V)
@@ -362,9 +339,7 @@ impl Ior {
                     return Err(format!("unknown preset `{name}`, expected one of {}", names.join(", ")));
                 }
             },
-            IorDef::Table(IorTable::Cauchy { a, b, c }) => Ior::Cauchy { a: *a, b: *b, c: *c },
-            IorDef::Table(IorTable::Sellmeier { b, c }) => Ior::Sellmeier { b: *b, c: *c },
-            IorDef::Table(IorTable::Abbe { n_d, v_d }) => Ior::Abbe { n_d: *n_d, v_d: *v_d },
+            IorDef::Table(ior) => *ior,
         };
         let ok = match ior {
             Ior::Constant(n) => n.is_finite() && n > 0.0,
