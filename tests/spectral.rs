@@ -1,7 +1,7 @@
 //! Spectral transport (issue #7): prism deviation against Snell's law through a real
 //! prism mesh, spectral against RGB on a non-dispersive scene, neutrality of white
-//! light on a white surface, R + T = 1 per wavelength, no negative or NaN pixels, the
-//! Smits/CIE round trip, and the choice of transport.
+//! light on a white surface, R + T = 1 per wavelength, only real colours (no NaN, XYZ
+//! non-negative), the Smits/CIE round trip, and the choice of transport.
 
 use std::sync::Arc;
 
@@ -14,6 +14,7 @@ use snell::geom::{Shape, Sphere, TriangleMesh};
 use snell::integrator::{self, Render, RenderOptions};
 use snell::scene::settings::{AcneMethod, FresnelModel, SpectralMode};
 use snell::scene::{Camera, Scene, Surface};
+use snell::shading::cie::{WHITE_BALANCE, XYZ_TO_SRGB};
 use snell::shading::fresnel::fresnel_transmittance;
 use snell::shading::ior::Ior;
 use snell::shading::light::{Illuminant, Light};
@@ -157,10 +158,15 @@ fn glass_scene(ior: Ior, size: u32) -> Scene {
     s
 }
 
+/// Renders `scene`, checking that every pixel is a real colour: finite, and with a
+/// non-negative XYZ (linear sRGB may be negative outside its gamut, which the film
+/// keeps).
 fn render(scene: &Scene) -> Render {
     let r = integrator::render(scene, &RenderOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    let to_xyz = XYZ_TO_SRGB.inverse();
     for (i, p) in r.film.pixels().iter().enumerate() {
-        assert!(p.is_finite() && p.min_element() >= 0.0, "pixel {i} is {p:?}");
+        let xyz = to_xyz * (*p / *WHITE_BALANCE);
+        assert!(p.is_finite() && xyz.min_element() >= -1e-4 * xyz.max_element().max(1e-3), "pixel {i} is {p:?}");
     }
     r
 }
@@ -329,7 +335,7 @@ fn reflectance_plus_transmittance_is_one_per_wavelength() {
 }
 
 #[test]
-fn dispersive_scenes_have_no_negative_or_nan_pixels() {
+fn dispersive_scenes_have_only_real_colours() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
     for name in ["prism.toml", "dispersive-gem.toml"] {
         let mut scene = crate::util::load(&dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));

@@ -21,6 +21,11 @@ impl SplitMix64 {
         (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
     }
 
+    /// Uniform in [0, 1), with 53 bits.
+    pub fn next_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
     /// Uniform on the unit sphere.
     pub fn unit_vector(&mut self) -> Vec3 {
         let z = 1.0 - 2.0 * self.next_f32();

@@ -32,21 +32,77 @@ pub fn pixel_samples(x: u32, y: u32, width: u32, n: u32) -> impl Iterator<Item =
     })
 }
 
-/// Which of its N wavelengths sample `k` of a pixel's `n2` samples makes its hero
-/// (the one a dispersive refraction keeps), from the pixel's random `first` in 0..N.
+/// The wavelengths of a pixel's n² camera samples in spectral transport, N each: a
+/// rotated regular grid of n²·N points over the spectrum, in which every sample's
+/// hero (the wavelength a dispersive refraction keeps, [`Self::hero`]) has a stratum
+/// of width 1/n² to itself.
 ///
-/// Sample k's wavelengths are the points m = k + n²·i (i = 0..N−1) of the pixel's
-/// n²·N stratified ones (see [`super::tiles`]). Its hero is i = (first + c_k) mod N,
-/// uniform over the N for every k, so each hero is uniform over the spectrum. The
-/// offsets c_k spread the pixel's heroes over the whole spectrum: c_k = k when N < n²
-/// (N strata of the spectrum, n²/N heroes each), c_k = ⌊k·N/n²⌋ when N ≥ n² (n²
-/// strata, one hero each). With c_k = k for all N, the heroes of 16 samples at 64
-/// wavelengths had stayed in one quarter of the spectrum, so the dispersed colours of
-/// a pixel came from a random quarter of it.
-#[must_use]
-pub fn hero_index(k: usize, n2: usize, n: usize, first: usize) -> usize {
-    let offset = if n < n2 { k } else { k * n / n2 };
-    (first + offset) % n
+/// Sample k's hero sits at u_k = frac(ρ + m_k/(n²N)) and its other wavelengths at
+/// frac(u_k + i/N) ([`crate::shading::spectrum::Wavelengths::sample`]), so its N
+/// wavelengths are the grid points m_k + n²·i: the residue class of m_k mod n². With
+/// σ(k) the stratum of sample k (a random permutation of 0..n², seeded per pixel, so
+/// that a sample's wavelengths do not depend on where in the pixel it lies) and
+/// g = gcd(N, n²), m_k = σ(k)·N + ⌊σ(k)·g/n²⌋:
+///
+/// * m_k lies in [σ(k)·N, (σ(k) + 1)·N), so the pixel's heroes are one per 1/n² of
+///   the spectrum, for every n² and N (N < n² included);
+/// * the m_k are distinct mod n² (σ(k)·N mod n² takes each multiple of g for g values
+///   of σ(k), which ⌊σ(k)·g/n²⌋ tells apart), so the pixel's n²·N wavelengths are the
+///   whole grid, each point once;
+/// * ρ is uniform in [0, 1), so every wavelength of every sample is uniform over
+///   360–830 nm (the estimate is unbiased).
+///
+/// The earlier rule (wavelengths stratified over n²N, the hero picked by an offset)
+/// left strata of the spectrum without a hero unless N ≡ 1 (mod n²): for 9 spp and
+/// N = 16, counts such as [2,1,0,1,2,0,1,1,1].
+#[derive(Clone, Debug, Default)]
+pub struct SpectralStrata {
+    n2: usize,
+    n: usize,
+    g: usize,
+    rho: f64,
+    stratum: Vec<u32>,
+}
+
+impl SpectralStrata {
+    /// The strata of pixel `index` (y·W + x) for `n2` samples of `n` wavelengths each
+    /// (both at least 1), reusing this one's storage.
+    pub fn reset(&mut self, index: u64, n2: usize, n: usize) {
+        let (n2, n) = (n2.max(1), n.max(1));
+        let mut rng = SplitMix64(index ^ 0x5EC7_0000_0000_0000);
+        (self.n2, self.n, self.g, self.rho) = (n2, n, gcd(n, n2), rng.next_f64());
+        self.stratum.clear();
+        self.stratum.extend(0..n2 as u32);
+        // Fisher–Yates.
+        for i in (1..n2).rev() {
+            let j = (rng.next_u64() % (i as u64 + 1)) as usize;
+            self.stratum.swap(i, j);
+        }
+    }
+
+    /// m_k: the grid point of sample `k`'s hero, in 0..n²N before the rotation.
+    #[must_use]
+    pub fn hero_cell(&self, k: usize) -> usize {
+        let s = self.stratum[k % self.n2] as usize;
+        s * self.n + s * self.g / self.n2
+    }
+
+    /// u_k in [0, 1): where sample `k`'s hero lies in the spectrum (0 for 360 nm, 1 for
+    /// 830 nm).
+    #[must_use]
+    pub fn hero(&self, k: usize) -> f32 {
+        let x = self.rho + self.hero_cell(k) as f64 / (self.n2 * self.n) as f64;
+        let f = if x >= 1.0 { x - 1.0 } else { x };
+        (f as f32).min(1.0 - f32::EPSILON)
+    }
+}
+
+/// Greatest common divisor.
+fn gcd(mut a: usize, mut b: usize) -> usize {
+    while b != 0 {
+        (a, b) = (b, a % b);
+    }
+    a
 }
 
 #[cfg(test)]
@@ -54,26 +110,58 @@ mod tests {
     use super::*;
 
     #[test]
-    fn heroes_are_stratified_over_the_spectrum() {
-        // Position of sample k's hero in [0, 1): (k + n²·i)/(n²·N), up to the jitter.
-        for (n2, n) in [(1, 16), (4, 4), (4, 8), (9, 3), (16, 4), (16, 8), (16, 16), (16, 32), (16, 64), (4, 64)] {
-            for first in [0, 1, n / 2, n - 1] {
-                let strata = n2.min(n);
-                let mut count = vec![0; strata];
-                for k in 0..n2 {
-                    let i = hero_index(k, n2, n, first);
-                    assert!(i < n);
-                    let position = (k + n2 * i) as f64 / (n2 * n) as f64;
-                    count[(position * strata as f64) as usize] += 1;
+    fn heroes_are_stratified_over_the_spectrum_for_every_spp_and_n() {
+        let mut strata_of = SpectralStrata::default();
+        for spp in 1..=64u32 {
+            let n2 = (strata(spp) * strata(spp)) as usize;
+            for n in [1, 3, 4, 8, 10, 16, 32, 64] {
+                for pixel in [0, 1, 77, 123_456] {
+                    strata_of.reset(pixel, n2, n);
+                    // One hero per 1/n² of the spectrum, before and after the rotation.
+                    let mut heroes = vec![0; n2];
+                    let mut rotated = vec![0; n2];
+                    let mut cells = vec![0; n2 * n];
+                    for k in 0..n2 {
+                        let m = strata_of.hero_cell(k);
+                        assert!(m < n2 * n);
+                        heroes[m / n] += 1;
+                        let u = f64::from(strata_of.hero(k));
+                        assert!((0.0..1.0).contains(&u));
+                        // Rotated by ρ, the strata are those shifted by ρ·n².
+                        // (1e-6 covers the rounding of u to f32, far below 1/(n²N).)
+                        let shifted = (u - strata_of.rho + 1e-6).rem_euclid(1.0);
+                        rotated[((shifted * n2 as f64) as usize).min(n2 - 1)] += 1;
+                        // Sample k's N wavelengths are the grid points m + n²·i.
+                        for i in 0..n {
+                            cells[(m + n2 * i) % (n2 * n)] += 1;
+                        }
+                    }
+                    let what = format!("spp {spp} (n² {n2}), N {n}, pixel {pixel}");
+                    assert!(heroes.iter().all(|&c| c == 1), "{what}: heroes per stratum {heroes:?}");
+                    assert!(rotated.iter().all(|&c| c == 1), "{what}: rotated {rotated:?}");
+                    assert!(cells.iter().all(|&c| c == 1), "{what}: a wavelength twice or never");
                 }
-                assert!(count.iter().all(|&c| c == n2 / strata), "n² {n2}, N {n}, first {first}: {count:?}");
             }
         }
-        // Every index is a hero equally often over the random start.
-        for (n2, n, k) in [(16, 64, 5), (16, 4, 7)] {
-            let mut seen: Vec<usize> = (0..n).map(|f| hero_index(k, n2, n, f)).collect();
-            seen.sort_unstable();
-            assert_eq!(seen, (0..n).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn every_hero_is_uniform_over_the_spectrum() {
+        // Over pixels, sample k's hero (and so every wavelength) is uniform: its
+        // histogram over 10 bins of the spectrum is flat within 5σ.
+        let (n2, n, pixels) = (9, 16, 20_000);
+        let mut strata_of = SpectralStrata::default();
+        for k in [0, 4, 8] {
+            let mut bins = [0u32; 10];
+            for p in 0..pixels {
+                strata_of.reset(p, n2, n);
+                bins[(strata_of.hero(k) * 10.0) as usize] += 1;
+            }
+            let expected = pixels as f64 / 10.0;
+            let sigma = (expected * 0.9).sqrt();
+            for (b, &c) in bins.iter().enumerate() {
+                assert!((f64::from(c) - expected).abs() < 5.0 * sigma, "sample {k}, bin {b}: {c} of {pixels}");
+            }
         }
     }
 

@@ -7,15 +7,13 @@
 //! sample is shaded; a pixel is the mean of its samples (box filter).
 //!
 //! In spectral transport each camera sample k of a pixel's n² gets its own N
-//! [`Wavelengths`], λᵢ = 360 + 470·frac(b_k + i/N) nm with b_k = (k + ξ)/(n²N) (ξ seeded
-//! per pixel), so the pixel's n²N wavelengths are stratified over the spectrum (an
-//! offset b_k = (k + ξ)/n² instead would make samples repeat each other's
-//! wavelengths whenever n² and N share a factor). The hero, the wavelength a
-//! dispersive refraction keeps, is uniform over 360–830 nm for every sample, and the
-//! pixel's heroes are stratified over that range ([`super::sampler::hero_index`]).
-//! The sample's spectrum is converted to XYZ and then linear sRGB, and the pixel mean
-//! is clamped to non-negative values (out-of-gamut colours;
-//! [`crate::shading::cie::clamp_gamut`]).
+//! [`Wavelengths`], taken from the pixel's [`SpectralStrata`]: together they are a
+//! rotated regular grid of n²·N wavelengths over 360–830 nm, each sample's hero (the
+//! wavelength a dispersive refraction keeps) alone in its 1/n² of the spectrum and
+//! uniform over the whole of it. The sample's spectrum is converted to XYZ and then
+//! linear sRGB. Out-of-gamut colours keep their negative components in the film (the
+//! EXR output is linear and keeps them); only the PNG output and the display clamp
+//! ([`crate::shading::cie::clamp_gamut`]).
 
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
@@ -23,14 +21,13 @@ use std::time::Instant;
 
 use super::RenderOptions;
 use super::camera::CameraRays;
-use super::sampler::{hero_index, pixel_samples, strata};
+use super::sampler::{SpectralStrata, pixel_samples, strata};
 use super::stats::RenderStats;
 use super::whitted::{Stacks, Whitted};
 use crate::accel::{Accel, Hit};
 use crate::color::Rgb;
 use crate::film::Film;
-use crate::geom::{Ray, SplitMix64};
-use crate::shading::cie::clamp_gamut;
+use crate::geom::Ray;
 use crate::shading::spectrum::{Spectrum, Wavelengths, capacity};
 
 /// A rectangle of pixels, `[x0, x1) × [y0, y1)`.
@@ -69,6 +66,8 @@ struct Scratch<const C: usize> {
     spectral: Stacks<Spectrum<C>>,
     /// The current camera sample's wavelengths (spectral transport).
     wavelengths: Option<Box<Wavelengths<C>>>,
+    /// The current pixel's spectral strata.
+    strata: SpectralStrata,
     pixels: Vec<Rgb>,
 }
 
@@ -80,6 +79,7 @@ impl<const C: usize> Default for Scratch<C> {
             rgb: Stacks::default(),
             spectral: Stacks::default(),
             wavelengths: None,
+            strata: SpectralStrata::default(),
             pixels: Vec::new(),
         }
     }
@@ -132,25 +132,16 @@ impl Job<'_> {
                 continue;
             }
             let index = u64::from(y) * u64::from(self.width) + u64::from(x);
-            let mut rng = SplitMix64(index ^ 0x5EC7_0000_0000_0000);
-            let xi = rng.next_f32();
             let n = self.wavelengths;
-            let first_hero = (rng.next_f32() * n as f32) as usize;
+            scratch.strata.reset(index, n2, n);
             for (k, (ray, hit)) in rays.iter().zip(hits).enumerate() {
-                // The N wavelengths of sample k are {frac(b_k + i/N)} with
-                // b_k = (k + ξ)/(n²N): together, the pixel's n²N wavelengths are
-                // stratified over 360–830 nm. The hero is chosen so that every hero
-                // is uniform over the whole range and the pixel's heroes are
-                // stratified over it ([`hero_index`]).
-                let base = (k as f32 + xi) * inv / n as f32;
-                let hero = hero_index(k, n2, n, first_hero);
-                let u = (base + hero as f32 / n as f32).min(1.0 - f32::EPSILON);
+                let u = scratch.strata.hero(k);
                 let wl = scratch.wavelengths.get_or_insert_with(|| Box::new(Wavelengths::sample(n, u)));
                 wl.resample(n, u);
                 let l = self.whitted.radiance(ray, *hit, cone, &**wl, &mut scratch.spectral, stats);
                 sum += wl.to_rgb(&l);
             }
-            scratch.pixels.push(clamp_gamut(sum * inv));
+            scratch.pixels.push(sum * inv);
         }
     }
 }

@@ -11,7 +11,8 @@
 //! * XYZ → linear sRGB (IEC 61966-2-1, D65 white): the standard matrix
 //!   R = 3.2404542X − 1.5371385Y − 0.4985314Z, G = −0.9692660X + 1.8760108Y + 0.0415560Z,
 //!   B = 0.0556434X − 0.2040259Y + 1.0572252Z. Out-of-gamut colours come out with
-//!   negative components; the film clamps them to 0 after averaging ([`clamp_gamut`]).
+//!   negative components, which the film and its EXR output keep; the PNG output
+//!   clamps them to 0 ([`clamp_gamut`] is that clamp).
 
 use std::sync::LazyLock;
 
@@ -169,8 +170,9 @@ impl Blackbody {
     }
 }
 
-/// Out-of-gamut handling: negative components (colours outside the sRGB gamut, such as
-/// a single wavelength) are clamped to 0, NaN becomes 0. Applied to each pixel's mean.
+/// Out-of-gamut handling for display: negative components (colours outside the sRGB
+/// gamut, such as a single wavelength) are clamped to 0, NaN becomes 0. The film keeps
+/// them; the 8-bit PNG output clamps each channel the same way.
 #[inline]
 #[must_use]
 pub fn clamp_gamut(rgb: Vec3) -> Vec3 {
