@@ -7,6 +7,7 @@ mod bad_input;
 mod bad_scene_file;
 mod budget;
 mod conductor;
+mod dispersion;
 mod files_and_messages;
 mod fuzz_replay;
 mod gltf_hardening;

@@ -25,6 +25,7 @@
 //! ```
 
 pub mod camera;
+pub mod dispersion;
 pub mod extent;
 pub mod memory;
 pub(crate) mod sampler;
@@ -187,10 +188,18 @@ pub fn render_with(scene: &Scene, accel: &dyn Accel, options: &RenderOptions) ->
 
 fn render_on(pool: &rayon::ThreadPool, scene: &Scene, accel: &dyn Accel, options: &RenderOptions) -> Result<Render> {
     let s = &scene.settings;
-    let camera = camera::CameraRays::new(&crate::scene::defaults::render_camera(scene), s.width, s.height)?;
-    let whitted = whitted::Whitted::new(scene, accel)?;
+    let camera_def = crate::scene::defaults::render_camera(scene);
+    let camera = camera::CameraRays::new(&camera_def, s.width, s.height)?;
+    let mut whitted = whitted::Whitted::new(scene, accel)?;
     let warnings = warnings::of_scene(scene);
     let (wavelengths, why) = transport(scene);
+    let (split, dispersion) = if wavelengths > 0 {
+        let n = wavelengths as usize;
+        pool.install(|| dispersion::choose(scene, &whitted, accel, &camera_def, n, options.cancel.clone()))?
+    } else {
+        (false, String::new())
+    };
+    whitted.set_split(split);
     let mut film = Film::new(s.width, s.height);
     let stats = pool.install(|| {
         let sampling = tiles::Sampling { spp: s.spp, wavelengths: wavelengths as usize };
@@ -199,5 +208,6 @@ fn render_on(pool: &rayon::ThreadPool, scene: &Scene, accel: &dyn Accel, options
     let mut stats = stats;
     stats.wavelengths = wavelengths;
     stats.transport = why;
+    stats.dispersion = dispersion;
     Ok(Render { film, stats, accel: accel.info(), warnings })
 }

@@ -35,9 +35,14 @@ pub struct RenderStats {
     pub depth_limited: u64,
     /// Total internal reflections.
     pub tir_events: u64,
-    /// Refractions at dispersive interfaces that kept only the hero wavelength
-    /// (spectral transport).
+    /// Refractions at dispersive interfaces where the wavelengths parted (spectral
+    /// transport): the hero went on alone, or each wavelength on its own ray.
     pub hero_splits: u64,
+    /// Camera samples whose ray tree met such a refraction.
+    pub dispersed_samples: u64,
+    /// Rays traced on branches that carry one wavelength (after a dispersive
+    /// refraction): each branch's own ray and the shadow and child rays it spawned.
+    pub single_wavelength_rays: u64,
     /// Deepest recursion level of any traced ray (camera rays are level 0).
     pub max_depth_reached: u32,
     /// Tiles rendered.
@@ -49,6 +54,8 @@ pub struct RenderStats {
     /// The transport chosen and why, one line (e.g. "spectral, 16 wavelengths (auto:
     /// material 'glass' is dispersive)").
     pub transport: String,
+    /// What dispersive refractions did and why, one line (empty in RGB transport).
+    pub dispersion: String,
     /// Wall-clock seconds building the acceleration structure (0 if given one).
     pub build_seconds: f64,
     /// Wall-clock seconds rendering the tiles.
@@ -89,6 +96,8 @@ impl RenderStats {
         self.depth_limited += other.depth_limited;
         self.tir_events += other.tir_events;
         self.hero_splits += other.hero_splits;
+        self.dispersed_samples += other.dispersed_samples;
+        self.single_wavelength_rays += other.single_wavelength_rays;
         self.max_depth_reached = self.max_depth_reached.max(other.max_depth_reached);
         self.tiles_done += other.tiles_done;
     }
@@ -102,6 +111,9 @@ impl fmt::Display for RenderStats {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if !self.transport.is_empty() {
             writeln!(f, "transport: {}", self.transport)?;
+        }
+        if !self.dispersion.is_empty() {
+            writeln!(f, "dispersion: {}", self.dispersion)?;
         }
         writeln!(
             f,
@@ -119,7 +131,13 @@ impl fmt::Display for RenderStats {
             self.cut_branches, self.depth_limited, self.tir_events, self.max_depth_reached
         )?;
         if self.wavelengths > 0 {
-            writeln!(f, "spectral: {} refractions kept only the hero wavelength", self.hero_splits)?;
+            writeln!(
+                f,
+                "spectral: {} dispersive refractions parted the wavelengths, in {} camera samples; {} rays carried one wavelength",
+                self.hero_splits,
+                self.dispersed_samples,
+                mega(self.single_wavelength_rays)
+            )?;
         }
         write!(
             f,

@@ -72,22 +72,66 @@ pub(super) struct Branch<R> {
     throughput: R,
     media: IorStack,
     depth: u32,
-    /// Only the hero wavelength is alive (a dispersive interface has refracted the path).
+    /// One wavelength alone is alive (a dispersive interface has refracted the path).
     hero: bool,
+    /// Which: the slot of the sample's spectrum its radiance goes to (0, the hero, unless
+    /// the refraction was split per wavelength).
+    slot: u8,
     /// The ray's cone (texture footprints).
     cone: Cone,
 }
 
 impl<R: Radiance> Branch<R> {
-    /// This hero-only branch with its throughput cut down to the hero's slot.
-    fn to_hero(self) -> Branch<R::Hero> {
-        let Branch { ray, from, throughput, media, depth, hero, cone } = self;
-        Branch { ray, from, throughput: throughput.to_hero(), media, depth, hero, cone }
+    /// This one-wavelength branch with its throughput cut down to its slot.
+    fn to_single(self) -> Branch<R::Hero> {
+        let Branch { ray, from, throughput, media, depth, hero, slot, cone } = self;
+        Branch { ray, from, throughput: throughput.to_slot(usize::from(slot)), media, depth, hero, slot, cone }
+    }
+}
+
+/// Where [`Whitted::shade`] sends the branches it spawns: those that carry every
+/// wavelength of the branch shaded, and those of one wavelength split off.
+trait Queue<R: Radiance> {
+    fn full(&mut self, b: Branch<R>);
+    fn single(&mut self, b: Branch<R::Hero>);
+}
+
+/// The queue of branches that carry every wavelength: one-wavelength branches go to
+/// the stack of their own.
+struct Route<'s, R: Radiance> {
+    full: &'s mut Vec<Branch<R>>,
+    single: &'s mut Vec<Branch<R::Hero>>,
+}
+
+impl<R: Radiance> Queue<R> for Route<'_, R> {
+    #[inline]
+    fn full(&mut self, b: Branch<R>) {
+        if b.hero { self.single.push(b.to_single()) } else { self.full.push(b) }
+    }
+
+    #[inline]
+    fn single(&mut self, b: Branch<R::Hero>) {
+        self.single.push(b);
+    }
+}
+
+/// The queue of one-wavelength branches, whose children carry that wavelength too.
+struct Single<'s, H: Radiance<Hero = H>>(&'s mut Vec<Branch<H>>);
+
+impl<H: Radiance<Hero = H>> Queue<H> for Single<'_, H> {
+    #[inline]
+    fn full(&mut self, b: Branch<H>) {
+        self.0.push(b);
+    }
+
+    #[inline]
+    fn single(&mut self, b: Branch<H>) {
+        self.0.push(b);
     }
 }
 
 /// The branches waiting to be traced, per render thread: those that carry every
-/// wavelength, and those left with the hero alone (always empty in RGB).
+/// wavelength, and those left with one (always empty in RGB).
 #[derive(Debug)]
 pub(super) struct Stacks<R: Radiance> {
     full: Vec<Branch<R>>,
@@ -122,6 +166,9 @@ pub(super) struct Whitted<'a> {
     acne: AcneMethod,
     fresnel: FresnelModel,
     transmissive_shadows: bool,
+    /// Dispersive refractions split into one ray per wavelength (else the hero goes on
+    /// alone).
+    split: bool,
     /// Decoded textures per material.
     textures: TextureSet,
     /// Per light of `scene.lights`, its colour.
@@ -173,9 +220,16 @@ impl<'a> Whitted<'a> {
             acne: s.acne,
             fresnel: s.fresnel,
             transmissive_shadows: s.transmissive_shadows,
+            split: false,
             textures: TextureSet::load(&scene.materials, &s.limits())?,
             light_colors: scene.lights.iter().map(|l| LightColor::new(l.illuminant())).collect(),
         })
+    }
+
+    /// Splits dispersive refractions into one ray per wavelength (`true`) or keeps the
+    /// hero alone (`false`, the default).
+    pub(super) fn set_split(&mut self, split: bool) {
+        self.split = split;
     }
 
     #[inline]
@@ -217,8 +271,8 @@ impl<'a> Whitted<'a> {
     /// with the camera's ray `cone`, at the wavelengths `wl`. `stacks` is scratch
     /// space, reused across calls.
     ///
-    /// Branches left with the hero are traced first, on a stack of their own with
-    /// spectra of one slot; their radiance goes to slot 0 of the sample's.
+    /// Branches left with one wavelength are traced first, on a stack of their own with
+    /// spectra of one slot; their radiance goes to their slot of the sample's.
     pub(super) fn radiance<R: Radiance>(
         &self,
         ray: &Ray,
@@ -231,6 +285,7 @@ impl<'a> Whitted<'a> {
         let Stacks { full, hero } = stacks;
         full.clear();
         hero.clear();
+        let splits = stats.hero_splits;
         let mut l = R::zero(wl);
         let camera = Branch {
             ray: *ray,
@@ -239,24 +294,37 @@ impl<'a> Whitted<'a> {
             media: IorStack::VACUUM,
             depth: 0,
             hero: R::starts_hero(wl),
+            slot: 0,
             cone,
         };
-        let route = |b: Branch<R>, full: &mut Vec<_>, hero: &mut Vec<_>| {
-            if b.hero { hero.push(b.to_hero()) } else { full.push(b) }
-        };
-        self.shade(&camera, hit, wl, &mut l, &mut |b| route(b, full, hero), stats);
-        let mut hero_wl = None;
+        self.shade(&camera, hit, wl, &mut l, &mut Route { full, single: hero }, stats);
+        stats.single_wavelength_rays += hero.len() as u64;
+        // The wavelengths of the last slot traced alone.
+        let mut single_wl: Option<(u8, _)> = None;
         loop {
             if let Some(branch) = hero.pop() {
-                let wl = hero_wl.get_or_insert_with(|| R::hero_wavelengths(wl));
+                let rays = stats.total_rays();
+                let slot = branch.slot;
+                let wl = match &mut single_wl {
+                    Some((s, w)) if *s == slot => w,
+                    cached => {
+                        let which = self.split.then_some(usize::from(slot));
+                        &mut cached.insert((slot, R::single_wavelengths(wl, which))).1
+                    }
+                };
                 let hit = self.accel.intersect(&branch.ray);
-                let mut l0 = l.to_hero();
-                self.shade(&branch, hit, wl, &mut l0, &mut |b| hero.push(b), stats);
-                l.set_hero(l0);
+                let mut l0 = l.to_slot(usize::from(slot));
+                self.shade(&branch, hit, wl, &mut l0, &mut Single(hero), stats);
+                l.set_slot(usize::from(slot), l0);
+                stats.single_wavelength_rays += stats.total_rays() - rays;
             } else if let Some(branch) = full.pop() {
                 let hit = self.accel.intersect(&branch.ray);
-                self.shade(&branch, hit, wl, &mut l, &mut |b| route(b, full, hero), stats);
+                self.shade(&branch, hit, wl, &mut l, &mut Route { full, single: hero }, stats);
+                // The rays of branches that went to the one-wavelength stack (it was
+                // empty).
+                stats.single_wavelength_rays += hero.len() as u64;
             } else {
+                stats.dispersed_samples += u64::from(stats.hero_splits > splits);
                 return l;
             }
         }
@@ -270,7 +338,7 @@ impl<'a> Whitted<'a> {
         hit: Option<Hit>,
         wl: &R::Wavelengths,
         l: &mut R,
-        queue: &mut impl FnMut(Branch<R>),
+        queue: &mut impl Queue<R>,
         stats: &mut RenderStats,
     ) {
         stats.max_depth_reached = stats.max_depth_reached.max(b.depth);
@@ -306,16 +374,32 @@ impl<'a> Whitted<'a> {
             fresnel: self.fresnel,
             hero: b.hero,
         };
-        let scattered = s.model.scatter(&at, throughput, wl);
+        let cone = b.cone.continued(dist);
+        let scattered = match s.model.as_dielectric() {
+            Some(d) if self.split && !b.hero && d.ior.is_dispersive() => {
+                R::split_each(d, &at, throughput, wl, &mut |i, lobe| {
+                    // Each wavelength carries its own share: compared with the cutoff
+                    // as it is.
+                    let share = lobe.throughput.max_value();
+                    if let Some(branch) = self.spawn(&s.sp, &lobe, share, (b.depth, cone), stats) {
+                        queue.single(Branch { slot: i as u8, ..branch });
+                    }
+                })
+            }
+            _ => s.model.scatter(&at, throughput, wl),
+        };
         stats.tir_events += u64::from(scattered.tir);
         stats.hero_splits += u64::from(scattered.hero_split);
         if let Some(e) = local {
             *l += throughput * e;
         }
-        let cone = b.cone.continued(dist);
         // By reference: moving the lobes into an iterator copies them (two IorStacks).
         for lobe in scattered.lobes.iter().flatten() {
-            self.push(&s.sp, lobe, (b.depth, cone), wl, queue, stats);
+            let m = lobe.throughput.max_value();
+            let share = if lobe.hero { m / R::hero_weight(wl) as f32 } else { m };
+            if let Some(branch) = self.spawn(&s.sp, lobe, share, (b.depth, cone), stats) {
+                queue.full(Branch { slot: b.slot, ..branch });
+            }
         }
     }
 
@@ -347,41 +431,41 @@ impl<'a> Whitted<'a> {
         Shading { sp: *sp, normals: Normals::new(sp.ng, sp.ns, d), d, material: id, model, emission }
     }
 
-    /// Queues `lobe` unless its throughput is zero, it would exceed `max_depth` or its
-    /// throughput falls under the cutoff. The cutoff compares what the branch adds to
-    /// the pixel with what an RGB branch would: the max over wavelengths, except on a
-    /// hero-only branch, whose single wavelength carries N times its share (×N from
-    /// [`crate::shading::spectrum::Spectrum::hero_only`]) and is compared at 1/N of it.
-    /// Compared at full weight, hero paths ran past the cutoff and traced 19% more rays
-    /// than RGB (prism, 16 wavelengths) for contributions RGB transport drops.
-    fn push<R: Radiance>(
+    /// The branch of `lobe`, unless its throughput is zero, it would exceed
+    /// `max_depth` or its `share` falls under the cutoff. The cutoff compares what the
+    /// branch adds to the pixel with what an RGB branch would: the max over
+    /// wavelengths, except on a hero-only branch, whose single wavelength carries N
+    /// times its share (×N from [`crate::shading::spectrum::Spectrum::hero_only`]) and
+    /// is compared at 1/N of it. Compared at full weight, hero paths ran past the
+    /// cutoff and traced 19% more rays than RGB (prism, 16 wavelengths) for
+    /// contributions RGB transport drops. The branch's slot is the caller's to set.
+    #[inline]
+    fn spawn<X: Radiance>(
         &self,
         sp: &SurfacePoint,
-        lobe: &Lobe<R>,
+        lobe: &Lobe<X>,
+        share: f32,
         (depth, cone): (u32, Cone),
-        wl: &R::Wavelengths,
-        queue: &mut impl FnMut(Branch<R>),
         stats: &mut RenderStats,
-    ) {
-        let m = lobe.throughput.max_value();
-        let share = if lobe.hero { m / R::sampled(wl) as f32 } else { m };
+    ) -> Option<Branch<X>> {
         let kind = match lobe.kind {
             LobeKind::Reflection => RayKind::Reflection,
             LobeKind::Refraction => RayKind::Refraction,
         };
         if !self.admit(share, depth, kind, stats) {
-            return;
+            return None;
         }
         let ray = spawn_ray(sp.p, sp.p_error, sp.ng, lobe.dir, self.acne);
-        queue(Branch {
+        Some(Branch {
             ray,
             from: sp.p,
             throughput: lobe.throughput,
             media: lobe.media,
             depth: depth + 1,
             hero: lobe.hero,
+            slot: 0,
             cone,
-        });
+        })
     }
 
     /// Whether a child of a branch at `depth`, with largest throughput component `m`,

@@ -4,7 +4,7 @@
 //! Both are [`Overrides`], applied by [`RenderSettings::apply`]: the same names
 //! (`max_depth` in the file, `--max-depth` on the command line), the same words for
 //! each enum (one [`FromStr`] each: [`Backend`], [`BuildQuality`], [`FresnelModel`],
-//! [`AcneMethod`], [`SpectralMode`]) and the same ranges ([`Overrides::check`]).
+//! [`AcneMethod`], [`SpectralMode`], [`DispersionMode`]) and the same ranges ([`Overrides::check`]).
 
 use std::fmt;
 use std::str::FromStr;
@@ -45,6 +45,9 @@ pub struct RenderSettings {
     pub acne: AcneMethod,
     /// Spectral or RGB transport.
     pub spectral: SpectralMode,
+    /// What a dispersive refraction does in spectral transport: keep the hero
+    /// wavelength, or split into one ray per wavelength.
+    pub dispersion: DispersionMode,
     /// Branches whose throughput falls below this (max over channels) are not traced.
     pub throughput_cutoff: f32,
     /// Shadow rays pass dielectrics, weighted by their Fresnel transmittance (no
@@ -72,6 +75,7 @@ impl Default for RenderSettings {
             fresnel: FresnelModel::Exact,
             acne: AcneMethod::Robust,
             spectral: SpectralMode::Auto,
+            dispersion: DispersionMode::Auto,
             throughput_cutoff: 1e-3,
             transmissive_shadows: false,
             threads: 0,
@@ -91,6 +95,41 @@ pub enum SpectralMode {
     Rgb,
     /// Always spectral, with this many wavelengths per sample (1 to 64).
     Wavelengths(u32),
+}
+
+/// What the first dispersive refraction of a camera sample does in spectral transport,
+/// where each of the sample's N wavelengths bends its own way.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum DispersionMode {
+    /// Hero or split, chosen per scene by a pre-pass
+    /// ([`crate::integrator::dispersion`]).
+    #[default]
+    Auto,
+    /// The refracted ray goes on with the sample's hero wavelength alone, weighted ×N
+    /// (hero-wavelength sampling): one ray, unbiased, noisy in colour.
+    Hero,
+    /// Each of the N wavelengths goes on along its own refracted ray (Whitted's tree,
+    /// extended over wavelengths): N rays, every wavelength in every sample.
+    Split,
+}
+
+/// `auto`, `hero` or `split`.
+impl fmt::Display for DispersionMode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            DispersionMode::Auto => "auto",
+            DispersionMode::Hero => "hero",
+            DispersionMode::Split => "split",
+        })
+    }
+}
+
+/// `auto`, `hero` or `split`: `--dispersion` and `dispersion`.
+impl FromStr for DispersionMode {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        word(s, &[DispersionMode::Auto, DispersionMode::Hero, DispersionMode::Split], "dispersion", "dispersion mode")
+    }
 }
 
 /// `auto`, `rgb` or the number of wavelengths.
@@ -206,6 +245,7 @@ pub struct Overrides {
     pub fresnel: Option<FresnelModel>,
     pub acne: Option<AcneMethod>,
     pub spectral: Option<SpectralMode>,
+    pub dispersion: Option<DispersionMode>,
     pub throughput_cutoff: Option<f32>,
     pub transmissive_shadows: Option<bool>,
     pub threads: Option<usize>,
@@ -258,6 +298,7 @@ impl From<&RenderSettings> for Overrides {
             fresnel: Some(s.fresnel),
             acne: Some(s.acne),
             spectral: Some(s.spectral),
+            dispersion: Some(s.dispersion),
             throughput_cutoff: Some(s.throughput_cutoff),
             transmissive_shadows: Some(s.transmissive_shadows),
             threads: Some(s.threads),
@@ -282,6 +323,7 @@ impl RenderSettings {
             fresnel,
             acne,
             spectral,
+            dispersion,
             throughput_cutoff,
             transmissive_shadows,
             threads,
@@ -302,6 +344,7 @@ impl RenderSettings {
         set(&mut self.fresnel, fresnel);
         set(&mut self.acne, acne);
         set(&mut self.spectral, spectral);
+        set(&mut self.dispersion, dispersion);
         set(&mut self.throughput_cutoff, throughput_cutoff);
         set(&mut self.transmissive_shadows, transmissive_shadows);
         set(&mut self.threads, threads);
@@ -406,6 +449,7 @@ mod tests {
             accel: Some(Backend::Bvh),
             acne: Some(AcneMethod::Epsilon(1e-3)),
             transmissive_shadows: Some(true),
+            dispersion: Some(DispersionMode::Split),
             texture_budget: Some(9),
             ..Overrides::default()
         };
@@ -415,6 +459,7 @@ mod tests {
             accel: Some(Backend::Bvh),
             acne: AcneMethod::Epsilon(1e-3),
             transmissive_shadows: true,
+            dispersion: DispersionMode::Split,
             memory_limit: Some(7),
             texture_budget: Some(9),
             ..RenderSettings::default()
@@ -427,6 +472,12 @@ mod tests {
         // A flag turns a setting off as well as on.
         other.apply(&Overrides { transmissive_shadows: Some(false), ..Overrides::default() });
         assert!(!other.transmissive_shadows);
+        assert_eq!(
+            ["auto", "hero", "split"].map(|w| w.parse::<DispersionMode>().unwrap().to_string()),
+            ["auto", "hero", "split"]
+        );
+        let e = "heros".parse::<DispersionMode>().unwrap_err().to_string();
+        assert!(e.contains("unknown dispersion mode 'heros' (expected 'auto', 'hero' or 'split')"), "{e}");
     }
 
     #[test]

@@ -1,8 +1,9 @@
 //! What a ray carries: radiance and throughput as RGB, or as a spectrum over the camera
 //! sample's wavelengths. The Whitted integrator and the materials are written once,
 //! over [`Radiance`]; its two implementations are the only place where the transports
-//! differ, apart from the hero-wavelength split of dispersive refraction
-//! ([`Radiance::split_dispersive`]).
+//! differ, apart from dispersive refraction, where the wavelengths part: the hero goes
+//! on alone ([`Radiance::split_dispersive`]) or each wavelength on its own ray
+//! ([`Radiance::split_each`]).
 //!
 //! Each operation keeps the exact arithmetic its transport has always done (the order
 //! of the products differs between them, so that RGB multiplies colours as colours and
@@ -21,7 +22,7 @@ use std::ops::{AddAssign, Mul, MulAssign};
 use super::fresnel::FresnelModel;
 use super::ior::Ior;
 use super::light::LightColor;
-use super::material::{Attenuation, Brdf, Dielectric, Incident, Scattered};
+use super::material::{Attenuation, Brdf, Dielectric, Incident, Lobe, Scattered};
 use super::spectrum::{Spectrum, Wavelengths};
 use crate::color::Rgb;
 
@@ -87,17 +88,32 @@ pub trait Radiance: Copy + Debug + Mul<Output = Self> + MulAssign + AddAssign {
         wl: &Self::Wavelengths,
     ) -> Self;
 
-    /// N of the camera sample (1 in RGB): a hero branch's single wavelength carries N
-    /// times its share.
-    fn sampled(wl: &Self::Wavelengths) -> usize;
+    /// The branches of a hit on the dispersive interface `d` by a ray that carries
+    /// every wavelength, split ([`crate::scene::settings::DispersionMode::Split`]): the
+    /// reflection, returned, keeps every wavelength; the refraction of each wavelength
+    /// `i` goes to `each(i, lobe)`, along its own direction and carrying its own slot.
+    /// RGB never splits: the lobes of [`Dielectric::scatter`].
+    fn split_each(
+        d: &Dielectric,
+        at: &Incident,
+        throughput: Self,
+        wl: &Self::Wavelengths,
+        each: &mut impl FnMut(usize, Lobe<Self::Hero>),
+    ) -> Scattered<Self>;
+
+    /// What a branch of one wavelength stands for, for the cutoff (1 in RGB): N for
+    /// the hero, whose single wavelength carries N times its share, 1 for a wavelength
+    /// split off on its own ([`Wavelengths::hero_weight`]).
+    fn hero_weight(wl: &Self::Wavelengths) -> usize;
     /// True when a camera ray starts with the hero alone (spectra of one wavelength).
     fn starts_hero(wl: &Self::Wavelengths) -> bool;
-    /// The hero's own wavelengths, for shading its branches.
-    fn hero_wavelengths(wl: &Self::Wavelengths) -> <Self::Hero as Radiance>::Wavelengths;
-    /// This value cut down to the hero's slot.
-    fn to_hero(self) -> Self::Hero;
-    /// Writes the hero's slot back.
-    fn set_hero(&mut self, hero: Self::Hero);
+    /// The wavelengths of a branch that carries one: the hero's (`None`) or those of
+    /// slot `i` split off on its own (`Some(i)`).
+    fn single_wavelengths(wl: &Self::Wavelengths, slot: Option<usize>) -> <Self::Hero as Radiance>::Wavelengths;
+    /// This value cut down to slot `i`.
+    fn to_slot(self, i: usize) -> Self::Hero;
+    /// Writes slot `i` back.
+    fn set_slot(&mut self, i: usize, value: Self::Hero);
 }
 
 impl Radiance for Rgb {
@@ -184,7 +200,18 @@ impl Radiance for Rgb {
     }
 
     #[inline]
-    fn sampled((): &()) -> usize {
+    fn split_each(
+        d: &Dielectric,
+        at: &Incident,
+        t: Self,
+        (): &(),
+        _each: &mut impl FnMut(usize, Lobe<Self>),
+    ) -> Scattered<Self> {
+        d.scatter(at, t, &())
+    }
+
+    #[inline]
+    fn hero_weight((): &()) -> usize {
         1
     }
 
@@ -194,16 +221,16 @@ impl Radiance for Rgb {
     }
 
     #[inline]
-    fn hero_wavelengths((): &()) {}
+    fn single_wavelengths((): &(), _slot: Option<usize>) {}
 
     #[inline]
-    fn to_hero(self) -> Self {
+    fn to_slot(self, _i: usize) -> Self {
         self
     }
 
     #[inline]
-    fn set_hero(&mut self, hero: Self) {
-        *self = hero;
+    fn set_slot(&mut self, _i: usize, value: Self) {
+        *self = value;
     }
 }
 
@@ -316,8 +343,19 @@ impl<const C: usize> Radiance for Spectrum<C> {
     }
 
     #[inline]
-    fn sampled(wl: &Wavelengths<C>) -> usize {
-        wl.sampled()
+    fn split_each(
+        d: &Dielectric,
+        at: &Incident,
+        t: Self,
+        wl: &Wavelengths<C>,
+        each: &mut impl FnMut(usize, Lobe<Spectrum<1>>),
+    ) -> Scattered<Self> {
+        if d.ior.is_dispersive() && !d.thin_walled { d.split_each(at, t, wl, each) } else { d.scatter(at, t, wl) }
+    }
+
+    #[inline]
+    fn hero_weight(wl: &Wavelengths<C>) -> usize {
+        wl.hero_weight()
     }
 
     #[inline]
@@ -326,17 +364,20 @@ impl<const C: usize> Radiance for Spectrum<C> {
     }
 
     #[inline]
-    fn hero_wavelengths(wl: &Wavelengths<C>) -> Wavelengths<1> {
-        wl.hero()
+    fn single_wavelengths(wl: &Wavelengths<C>, slot: Option<usize>) -> Wavelengths<1> {
+        match slot {
+            None => wl.hero(),
+            Some(i) => wl.single(i),
+        }
     }
 
     #[inline]
-    fn to_hero(self) -> Spectrum<1> {
-        Spectrum::splat(1, self.values()[0])
+    fn to_slot(self, i: usize) -> Spectrum<1> {
+        Spectrum::splat(1, self.values()[i])
     }
 
     #[inline]
-    fn set_hero(&mut self, hero: Spectrum<1>) {
-        self.values_mut()[0] = hero.values()[0];
+    fn set_slot(&mut self, i: usize, value: Spectrum<1>) {
+        self.values_mut()[i] = value.values()[0];
     }
 }

@@ -205,8 +205,8 @@ impl<const C: usize> std::ops::AddAssign for Spectrum<C> {
 #[derive(Clone, Debug)]
 pub struct Wavelengths<const C: usize> {
     n: usize,
-    /// The sample's N: `n`, except in the hero's own set ([`Self::hero`]), where it
-    /// is the N of the set it was taken from.
+    /// [`Self::hero_weight`]: the sample's N, except in a set of one wavelength split
+    /// off on its own ([`Self::single`]), where it is 1.
     sampled: usize,
     lambda: [f32; C],
     /// Smits' seven basis spectra, each over the wavelengths (so that upsampling a
@@ -291,11 +291,14 @@ impl<const C: usize> Wavelengths<C> {
         self.n
     }
 
-    /// The N of the camera sample: [`Self::len`], or for the hero's set that of the set
-    /// it was taken from.
+    /// What the throughput of a branch that carries one wavelength of this set stands
+    /// for, for the throughput cutoff: N for the sample's own set and the hero's
+    /// ([`Self::hero`]), whose single wavelength is weighted ×N
+    /// ([`Spectrum::hero_only`]); 1 for a wavelength split off on its own
+    /// ([`Self::single`]), which carries its own share.
     #[inline]
     #[must_use]
-    pub fn sampled(&self) -> usize {
+    pub fn hero_weight(&self) -> usize {
         self.sampled
     }
 
@@ -305,16 +308,31 @@ impl<const C: usize> Wavelengths<C> {
     /// wavelength, not N) does not convert.
     #[must_use]
     pub fn hero(&self) -> Wavelengths<1> {
+        self.single(0).weighted(self.sampled)
+    }
+
+    /// Wavelength `i` (below [`Self::len`]) alone, as [`Self::hero`] gives the hero, for
+    /// the branches of a split dispersive refraction (one per wavelength); its radiance
+    /// belongs in slot `i`.
+    #[must_use]
+    pub fn single(&self, i: usize) -> Wavelengths<1> {
+        let i = i.min(self.n.saturating_sub(1));
         Wavelengths {
             n: 1,
-            sampled: self.sampled,
-            lambda: [self.lambda[0]],
-            basis: self.basis.map(|b| [b[0]]),
-            illuminant: [self.illuminant[0]],
-            cmf: [self.cmf[0]],
-            cell: [self.cell[0]],
-            frac: [self.frac[0]],
+            sampled: 1,
+            lambda: [self.lambda[i]],
+            basis: self.basis.map(|b| [b[i]]),
+            illuminant: [self.illuminant[i]],
+            cmf: [self.cmf[i]],
+            cell: [self.cell[i]],
+            frac: [self.frac[i]],
         }
+    }
+
+    /// This set with [`Self::hero_weight`] `w`.
+    fn weighted(mut self, w: usize) -> Self {
+        self.sampled = w;
+        self
     }
 
     /// True for no wavelengths (never, for a sampled set).
@@ -464,7 +482,9 @@ mod tests {
             let u = (k as f32 + 0.5) / 200.0;
             let w = Wavelengths::<16>::sample(13, u);
             let h = w.hero();
-            assert_eq!((h.len(), h.sampled(), w.sampled()), (1, 13, 13));
+            assert_eq!((h.len(), h.hero_weight(), w.hero_weight()), (1, 13, 13));
+            let last = w.single(12);
+            assert_eq!((last.len(), last.hero_weight(), last.lambdas()[0]), (1, 1, w.lambdas()[12]));
             assert_eq!(h.lambdas()[0].to_bits(), w.lambdas()[0].to_bits());
             for rgb in [Rgb::ONE, Rgb::new(0.8, 0.3, 0.1), Rgb::new(0.1, 0.5, 0.9), Rgb::splat(0.04)] {
                 let pairs = [

@@ -8,7 +8,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use snell::film::{self, ImageFormat};
 use snell::scene::builtin;
-use snell::scene::settings::{AcneMethod, Backend, BuildQuality, FresnelModel, Overrides, SpectralMode};
+use snell::scene::settings::{
+    AcneMethod, Backend, BuildQuality, DispersionMode, FresnelModel, Overrides, SpectralMode,
+};
 use snell::{LoadOptions, RenderOptions, Scene, integrator};
 
 #[derive(clap::Args)]
@@ -69,6 +71,11 @@ struct SettingsArgs {
     /// (1 to 64).
     #[arg(long)]
     spectral: Option<SpectralMode>,
+    /// What a dispersive refraction does in spectral transport: `hero` (the refracted
+    /// ray keeps the sample's hero wavelength), `split` (one refracted ray per
+    /// wavelength), or `auto` (chosen per scene by a pre-pass, with the reason shown).
+    #[arg(long)]
+    dispersion: Option<DispersionMode>,
     /// Most memory the render may take, checked before it is spent: MiB, or a size
     /// with a unit (`6GiB`, `6000MB`). Default: 80% of the smallest of the physical
     /// memory, `ulimit -v` and the cgroup's limit.
@@ -93,6 +100,7 @@ impl SettingsArgs {
             fresnel: self.fresnel,
             acne: self.acne,
             spectral: self.spectral,
+            dispersion: self.dispersion,
             throughput_cutoff: self.throughput_cutoff,
             transmissive_shadows: self.transmissive_shadows,
             threads: self.threads,

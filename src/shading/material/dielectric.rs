@@ -160,6 +160,40 @@ impl Dielectric {
         Scattered { lobes: [Some(reflect), refract], tir: s.tir, hero_split }
     }
 
+    /// The branches of a dispersive interface hit by a ray carrying every wavelength,
+    /// split (Whitted's tree extended over wavelengths): the reflection, returned,
+    /// keeps every wavelength, each weighted by its own F(λᵢ), as in
+    /// [`Self::split_spectrum`]; the refraction of each wavelength λᵢ goes to
+    /// `each(i, lobe)`, bent by n(λᵢ) into media that record n(λᵢ), carrying its own
+    /// slot of the throughput times (1 − F(λᵢ))·tint, unweighted (every wavelength is
+    /// traced, so none stands for the others). A wavelength past its critical angle
+    /// (F = 1) sends nothing on. For a solid (not thin-walled) dispersive material.
+    pub fn split_each<const C: usize>(
+        &self,
+        at: &Incident,
+        throughput: Spectrum<C>,
+        wl: &Wavelengths<C>,
+        each: &mut impl FnMut(usize, Lobe<Spectrum<1>>),
+    ) -> Scattered<Spectrum<C>> {
+        let n = self.ior.at_each(wl.lambda_slots());
+        let f = Spectrum::from_slots(wl.len(), self.reflectances(at, &n));
+        let reflected = (throughput * f).times_reflectance(self.reflection_tint, wl);
+        let reflect = Lobe { hero: false, ..Lobe::reflection(at, at.normals.reflect(at.d), reflected) };
+        let mut one_minus_f = f;
+        one_minus_f.values_mut().iter_mut().for_each(|x| *x = 1.0 - *x);
+        let t = (throughput * one_minus_f).times_reflectance(self.transmission_tint, wl);
+        let mut tir = true;
+        for (i, (&n, &t)) in n.iter().zip(t.values()).enumerate() {
+            let s = self.split(at, n);
+            tir &= s.tir;
+            if let Some((dir, media)) = s.transmitted {
+                let throughput = Spectrum::splat(1, t);
+                each(i, Lobe { dir, throughput, media, kind: LobeKind::Refraction, hero: true });
+            }
+        }
+        Scattered { lobes: [Some(reflect), None], tir, hero_split: !tir }
+    }
+
     /// The geometry and Fresnel weight of [`Self::scatter`] for the ray `at` at the
     /// index `n` (this material's n at one wavelength), without the tints.
     #[must_use]
@@ -485,6 +519,50 @@ mod tests {
         let hero = flint.scatter(&Incident { hero: true, ..at }, Spectrum::splat(1, 1.0), &wl.hero());
         assert!(!hero.hero_split && hero.lobes[1].unwrap().hero);
         assert_eq!(hero.lobes[1].unwrap().dir, t.dir);
+    }
+
+    #[test]
+    fn a_split_refraction_sends_every_wavelength_its_own_way() {
+        let flint = Dielectric { ior: Ior::Cauchy { a: 1.6, b: 0.02, c: 0.0 }, ..Dielectric::default() };
+        let wl = Wavelengths::<8>::sample(8, 0.3);
+        // Entering at 36.9°: every wavelength refracts, by its own n(λ).
+        let d = Vec3::new(0.6, -0.8, 0.0);
+        let normals = Normals::new(Vec3::Y, Vec3::Y, d);
+        let at =
+            Incident { d, normals, media: &IorStack::VACUUM, material: 3, fresnel: FresnelModel::Exact, hero: false };
+        let mut lobes = Vec::new();
+        let s = flint.split_each(&at, Spectrum::splat(8, 1.0), &wl, &mut |i, l| lobes.push((i, l)));
+        // The reflection is the hero split's, bit for bit; there is no shared refraction.
+        let hero = flint.split_spectrum(&at, Spectrum::splat(8, 1.0), &wl);
+        let (r, h) = (s.lobes[0].unwrap(), hero.lobes[0].unwrap());
+        assert_eq!((r.throughput, r.dir, r.hero), (h.throughput, h.dir, false));
+        assert!(s.lobes[1].is_none() && s.hero_split && !s.tir);
+        assert_eq!(lobes.iter().map(|(i, _)| *i).collect::<Vec<_>>(), (0..8).collect::<Vec<_>>());
+        for (i, l) in &lobes {
+            let n = flint.ior.at(wl.lambdas()[*i]);
+            let f = fresnel_dielectric(0.8, n);
+            assert_eq!(l.throughput.values(), [1.0 - f], "unweighted: every wavelength is traced");
+            assert_eq!(r.throughput.values()[*i] + l.throughput.values()[0], 1.0, "R + T = 1 at λ{i}");
+            assert!((l.dir.x - 0.6 / n).abs() < 1e-6, "sinθ₂ = sinθ₁/n(λ{i})");
+            assert_eq!((l.media.ior(), l.kind, l.hero), (n, LobeKind::Refraction, true));
+        }
+        // Leaving at 36.8°, between the critical angles of the shortest and longest
+        // wavelengths: those with n·sin θ > 1 reflect totally and send nothing on.
+        let theta = 36.8f32.to_radians();
+        let d = Vec3::new(theta.sin(), theta.cos(), 0.0);
+        let inside = IorStack::VACUUM.entered(3, 1.7);
+        let normals = Normals::new(Vec3::Y, Vec3::Y, d);
+        let at = Incident { d, normals, media: &inside, material: 3, fresnel: FresnelModel::Exact, hero: false };
+        let mut lobes = Vec::new();
+        let s = flint.split_each(&at, Spectrum::splat(8, 1.0), &wl, &mut |i, l| lobes.push((i, l)));
+        let total: Vec<usize> = (0..8).filter(|&i| flint.ior.at(wl.lambdas()[i]) * theta.sin() > 1.0).collect();
+        assert!(!total.is_empty() && total.len() < 8, "{total:?}");
+        assert_eq!(lobes.len(), 8 - total.len());
+        assert!(lobes.iter().all(|(i, _)| !total.contains(i)));
+        for &i in &total {
+            assert_eq!(s.lobes[0].unwrap().throughput.values()[i], 1.0, "λ{i} reflects totally");
+        }
+        assert!(!s.tir && s.hero_split, "some wavelengths refract");
     }
 
     #[test]

@@ -78,6 +78,7 @@ pub(crate) struct RenderDef {
     pub fresnel: Option<Spanned<String>>,
     pub acne: Option<Spanned<AcneDef>>,
     pub spectral: Option<Spanned<SpectralDef>>,
+    pub dispersion: Option<Spanned<String>>,
     pub throughput_cutoff: Option<Spanned<f32>>,
     pub transmissive_shadows: Option<bool>,
     pub threads: Option<usize>,

@@ -17,6 +17,7 @@
 //! fresnel = "schlick"            # or "exact"
 //! acne = 1e-4                    # an epsilon ≥ 0 (also "1e-4" or { epsilon = 1e-4 }), or "robust"
 //! spectral = "auto"              # "rgb", or a number of wavelengths (1 to 64)
+//! dispersion = "auto"            # "hero" or "split": what a dispersive refraction does in spectral transport
 //! throughput_cutoff = 1e-3
 //! transmissive_shadows = false
 //! threads = 0

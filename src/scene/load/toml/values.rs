@@ -181,6 +181,7 @@ impl Builder<'_> {
             fresnel: self.word(&r.fresnel)?,
             acne: acne.transpose()?,
             spectral: spectral.transpose()?,
+            dispersion: self.word(&r.dispersion)?,
             throughput_cutoff: r.throughput_cutoff.as_ref().map(|t| *t.get_ref()),
             transmissive_shadows: r.transmissive_shadows,
             threads: r.threads,
