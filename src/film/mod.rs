@@ -5,6 +5,7 @@
 //! and clamped to 8 bits ([`srgb`]); `.exr` keeps the linear floats. Files are written
 //! atomically ([`output::write_atomic`]).
 
+pub mod input;
 pub mod metrics;
 pub mod output;
 pub mod srgb;

@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod bench;
+mod compare;
 mod info;
 mod render;
 mod tradeoff;
@@ -33,6 +34,9 @@ enum Command {
     /// Sweep each quality knob alone against a reference render: time against error
     /// (RMSE, relative MSE, ꟻLIP), as CSV, SVG plots and a markdown summary.
     Tradeoff(tradeoff::TradeoffArgs),
+    /// Compare an image with a reference of the same size (.exr or .png): mean ꟻLIP,
+    /// the share of visibly different pixels, RMSE and relative MSE.
+    Compare(compare::CompareArgs),
 }
 
 fn main() -> ExitCode {
@@ -42,6 +46,7 @@ fn main() -> ExitCode {
         Some(Command::Render(args)) => render::run(&args),
         Some(Command::Bench(args)) => bench::run(&args),
         Some(Command::Tradeoff(args)) => tradeoff::run(&args),
+        Some(Command::Compare(args)) => compare::run(&args),
         None => render::run(&render::RenderArgs::showcase()),
     };
     match result {
