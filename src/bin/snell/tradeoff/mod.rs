@@ -10,10 +10,11 @@
 //! Embree at medium quality with its robust flag (our BVH with default options in a
 //! build without Embree), at `--spp` samples per pixel. Renders are deterministic per
 //! pixel, so a knob's render and the reference share their samples and the difference
-//! is the knob's alone. The spp and spectral knobs change the sampling itself (the
-//! wavelengths of a sample depend on N), so their noise does not cancel: they are
-//! compared with a converged reference at `--reference-spp` (64 wavelengths for the
-//! spectral knob). At the same spp, a 32-wavelength render had shared half its
+//! is the knob's alone. The spp, spectral and dispersion knobs change the sampling
+//! itself (the wavelengths of a sample depend on N), so their noise does not cancel:
+//! they are compared with a converged reference at `--reference-spp` (64 wavelengths
+//! split per wavelength at dispersive refractions, for the spectral and dispersion
+//! knobs; the base render keeps the hero). At the same spp, a 32-wavelength render had shared half its
 //! wavelengths with the 64-wavelength reference and looked closer than 16 for that
 //! reason alone.
 //!
@@ -37,7 +38,7 @@ use snell::accel::bvh::BvhOptions;
 use snell::accel::{AccelOptions, Backend, BuildQuality};
 use snell::film::metrics::ImageError;
 use snell::integrator;
-use snell::scene::settings::{AcneMethod, FresnelModel, SpectralMode};
+use snell::scene::settings::{AcneMethod, DispersionMode, FresnelModel, SpectralMode};
 use snell::scene::{RenderSettings, Scene, builtin};
 
 #[derive(clap::Args)]
@@ -84,6 +85,8 @@ pub struct TradeoffArgs {
 enum Knob {
     /// RGB or N wavelengths per sample (dispersive scenes only).
     Spectral,
+    /// Hero or split dispersion, crossed with N and spp (dispersive scenes only).
+    Dispersion,
     /// Exact Fresnel or Schlick's approximation.
     Fresnel,
     /// Maximum recursion depth.
@@ -101,12 +104,22 @@ enum Knob {
 }
 
 impl Knob {
-    const ALL: [Knob; 8] =
-        [Knob::Spectral, Knob::Fresnel, Knob::Depth, Knob::Spp, Knob::Cutoff, Knob::Acne, Knob::Embree, Knob::Bvh];
+    const ALL: [Knob; 9] = [
+        Knob::Spectral,
+        Knob::Dispersion,
+        Knob::Fresnel,
+        Knob::Depth,
+        Knob::Spp,
+        Knob::Cutoff,
+        Knob::Acne,
+        Knob::Embree,
+        Knob::Bvh,
+    ];
 
     fn name(self) -> &'static str {
         match self {
             Knob::Spectral => "spectral",
+            Knob::Dispersion => "dispersion",
             Knob::Fresnel => "fresnel",
             Knob::Depth => "depth",
             Knob::Spp => "spp",
@@ -120,6 +133,7 @@ impl Knob {
     fn title(self) -> &'static str {
         match self {
             Knob::Spectral => "Spectral samples (wavelengths per camera sample)",
+            Knob::Dispersion => "Dispersion: hero or split, by wavelengths N and samples per pixel",
             Knob::Fresnel => "Fresnel equations",
             Knob::Depth => "Maximum recursion depth",
             Knob::Spp => "Samples per pixel",
@@ -128,6 +142,17 @@ impl Knob {
             Knob::Embree => "Embree build quality and robust flag",
             Knob::Bvh => "BVH build parameters",
         }
+    }
+
+    /// Knobs that change how pixels are sampled, so that their noise does not cancel
+    /// against a reference at the same spp: compared with a converged reference.
+    fn converges(self) -> bool {
+        matches!(self, Knob::Spp | Knob::Spectral | Knob::Dispersion)
+    }
+
+    /// Knobs that only dispersive scenes have.
+    fn needs_dispersion(self) -> bool {
+        matches!(self, Knob::Spectral | Knob::Dispersion)
     }
 
     /// Knobs that change the acceleration structure: timed with its build.
@@ -249,14 +274,16 @@ fn jobs(args: &TradeoffArgs) -> anyhow::Result<Vec<Job>> {
     let filter = |knobs: &[Knob]| -> Vec<Knob> {
         knobs.iter().copied().filter(|k| args.knobs.is_empty() || args.knobs.contains(k)).collect()
     };
-    let all_but_spectral: Vec<Knob> = Knob::ALL.into_iter().filter(|&k| k != Knob::Spectral).collect();
+    let all_but_spectral: Vec<Knob> = Knob::ALL.into_iter().filter(|&k| !k.needs_dispersion()).collect();
     let mut jobs = Vec::new();
     if args.scenes.is_empty() {
-        let plan: [(&str, Vec<Knob>); 4] = [
+        let plan: [(&str, Vec<Knob>); 6] = [
             ("showcase", all_but_spectral),
             ("showcase-far", vec![Knob::Acne]),
             ("scenes/glass-dragon.toml", vec![Knob::Fresnel, Knob::Depth, Knob::Cutoff, Knob::Embree, Knob::Bvh]),
-            ("scenes/prism.toml", vec![Knob::Spectral, Knob::Fresnel, Knob::Depth]),
+            ("scenes/prism.toml", vec![Knob::Spectral, Knob::Dispersion, Knob::Fresnel, Knob::Depth]),
+            ("scenes/dispersive-gem.toml", vec![Knob::Dispersion]),
+            ("scenes/dispersive-sphere.toml", vec![Knob::Dispersion]),
         ];
         for (name, knobs) in plan {
             let knobs = filter(&knobs);
@@ -330,12 +357,21 @@ fn reference(scene: &Scene, args: &TradeoffArgs, width: u32, spp: u32) -> (Rende
     s.acne = AcneMethod::Robust;
     s.throughput_cutoff = 0.0;
     s.spectral = if dispersive(scene) { SpectralMode::Wavelengths(64) } else { SpectralMode::Rgb };
+    // Hero: the base render, timed against every setting, stays cheap; the converged
+    // references of the sampling knobs split ([`converged`]).
+    s.dispersion = DispersionMode::Hero;
     s.threads = args.threads;
     let backend = Backend::default_for_build();
     s.accel = Some(backend);
     s.quality = BuildQuality::Medium;
     let a = AccelOptions { backend, quality: BuildQuality::Medium, robust: true, ..AccelOptions::default() };
     (s, a)
+}
+
+/// The converged reference of a knob that changes the sampling ([`Knob::converges`]):
+/// the base's settings at `spp`, dispersive refractions split per wavelength.
+fn converged(base: &RenderSettings, spp: u32) -> RenderSettings {
+    RenderSettings { spp, dispersion: DispersionMode::Split, ..base.clone() }
 }
 
 /// The settings of `knob`, the reference's first when it is one of them.
@@ -350,6 +386,19 @@ fn variants(knob: Knob, base: &RenderSettings, base_accel: &AccelOptions) -> Vec
             let mut v = vec![with("rgb".into(), &|s, _| s.spectral = SpectralMode::Rgb)];
             for n in [4, 8, 16, 32, 64] {
                 v.push(with(n.to_string(), &|s, _| s.spectral = SpectralMode::Wavelengths(n)));
+            }
+            v
+        }
+        Knob::Dispersion => {
+            let mut v = Vec::new();
+            for mode in [DispersionMode::Hero, DispersionMode::Split] {
+                for n in [4, 8, 16, 32, 64] {
+                    for spp in [4, 9, 16, 36] {
+                        v.push(with(format!("{mode} {n} @{spp}"), &|s, _| {
+                            (s.dispersion, s.spectral, s.spp) = (mode, SpectralMode::Wavelengths(n), spp);
+                        }));
+                    }
+                }
             }
             v
         }
@@ -431,6 +480,7 @@ mod tests {
             max_depth: 16,
             throughput_cutoff: 0.0,
             spectral: SpectralMode::Wavelengths(64),
+            dispersion: DispersionMode::Hero,
             accel: Some(Backend::default_for_build()),
             ..RenderSettings::default()
         };

@@ -6,7 +6,7 @@ use snell::film::{Film, metrics};
 use snell::integrator::{self, RenderOptions};
 use snell::scene::{RenderSettings, Scene};
 
-use super::{Job, Knob, Row, TradeoffArgs, Variant, dispersive, reference, report, variants};
+use super::{Job, Knob, Row, TradeoffArgs, Variant, converged, dispersive, reference, report, variants};
 
 /// Sweeps every knob of `job`. Each setting's time is measured in `--reps` pairs with
 /// the base render (the reference's settings at `--spp`), run back to back, and its
@@ -18,11 +18,11 @@ pub(super) fn sweep(job: &Job, args: &TradeoffArgs) -> anyhow::Result<Vec<Row>> 
         if sweep.skips(knob) {
             continue;
         }
-        // The spp and spectral sweeps change how pixels are sampled, so their noise does
-        // not cancel against a reference at the same spp: they are measured against a
-        // converged one, at `--reference-spp` (64 wavelengths for the spectral sweep).
-        let converged = if knob == Knob::Spp || knob == Knob::Spectral {
-            let settings = RenderSettings { spp: args.reference_spp, ..sweep.base.clone() };
+        // The spp, spectral and dispersion sweeps change how pixels are sampled, so their
+        // noise does not cancel against a reference at the same spp: they are measured
+        // against a converged one, at `--reference-spp` (64 wavelengths, split).
+        let converged = if knob.converges() {
+            let settings = converged(&sweep.base, args.reference_spp);
             let (scene, shared) = sweep.reference_scene();
             Some(render_once(scene, &settings, &sweep.base_accel, shared, false, &sweep.pool)?.1.film)
         } else {
@@ -139,8 +139,11 @@ impl<'a> Sweep<'a> {
     /// True (after saying why) when `knob` does not apply to the job or this build.
     fn skips(&self, knob: Knob) -> bool {
         let name = &self.job.name;
-        if knob == Knob::Spectral && !dispersive(&self.job.scene) {
-            eprintln!("snell: tradeoff: {name}: no dispersive material, so no spectral sweep (auto renders RGB)");
+        if knob.needs_dispersion() && !dispersive(&self.job.scene) {
+            eprintln!(
+                "snell: tradeoff: {name}: no dispersive material, so no {} sweep (auto renders RGB)",
+                knob.name()
+            );
             return true;
         }
         if knob == Knob::Embree && !Backend::available().contains(&Backend::Embree) {
@@ -168,7 +171,7 @@ impl<'a> Sweep<'a> {
             scene: self.job.name.clone(),
             knob,
             setting: v.label,
-            reference: self.job.reference_scene.is_none() && is_base && !matches!(knob, Knob::Spp | Knob::Spectral),
+            reference: self.job.reference_scene.is_none() && is_base && !knob.converges(),
             build_s: median(&mut timing.builds),
             render_s: median(&mut timing.renders),
             time_s: median(&mut timing.times),
