@@ -368,6 +368,22 @@ fn reference(scene: &Scene, args: &TradeoffArgs, width: u32, spp: u32) -> (Rende
     (s, a)
 }
 
+/// The dispersion knob's settings: hero and split, each with 4 to 64 wavelengths at
+/// 4 to 36 spp ("split 16 @9").
+fn dispersion_variants(base: &RenderSettings, accel: &AccelOptions) -> Vec<Variant> {
+    let mut v = Vec::new();
+    for mode in [DispersionMode::Hero, DispersionMode::Split] {
+        for n in [4, 8, 16, 32, 64] {
+            for spp in [4, 9, 16, 36] {
+                let settings =
+                    RenderSettings { dispersion: mode, spectral: SpectralMode::Wavelengths(n), spp, ..base.clone() };
+                v.push(Variant { label: format!("{mode} {n} @{spp}"), settings, accel: accel.clone() });
+            }
+        }
+    }
+    v
+}
+
 /// The converged reference of a knob that changes the sampling ([`Knob::converges`]):
 /// the base's settings at `spp`, dispersive refractions split per wavelength.
 fn converged(base: &RenderSettings, spp: u32) -> RenderSettings {
@@ -389,19 +405,7 @@ fn variants(knob: Knob, base: &RenderSettings, base_accel: &AccelOptions) -> Vec
             }
             v
         }
-        Knob::Dispersion => {
-            let mut v = Vec::new();
-            for mode in [DispersionMode::Hero, DispersionMode::Split] {
-                for n in [4, 8, 16, 32, 64] {
-                    for spp in [4, 9, 16, 36] {
-                        v.push(with(format!("{mode} {n} @{spp}"), &|s, _| {
-                            (s.dispersion, s.spectral, s.spp) = (mode, SpectralMode::Wavelengths(n), spp);
-                        }));
-                    }
-                }
-            }
-            v
-        }
+        Knob::Dispersion => dispersion_variants(base, base_accel),
         Knob::Fresnel => vec![
             with("exact".into(), &|s, _| s.fresnel = FresnelModel::Exact),
             with("schlick".into(), &|s, _| s.fresnel = FresnelModel::Schlick),
