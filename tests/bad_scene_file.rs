@@ -140,7 +140,7 @@ fn bad_input_scene_file_lights() {
 #[test]
 fn scene_file_settings_read_as_the_flags_do() {
     use snell::scene::RenderSettings;
-    use snell::scene::settings::{AcneMethod, Backend, BuildQuality, Overrides, SpectralMode};
+    use snell::scene::settings::{AcneMethod, Backend, BuildQuality, DispersionMode, Overrides, SpectralMode};
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
     let with = |line: &str| loads(&write(d, "s.toml", format!("{SPHERE}[render]\n{line}\n"))).0.settings;
@@ -163,6 +163,8 @@ fn scene_file_settings_read_as_the_flags_do() {
         ("spectral = 64", Overrides { spectral: Some("64".parse().unwrap()), ..none.clone() }),
         ("spectral = \"16\"", Overrides { spectral: Some(SpectralMode::Wavelengths(16)), ..none.clone() }),
         ("transmissive_shadows = true", Overrides { transmissive_shadows: Some(true), ..none.clone() }),
+        ("dispersion = \"split\"", Overrides { dispersion: Some(DispersionMode::Split), ..none.clone() }),
+        ("dispersion = \"hero\"", Overrides { dispersion: Some(DispersionMode::Hero), ..none.clone() }),
         ("memory_limit = 4096", Overrides { memory_limit: Some(4 << 30), ..none.clone() }),
     ];
     for (line, o) in cases {
@@ -185,6 +187,10 @@ fn scene_file_settings_read_as_the_flags_do() {
     assert_eq!(
         bad("spectral = \"RGB\""),
         "s.toml:6:12: 'RGB' is not 'auto', 'rgb' or a number of wavelengths from 1 to 64"
+    );
+    assert_eq!(
+        bad("dispersion = \"spread\""),
+        "s.toml:6:14: unknown dispersion mode 'spread' (expected 'auto', 'hero' or 'split')"
     );
     assert_eq!(bad("width = 0"), "s.toml:6:9: width 0 must be between 1 and 65536");
     assert_eq!(bad("spp = 70000"), "s.toml:6:7: spp 70000 must be between 1 and 65536");

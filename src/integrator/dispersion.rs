@@ -88,7 +88,9 @@ pub(super) fn choose(
             } else if e.share < SPLIT_MIN_SHARE {
                 format!("only {share:.1}% of camera samples refract dispersively")
             } else {
-                format!("splitting would cost ×{cost:.1} rays ({share:.1}% of camera samples refract dispersively)")
+                format!(
+                    "splitting would cost ×{cost:.1} rays, over ×{SPLIT_MAX_COST}; {share:.1}% of camera samples refract dispersively; dispersion = \"split\" forces it"
+                )
             };
             let what = if split { format!("split into {n} rays") } else { "hero".into() };
             (split, format!("{what} (auto: {why})"))
