@@ -114,3 +114,27 @@ fn out_of_gamut_colours_stay_in_the_film() {
     let channel = (0..3).find(|&c| r.film.pixels()[i][c] < -1e-3).unwrap();
     assert_eq!(bytes[3 * i + channel], 0);
 }
+
+#[test]
+fn split_renders_are_the_same_on_any_thread_count_and_tile_size() {
+    // Per-pixel seeds and the split's fixed order of wavelengths: the image does not
+    // depend on how the work is spread (and `auto`'s pre-pass, a sum over pixels, not
+    // on it either).
+    let mut s = scene("dispersive-sphere.toml", (48, 40, 4));
+    let one = {
+        s.settings.threads = 1;
+        render(&s, DispersionMode::Auto, 8)
+    };
+    s.settings.threads = 2;
+    let mut s2 = s.clone();
+    (s2.settings.dispersion, s2.settings.spectral) = (DispersionMode::Auto, SpectralMode::Wavelengths(8));
+    let options = RenderOptions { tile_size: 7, ..RenderOptions::default() };
+    let two = integrator::render(&s2, &options).unwrap();
+    assert!(one.stats.dispersion.starts_with("split"), "{}", one.stats.dispersion);
+    assert_eq!(
+        (one.stats.dispersion.as_str(), one.stats.total_rays()),
+        (two.stats.dispersion.as_str(), two.stats.total_rays())
+    );
+    let differ = one.film.pixels().iter().zip(two.film.pixels()).filter(|(a, b)| a != b).count();
+    assert_eq!(differ, 0, "pixels differ between 1 thread (16-pixel tiles) and 2 (7-pixel tiles)");
+}
