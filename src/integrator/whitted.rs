@@ -53,7 +53,7 @@ use crate::geom::shape::SurfacePoint;
 use crate::geom::{Ray, spawn_ray, spawn_ray_to};
 use crate::scene::Scene;
 use crate::shading::fresnel::FresnelModel;
-use crate::shading::material::{Attenuation, Incident, Lobe, LobeKind, Material, Model};
+use crate::shading::material::{Attenuation, Incident, Lobe, LobeKind, Material, Model, Scattered};
 use crate::shading::radiance::Radiance;
 use crate::shading::texture::{MaterialTextures, TexPoint, TextureSet};
 use crate::shading::{IorStack, LightColor, LightSample, Normals};
@@ -332,6 +332,7 @@ impl<'a> Whitted<'a> {
 
     /// Shades the hit of branch `b` (none: nothing): adds what it emits and reflects
     /// from the lights to `l`, and passes its children to `queue`.
+    #[inline(always)]
     fn shade<R: Radiance>(
         &self,
         b: &Branch<R>,
@@ -375,18 +376,10 @@ impl<'a> Whitted<'a> {
             hero: b.hero,
         };
         let cone = b.cone.continued(dist);
-        let scattered = match s.model.as_dielectric() {
-            Some(d) if self.split && !b.hero && d.ior.is_dispersive() => {
-                R::split_each(d, &at, throughput, wl, &mut |i, lobe| {
-                    // Each wavelength carries its own share: compared with the cutoff
-                    // as it is.
-                    let share = lobe.throughput.max_value();
-                    if let Some(branch) = self.spawn(&s.sp, &lobe, share, (b.depth, cone), stats) {
-                        queue.single(Branch { slot: i as u8, ..branch });
-                    }
-                })
-            }
-            _ => s.model.scatter(&at, throughput, wl),
+        let scattered = if R::SPLITS && self.split && !b.hero && s.model.is_dispersive() {
+            self.split_each(&s, &at, throughput, (b.depth, cone), wl, queue, stats)
+        } else {
+            s.model.scatter(&at, throughput, wl)
         };
         stats.tir_events += u64::from(scattered.tir);
         stats.hero_splits += u64::from(scattered.hero_split);
@@ -401,6 +394,32 @@ impl<'a> Whitted<'a> {
                 queue.full(Branch { slot: b.slot, ..branch });
             }
         }
+    }
+
+    /// The lobes of a dispersive hit `s` on a branch that carries every wavelength, split
+    /// per wavelength ([`Radiance::split_each`]): the one-wavelength refractions go to
+    /// `queue`, each with its slot and compared with the cutoff at its own share; the
+    /// reflection is returned. Out of line: RGB transport and the hero never come here.
+    #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
+    fn split_each<R: Radiance>(
+        &self,
+        s: &Shading,
+        at: &Incident,
+        throughput: R,
+        (depth, cone): (u32, Cone),
+        wl: &R::Wavelengths,
+        queue: &mut impl Queue<R>,
+        stats: &mut RenderStats,
+    ) -> Scattered<R> {
+        let Some(d) = s.model.as_dielectric() else { return s.model.scatter(at, throughput, wl) };
+        R::split_each(d, at, throughput, wl, &mut |i, lobe| {
+            // Each wavelength carries its own share: compared with the cutoff as it is.
+            let share = lobe.throughput.max_value();
+            if let Some(branch) = self.spawn(&s.sp, &lobe, share, (depth, cone), stats) {
+                queue.single(Branch { slot: i as u8, ..branch });
+            }
+        })
     }
 
     /// The hit at `sp` of a ray of unit direction `d` whose cone is `width` wide there,

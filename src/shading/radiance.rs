@@ -37,6 +37,9 @@ pub trait Radiance: Copy + Debug + Mul<Output = Self> + MulAssign + AddAssign {
     /// Reflectances upsampled once per hit, for direct lighting: the colours
     /// themselves in RGB.
     type Albedo;
+    /// Whether a dispersive refraction can part this transport's wavelengths: false in
+    /// RGB and on one-wavelength branches, so that their code has no split path.
+    const SPLITS: bool;
 
     /// 1 at every wavelength.
     fn one(wl: &Self::Wavelengths) -> Self;
@@ -120,6 +123,7 @@ impl Radiance for Rgb {
     type Wavelengths = ();
     type Hero = Rgb;
     type Albedo = ();
+    const SPLITS: bool = false;
 
     #[inline]
     fn one((): &()) -> Self {
@@ -238,6 +242,7 @@ impl<const C: usize> Radiance for Spectrum<C> {
     type Wavelengths = Wavelengths<C>;
     type Hero = Spectrum<1>;
     type Albedo = [Spectrum<C>; 2];
+    const SPLITS: bool = C > 1;
 
     #[inline]
     fn one(wl: &Wavelengths<C>) -> Self {
