@@ -430,3 +430,38 @@ fn abandoned_writes_leave_no_temporary_file() {
     Film::new(2, 2).write(&path).unwrap();
     assert_eq!(image::open(&path).unwrap().width(), 2);
 }
+
+#[cfg(feature = "cli")]
+#[test]
+fn compare_reports_the_error_and_the_mean_colours_of_a_region() {
+    use snell::color::Rgb;
+    use snell::film::Film;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (mut a, mut b) = (Film::new(4, 2), Film::new(4, 2));
+    for x in 0..4 {
+        for y in 0..2 {
+            a.set_pixel(x, y, Rgb::splat(0.5));
+            b.set_pixel(x, y, Rgb::splat(if x < 2 { 0.5 } else { 0.25 }));
+        }
+    }
+    a.write(&d.join("a.exr")).unwrap();
+    b.write(&d.join("b.exr")).unwrap();
+    // The left half is the same: no error, mean colours equal.
+    let (code, out, _) = snell(&["compare", "a.exr", "b.exr", "--crop", "0,0,2,2"], d);
+    assert_eq!(code, Some(0));
+    assert!(out.starts_with("mean ꟻLIP 0.0000, visible-error pixels 0.000%"), "{out}");
+    assert!(out.contains("(ratio 1.0000 1.0000 1.0000)"), "{out}");
+    // The whole image: the right half is twice as bright in the test, so the mean is
+    // 0.5 against 0.375, RMSE √(½·0.25²) = 0.1768.
+    let (code, out, _) = snell(&["compare", "a.exr", "b.exr"], d);
+    assert_eq!(code, Some(0));
+    assert!(out.contains("RMSE 1.7678e-1") && out.contains("(ratio 1.3333 1.3333 1.3333)"), "{out}");
+    // A region outside the image, and a missing file, are one-line errors naming it.
+    let (code, _, err) = snell(&["compare", "a.exr", "b.exr", "--crop", "0,0,5,2"], d);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("a.exr: --crop 0,0,5,2 is outside its 4×2 pixels"), "{err}");
+    let (code, _, err) = snell(&["compare", "a.exr", "missing.exr"], d);
+    assert_eq!((code, err.lines().count()), (Some(2), 1), "{err}");
+    assert!(err.contains("missing.exr"), "{err}");
+}
