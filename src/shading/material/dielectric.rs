@@ -137,16 +137,11 @@ impl Dielectric {
         throughput: Spectrum<C>,
         wl: &Wavelengths<C>,
     ) -> Scattered<Spectrum<C>> {
-        let n = self.ior.at_each(wl.lambda_slots());
-        let f = Spectrum::from_slots(wl.len(), self.reflectances(at, &n));
-        let reflected = (throughput * f).times_reflectance(self.reflection_tint, wl);
-        let reflect = Lobe { hero: false, ..Lobe::reflection(at, at.normals.reflect(at.d), reflected) };
+        let (n, f, reflect) = self.dispersive_reflection(at, throughput, wl);
         // The hero's refraction: its F is f's first entry.
         let s = self.split(at, n[0]);
         let refract = s.transmitted.map(|(dir, media)| {
-            let mut one_minus_f = f;
-            one_minus_f.values_mut().iter_mut().for_each(|x| *x = 1.0 - *x);
-            let t = throughput * one_minus_f;
+            let t = transmitted(throughput, f);
             let (t, hero) = if self.thin_walled { (t, false) } else { (t.hero_only(), true) };
             Lobe {
                 dir,
@@ -161,13 +156,12 @@ impl Dielectric {
     }
 
     /// The branches of a dispersive interface hit by a ray carrying every wavelength,
-    /// split (Whitted's tree extended over wavelengths): the reflection, returned,
-    /// keeps every wavelength, each weighted by its own F(λᵢ), as in
-    /// [`Self::split_spectrum`]; the refraction of each wavelength λᵢ goes to
+    /// split (Whitted's tree extended over wavelengths): the reflection is returned, as
+    /// in [`Self::split_spectrum`]; the refraction of each λᵢ goes to
     /// `each(i, lobe)`, bent by n(λᵢ) into media that record n(λᵢ), carrying its own
     /// slot of the throughput times (1 − F(λᵢ))·tint, unweighted (every wavelength is
-    /// traced, so none stands for the others). A wavelength past its critical angle
-    /// (F = 1) sends nothing on. For a solid (not thin-walled) dispersive material.
+    /// traced, so none stands for the others); one past its critical angle sends
+    /// nothing. For a solid (not thin-walled) dispersive material.
     pub fn split_each<const C: usize>(
         &self,
         at: &Incident,
@@ -175,13 +169,8 @@ impl Dielectric {
         wl: &Wavelengths<C>,
         each: &mut impl FnMut(usize, Lobe<Spectrum<1>>),
     ) -> Scattered<Spectrum<C>> {
-        let n = self.ior.at_each(wl.lambda_slots());
-        let f = Spectrum::from_slots(wl.len(), self.reflectances(at, &n));
-        let reflected = (throughput * f).times_reflectance(self.reflection_tint, wl);
-        let reflect = Lobe { hero: false, ..Lobe::reflection(at, at.normals.reflect(at.d), reflected) };
-        let mut one_minus_f = f;
-        one_minus_f.values_mut().iter_mut().for_each(|x| *x = 1.0 - *x);
-        let t = (throughput * one_minus_f).times_reflectance(self.transmission_tint, wl);
+        let (n, f, reflect) = self.dispersive_reflection(at, throughput, wl);
+        let t = transmitted(throughput, f).times_reflectance(self.transmission_tint, wl);
         let mut tir = true;
         for (i, (&n, &t)) in n.iter().zip(t.values()).enumerate() {
             let s = self.split(at, n);
@@ -192,6 +181,22 @@ impl Dielectric {
             }
         }
         Scattered { lobes: [Some(reflect), None], tir, hero_split: !tir }
+    }
+
+    /// What both ways of parting a dispersive hit's wavelengths ([`Self::split_spectrum`],
+    /// [`Self::split_each`]) start from: the indices n(λᵢ), the reflectances F(λᵢ), and
+    /// the reflection, which keeps every wavelength, each weighted by its own F(λᵢ).
+    #[inline]
+    fn dispersive_reflection<const C: usize>(
+        &self,
+        at: &Incident,
+        throughput: Spectrum<C>,
+        wl: &Wavelengths<C>,
+    ) -> ([f32; C], Spectrum<C>, Lobe<Spectrum<C>>) {
+        let n = self.ior.at_each(wl.lambda_slots());
+        let f = Spectrum::from_slots(wl.len(), self.reflectances(at, &n));
+        let reflected = (throughput * f).times_reflectance(self.reflection_tint, wl);
+        (n, f, Lobe { hero: false, ..Lobe::reflection(at, at.normals.reflect(at.d), reflected) })
     }
 
     /// The geometry and Fresnel weight of [`Self::scatter`] for the ray `at` at the
@@ -289,6 +294,14 @@ impl Dielectric {
         let eta = if entering || self.thin_walled { n } else { 1.0 / n };
         1.0 - fresnel(model, cos_theta_1, eta)
     }
+}
+
+/// throughput·(1 − F(λᵢ)) per wavelength: what a dispersive hit's refraction carries,
+/// before the tint.
+#[inline]
+fn transmitted<const C: usize>(throughput: Spectrum<C>, mut f: Spectrum<C>) -> Spectrum<C> {
+    f.values_mut().iter_mut().for_each(|x| *x = 1.0 - *x);
+    throughput * f
 }
 
 /// η = n₂/n₁ across an interface between the material (index `n`) and the medium of
