@@ -63,24 +63,21 @@ impl Estimate {
 }
 
 /// Whether the render splits dispersive refractions per wavelength, and why (one line
-/// for the statistics), for a scene rendered with `n` wavelengths per sample by
-/// `whitted` (in hero mode) with `camera`.
+/// for the statistics), for `mode` and `n` wavelengths per sample; `estimate` runs
+/// the pre-pass, only for [`DispersionMode::Auto`].
 ///
 /// # Errors
-/// From the pre-pass's camera ([`CameraRays::new`]).
+/// The pre-pass's.
 pub(super) fn choose(
-    scene: &Scene,
-    whitted: &Whitted,
-    accel: &dyn Accel,
-    camera: &Camera,
+    mode: DispersionMode,
     n: usize,
-    cancel: Option<Arc<AtomicBool>>,
+    estimate: impl FnOnce() -> Result<Estimate>,
 ) -> Result<(bool, String)> {
-    Ok(match scene.settings.dispersion {
+    Ok(match mode {
         DispersionMode::Hero => (false, "hero: the refracted ray keeps the hero wavelength (forced)".into()),
         DispersionMode::Split => (true, format!("split: a dispersive refraction goes on as {n} rays (forced)")),
         DispersionMode::Auto => {
-            let e = estimate(scene, whitted, accel, camera, n, cancel)?;
+            let e = estimate()?;
             let (share, cost) = (100.0 * e.share, e.cost);
             let split = e.splits();
             let why = if split {
@@ -98,9 +95,13 @@ pub(super) fn choose(
     })
 }
 
-/// The pre-pass of `auto`: hero dispersion at 1/8 of the image's width and height, 1
-/// sample per pixel, on the current thread pool.
-fn estimate(
+/// The pre-pass of `auto`: `whitted` (in hero mode) renders `scene` with `camera` and
+/// `n` wavelengths at 1/8 of the image's width and height, 1 sample per pixel, on the
+/// current thread pool.
+///
+/// # Errors
+/// From the pre-pass's camera ([`CameraRays::new`]).
+pub(super) fn estimate(
     scene: &Scene,
     whitted: &Whitted,
     accel: &dyn Accel,

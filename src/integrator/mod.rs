@@ -195,7 +195,8 @@ fn render_on(pool: &rayon::ThreadPool, scene: &Scene, accel: &dyn Accel, options
     let (wavelengths, why) = transport(scene);
     let (split, dispersion) = if wavelengths > 0 {
         let n = wavelengths as usize;
-        pool.install(|| dispersion::choose(scene, &whitted, accel, &camera_def, n, options.cancel.clone()))?
+        let prepass = || dispersion::estimate(scene, &whitted, accel, &camera_def, n, options.cancel.clone());
+        dispersion::choose(s.dispersion, n, || pool.install(prepass))?
     } else {
         (false, String::new())
     };
