@@ -53,7 +53,7 @@ use crate::geom::shape::SurfacePoint;
 use crate::geom::{Ray, spawn_ray, spawn_ray_to};
 use crate::scene::Scene;
 use crate::shading::fresnel::FresnelModel;
-use crate::shading::material::{Attenuation, Incident, Lobe, LobeKind, Material, Model, Scattered};
+use crate::shading::material::{Attenuation, Dielectric, Incident, Lobe, LobeKind, Material, Model, Scattered};
 use crate::shading::radiance::Radiance;
 use crate::shading::texture::{MaterialTextures, TexPoint, TextureSet};
 use crate::shading::{IorStack, LightColor, LightSample, Normals};
@@ -376,8 +376,12 @@ impl<'a> Whitted<'a> {
             hero: b.hero,
         };
         let cone = b.cone.continued(dist);
-        let scattered = if R::SPLITS && self.split && !b.hero && s.model.is_dispersive() {
-            self.split_each(&s, &at, throughput, (b.depth, cone), wl, queue, stats)
+        let scattered = if R::SPLITS
+            && self.split
+            && !b.hero
+            && let Some(d) = s.model.as_dielectric().filter(|d| d.ior.is_dispersive())
+        {
+            self.split_each(d, &s.sp, &at, throughput, (b.depth, cone), wl, queue, stats)
         } else {
             s.model.scatter(&at, throughput, wl)
         };
@@ -396,15 +400,17 @@ impl<'a> Whitted<'a> {
         }
     }
 
-    /// The lobes of a dispersive hit `s` on a branch that carries every wavelength, split
-    /// per wavelength ([`Radiance::split_each`]): the one-wavelength refractions go to
-    /// `queue`, each with its slot and compared with the cutoff at its own share; the
-    /// reflection is returned. Out of line: RGB transport and the hero never come here.
+    /// The lobes of a hit at `sp` on the dispersive dielectric `d` by a branch that
+    /// carries every wavelength, split per wavelength ([`Radiance::split_each`]): the
+    /// one-wavelength refractions go to `queue`, each with its slot and compared with
+    /// the cutoff at its own share; the reflection is returned. Out of line: RGB
+    /// transport and the hero never come here.
     #[inline(never)]
     #[allow(clippy::too_many_arguments)]
     fn split_each<R: Radiance>(
         &self,
-        s: &Shading,
+        d: &Dielectric,
+        sp: &SurfacePoint,
         at: &Incident,
         throughput: R,
         (depth, cone): (u32, Cone),
@@ -412,11 +418,10 @@ impl<'a> Whitted<'a> {
         queue: &mut impl Queue<R>,
         stats: &mut RenderStats,
     ) -> Scattered<R> {
-        let Some(d) = s.model.as_dielectric() else { return s.model.scatter(at, throughput, wl) };
         R::split_each(d, at, throughput, wl, &mut |i, lobe| {
             // Each wavelength carries its own share: compared with the cutoff as it is.
             let share = lobe.throughput.max_value();
-            if let Some(branch) = self.spawn(&s.sp, &lobe, share, (depth, cone), stats) {
+            if let Some(branch) = self.spawn(sp, &lobe, share, (depth, cone), stats) {
                 queue.single(Branch { slot: i as u8, ..branch });
             }
         })
