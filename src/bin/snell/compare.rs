@@ -40,7 +40,7 @@ fn cropped(film: &Film, [x0, y0, x1, y1]: [u32; 4], path: &std::path::Path) -> a
     let mut out = Film::new(x1 - x0, y1 - y0);
     for y in y0..y1 {
         for x in x0..x1 {
-            out.set_pixel(x - x0, y - y0, film.pixels()[(y * film.width() + x) as usize]);
+            out.set_pixel(x - x0, y - y0, film.pixel(x, y));
         }
     }
     Ok(out)
