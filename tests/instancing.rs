@@ -28,7 +28,7 @@ fn bytes<T: Copy, const N: usize>(items: &[[T; N]], to: impl Fn(T) -> [u8; 4]) -
 /// Writes `scene.gltf` + `scene.bin` into `dir`: mesh 0 an icosphere (radius 1, with
 /// normals), mesh 1 a 20×20 floor at y = −1.5; `nodes` is the JSON of the node list,
 /// `roots` the scene's root nodes.
-fn write_gltf(dir: &Path, nodes: &str, roots: &str) -> PathBuf {
+pub(crate) fn write_gltf(dir: &Path, nodes: &str, roots: &str) -> PathBuf {
     let sphere = generate::icosphere(Vec3::ZERO, 1.0, 3);
     let normals: Vec<[f32; 3]> = sphere.positions.iter().map(|p| p.normalize().to_array()).collect();
     let positions: Vec<[f32; 3]> = sphere.positions.iter().map(|p| p.to_array()).collect();

@@ -150,7 +150,8 @@ pub fn transport(scene: &Scene) -> (u32, String) {
     }
 }
 
-/// Builds the accelerator the scene's settings ask for and renders the scene.
+/// Builds the accelerator the scene's settings ask for and renders the scene, rebased
+/// on its camera first when `camera_relative` asks for it ([`Scene::camera_relative`]).
 ///
 /// # Errors
 /// [`Error::Setting`] for settings out of range ([`RenderSettings::check`]);
@@ -161,6 +162,17 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Render> {
     scene.settings.check()?;
     extent::check_scene(scene)?;
     memory::check(scene)?;
+    // Rebased on the camera when the settings ask for it: a copy, which callers that
+    // own the scene avoid by calling `Scene::camera_relative` first.
+    let rebased = scene.camera_relative_target().map(|_| {
+        let mut copy = scene.clone();
+        copy.camera_relative();
+        copy
+    });
+    let scene = rebased.as_ref().unwrap_or(scene);
+    if rebased.is_some() {
+        extent::check_scene(scene)?;
+    }
     let pool = accel::thread_pool(scene.settings.threads)?;
     let start = Instant::now();
     let accel =
@@ -174,8 +186,9 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Render> {
 
 /// Renders `scene` with an accelerator already built over `scene.shapes` and
 /// `scene.instances` ([`accel::build_instanced`]; on a new
-/// [`accel::thread_pool`]); `build_seconds` stays 0, and the warnings are the scene's
-/// alone (none about a build the caller made).
+/// [`accel::thread_pool`]), in the scene's coordinates as they are (rebase it first
+/// with [`Scene::camera_relative`] to render camera-relative); `build_seconds` stays 0,
+/// and the warnings are the scene's alone (none about a build the caller made).
 ///
 /// # Errors
 /// As [`render`], without the build's.
@@ -210,5 +223,6 @@ fn render_on(pool: &rayon::ThreadPool, scene: &Scene, accel: &dyn Accel, options
     stats.wavelengths = wavelengths;
     stats.transport = why;
     stats.dispersion = dispersion;
+    stats.frame = scene.frame_note();
     Ok(Render { film, stats, accel: accel.info(), warnings })
 }

@@ -56,6 +56,9 @@ pub struct RenderStats {
     pub transport: String,
     /// What dispersive refractions did and why, one line (empty in RGB transport).
     pub dispersion: String,
+    /// Where the render's coordinates were centred, when not on the user's origin
+    /// ([`crate::scene::rebase`]).
+    pub frame: String,
     /// Wall-clock seconds building the acceleration structure (0 if given one).
     pub build_seconds: f64,
     /// Wall-clock seconds rendering the tiles.
@@ -114,6 +117,9 @@ impl fmt::Display for RenderStats {
         }
         if !self.dispersion.is_empty() {
             writeln!(f, "dispersion: {}", self.dispersion)?;
+        }
+        if !self.frame.is_empty() {
+            writeln!(f, "frame: {}", self.frame)?;
         }
         writeln!(
             f,

@@ -7,13 +7,15 @@
 //!   sky dome (an emissive sphere around everything, seen in reflections and
 //!   refractions) and two point lights. 640×480, 4 spp, depth 8. The checkerboard is a
 //!   grid of quads in two materials.
-//! * `showcase-far` ([`showcase_far`]): the showcase moved [`FAR`] units from the origin
-//!   along each axis, where a fixed ε against shadow acne fails and the robust offset
-//!   must not.
+//! * `showcase-far` ([`showcase_far`]): the showcase placed [`FAR`] units from the
+//!   origin along each axis, held exactly (its coordinates relative to
+//!   [`Scene::origin`], as a loader reading f64 stores a model placed far away).
+//!   `--camera-relative off` renders it in world f32 coordinates, where a fixed ε
+//!   against shadow acne fails and the robust offset loses precision.
 
 use std::sync::Arc;
 
-use glam::{Mat4, Vec3};
+use glam::{DVec3, Vec3};
 
 use super::{Camera, Illuminant, Light, Material, Model, Rgb, Scene, Shape, Sphere, Surface, TriangleMesh};
 use crate::shading::ior::Ior;
@@ -106,36 +108,28 @@ pub fn showcase() -> Scene {
     s
 }
 
-/// The showcase moved by [`FAR`] along each axis: geometry, lights and camera.
+/// The showcase placed [`FAR`] from the origin along each axis: the showcase's
+/// coordinates, centred on an origin at (FAR, FAR, FAR).
 #[must_use]
 pub fn showcase_far() -> Scene {
-    translated(showcase(), Vec3::splat(FAR))
+    placed(showcase(), DVec3::splat(f64::from(FAR)))
 }
 
-/// `scene` (without instances) moved by `t`: geometry, lights and camera.
-fn translated(mut scene: Scene, t: Vec3) -> Scene {
-    debug_assert!(scene.instances.is_empty(), "instances are not moved");
-    for shape in &mut scene.shapes {
-        *shape = match shape {
-            Shape::Triangles(m) => Shape::Triangles(Arc::new(TriangleMesh::new(
-                m.positions.iter().map(|&p| p + t).collect(),
-                m.indices.clone(),
-            ))),
-            Shape::Spheres(s) => {
-                Shape::Spheres(Arc::new(s.iter().map(|s| Sphere { center: s.center + t, radius: s.radius }).collect()))
-            }
-        };
-    }
-    for light in &mut scene.lights {
-        match light {
-            Light::Point { position, .. } | Light::Spot { position, .. } => *position += t,
-            Light::Directional { .. } => {}
-        }
-    }
-    if let Some(c) = &mut scene.camera {
-        c.to_world = Mat4::from_translation(t) * c.to_world;
-    }
+/// `scene` moved by `t`, held exactly: its coordinates unchanged, relative to an origin
+/// moved by `t` ([`Scene::origin`]).
+#[must_use]
+pub fn placed(mut scene: Scene, t: DVec3) -> Scene {
+    scene.origin += t;
     scene
+}
+
+/// `scene` moved by `t` in world f32 coordinates: every position rounded to f32 at its
+/// new place, as a file storing world coordinates in f32 holds it.
+#[must_use]
+pub fn baked(scene: Scene, t: DVec3) -> Scene {
+    let mut s = placed(scene, t);
+    s.rebase(DVec3::ZERO);
+    s
 }
 
 /// A `squares`×`squares` checkerboard of `size`-unit squares on y = 0, centred on the
@@ -245,21 +239,26 @@ mod tests {
     #[test]
     fn showcase_far_is_the_showcase_moved_far() {
         let (s, m) = (showcase(), showcase_far());
+        assert_eq!(m.origin, DVec3::splat(1e4));
+        assert_eq!(m.bounds(), s.bounds());
+        // Rendered in world f32 coordinates, it is the showcase rounded at 10⁴.
+        let b = baked(showcase(), DVec3::splat(1e4));
         let t = Vec3::splat(FAR);
-        let d = m.bounds().center() - s.bounds().center();
-        assert!((d - t).abs().max_element() < 1e-2, "{d}");
         let eye = |s: &Scene| s.camera.as_ref().unwrap().to_world.w_axis.truncate();
-        assert_eq!(eye(&m), eye(&s) + t);
-        let Light::Point { position: p, .. } = m.lights[0] else { panic!("the showcase has point lights") };
+        assert_eq!(eye(&b), eye(&s) + t);
+        let Light::Point { position: p, .. } = b.lights[0] else { panic!("the showcase has point lights") };
         let Light::Point { position: q, .. } = s.lights[0] else { panic!("the showcase has point lights") };
         assert_eq!(p, q + t);
+        let (Shape::Triangles(mb), Shape::Triangles(ms)) = (&b.shapes[0], &s.shapes[0]) else { panic!("a floor") };
+        assert!(mb.positions.iter().zip(&ms.positions).all(|(p, q)| *p == *q + t));
     }
 
     #[test]
-    fn translation_moves_geometry_lights_and_camera() {
+    fn baking_moves_geometry_lights_and_camera() {
         let s = showcase();
         let t = Vec3::new(10.0, -20.0, 30.0);
-        let m = translated(s.clone(), t);
+        let m = baked(s.clone(), t.as_dvec3());
+        assert_eq!(m.origin, DVec3::ZERO);
         let d = m.bounds().center() - s.bounds().center();
         assert!((d - t).abs().max_element() < 1e-3, "{d}");
         let eye = |s: &Scene| s.camera.as_ref().unwrap().to_world.w_axis.truncate();

@@ -6,6 +6,7 @@ pub mod builtin;
 pub(crate) mod camera;
 pub mod defaults;
 pub mod load;
+pub mod rebase;
 pub mod settings;
 
 use std::path::PathBuf;
@@ -15,7 +16,7 @@ pub use camera::{Camera, Fov, Projection};
 pub use load::{LoadOptions, Loaded, load};
 pub use settings::RenderSettings;
 
-use glam::{Mat4, Vec2, Vec3, Vec4};
+use glam::{DVec3, Mat4, Vec2, Vec3, Vec4};
 use rayon::prelude::*;
 
 use crate::color::Rgb;
@@ -74,6 +75,9 @@ pub struct Scene {
     pub settings: RenderSettings,
     /// The file the scene came from.
     pub source: Option<PathBuf>,
+    /// Where the scene's coordinates are centred, in the user's own: every position
+    /// above is relative to it (zero for the user's coordinates; see [`rebase`]).
+    pub origin: DVec3,
 }
 
 impl Scene {
@@ -176,7 +180,14 @@ impl Scene {
         let vertex = self.surfaces.get(shape_id as usize).map(Surface::vertex_data).unwrap_or_default();
         match instance {
             Some(i) => i.tex_point(sp, hit, shape, &vertex, (d, width)),
-            None => shape.tex_point(sp, hit, &vertex, d, width),
+            None => {
+                let mut q = shape.tex_point(sp, hit, &vertex, d, width);
+                // 3D textures of world-space shapes stay in the user's coordinates.
+                if self.origin != DVec3::ZERO {
+                    q.p = (q.p.as_dvec3() + self.origin).as_vec3();
+                }
+                q
+            }
         }
     }
 

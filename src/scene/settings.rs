@@ -48,6 +48,9 @@ pub struct RenderSettings {
     /// What a dispersive refraction does in spectral transport: keep the hero
     /// wavelength, or split into one ray per wavelength.
     pub dispersion: DispersionMode,
+    /// Whether the scene is rebased on the camera before the build
+    /// ([`crate::scene::Scene::camera_relative`]).
+    pub camera_relative: CameraRelative,
     /// Branches whose throughput falls below this (max over channels) are not traced.
     pub throughput_cutoff: f32,
     /// Shadow rays pass dielectrics, weighted by their Fresnel transmittance (no
@@ -76,6 +79,7 @@ impl Default for RenderSettings {
             acne: AcneMethod::Robust,
             spectral: SpectralMode::Auto,
             dispersion: DispersionMode::Auto,
+            camera_relative: CameraRelative::Auto,
             throughput_cutoff: 1e-3,
             transmissive_shadows: false,
             threads: 0,
@@ -129,6 +133,44 @@ impl FromStr for DispersionMode {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {
         word(s, &[DispersionMode::Auto, DispersionMode::Hero, DispersionMode::Split], "dispersion", "dispersion mode")
+    }
+}
+
+/// Where the render's coordinates are centred: f32 keeps about 7 significant digits of
+/// each coordinate, so they are spent best where the rays start.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum CameraRelative {
+    /// Rebase on the camera when that gains precision: when it at least halves the
+    /// largest coordinate of the scene and camera (a scene far from its origin).
+    #[default]
+    Auto,
+    /// Always rebase on the camera.
+    On,
+    /// Render in the scene's own coordinates.
+    Off,
+}
+
+/// `auto`, `on` or `off`.
+impl fmt::Display for CameraRelative {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            CameraRelative::Auto => "auto",
+            CameraRelative::On => "on",
+            CameraRelative::Off => "off",
+        })
+    }
+}
+
+/// `auto`, `on` or `off`: `--camera-relative` and `camera_relative`.
+impl FromStr for CameraRelative {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        word(
+            s,
+            &[CameraRelative::Auto, CameraRelative::On, CameraRelative::Off],
+            "camera_relative",
+            "camera_relative mode",
+        )
     }
 }
 
@@ -246,6 +288,7 @@ pub struct Overrides {
     pub acne: Option<AcneMethod>,
     pub spectral: Option<SpectralMode>,
     pub dispersion: Option<DispersionMode>,
+    pub camera_relative: Option<CameraRelative>,
     pub throughput_cutoff: Option<f32>,
     pub transmissive_shadows: Option<bool>,
     pub threads: Option<usize>,
@@ -299,6 +342,7 @@ impl From<&RenderSettings> for Overrides {
             acne: Some(s.acne),
             spectral: Some(s.spectral),
             dispersion: Some(s.dispersion),
+            camera_relative: Some(s.camera_relative),
             throughput_cutoff: Some(s.throughput_cutoff),
             transmissive_shadows: Some(s.transmissive_shadows),
             threads: Some(s.threads),
@@ -324,6 +368,7 @@ impl RenderSettings {
             acne,
             spectral,
             dispersion,
+            camera_relative,
             throughput_cutoff,
             transmissive_shadows,
             threads,
@@ -345,6 +390,7 @@ impl RenderSettings {
         set(&mut self.acne, acne);
         set(&mut self.spectral, spectral);
         set(&mut self.dispersion, dispersion);
+        set(&mut self.camera_relative, camera_relative);
         set(&mut self.throughput_cutoff, throughput_cutoff);
         set(&mut self.transmissive_shadows, transmissive_shadows);
         set(&mut self.threads, threads);
@@ -403,6 +449,9 @@ mod tests {
         for a in [AcneMethod::Robust, AcneMethod::Epsilon(1e-4), AcneMethod::Epsilon(0.0), AcneMethod::Epsilon(3.0)] {
             assert_eq!(a.to_string().parse::<AcneMethod>().unwrap(), a, "{a}");
         }
+        for c in [CameraRelative::Auto, CameraRelative::On, CameraRelative::Off] {
+            assert_eq!(c.to_string().parse::<CameraRelative>().unwrap(), c);
+        }
         for m in [SpectralMode::Auto, SpectralMode::Rgb, SpectralMode::Wavelengths(1), SpectralMode::Wavelengths(64)] {
             assert_eq!(m.to_string().parse::<SpectralMode>().unwrap(), m, "{m}");
         }
@@ -421,6 +470,10 @@ mod tests {
         assert_eq!(
             error::<FresnelModel>("fast"),
             msg("fresnel", "unknown Fresnel model 'fast' (expected 'exact' or 'schlick')")
+        );
+        assert_eq!(
+            error::<CameraRelative>("yes"),
+            msg("camera_relative", "unknown camera_relative mode 'yes' (expected 'auto', 'on' or 'off')")
         );
         assert_eq!(
             error::<AcneMethod>("Robust"),

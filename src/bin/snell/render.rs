@@ -9,7 +9,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use snell::film::{self, ImageFormat};
 use snell::scene::builtin;
 use snell::scene::settings::{
-    AcneMethod, Backend, BuildQuality, DispersionMode, FresnelModel, Overrides, SpectralMode,
+    AcneMethod, Backend, BuildQuality, CameraRelative, DispersionMode, FresnelModel, Overrides, SpectralMode,
 };
 use snell::{LoadOptions, RenderOptions, Scene, integrator};
 
@@ -76,6 +76,11 @@ struct SettingsArgs {
     /// wavelength), or `auto` (chosen per scene by a pre-pass, with the reason shown).
     #[arg(long)]
     dispersion: Option<DispersionMode>,
+    /// Where the render's f32 coordinates are centred: `auto` (on the camera when the
+    /// scene lies far from its origin, where that gains precision), `on` (always on the
+    /// camera) or `off` (the scene's own coordinates).
+    #[arg(long)]
+    camera_relative: Option<CameraRelative>,
     /// Most memory the render may take, checked before it is spent: MiB, or a size
     /// with a unit (`6GiB`, `6000MB`). Default: 80% of the smallest of the physical
     /// memory, `ulimit -v` and the cgroup's limit.
@@ -101,6 +106,7 @@ impl SettingsArgs {
             acne: self.acne,
             spectral: self.spectral,
             dispersion: self.dispersion,
+            camera_relative: self.camera_relative,
             throughput_cutoff: self.throughput_cutoff,
             transmissive_shadows: self.transmissive_shadows,
             threads: self.threads,
@@ -130,6 +136,10 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let mut scene = scene(args)?;
     scene.settings.apply(&args.settings.overrides());
     scene.settings.check()?;
+    // A scene f32 cannot render is named in the user's coordinates, before rebasing;
+    // rebased in place, the scene is not copied by the render.
+    snell::integrator::extent::check_scene(&scene)?;
+    scene.camera_relative();
     let cancel = on_interrupt()?;
     let bar = std::io::stderr().is_terminal().then(progress_bar);
     let options = RenderOptions {

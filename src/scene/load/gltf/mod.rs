@@ -69,6 +69,7 @@ mod content;
 mod doc;
 mod light;
 mod material;
+mod nodes;
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -86,6 +87,7 @@ use content::{Content, accessor_classes};
 use doc::{Doc, extension};
 use light::{LightDef, punctual_lights};
 use material::{Materials, Needs, UvUse};
+use nodes::{anchor, walk};
 
 /// Deepest node hierarchy followed; deeper graphs are an error.
 const MAX_NODE_DEPTH: usize = 256;
@@ -102,7 +104,7 @@ pub fn load_triangles(path: &Path) -> Result<(TriangleMesh, Vec<String>)> {
     let mut warnings = Warnings::default();
     let doc = doc::open(path, &mut warnings)?;
     let mut mesh = TriangleMesh::default();
-    walk(&doc, &mut warnings, &mut |node, world, warnings| {
+    walk(&doc, glam::DVec3::ZERO, &mut warnings, &mut |node, world, warnings| {
         let Some(m) = node.mesh() else { return Ok(()) };
         for prim in m.primitives() {
             let Some(mut data) = primitive(&doc, &m, &prim, None, warnings)? else { continue };
@@ -140,8 +142,10 @@ pub(crate) fn load_model(path: &Path, warnings: &mut Warnings) -> Result<Model> 
     };
     // This first walk converts the materials in the order the second meets them; its
     // own warnings come again in the second.
-    walk(&doc, &mut Warnings::default(), &mut |node, _, _| b.count(node, warnings))?;
-    walk(&doc, warnings, &mut |node, world, warnings| {
+    let origin = anchor(&doc);
+    b.scene.origin = origin;
+    walk(&doc, origin, &mut Warnings::default(), &mut |node, _, _| b.count(node, warnings))?;
+    walk(&doc, origin, warnings, &mut |node, world, warnings| {
         if let Some(m) = node.mesh() {
             b.mesh(node, &m, world, warnings)?;
         }
@@ -279,78 +283,6 @@ impl Builder<'_> {
                 warnings.add(&doc.path, format!("node {}: light {i} '{}' ignored: {why}", node.index(), def.kind))
             }
         }
-        Ok(())
-    }
-}
-
-/// Visits every node of the scene to render with its world transform, depth first.
-fn walk(
-    doc: &Doc,
-    warnings: &mut Warnings,
-    visit: &mut dyn FnMut(&gltf::Node, Mat4, &mut Warnings) -> Result<()>,
-) -> Result<()> {
-    let n = doc.document.nodes().len();
-    let mut state = Walk { doc, visited: vec![false; n], on_path: vec![false; n] };
-    let roots: Vec<gltf::Node> = match doc.document.default_scene().or_else(|| doc.document.scenes().next()) {
-        Some(s) => s.nodes().collect(),
-        None => {
-            let mut child = vec![false; n];
-            for node in doc.document.nodes() {
-                for c in node.children() {
-                    child[c.index()] = true;
-                }
-            }
-            if n > 0 {
-                warnings.add(&doc.path, "no scene defined; rendering all root nodes");
-            }
-            doc.document.nodes().filter(|node| !child[node.index()]).collect()
-        }
-    };
-    for root in roots {
-        state.node(&root, Mat4::IDENTITY, 0, warnings, visit)?;
-    }
-    Ok(())
-}
-
-struct Walk<'d> {
-    doc: &'d Doc,
-    visited: Vec<bool>,
-    on_path: Vec<bool>,
-}
-
-impl Walk<'_> {
-    fn node(
-        &mut self,
-        node: &gltf::Node,
-        parent: Mat4,
-        depth: usize,
-        warnings: &mut Warnings,
-        visit: &mut dyn FnMut(&gltf::Node, Mat4, &mut Warnings) -> Result<()>,
-    ) -> Result<()> {
-        let i = node.index();
-        let path = &self.doc.path;
-        if self.on_path[i] {
-            return Err(Error::load(path, format!("node {i}: recursive node graph (node {i} is its own ancestor)")));
-        }
-        if self.visited[i] {
-            warnings.add(path, format!("node {i} has more than one parent (invalid glTF); used once"));
-            return Ok(());
-        }
-        if depth >= MAX_NODE_DEPTH {
-            return Err(Error::load(path, format!("node {i}: node hierarchy deeper than {MAX_NODE_DEPTH}")));
-        }
-        let local = Mat4::from_cols_array_2d(&node.transform().matrix());
-        if !local.is_finite() {
-            return Err(Error::load(path, format!("node {i}: transform is not finite")));
-        }
-        self.visited[i] = true;
-        self.on_path[i] = true;
-        let world = parent * local;
-        visit(node, world, warnings)?;
-        for child in node.children() {
-            self.node(&child, world, depth + 1, warnings, visit)?;
-        }
-        self.on_path[i] = false;
         Ok(())
     }
 }

@@ -19,8 +19,8 @@ pub(crate) use crate::shading::material::params::{TextureDef as TexDef, Triple};
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct CameraDef {
-    pub eye: Option<[f32; 3]>,
-    pub target: Option<[f32; 3]>,
+    pub eye: Option<[f64; 3]>,
+    pub target: Option<[f64; 3]>,
     pub up: Option<[f32; 3]>,
     /// Horizontal field of view, degrees.
     pub fov: Option<f32>,
@@ -79,6 +79,7 @@ pub(crate) struct RenderDef {
     pub acne: Option<Spanned<AcneDef>>,
     pub spectral: Option<Spanned<SpectralDef>>,
     pub dispersion: Option<Spanned<String>>,
+    pub camera_relative: Option<Spanned<String>>,
     pub throughput_cutoff: Option<Spanned<f32>>,
     pub transmissive_shadows: Option<bool>,
     pub threads: Option<usize>,
@@ -206,11 +207,11 @@ impl<'de> Deserialize<'de> for SpectralDef {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct TransformDef {
-    pub translate: Option<[f32; 3]>,
+    pub translate: Option<[f64; 3]>,
     pub rotate: Option<RotateDef>,
     pub scale: Option<Triple>,
     /// Four rows, as written.
-    pub matrix: Option<[[f32; 4]; 4]>,
+    pub matrix: Option<[[f64; 4]; 4]>,
 }
 
 /// `rotate = [x, y, z]` (degrees about X, then Y, then Z) or `{ axis, angle }`.
@@ -250,7 +251,7 @@ impl<'de> Deserialize<'de> for RotateDef {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct PointDef {
-    pub position: [f32; 3],
+    pub position: [f64; 3],
     /// W/sr.
     pub intensity: f32,
     pub color: Option<Triple>,
@@ -263,9 +264,9 @@ pub(crate) struct PointDef {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct SpotDef {
-    pub position: [f32; 3],
+    pub position: [f64; 3],
     pub direction: Option<[f32; 3]>,
-    pub target: Option<[f32; 3]>,
+    pub target: Option<[f64; 3]>,
     /// W/sr on the axis.
     pub intensity: f32,
     pub color: Option<Triple>,
@@ -316,7 +317,7 @@ pub(crate) struct IncludeDef {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct SphereDef {
-    pub center: [f32; 3],
+    pub center: [f64; 3],
     pub radius: Spanned<f32>,
     pub material: Option<Spanned<String>>,
 }
@@ -357,7 +358,7 @@ impl<'de> Deserialize<'de> for SizeValue {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct PlaneDef {
-    pub point: Option<[f32; 3]>,
+    pub point: Option<[f64; 3]>,
     pub normal: Option<Spanned<[f32; 3]>>,
     pub size: SizeDef,
     pub material: Option<Spanned<String>>,
@@ -367,7 +368,7 @@ pub(crate) struct PlaneDef {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct QuadDef {
-    pub vertices: Spanned<[[f32; 3]; 4]>,
+    pub vertices: Spanned<[[f64; 3]; 4]>,
     pub material: Option<Spanned<String>>,
 }
 
@@ -375,7 +376,7 @@ pub(crate) struct QuadDef {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct CheckerDef {
-    pub point: Option<[f32; 3]>,
+    pub point: Option<[f64; 3]>,
     pub normal: Option<Spanned<[f32; 3]>>,
     pub size: SizeDef,
     /// Tiles along each side.

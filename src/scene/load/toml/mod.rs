@@ -18,6 +18,7 @@
 //! acne = 1e-4                    # an epsilon ≥ 0 (also "1e-4" or { epsilon = 1e-4 }), or "robust"
 //! spectral = "auto"              # "rgb", or a number of wavelengths (1 to 64)
 //! dispersion = "auto"            # "hero" or "split": what a dispersive refraction does in spectral transport
+//! camera_relative = "auto"       # "on" or "off": rebase the scene on the camera (auto: when far from the origin)
 //! throughput_cutoff = 1e-3
 //! transmissive_shadows = false
 //! threads = 0
@@ -96,7 +97,7 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use glam::{Affine3A, Mat3, Mat4, Vec2, Vec3};
+use glam::{Affine3A, DVec3, Mat3, Mat4, Vec2, Vec3};
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
@@ -106,6 +107,7 @@ use crate::scene::defaults::add_defaults;
 use crate::scene::load::diag::{Warnings, error_at, line_col};
 use crate::scene::load::meshdata::MeshData;
 use crate::scene::load::{LoadOptions, Model, NamedCamera, load_model};
+use crate::scene::rebase::FAR_RATIO;
 use crate::scene::{Scene, Surface};
 use crate::shading::light::Light;
 use crate::shading::material::Material;
@@ -125,6 +127,10 @@ pub(super) struct Builder<'a> {
     pub(super) cameras: Vec<NamedCamera>,
     /// The memory limit of [`LoadOptions`], over the file's own.
     memory_limit: Option<u64>,
+    /// The scene's origin ([`Scene::origin`]): the camera's `eye` (read in f64) when
+    /// the camera is far from the file's origin ([`far_eye`]), so that positions given
+    /// far away are stored relative to the viewer; else zero.
+    anchor: DVec3,
 }
 
 /// Loads a TOML scene file.
@@ -144,6 +150,7 @@ pub(crate) fn load(path: &Path, options: &LoadOptions, warnings: &mut Warnings) 
         default_material: None,
         cameras: Vec::new(),
         memory_limit: options.memory_limit,
+        anchor: DVec3::ZERO,
     };
     let root = DeTable::parse(text).map_err(|e| b.toml_error(e))?;
     let root_span = root.span();
@@ -152,6 +159,10 @@ pub(crate) fn load(path: &Path, options: &LoadOptions, warnings: &mut Warnings) 
     let lights = root.remove("light");
     let objects = root.remove("object");
     let top: TopDef = parse_table(root_span, root).map_err(|e| b.toml_error(e))?;
+    if let Some(eye) = top.camera.as_ref().and_then(|c| far_eye(c.get_ref())) {
+        b.anchor = eye;
+        b.scene.origin = eye;
+    }
     if let Some(m) = materials {
         b.materials(m)?;
     }
@@ -178,7 +189,22 @@ pub(crate) fn load(path: &Path, options: &LoadOptions, warnings: &mut Warnings) 
     Ok(b.scene)
 }
 
+/// The camera's eye, when it is more than [`FAR_RATIO`] times farther from the file's
+/// origin than from its target (the picture is far from the origin, so positions are
+/// better stored relative to the eye); `None` otherwise, and the scene keeps the
+/// file's coordinates bit for bit.
+fn far_eye(c: &CameraDef) -> Option<DVec3> {
+    let (eye, target) = (DVec3::from(c.eye?), DVec3::from(c.target?));
+    let far = eye.abs().max_element() > FAR_RATIO * (target - eye).abs().max_element();
+    (far && eye.as_vec3().is_finite() && target.as_vec3().is_finite()).then_some(eye)
+}
+
 impl Builder<'_> {
+    /// A position of the file, relative to the scene's origin, rounded to f32 once.
+    pub(super) fn at(&self, p: [f64; 3]) -> Vec3 {
+        (DVec3::from(p) - self.anchor).as_vec3()
+    }
+
     pub(super) fn err(&self, span: Range<usize>, message: impl Into<String>) -> Error {
         let (line, col) = line_col(self.text, span.start);
         error_at(self.path, line, Some(col), message)
@@ -241,15 +267,17 @@ impl Builder<'_> {
         }
     }
 
-    /// Adds a model's shapes and materials (placed by `m`, materials overridden by
-    /// `material`), and with `extras` its lights and cameras. Instances stay instances:
-    /// their prototypes keep their object space and `m` composes with each transform;
-    /// the shapes drawn once are moved into place. Refused (at `at`) when the scene
-    /// with the model would be over the memory limit.
+    /// Adds a model's shapes and materials (placed by the linear part `m` and then the
+    /// translation `t`, materials overridden by `material`), and with `extras` its
+    /// lights and cameras. Instances stay instances: their prototypes keep their object
+    /// space and `m` composes with each transform; the shapes drawn once are moved into
+    /// place. The translation, the model's own origin and the scene's are added in f64
+    /// ([`Scene::shift`]). Refused (at `at`) when the scene with the model would be over
+    /// the memory limit.
     fn add_model(
         &mut self,
         mut model: Model,
-        m: Mat4,
+        (m, t): (Mat4, DVec3),
         material: Option<u32>,
         extras: (bool, bool),
         at: Range<usize>,
@@ -257,6 +285,12 @@ impl Builder<'_> {
         self.check_memory(&mut model, at)?;
         let prototype = model.scene.prototypes();
         place(&mut model, m, &prototype);
+        let shift = Mat3::from_mat4(m).as_dmat3() * model.scene.origin + t - self.anchor;
+        model.scene.shift(shift);
+        for c in &mut model.cameras {
+            let eye = (c.camera.to_world.w_axis.truncate().as_dvec3() + shift).as_vec3();
+            c.camera.to_world.w_axis = eye.extend(1.0);
+        }
         let base = self.scene.shapes.len() as u32;
         let offset = self.scene.materials.len() as u32;
         let mut surfaces = model.scene.surfaces.into_iter();
@@ -271,11 +305,8 @@ impl Builder<'_> {
             self.scene.shapes.push(shape);
             self.scene.surfaces.push(surface);
         }
-        let to_world = Affine3A::from_mat4(m);
         for instance in model.scene.instances {
-            let t = if m == Mat4::IDENTITY { instance.to_world() } else { to_world * instance.to_world() };
-            // Both transforms are invertible; a product that under- or overflows is not.
-            if let Some(placed) = Instance::new(instance.shape() + base, t) {
+            if let Some(placed) = Instance::new(instance.shape() + base, instance.to_world()) {
                 self.scene.instances.push(placed);
             }
         }
@@ -332,7 +363,7 @@ impl Builder<'_> {
             }
             "sphere" => {
                 let d: SphereDef = tagged.parse().map_err(|e| self.toml_error(e))?;
-                let sphere = Sphere { center: Vec3::from(d.center), radius: *d.radius.get_ref() };
+                let sphere = Sphere { center: self.at(d.center), radius: *d.radius.get_ref() };
                 if !sphere.is_valid() {
                     return Err(
                         self.err(d.radius.span(), "sphere: the radius must be positive (and the center finite)")
@@ -349,7 +380,7 @@ impl Builder<'_> {
             }
             "quad" => {
                 let d: QuadDef = tagged.parse().map_err(|e| self.toml_error(e))?;
-                let q = d.vertices.get_ref().map(Vec3::from);
+                let q = d.vertices.get_ref().map(|v| self.at(v));
                 if !q.iter().all(|p| p.is_finite()) {
                     return Err(self.err(d.vertices.span(), "quad: vertices must be finite"));
                 }
@@ -387,11 +418,11 @@ impl Builder<'_> {
     /// counter-clockwise seen from the normal's side.
     fn rectangle(
         &self,
-        point: Option<[f32; 3]>,
+        point: Option<[f64; 3]>,
         normal: Option<&Spanned<[f32; 3]>>,
         size: &SizeDef,
     ) -> Result<(Vec3, Vec3, Vec3)> {
-        let p = Vec3::from(point.unwrap_or_default());
+        let p = self.at(point.unwrap_or_default());
         let n = normal.map_or(Vec3::Y, |n| Vec3::from(*n.get_ref())).normalize_or_zero();
         if n == Vec3::ZERO || !n.is_finite() || !p.is_finite() {
             let span = normal.map_or(size.span(), Spanned::span);
@@ -440,12 +471,17 @@ pub(crate) fn assets_dir(dir: &Path) -> Option<PathBuf> {
 }
 
 /// Moves a model by `m`: the shapes drawn once (with their normals and tangents; not
-/// the `prototype`s of instances, which stay in object space), lights, cameras.
+/// the `prototype`s of instances, which stay in object space), instances, lights,
+/// cameras.
 fn place(model: &mut Model, m: Mat4, prototype: &[bool]) {
     if m == Mat4::IDENTITY {
         return;
     }
     let scene = &mut model.scene;
+    let to_world = Affine3A::from_mat4(m);
+    // Both transforms are invertible; a product that under- or overflows is not.
+    let placed = scene.instances.iter().filter_map(|i| Instance::new(i.shape(), to_world * i.to_world()));
+    scene.instances = placed.collect();
     let shapes = scene.shapes.iter_mut().zip(scene.surfaces.iter_mut()).zip(prototype);
     for ((shape, surface), _) in shapes.filter(|(_, p)| !**p) {
         *shape = match std::mem::replace(shape, Shape::Spheres(Arc::new(Vec::new()))) {

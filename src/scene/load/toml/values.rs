@@ -5,7 +5,7 @@ use std::f32::consts::PI;
 use std::ops::Range;
 use std::str::FromStr;
 
-use glam::{Mat3, Mat4, Quat, Vec2, Vec3};
+use glam::{DVec3, Mat3, Mat4, Quat, Vec2, Vec3};
 use toml::Spanned;
 use toml::de::DeValue;
 
@@ -182,6 +182,7 @@ impl Builder<'_> {
             acne: acne.transpose()?,
             spectral: spectral.transpose()?,
             dispersion: self.word(&r.dispersion)?,
+            camera_relative: self.word(&r.camera_relative)?,
             throughput_cutoff: r.throughput_cutoff.as_ref().map(|t| *t.get_ref()),
             transmissive_shadows: r.transmissive_shadows,
             threads: r.threads,
@@ -195,18 +196,23 @@ impl Builder<'_> {
         w.as_ref().map(|w| w.get_ref().parse().map_err(|e: crate::Error| self.err(w.span(), e.to_string()))).transpose()
     }
 
-    pub(super) fn transform(&self, t: Option<&Spanned<TransformDef>>) -> Result<Mat4> {
-        let Some(t) = t else { return Ok(Mat4::IDENTITY) };
+    /// A transform as its linear part (T·R·S without T, or the matrix's upper 3×3) and
+    /// its translation, kept in f64 so that a model placed far from the origin keeps
+    /// the precision of its own coordinates ([`crate::scene::rebase`]).
+    pub(super) fn transform(&self, t: Option<&Spanned<TransformDef>>) -> Result<(Mat4, DVec3)> {
+        let Some(t) = t else { return Ok((Mat4::IDENTITY, DVec3::ZERO)) };
         let span = t.span();
         let t = t.get_ref();
-        let m = if let Some(rows) = t.matrix {
+        let (m, translation) = if let Some(rows) = t.matrix {
             if t.translate.is_some() || t.rotate.is_some() || t.scale.is_some() {
                 return Err(self.err(span, "transform: `matrix` cannot be combined with translate, rotate or scale"));
             }
             if rows[3] != [0.0, 0.0, 0.0, 1.0] {
                 return Err(self.err(span, "transform: the matrix's last row must be [0, 0, 0, 1]"));
             }
-            Mat4::from_cols_array_2d(&rows).transpose()
+            let linear = rows.map(|r| [r[0] as f32, r[1] as f32, r[2] as f32, 0.0]);
+            let translation = DVec3::new(rows[0][3], rows[1][3], rows[2][3]);
+            (Mat4::from_cols_array_2d(&linear).transpose(), translation)
         } else {
             let rotation = match &t.rotate {
                 None => Mat3::IDENTITY,
@@ -224,14 +230,13 @@ impl Builder<'_> {
                 }
             };
             let scale = t.scale.map_or(Vec3::ONE, |s| s.0);
-            let translate = Vec3::from(t.translate.unwrap_or_default());
-            Mat4::from_translation(translate) * Mat4::from_mat3(rotation * Mat3::from_diagonal(scale))
+            (Mat4::from_mat3(rotation * Mat3::from_diagonal(scale)), DVec3::from(t.translate.unwrap_or_default()))
         };
         let det = Mat3::from_mat4(m).determinant();
-        if !m.is_finite() || det == 0.0 || !det.is_finite() {
+        if !m.is_finite() || !translation.as_vec3().is_finite() || det == 0.0 || !det.is_finite() {
             return Err(self.err(span, "transform: must be finite and invertible (no zero scale)"));
         }
-        Ok(m)
+        Ok((m, translation))
     }
 
     pub(super) fn light(&mut self, item: Spanned<DeValue<'_>>) -> Result<()> {
@@ -254,7 +259,7 @@ impl Builder<'_> {
             "point" => {
                 let d: PointDef = tagged.parse().map_err(|e| self.toml_error(e))?;
                 Light::Point {
-                    position: d.position.into(),
+                    position: self.at(d.position),
                     intensity: color(d.color)? * d.intensity,
                     range: d.range,
                     illuminant: illuminant(d.temperature)?,
@@ -262,10 +267,10 @@ impl Builder<'_> {
             }
             "spot" => {
                 let d: SpotDef = tagged.parse().map_err(|e| self.toml_error(e))?;
-                let position = Vec3::from(d.position);
+                let position = self.at(d.position);
                 let direction = match (d.direction, d.target) {
                     (Some(dir), None) => Vec3::from(dir),
-                    (None, Some(t)) => Vec3::from(t) - position,
+                    (None, Some(t)) => (DVec3::from(t) - DVec3::from(d.position)).as_vec3(),
                     _ => return Err(self.err(span, "spot light: give either `direction` or `target`")),
                 }
                 .normalize_or_zero();
@@ -335,8 +340,8 @@ impl Builder<'_> {
         let (Some(eye), Some(target)) = (d.eye, d.target) else {
             return Err(self.err(span, "camera: give `eye` and `target` (or `gltf` to use a model's camera)"));
         };
-        let (eye, target, up) = (Vec3::from(eye), Vec3::from(target), Vec3::from(d.up.unwrap_or([0.0, 1.0, 0.0])));
-        let forward = (target - eye).normalize_or_zero();
+        let forward = (DVec3::from(target) - DVec3::from(eye)).normalize_or_zero().as_vec3();
+        let (eye, target, up) = (self.at(eye), self.at(target), Vec3::from(d.up.unwrap_or([0.0, 1.0, 0.0])));
         if !(eye.is_finite() && target.is_finite()) || forward == Vec3::ZERO {
             return Err(self.err(span, "camera: eye and target must be finite and different"));
         }
