@@ -216,3 +216,66 @@ fn a_gltf_model_placed_far_away_renders_as_at_the_origin() {
         }
     }
 }
+
+/// An OBJ written in world coordinates 10⁶ and 10⁷ from the origin (as a scan or a CAD
+/// export around a survey point is): its vertices are read in f64 and stored relative
+/// to the model's centre, so the bare model renders as at the origin. Read in f32, its
+/// vertices would be rounded to 1/16 and to 1 unit, on a prism 1.2 units wide.
+#[test]
+fn an_obj_written_far_from_the_origin_renders_as_at_the_origin() {
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/prism.obj")).unwrap();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let load = |t: DVec3| {
+        let moved: String = text
+            .lines()
+            .map(|line| match line.strip_prefix("v ") {
+                Some(v) => {
+                    let p: Vec<f64> = v.split_whitespace().map(|x| x.parse().unwrap()).collect();
+                    format!("v {:?} {:?} {:?}\n", p[0] + t.x, p[1] + t.y, p[2] + t.z)
+                }
+                None => format!("{line}\n"),
+            })
+            .collect();
+        let path = dir.path().join(format!("prism-{}.obj", t.x));
+        std::fs::write(&path, moved).unwrap();
+        util::load(&path).expect("loads")
+    };
+    for &backend in Backend::available() {
+        let reference = render(load(DVec3::ZERO), backend, CameraRelative::Auto);
+        for t in [DVec3::new(1e6, 0.0, -1e6), DVec3::splat(1e7)] {
+            let scene = load(t);
+            assert!((scene.origin - t).abs().max_element() < 1.0, "{}", scene.origin);
+            let e = error(&render(scene, backend, CameraRelative::Auto), &reference);
+            let what =
+                format!("{backend} at {t}: mean ꟻLIP {:.5}, visible {:.3}%", e.flip_mean, 100.0 * e.visible_fraction);
+            assert!(e.flip_mean <= FLIP_BUDGET && e.visible_fraction <= VISIBLE_BUDGET, "{what}");
+        }
+    }
+}
+
+/// The glass dragon (871k triangles, glass to depth 16), placed 10⁴ and 10⁶ away, on
+/// both backends. Rebased on its camera it is bit for bit the dragon at the origin
+/// rebased on its camera. Against the dragon at the origin in its file's coordinates
+/// it is within 0.1% of visible pixels but not within mean ꟻLIP 0.005: its glass
+/// compounds every change of rounding, and rebasing the dragon at the origin changes
+/// it by as much (0.004–0.006 here), so that comparison has the tradeoff's ꟻLIP
+/// budget, 0.01.
+#[test]
+fn the_glass_dragon_far_away_renders_as_at_the_origin_on_both_backends() {
+    if util::assets("the_glass_dragon_far_away_renders_as_at_the_origin_on_both_backends").is_none() {
+        return;
+    }
+    let dragon = util::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/glass-dragon.toml")).expect("loads");
+    for &backend in Backend::available() {
+        let reference = render(dragon.clone(), backend, CameraRelative::Auto);
+        let rebased = render(dragon.clone(), backend, CameraRelative::On);
+        for t in [DVec3::new(1e4, -1e4, 1e4), DVec3::Y * 1e6] {
+            let far = render(placed(dragon.clone(), t), backend, CameraRelative::On);
+            assert!(far.pixels() == rebased.pixels(), "{backend} at {t}: not the dragon at the origin rebased");
+            let e = error(&far, &reference);
+            let what =
+                format!("{backend} at {t}: mean ꟻLIP {:.5}, visible {:.3}%", e.flip_mean, 100.0 * e.visible_fraction);
+            assert!(e.flip_mean <= 0.01 && e.visible_fraction <= VISIBLE_BUDGET, "{what}");
+        }
+    }
+}

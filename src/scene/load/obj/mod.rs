@@ -45,12 +45,13 @@ use std::io::{BufRead, Read};
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
 
-use glam::{Vec2, Vec3};
+use glam::{DVec3, Vec2, Vec3};
 
 use crate::scene::Scene;
 use crate::scene::load::diag::{Warnings, decode_text, error_at, file_problem, latin1_warning, looks_like_text, sniff};
 use crate::scene::load::meshdata::{Dropped, MeshData};
 use crate::scene::load::{Model, tangents, uri};
+use crate::scene::rebase::FAR_RATIO;
 use crate::shading::ior::Ior;
 use crate::shading::material::{Dielectric, Material, Mirror, Model as Shading, Phong};
 use crate::shading::texture::{Bump, NormalMap, TextureRef, UvTransform, Wrap};
@@ -221,7 +222,8 @@ fn build(
     libraries: &[(PathBuf, MtlMaterial)],
     warnings: &mut Warnings,
 ) -> Result<Model> {
-    let mut scene = Scene { source: Some(path.to_path_buf()), ..Scene::default() };
+    let origin = anchor(&models);
+    let mut scene = Scene { source: Some(path.to_path_buf()), origin, ..Scene::default() };
     let mut converted: HashMap<Option<usize>, Converted> = HashMap::new();
     let mut groups: Vec<(GroupKey, MeshData)> = Vec::new();
     let mut missing_uvs = false;
@@ -240,7 +242,7 @@ fn build(
             return Err(Error::load(path, format!("object '{}': index {bad} out of range ({n} vertices)", model.name)));
         }
         let data = group(&mut groups, (id, mesh.normals.len() == 3 * n), conv.uvs);
-        missing_uvs |= append(path, data, mesh)?;
+        missing_uvs |= append(path, data, mesh, origin)?;
     }
     if missing_uvs {
         warnings.add(path, "textured faces without texture coordinates (vt); zeros used");
@@ -253,6 +255,26 @@ fn build(
         warnings.add(path, d);
     }
     Ok(Model { scene, cameras: Vec::new() })
+}
+
+/// The origin the model's f32 positions are stored relative to ([`Scene::origin`]):
+/// the centre of its finite vertices (read in f64) when it is more than [`FAR_RATIO`]
+/// times farther from the file's origin than the model is large, so that a model
+/// written in world coordinates far away keeps the precision of its own shape; zero
+/// otherwise (the file's coordinates, as they were).
+fn anchor(models: &[tobj::Model]) -> DVec3 {
+    let (lo, hi) = models
+        .iter()
+        .flat_map(|m| m.mesh.positions.chunks_exact(3))
+        .map(|p| DVec3::new(p[0], p[1], p[2]))
+        .filter(|p| p.is_finite() && p.as_vec3().is_finite())
+        .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| (lo.min(p), hi.max(p)));
+    if lo.x > hi.x {
+        return DVec3::ZERO;
+    }
+    let center = 0.5 * (lo + hi);
+    let far = center.abs().max_element() > FAR_RATIO * 0.5 * (hi - lo).max_element();
+    if far { center } else { DVec3::ZERO }
 }
 
 /// The material `library` (a library's path and material; `None`: the default
@@ -291,21 +313,22 @@ fn group(groups: &mut Vec<(GroupKey, MeshData)>, key: GroupKey, uvs: bool) -> &m
 /// Appends `mesh` (its indices checked) to its group's `data`: positions, triangles
 /// renumbered after the group's vertices, normals and UVs as the group keeps them
 /// (V flipped: OBJ's origin is the image's bottom). True when the group keeps UVs and
-/// the mesh has none, so zeros stand in.
-fn append(path: &Path, data: &mut MeshData, mesh: &tobj::Mesh) -> Result<bool> {
+/// the mesh has none, so zeros stand in. Positions are stored relative to `origin`,
+/// subtracted in f64.
+fn append(path: &Path, data: &mut MeshData, mesh: &tobj::Mesh, origin: DVec3) -> Result<bool> {
     let n = mesh.positions.len() / 3;
     let offset = u32::try_from(data.positions.len())
         .ok()
         .filter(|o| o.checked_add(n as u32).is_some())
         .ok_or_else(|| Error::load(path, "more than 2³² vertices"))?;
-    data.positions.extend(mesh.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])));
+    data.positions.extend(mesh.positions.chunks_exact(3).map(|p| (DVec3::new(p[0], p[1], p[2]) - origin).as_vec3()));
     data.indices.extend(mesh.indices.chunks_exact(3).map(|t| [t[0] + offset, t[1] + offset, t[2] + offset]));
     if let Some(normals) = &mut data.normals {
-        normals.extend(mesh.normals.chunks_exact(3).map(|v| Vec3::new(v[0], v[1], v[2])));
+        normals.extend(mesh.normals.chunks_exact(3).map(|v| DVec3::new(v[0], v[1], v[2]).as_vec3()));
     }
     let Some(set) = data.uvs.first_mut() else { return Ok(false) };
     if mesh.texcoords.len() == 2 * n {
-        set.extend(mesh.texcoords.chunks_exact(2).map(|t| Vec2::new(t[0], 1.0 - t[1])));
+        set.extend(mesh.texcoords.chunks_exact(2).map(|t| Vec2::new(t[0] as f32, 1.0 - t[1] as f32)));
         Ok(false)
     } else {
         set.extend(std::iter::repeat_n(Vec2::ZERO, n));
