@@ -27,6 +27,7 @@
 //! `summary.md`, which names per scene and knob the cheapest setting (lowest ×t) within
 //! `--budget`.
 
+mod far;
 mod report;
 mod sweep;
 
@@ -44,7 +45,8 @@ use snell::scene::{RenderSettings, Scene, builtin};
 #[derive(clap::Args)]
 pub struct TradeoffArgs {
     /// Scene files (.toml, .gltf, .glb, .obj), `showcase`, or `showcase-far` (the
-    /// showcase moved 10⁴ units from the origin along each axis). Default:
+    /// showcase moved 10⁴ units from the origin along each axis, its positions rounded
+    /// to f32 there, rendered camera-relative). Default:
     /// showcase (all knobs but spectral), showcase-far (acne), scenes/glass-dragon.toml
     /// (Fresnel, depth, cutoff, Embree, BVH, at 2/5 of the width and 1/4 of the spp;
     /// skipped when its mesh is missing) and scenes/prism.toml (spectral, Fresnel, depth).
@@ -78,6 +80,12 @@ pub struct TradeoffArgs {
     /// Also write every render and reference as PNG to `--out` (SCENE-KNOB-SETTING.png).
     #[arg(long)]
     images: bool,
+    /// Instead of the knobs: the scenes (default: the showcase and the glass dragon)
+    /// moved 10² to 10⁷ from the origin, held exactly or rounded to f32, rendered
+    /// camera-relative or in world coordinates, with the robust offset and ε from 10⁻¹
+    /// to 10⁻⁷, each against the scene at the origin; writes far.csv and far.md.
+    #[arg(long)]
+    far: bool,
 }
 
 /// A quality knob.
@@ -259,6 +267,22 @@ pub fn run(args: &TradeoffArgs) -> anyhow::Result<()> {
     if args.width == 0 || args.spp == 0 || args.reference_spp == 0 || args.reps == 0 {
         bail!("--width, --spp, --reference-spp and --reps must be at least 1");
     }
+    if args.far {
+        let names = if args.scenes.is_empty() {
+            let mut v = vec!["showcase".to_string()];
+            if dragon_present() {
+                v.push("scenes/glass-dragon.toml".into());
+            } else {
+                eprintln!("snell: tradeoff --far: skipping the glass dragon: its mesh is not in $SNELL_ASSETS");
+            }
+            v
+        } else {
+            args.scenes.clone()
+        };
+        let scenes = names.iter().map(|n| Ok((n.clone(), load(n)?))).collect::<anyhow::Result<Vec<_>>>()?;
+        let summary = far::run(&scenes, args)?;
+        return crate::print_stdout(&format!("{summary}\nwrote {}\n", args.out.display()));
+    }
     let jobs = jobs(args)?;
     std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
     let mut rows = Vec::new();
@@ -311,8 +335,15 @@ fn jobs(args: &TradeoffArgs) -> anyhow::Result<Vec<Job>> {
 }
 
 fn job(name: &str, knobs: Vec<Knob>, args: &TradeoffArgs) -> anyhow::Result<Job> {
-    let reference_scene = (name == "showcase-far" && !Path::new(name).exists()).then(builtin::showcase);
-    Ok(Job { name: name.into(), scene: load(name)?, knobs, reference_scene, width: args.width, spp: args.spp })
+    let far = name == "showcase-far" && !Path::new(name).exists();
+    let reference_scene = far.then(builtin::showcase);
+    // The structure is built once over the job's scene and shared, so the scene is
+    // rebased here as a render would rebase it. `showcase-far` is measured as f32
+    // input in world coordinates (rounded at 10⁴, then rendered camera-relative): the
+    // exact placement renders as the showcase does (`--far` sweeps both).
+    let mut scene = if far { builtin::baked(builtin::showcase(), glam::DVec3::splat(1e4)) } else { load(name)? };
+    scene.camera_relative();
+    Ok(Job { name: name.into(), scene, knobs, reference_scene, width: args.width, spp: args.spp })
 }
 
 fn dragon_present() -> bool {
