@@ -140,7 +140,9 @@ fn bad_input_scene_file_lights() {
 #[test]
 fn scene_file_settings_read_as_the_flags_do() {
     use snell::scene::RenderSettings;
-    use snell::scene::settings::{AcneMethod, Backend, BuildQuality, DispersionMode, Overrides, SpectralMode};
+    use snell::scene::settings::{
+        AcneMethod, Backend, BuildQuality, CameraRelative, DispersionMode, Overrides, SpectralMode,
+    };
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
     let with = |line: &str| loads(&write(d, "s.toml", format!("{SPHERE}[render]\n{line}\n"))).0.settings;
@@ -166,6 +168,8 @@ fn scene_file_settings_read_as_the_flags_do() {
         ("dispersion = \"split\"", Overrides { dispersion: Some(DispersionMode::Split), ..none.clone() }),
         ("dispersion = \"hero\"", Overrides { dispersion: Some(DispersionMode::Hero), ..none.clone() }),
         ("memory_limit = 4096", Overrides { memory_limit: Some(4 << 30), ..none.clone() }),
+        ("camera_relative = \"off\"", Overrides { camera_relative: Some(CameraRelative::Off), ..none.clone() }),
+        ("camera_relative = \"on\"", Overrides { camera_relative: Some(CameraRelative::On), ..none.clone() }),
     ];
     for (line, o) in cases {
         assert_eq!(with(line), applied(o), "{line}");
@@ -191,6 +195,10 @@ fn scene_file_settings_read_as_the_flags_do() {
     assert_eq!(
         bad("dispersion = \"spread\""),
         "s.toml:6:14: unknown dispersion mode 'spread' (expected 'auto', 'hero' or 'split')"
+    );
+    assert_eq!(
+        bad("camera_relative = \"yes\""),
+        "s.toml:6:19: unknown camera_relative mode 'yes' (expected 'auto', 'on' or 'off')"
     );
     assert_eq!(bad("width = 0"), "s.toml:6:9: width 0 must be between 1 and 65536");
     assert_eq!(bad("spp = 70000"), "s.toml:6:7: spp 70000 must be between 1 and 65536");

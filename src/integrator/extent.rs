@@ -75,7 +75,7 @@ pub fn check(scene: &Scene, camera: &Camera) -> Result<()> {
     if let Some(o) = origins.iter().find(|o| !o.is_finite()) {
         return fail(format!(
             "the {default}camera's position {} is not finite (the scene's extent ±{})",
-            point(*o),
+            point(o.as_dvec3() + scene.origin),
             num(reach)
         ));
     }
@@ -89,8 +89,8 @@ pub fn check(scene: &Scene, camera: &Camera) -> Result<()> {
             "the scene's extent is ±{} and its {default}camera sits at {}, {} from the origin, \
              beyond ±{}, the largest coordinate Embree accepts",
             num(reach),
-            point(eye),
-            num(eye.as_dvec3().length()),
+            point(eye.as_dvec3() + scene.origin),
+            num((eye.as_dvec3() + scene.origin).length()),
             num(MAX_COORDINATE)
         ));
     }
@@ -154,8 +154,9 @@ fn num(x: impl Into<f64>) -> String {
     if x == 0.0 || (1e-3..1e6).contains(&x.abs()) { format!("{}", x as f32) } else { format!("{x:.1e}") }
 }
 
-/// `p` for a message, as `(0, 2, 2.0e18)`.
-fn point(p: Vec3) -> String {
+/// `p` (in the user's coordinates: the scene's plus [`Scene::origin`]) for a message,
+/// as `(0, 2, 2.0e18)`.
+fn point(p: glam::DVec3) -> String {
     format!("({}, {}, {})", num(p.x), num(p.y), num(p.z))
 }
 

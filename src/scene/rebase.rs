@@ -23,7 +23,6 @@
 use std::sync::Arc;
 
 use glam::{DVec3, Vec3};
-use rayon::prelude::*;
 
 use super::settings::CameraRelative;
 use super::{Scene, Shape};
@@ -42,7 +41,8 @@ pub const FAR_RATIO: f64 = 64.0;
 pub struct Rebased {
     /// The new origin, in the user's coordinates.
     pub origin: DVec3,
-    /// The largest coordinate of the scene and its camera before and after.
+    /// The largest coordinate of the scene and its camera before and after (NaN for
+    /// `off`, which is not chosen by them).
     pub reach: (f64, f64),
 }
 
@@ -90,7 +90,7 @@ impl Scene {
         let prototype = self.prototypes();
         for (shape, _) in self.shapes.iter_mut().zip(prototype).filter(|(_, p)| !*p) {
             match shape {
-                Shape::Triangles(m) => Arc::make_mut(m).positions.par_iter_mut().for_each(|p| *p = moved(*p)),
+                Shape::Triangles(m) => Arc::make_mut(m).positions.iter_mut().for_each(|p| *p = moved(*p)),
                 Shape::Spheres(s) => Arc::make_mut(s).iter_mut().for_each(|s| s.center = moved(s.center)),
             }
         }
@@ -121,54 +121,68 @@ impl Scene {
     /// `off` never (and a scene stored relative to another origin goes back to the
     /// user's coordinates). Returns what was done, `None` when nothing moved.
     pub fn camera_relative(&mut self) -> Option<Rebased> {
-        let to = self.camera_relative_target()?;
-        let before = self.reach(Vec3::ZERO);
+        let (to, reach) = self.camera_relative_plan()?;
         self.rebase(to);
-        Some(Rebased { origin: to, reach: (before, self.reach(Vec3::ZERO)) })
+        Some(Rebased { origin: to, reach })
     }
 
     /// Where [`Scene::camera_relative`] would move the origin, if anywhere.
     #[must_use]
     pub fn camera_relative_target(&self) -> Option<DVec3> {
+        self.camera_relative_plan().map(|(to, _)| to)
+    }
+
+    /// The new origin and the largest coordinate before and after.
+    fn camera_relative_plan(&self) -> Option<(DVec3, (f64, f64))> {
         let mode = self.settings.camera_relative;
         if mode == CameraRelative::Off {
-            return (self.origin != DVec3::ZERO).then_some(DVec3::ZERO);
+            return (self.origin != DVec3::ZERO).then_some((DVec3::ZERO, (f64::NAN, f64::NAN)));
         }
         let eye = self.eye();
         if !eye.is_finite() || eye == Vec3::ZERO {
             return None;
         }
-        let gains = self.reach(Vec3::ZERO) > 2.0 * self.reach(eye);
-        (mode == CameraRelative::On || gains).then(|| self.origin + eye.as_dvec3())
-    }
-
-    /// The largest coordinate of the scene's bounds and camera, measured from `from`
-    /// (∞ when the bounds are not finite).
-    fn reach(&self, from: Vec3) -> f64 {
-        let from = from.as_dvec3();
-        let eye = (self.eye().as_dvec3() - from).abs().max_element();
         let b = self.coarse_bounds();
-        if b.is_empty() {
-            return eye;
-        }
-        if !(b.min.is_finite() && b.max.is_finite()) {
-            return f64::INFINITY;
-        }
-        let corners = (b.min.as_dvec3() - from).abs().max((b.max.as_dvec3() - from).abs());
-        corners.max_element().max(eye)
+        let reach = (reach(&b, eye, Vec3::ZERO), reach(&b, eye, eye));
+        let gains = reach.0 > 2.0 * reach.1;
+        (mode == CameraRelative::On || gains).then(|| (self.origin + eye.as_dvec3(), reach))
     }
 
-    /// Bounds of the world-space shapes and of the instances' boxes (coarser than
-    /// [`Scene::bounds`] for instances, and cheaper).
+    /// Bounds of the world-space shapes' finite vertices and of the instances' boxes
+    /// (coarser than [`Scene::bounds`], which takes only the vertices of valid
+    /// triangles and transforms each instance's, and much cheaper: one pass over the
+    /// positions, each shape's once).
     fn coarse_bounds(&self) -> Aabb {
-        let prototype = self.prototypes();
-        let shapes = self.shapes.iter().zip(&prototype).filter(|(_, p)| !**p).map(|(s, _)| s.bounds());
-        let placed = self
-            .instances
+        let own: Vec<Aabb> = self
+            .shapes
             .iter()
-            .filter_map(|i| self.shapes.get(i.shape() as usize).map(|s| i.world_bounds(s.bounds())));
-        shapes.chain(placed).fold(Aabb::EMPTY, Aabb::union)
+            .map(|s| match s {
+                Shape::Triangles(m) => {
+                    m.positions.iter().filter(|p| p.is_finite()).fold(Aabb::EMPTY, |b, p| b.grow(*p))
+                }
+                s @ Shape::Spheres(_) => s.bounds(),
+            })
+            .collect();
+        let prototype = self.prototypes();
+        let world = own.iter().zip(&prototype).filter(|(_, p)| !**p).map(|(b, _)| *b);
+        let placed = self.instances.iter().filter_map(|i| own.get(i.shape() as usize).map(|b| i.world_bounds(*b)));
+        world.chain(placed).fold(Aabb::EMPTY, Aabb::union)
     }
+}
+
+/// The largest coordinate of the bounds `b` and the camera at `eye`, measured from
+/// `from` (∞ when the bounds are not finite).
+fn reach(b: &Aabb, eye: Vec3, from: Vec3) -> f64 {
+    let from = from.as_dvec3();
+    let eye = (eye.as_dvec3() - from).abs().max_element();
+    if b.is_empty() {
+        return eye;
+    }
+    if !(b.min.is_finite() && b.max.is_finite()) {
+        return f64::INFINITY;
+    }
+    let corners = (b.min.as_dvec3() - from).abs().max((b.max.as_dvec3() - from).abs());
+    corners.max_element().max(eye)
 }
 
 #[cfg(test)]
@@ -260,5 +274,30 @@ mod tests {
         assert_eq!(eye(&s), eye(&before) + shift);
         s.rebase(DVec3::ZERO);
         assert_eq!(eye(&s), eye(&before), "back, exactly for these small values");
+    }
+
+    #[test]
+    fn textures_in_object_space_see_the_users_coordinates() {
+        use crate::geom::shape::Hit;
+        use crate::geom::{Ray, Sphere};
+        // A unit sphere at the scene's origin, which is 100 along x in the user's
+        // coordinates: the hit at its +x pole is at x = 101 for a 3D texture.
+        let mut s = Scene {
+            shapes: vec![Shape::Spheres(Arc::new(vec![Sphere { center: Vec3::ZERO, radius: 1.0 }]))],
+            surfaces: vec![crate::scene::Surface::default()],
+            origin: DVec3::new(100.0, 0.0, 0.0),
+            ..Scene::default()
+        };
+        let ray = Ray::new(Vec3::new(3.0, 0.0, 0.0), -Vec3::X);
+        let hit = Hit { t: 2.0, u: 0.0, v: 0.0, ng: Vec3::X, geom_id: 0, prim_id: 0 };
+        let sp = s.surface_point(&ray, &hit);
+        assert_eq!(s.tex_point(&sp, &hit, ray.d, 0.0).p, Vec3::new(101.0, 0.0, 0.0));
+        // Rebased elsewhere, the same point keeps its texture coordinates.
+        s.rebase(DVec3::new(97.0, 0.0, 0.0));
+        let ray = Ray::new(Vec3::new(6.0, 0.0, 0.0), -Vec3::X);
+        let hit = Hit { geom_id: 0, ..hit };
+        let sp = s.surface_point(&ray, &Hit { t: 2.0, ..hit });
+        assert_eq!(sp.p, Vec3::new(4.0, 0.0, 0.0));
+        assert_eq!(s.tex_point(&sp, &hit, ray.d, 0.0).p, Vec3::new(101.0, 0.0, 0.0));
     }
 }
