@@ -55,6 +55,11 @@ impl Surface {
 /// `0..shapes.len()` are the shapes themselves, `shapes.len() + k` is
 /// `instances[k]`. A shape some instance points to is a prototype, in object space,
 /// drawn only through its instances; every other shape is in world space.
+///
+/// # Coordinates
+/// "World space" is the scene's own frame: the user's coordinates minus
+/// [`Scene::origin`] (zero unless a loader or [`Scene::camera_relative`] moved it; see
+/// [`rebase`]).
 /// [`Scene::placement`] resolves an id, [`Scene::surface`] finds its shading attributes.
 #[derive(Clone, Debug, Default)]
 pub struct Scene {

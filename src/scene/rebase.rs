@@ -96,9 +96,11 @@ impl Scene {
         }
         for instance in &mut self.instances {
             let mut m = instance.to_world();
-            m.translation = moved(m.translation.into()).into();
-            // The linear part is unchanged, so the transform stays invertible; a
-            // translation that overflowed is left as it was.
+            // A translation moved beyond f32 is kept at ±f32::MAX, so that the extent
+            // check refuses the scene instead of rendering it misplaced.
+            let t = moved(m.translation.into());
+            m.translation = Vec3::select(t.is_finite_mask(), t, t.signum() * f32::MAX).into();
+            // The linear part is unchanged, so the transform stays invertible.
             if let Some(i) = Instance::new(instance.shape(), m) {
                 *instance = i;
             }
