@@ -238,7 +238,7 @@ fn includes_are_held_to_the_memory_limit_while_loading() {
         )
     );
     // The limit the caller gives wins over the file's.
-    let options = scene::LoadOptions { memory_limit: Some(1 << 20) };
+    let options = scene::LoadOptions { memory_limit: Some(1 << 20), ..Default::default() };
     assert_eq!(scene::load(&toml, &options).unwrap().scene.instances.len(), 3);
 }
 

@@ -22,4 +22,5 @@ mod repro;
 mod spectral;
 mod stability;
 mod textures;
+mod up_axis;
 mod watertight;

@@ -24,6 +24,10 @@ pub struct RenderArgs {
     /// Intersect camera rays one by one instead of as Embree packets.
     #[arg(long)]
     no_packets: bool,
+    /// A bare model's up axis (y, -y, z, -z, x, -x), turned to +Y before it is framed;
+    /// default +Y, glTF's convention. Scene files set `up` on each include instead.
+    #[arg(long)]
+    up: Option<snell::scene::load::UpAxis>,
     #[command(flatten)]
     settings: SettingsArgs,
 }
@@ -123,6 +127,7 @@ impl RenderArgs {
             scene: PathBuf::from("showcase"),
             output: PathBuf::from("showcase.png"),
             no_packets: false,
+            up: None,
             settings: SettingsArgs::default(),
         }
     }
@@ -180,9 +185,12 @@ fn scene(args: &RenderArgs) -> anyhow::Result<Scene> {
     if !args.scene.exists()
         && let Some(scene) = args.scene.to_str().and_then(builtin::by_name)
     {
+        if let Some(up) = args.up {
+            anyhow::bail!("--up {up}: the built-in scene '{}' is Y-up already", args.scene.display());
+        }
         return Ok(scene);
     }
-    let options = LoadOptions { memory_limit: args.settings.memory_limit };
+    let options = LoadOptions { memory_limit: args.settings.memory_limit, up: args.up };
     crate::load(&args.scene, &options)
 }
 

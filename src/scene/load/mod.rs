@@ -13,11 +13,13 @@ pub(crate) mod meshdata;
 pub mod obj;
 pub(crate) mod tangents;
 pub mod toml;
+pub mod up;
 pub(crate) mod uri;
 
 use std::path::Path;
 
 use self::diag::Warnings;
+pub use self::up::UpAxis;
 use crate::scene::{Camera, Scene, defaults};
 use crate::{Error, Result};
 
@@ -82,6 +84,10 @@ pub struct LoadOptions {
     /// load (`None`: the scene file's `[render] memory_limit`, else the default of
     /// [`crate::scene::budget`]): set it to the limit the render will have.
     pub memory_limit: Option<u64>,
+    /// A bare model's up axis, turned to +Y before it is framed (`None`: +Y, with a
+    /// warning when its bounds suggest otherwise; see [`up`]). Scene files give it per
+    /// model (`up = "z"` on an include) and refuse this one.
+    pub up: Option<UpAxis>,
 }
 
 /// A loaded scene, and what the loader has to say about it.
@@ -101,9 +107,32 @@ pub struct Loaded {
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
     let mut warnings = Warnings::default();
     let scene = match kind(path)? {
-        Kind::SceneFile => toml::load(path, options, &mut warnings)?,
-        Kind::Gltf | Kind::Obj => {
-            let model = load_model(path, &mut warnings)?;
+        Kind::SceneFile => {
+            if let Some(up) = options.up {
+                let message = format!(
+                    "an up axis ({up}) is for a bare model; in a scene file give it on the include (up = \"{up}\")"
+                );
+                return Err(Error::load(path, message));
+            }
+            toml::load(path, options, &mut warnings)?
+        }
+        kind @ (Kind::Gltf | Kind::Obj) => {
+            let mut model = load_model(path, &mut warnings)?;
+            match options.up {
+                Some(up) => {
+                    let prototype = model.scene.prototypes();
+                    model.transform(up.to_y(), &prototype);
+                    let r = glam::Mat3::from_mat4(up.to_y()).as_dmat3();
+                    model.scene.origin = r * model.scene.origin;
+                }
+                // glTF is +Y up by definition; OBJ has no convention, so a hint.
+                None if kind == Kind::Obj => {
+                    if let Some(hint) = up::suggestion(&model.scene.bounds()) {
+                        warnings.add(path, hint);
+                    }
+                }
+                None => {}
+            }
             let mut scene = model.scene;
             if scene.shapes.is_empty() {
                 let why = warnings.about(path);

@@ -298,6 +298,8 @@ pub(crate) struct MeshDef {
     pub file: Spanned<String>,
     pub material: Option<Spanned<String>>,
     pub transform: Option<Spanned<TransformDef>>,
+    /// The model's up axis, turned to +Y before `transform`.
+    pub up: Option<Spanned<String>>,
 }
 
 /// `[[include]]`: a model with its lights and cameras.
@@ -307,6 +309,8 @@ pub(crate) struct IncludeDef {
     pub file: Spanned<String>,
     pub material: Option<Spanned<String>>,
     pub transform: Option<Spanned<TransformDef>>,
+    /// The model's up axis, turned to +Y before `transform`.
+    pub up: Option<Spanned<String>>,
     /// Take the model's lights (default true).
     pub lights: Option<bool>,
     /// Offer the model's cameras (default true).

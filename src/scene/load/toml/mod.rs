@@ -57,6 +57,7 @@
 //! [[include]]                    # a model with its lights, cameras and instances (lights/cameras = false to drop them)
 //! file = "${SNELL_ASSETS}/gltf/Box/glTF-Binary/Box.glb"
 //! transform = { translate = [0, 1, 0], rotate = { axis = [0, 1, 0], angle = 30 }, scale = 2 }
+//! up = "z"                       # the model's up axis (y default; -y, z, -z, x, -x), turned to +Y before `transform`
 //! ```
 //!
 //! `[render]` and the command line's flags are one thing: the flag of a key's name
@@ -97,7 +98,7 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use glam::{Affine3A, DVec3, Mat3, Mat4, Vec2, Vec3};
+use glam::{DVec3, Mat3, Mat4, Vec2, Vec3};
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
@@ -105,11 +106,9 @@ use crate::geom::{Instance, Shape, Sphere, TriangleMesh};
 use crate::scene::budget::{Estimate, Limits};
 use crate::scene::defaults::add_defaults;
 use crate::scene::load::diag::{Warnings, error_at, line_col};
-use crate::scene::load::meshdata::MeshData;
-use crate::scene::load::{LoadOptions, Model, NamedCamera, load_model};
+use crate::scene::load::{LoadOptions, Model, NamedCamera, UpAxis, load_model};
 use crate::scene::rebase::FAR_RATIO;
 use crate::scene::{Scene, Surface};
-use crate::shading::light::Light;
 use crate::shading::material::Material;
 use crate::{Error, Result};
 use defs::*;
@@ -284,7 +283,7 @@ impl Builder<'_> {
     ) -> Result<()> {
         self.check_memory(&mut model, at)?;
         let prototype = model.scene.prototypes();
-        place(&mut model, m, &prototype);
+        model.transform(m, &prototype);
         let shift = Mat3::from_mat4(m).as_dmat3() * model.scene.origin + t - self.anchor;
         model.scene.shift(shift);
         for c in &mut model.cameras {
@@ -337,6 +336,14 @@ impl Builder<'_> {
         }
     }
 
+    /// An include's `transform` after its `up` axis is turned to +Y.
+    fn placement(&self, t: Option<&Spanned<TransformDef>>, up: Option<&Spanned<String>>) -> Result<(Mat4, DVec3)> {
+        let (m, t) = self.transform(t)?;
+        let Some(up) = up else { return Ok((m, t)) };
+        let axis: UpAxis = up.get_ref().parse().map_err(|e: Error| self.err(up.span(), e.to_string()))?;
+        Ok((m * axis.to_y(), t))
+    }
+
     fn load_file(&self, file: &Spanned<String>, warnings: &mut Warnings) -> Result<Model> {
         let path = self.resolve(file)?;
         load_model(&path, warnings).map_err(|e| self.err(file.span(), e.to_string()))
@@ -345,7 +352,7 @@ impl Builder<'_> {
     fn include(&mut self, inc: &Spanned<IncludeDef>, warnings: &mut Warnings) -> Result<()> {
         let d = inc.get_ref();
         let model = self.load_file(&d.file, warnings)?;
-        let m = self.transform(d.transform.as_ref())?;
+        let m = self.placement(d.transform.as_ref(), d.up.as_ref())?;
         let material = d.material.as_ref().map(|n| self.material_index(Some(n))).transpose()?;
         let extras = (d.lights.unwrap_or(true), d.cameras.unwrap_or(true));
         self.add_model(model, m, material, extras, d.file.span())
@@ -357,7 +364,7 @@ impl Builder<'_> {
             "mesh" => {
                 let d: MeshDef = tagged.parse().map_err(|e| self.toml_error(e))?;
                 let model = self.load_file(&d.file, warnings)?;
-                let m = self.transform(d.transform.as_ref())?;
+                let m = self.placement(d.transform.as_ref(), d.up.as_ref())?;
                 let material = d.material.as_ref().map(|n| self.material_index(Some(n))).transpose()?;
                 self.add_model(model, m, material, (false, false), d.file.span())?;
             }
@@ -468,58 +475,4 @@ pub(crate) fn assets_dir(dir: &Path) -> Option<PathBuf> {
     }
     let dir = std::path::absolute(dir).ok()?;
     dir.ancestors().map(|a| a.join("shared/assets")).find(|p| p.is_dir())
-}
-
-/// Moves a model by `m`: the shapes drawn once (with their normals and tangents; not
-/// the `prototype`s of instances, which stay in object space), instances, lights,
-/// cameras.
-fn place(model: &mut Model, m: Mat4, prototype: &[bool]) {
-    if m == Mat4::IDENTITY {
-        return;
-    }
-    let scene = &mut model.scene;
-    let to_world = Affine3A::from_mat4(m);
-    // Both transforms are invertible; a product that under- or overflows is not.
-    let placed = scene.instances.iter().filter_map(|i| Instance::new(i.shape(), to_world * i.to_world()));
-    scene.instances = placed.collect();
-    let shapes = scene.shapes.iter_mut().zip(scene.surfaces.iter_mut()).zip(prototype);
-    for ((shape, surface), _) in shapes.filter(|(_, p)| !**p) {
-        *shape = match std::mem::replace(shape, Shape::Spheres(Arc::new(Vec::new()))) {
-            Shape::Triangles(mesh) => {
-                let mesh = Arc::try_unwrap(mesh).unwrap_or_else(|a| (*a).clone());
-                let mut data = MeshData {
-                    positions: mesh.positions,
-                    indices: mesh.indices,
-                    normals: surface.normals.take(),
-                    uvs: Vec::new(),
-                    tangents: surface.tangents.take(),
-                };
-                data.transform(m);
-                surface.normals = data.normals;
-                surface.tangents = data.tangents;
-                Shape::Triangles(Arc::new(TriangleMesh::new(data.positions, data.indices)))
-            }
-            Shape::Spheres(s) => {
-                let scale = Mat3::from_mat4(m).determinant().abs().cbrt();
-                let moved = s.iter().map(|s| Sphere { center: m.transform_point3(s.center), radius: s.radius * scale });
-                Shape::Spheres(Arc::new(moved.collect()))
-            }
-        };
-    }
-    for light in &mut scene.lights {
-        match light {
-            Light::Point { position, .. } => *position = m.transform_point3(*position),
-            Light::Spot { position, direction, .. } => {
-                *position = m.transform_point3(*position);
-                *direction = m.transform_vector3(*direction).normalize_or(*direction);
-            }
-            Light::Directional { direction, .. } => {
-                *direction = m.transform_vector3(*direction).normalize_or(*direction)
-            }
-        }
-    }
-    for c in &mut model.cameras {
-        let (_, r, t) = (m * c.camera.to_world).to_scale_rotation_translation();
-        c.camera.to_world = Mat4::from_rotation_translation(r.normalize(), t);
-    }
 }
