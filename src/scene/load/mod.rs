@@ -17,10 +17,16 @@ pub mod up;
 pub(crate) mod uri;
 
 use std::path::Path;
+use std::sync::Arc;
+
+use glam::{Affine3A, DVec3, Mat3, Mat4};
 
 use self::diag::Warnings;
+use self::meshdata::MeshData;
 pub use self::up::UpAxis;
+use crate::geom::{Instance, Shape, Sphere, TriangleMesh};
 use crate::scene::{Camera, Scene, defaults};
+use crate::shading::light::Light;
 use crate::{Error, Result};
 
 /// A model file's content before a scene file places it.
@@ -100,6 +106,77 @@ pub struct Loaded {
     pub warnings: Vec<String>,
 }
 
+impl Model {
+    /// Turns the model by the linear map `m` (no translation: see [`Model::shift`]),
+    /// about the origin of the user's coordinates: the shapes drawn once (with their
+    /// normals and tangents; not the prototypes of instances, which stay in object
+    /// space), instances, lights, cameras, and the model's own origin.
+    pub(crate) fn transform(&mut self, m: Mat4) {
+        debug_assert_eq!(m.w_axis, glam::Vec4::W, "a linear map");
+        if m == Mat4::IDENTITY {
+            return;
+        }
+        let prototype = self.scene.prototypes();
+        let scene = &mut self.scene;
+        scene.origin = Mat3::from_mat4(m).as_dmat3() * scene.origin;
+        let to_world = Affine3A::from_mat4(m);
+        // Both transforms are invertible; a product that under- or overflows is not.
+        let placed = scene.instances.iter().filter_map(|i| Instance::new(i.shape(), to_world * i.to_world()));
+        scene.instances = placed.collect();
+        let shapes = scene.shapes.iter_mut().zip(scene.surfaces.iter_mut()).zip(&prototype);
+        for ((shape, surface), _) in shapes.filter(|(_, p)| !**p) {
+            *shape = match std::mem::replace(shape, Shape::Spheres(Arc::new(Vec::new()))) {
+                Shape::Triangles(mesh) => {
+                    let mesh = Arc::try_unwrap(mesh).unwrap_or_else(|a| (*a).clone());
+                    let mut data = MeshData {
+                        positions: mesh.positions,
+                        indices: mesh.indices,
+                        normals: surface.normals.take(),
+                        uvs: Vec::new(),
+                        tangents: surface.tangents.take(),
+                    };
+                    data.transform(m);
+                    surface.normals = data.normals;
+                    surface.tangents = data.tangents;
+                    Shape::Triangles(Arc::new(TriangleMesh::new(data.positions, data.indices)))
+                }
+                Shape::Spheres(s) => {
+                    let scale = Mat3::from_mat4(m).determinant().abs().cbrt();
+                    let moved =
+                        s.iter().map(|s| Sphere { center: m.transform_point3(s.center), radius: s.radius * scale });
+                    Shape::Spheres(Arc::new(moved.collect()))
+                }
+            };
+        }
+        for light in &mut scene.lights {
+            match light {
+                Light::Point { position, .. } => *position = m.transform_point3(*position),
+                Light::Spot { position, direction, .. } => {
+                    *position = m.transform_point3(*position);
+                    *direction = m.transform_vector3(*direction).normalize_or(*direction);
+                }
+                Light::Directional { direction, .. } => {
+                    *direction = m.transform_vector3(*direction).normalize_or(*direction)
+                }
+            }
+        }
+        for c in &mut self.cameras {
+            let (_, r, t) = (m * c.camera.to_world).to_scale_rotation_translation();
+            c.camera.to_world = Mat4::from_rotation_translation(r.normalize(), t);
+        }
+    }
+
+    /// Moves the model by `d` in its own coordinates ([`Scene::shift`]), its cameras
+    /// too.
+    pub(crate) fn shift(&mut self, d: DVec3) {
+        self.scene.shift(d);
+        for c in &mut self.cameras {
+            let eye = (c.camera.to_world.w_axis.truncate().as_dvec3() + d).as_vec3();
+            c.camera.to_world.w_axis = eye.extend(1.0);
+        }
+    }
+}
+
 /// Loads `path` as a scene: a `.toml` scene file, or a `.gltf`/`.glb`/`.obj` model.
 ///
 /// # Errors
@@ -119,12 +196,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
         kind @ (Kind::Gltf | Kind::Obj) => {
             let mut model = load_model(path, &mut warnings)?;
             match options.up {
-                Some(up) => {
-                    let prototype = model.scene.prototypes();
-                    model.transform(up.to_y(), &prototype);
-                    let r = glam::Mat3::from_mat4(up.to_y()).as_dmat3();
-                    model.scene.origin = r * model.scene.origin;
-                }
+                Some(up) => model.transform(up.to_y()),
                 // glTF is +Y up by definition; OBJ has no convention, so a hint.
                 None if kind == Kind::Obj => {
                     if let Some(hint) = up::suggestion(&model.scene.bounds()) {

@@ -8,14 +8,10 @@
 
 use std::fmt;
 use std::str::FromStr;
-use std::sync::Arc;
 
-use glam::{Affine3A, Mat3, Mat4, Vec3};
+use glam::{Mat3, Mat4, Vec3};
 
-use super::Model;
-use super::meshdata::MeshData;
-use crate::geom::{Aabb, Instance, Shape, Sphere, TriangleMesh};
-use crate::shading::light::Light;
+use crate::geom::Aabb;
 use crate::{Error, Result};
 
 /// The axis of a model that points up.
@@ -44,17 +40,16 @@ impl UpAxis {
     /// as glTF exporters convert Z-up scenes.
     #[must_use]
     pub fn to_y(self) -> Mat4 {
-        use std::f32::consts::FRAC_PI_2;
-        let r = match self {
-            UpAxis::Y => Mat3::IDENTITY,
-            UpAxis::NegY => Mat3::from_cols(Vec3::X, -Vec3::Y, -Vec3::Z),
-            UpAxis::Z => Mat3::from_cols(Vec3::X, -Vec3::Z, Vec3::Y),
-            UpAxis::NegZ => Mat3::from_cols(Vec3::X, Vec3::Z, -Vec3::Y),
-            UpAxis::X => Mat3::from_rotation_z(FRAC_PI_2),
-            UpAxis::NegX => Mat3::from_rotation_z(-FRAC_PI_2),
+        // Columns: where +X, +Y and +Z go.
+        let (x, y, z) = match self {
+            UpAxis::Y => (Vec3::X, Vec3::Y, Vec3::Z),
+            UpAxis::NegY => (Vec3::X, -Vec3::Y, -Vec3::Z),
+            UpAxis::Z => (Vec3::X, -Vec3::Z, Vec3::Y),
+            UpAxis::NegZ => (Vec3::X, Vec3::Z, -Vec3::Y),
+            UpAxis::X => (Vec3::Y, -Vec3::X, Vec3::Z),
+            UpAxis::NegX => (-Vec3::Y, Vec3::X, Vec3::Z),
         };
-        // Exact axis permutations (no sin/cos rounding) for the X cases too.
-        Mat4::from_mat3(Mat3::from_cols_array(&r.to_cols_array().map(f32::round)))
+        Mat4::from_mat3(Mat3::from_cols(x, y, z))
     }
 }
 
@@ -103,63 +98,6 @@ pub fn suggestion(bounds: &Aabb) -> Option<String> {
             long / e.y
         )
     })
-}
-
-impl Model {
-    /// Moves the model by `m`: the shapes drawn once (with their normals and tangents;
-    /// not the `prototype`s of instances, which stay in object space), instances,
-    /// lights, cameras.
-    pub(crate) fn transform(&mut self, m: Mat4, prototype: &[bool]) {
-        if m == Mat4::IDENTITY {
-            return;
-        }
-        let scene = &mut self.scene;
-        let to_world = Affine3A::from_mat4(m);
-        // Both transforms are invertible; a product that under- or overflows is not.
-        let placed = scene.instances.iter().filter_map(|i| Instance::new(i.shape(), to_world * i.to_world()));
-        scene.instances = placed.collect();
-        let shapes = scene.shapes.iter_mut().zip(scene.surfaces.iter_mut()).zip(prototype);
-        for ((shape, surface), _) in shapes.filter(|(_, p)| !**p) {
-            *shape = match std::mem::replace(shape, Shape::Spheres(Arc::new(Vec::new()))) {
-                Shape::Triangles(mesh) => {
-                    let mesh = Arc::try_unwrap(mesh).unwrap_or_else(|a| (*a).clone());
-                    let mut data = MeshData {
-                        positions: mesh.positions,
-                        indices: mesh.indices,
-                        normals: surface.normals.take(),
-                        uvs: Vec::new(),
-                        tangents: surface.tangents.take(),
-                    };
-                    data.transform(m);
-                    surface.normals = data.normals;
-                    surface.tangents = data.tangents;
-                    Shape::Triangles(Arc::new(TriangleMesh::new(data.positions, data.indices)))
-                }
-                Shape::Spheres(s) => {
-                    let scale = Mat3::from_mat4(m).determinant().abs().cbrt();
-                    let moved =
-                        s.iter().map(|s| Sphere { center: m.transform_point3(s.center), radius: s.radius * scale });
-                    Shape::Spheres(Arc::new(moved.collect()))
-                }
-            };
-        }
-        for light in &mut scene.lights {
-            match light {
-                Light::Point { position, .. } => *position = m.transform_point3(*position),
-                Light::Spot { position, direction, .. } => {
-                    *position = m.transform_point3(*position);
-                    *direction = m.transform_vector3(*direction).normalize_or(*direction);
-                }
-                Light::Directional { direction, .. } => {
-                    *direction = m.transform_vector3(*direction).normalize_or(*direction)
-                }
-            }
-        }
-        for c in &mut self.cameras {
-            let (_, r, t) = (m * c.camera.to_world).to_scale_rotation_translation();
-            c.camera.to_world = Mat4::from_rotation_translation(r.normalize(), t);
-        }
-    }
 }
 
 #[cfg(test)]

@@ -98,7 +98,7 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use glam::{DVec3, Mat3, Mat4, Vec2, Vec3};
+use glam::{DVec3, Mat4, Vec2, Vec3};
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
@@ -270,8 +270,8 @@ impl Builder<'_> {
     /// translation `t`, materials overridden by `material`), and with `extras` its
     /// lights and cameras. Instances stay instances: their prototypes keep their object
     /// space and `m` composes with each transform; the shapes drawn once are moved into
-    /// place. The translation, the model's own origin and the scene's are added in f64
-    /// ([`Scene::shift`]). Refused (at `at`) when the scene with the model would be over
+    /// place. The translation, the model's own origin (turned by `m`) and the scene's
+    /// are added in f64 ([`Model::shift`]). Refused (at `at`) when the scene with the model would be over
     /// the memory limit.
     fn add_model(
         &mut self,
@@ -282,14 +282,8 @@ impl Builder<'_> {
         at: Range<usize>,
     ) -> Result<()> {
         self.check_memory(&mut model, at)?;
-        let prototype = model.scene.prototypes();
-        model.transform(m, &prototype);
-        let shift = Mat3::from_mat4(m).as_dmat3() * model.scene.origin + t - self.anchor;
-        model.scene.shift(shift);
-        for c in &mut model.cameras {
-            let eye = (c.camera.to_world.w_axis.truncate().as_dvec3() + shift).as_vec3();
-            c.camera.to_world.w_axis = eye.extend(1.0);
-        }
+        model.transform(m);
+        model.shift(model.scene.origin + t - self.anchor);
         let base = self.scene.shapes.len() as u32;
         let offset = self.scene.materials.len() as u32;
         let mut surfaces = model.scene.surfaces.into_iter();
