@@ -164,9 +164,9 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Render> {
     memory::check(scene)?;
     // Rebased on the camera when the settings ask for it: a copy, which callers that
     // own the scene avoid by calling `Scene::camera_relative` first.
-    let rebased = scene.camera_relative_target().map(|_| {
+    let rebased = scene.camera_relative_target().map(|to| {
         let mut copy = scene.clone();
-        copy.camera_relative();
+        copy.rebase(to);
         copy
     });
     let scene = rebased.as_ref().unwrap_or(scene);

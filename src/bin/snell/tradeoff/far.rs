@@ -120,7 +120,8 @@ fn sweep(name: &str, origin: &Scene, args: &TradeoffArgs) -> anyhow::Result<Vec<
         Ok((r.film, r.stats.render_seconds))
     };
     let build = |s: &Scene| accel::build_instanced(&s.shapes, &s.instances, &options);
-    let reference = render(&base, build(&base)?.as_ref(), AcneMethod::Robust)?.0;
+    let accel0 = build(&base)?;
+    let reference = render(&base, accel0.as_ref(), AcneMethod::Robust)?.0;
     let mut rows = Vec::new();
     let mut row = |input, axis, offset, method: AcneMethod, (film, seconds): (Film, f64)| -> anyhow::Result<()> {
         let (flip, visible, acne, leak) = classify(&film, &reference)?;
@@ -135,7 +136,6 @@ fn sweep(name: &str, origin: &Scene, args: &TradeoffArgs) -> anyhow::Result<Vec<
         rows.push(Row { scene: name.into(), input, axis, offset, method, seconds, flip, visible, acne, leak });
         Ok(())
     };
-    let accel0 = build(&base)?;
     for m in methods() {
         row(Input::Placed, "-", 0.0, m, render(&base, accel0.as_ref(), m)?)?;
     }
