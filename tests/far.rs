@@ -36,6 +36,14 @@ fn error(test: &Film, reference: &Film) -> metrics::ImageError {
     metrics::compare(test, reference).expect("same sizes")
 }
 
+/// Asserts that `test` is within mean ꟻLIP `flip` of `reference`, with at most
+/// [`VISIBLE_BUDGET`] of its pixels visibly wrong, naming `what` and the figures.
+fn within(test: &Film, reference: &Film, flip: f64, what: &str) {
+    let e = error(test, reference);
+    let figures = format!("{what}: mean ꟻLIP {:.5}, visible {:.3}%", e.flip_mean, 100.0 * e.visible_fraction);
+    assert!(e.flip_mean <= flip && e.visible_fraction <= VISIBLE_BUDGET, "{figures}");
+}
+
 #[test]
 fn the_showcase_far_away_renders_as_at_the_origin_on_both_backends() {
     for &backend in Backend::available() {
@@ -43,13 +51,12 @@ fn the_showcase_far_away_renders_as_at_the_origin_on_both_backends() {
         for d in [1e4, 1e6] {
             for t in offsets(d) {
                 // `on` rebases the placed scene on its camera: every position moves.
-                let e = error(&render(placed(showcase(), t), backend, CameraRelative::On), &reference);
-                let what = format!(
-                    "{backend} at {t}: mean ꟻLIP {:.5}, visible {:.3}%",
-                    e.flip_mean,
-                    100.0 * e.visible_fraction
+                within(
+                    &render(placed(showcase(), t), backend, CameraRelative::On),
+                    &reference,
+                    FLIP_BUDGET,
+                    &format!("{backend} at {t}"),
                 );
-                assert!(e.flip_mean <= FLIP_BUDGET && e.visible_fraction <= VISIBLE_BUDGET, "{what}");
             }
         }
     }
@@ -164,13 +171,12 @@ fn a_scene_file_written_far_from_the_origin_renders_as_at_the_origin() {
             for t in offsets(d) {
                 let scene = load(t);
                 assert!((scene.origin - (t + DVec3::new(0.0, 2.5, 7.0))).abs().max_element() < 1e-9);
-                let e = error(&render(scene, backend, CameraRelative::Auto), &reference);
-                let what = format!(
-                    "{backend} at {t}: mean ꟻLIP {:.5}, visible {:.3}%",
-                    e.flip_mean,
-                    100.0 * e.visible_fraction
+                within(
+                    &render(scene, backend, CameraRelative::Auto),
+                    &reference,
+                    FLIP_BUDGET,
+                    &format!("{backend} at {t}"),
                 );
-                assert!(e.flip_mean <= FLIP_BUDGET && e.visible_fraction <= VISIBLE_BUDGET, "{what}");
             }
         }
         // The same file rendered in world f32 coordinates is wrong at 10⁴.
@@ -209,10 +215,12 @@ fn a_gltf_model_placed_far_away_renders_as_at_the_origin() {
             assert_eq!(scene.instances.len(), 2, "the sphere stays instanced");
             let want = t + DVec3::new(-1.0, 0.1, 0.1);
             assert!((scene.origin - want).abs().max_element() < 1e-6, "{} against {want}", scene.origin);
-            let e = error(&render(scene, backend, CameraRelative::Auto), &reference);
-            let what =
-                format!("{backend} at {t}: mean ꟻLIP {:.5}, visible {:.3}%", e.flip_mean, 100.0 * e.visible_fraction);
-            assert!(e.flip_mean <= FLIP_BUDGET && e.visible_fraction <= VISIBLE_BUDGET, "{what}");
+            within(
+                &render(scene, backend, CameraRelative::Auto),
+                &reference,
+                FLIP_BUDGET,
+                &format!("{backend} at {t}"),
+            );
         }
     }
 }
@@ -245,10 +253,12 @@ fn an_obj_written_far_from_the_origin_renders_as_at_the_origin() {
         for t in [DVec3::new(1e6, 0.0, -1e6), DVec3::splat(1e7)] {
             let scene = load(t);
             assert!((scene.origin - t).abs().max_element() < 1.0, "{}", scene.origin);
-            let e = error(&render(scene, backend, CameraRelative::Auto), &reference);
-            let what =
-                format!("{backend} at {t}: mean ꟻLIP {:.5}, visible {:.3}%", e.flip_mean, 100.0 * e.visible_fraction);
-            assert!(e.flip_mean <= FLIP_BUDGET && e.visible_fraction <= VISIBLE_BUDGET, "{what}");
+            within(
+                &render(scene, backend, CameraRelative::Auto),
+                &reference,
+                FLIP_BUDGET,
+                &format!("{backend} at {t}"),
+            );
         }
     }
 }
@@ -272,10 +282,7 @@ fn the_glass_dragon_far_away_renders_as_at_the_origin_on_both_backends() {
         for t in [DVec3::new(1e4, -1e4, 1e4), DVec3::Y * 1e6] {
             let far = render(placed(dragon.clone(), t), backend, CameraRelative::On);
             assert!(far.pixels() == rebased.pixels(), "{backend} at {t}: not the dragon at the origin rebased");
-            let e = error(&far, &reference);
-            let what =
-                format!("{backend} at {t}: mean ꟻLIP {:.5}, visible {:.3}%", e.flip_mean, 100.0 * e.visible_fraction);
-            assert!(e.flip_mean <= 0.01 && e.visible_fraction <= VISIBLE_BUDGET, "{what}");
+            within(&far, &reference, 0.01, &format!("{backend} at {t}"));
         }
     }
 }
