@@ -120,28 +120,34 @@ pub fn accel_options(settings: &RenderSettings) -> AccelOptions {
     }
 }
 
-/// Wavelengths per camera sample when `spectral = "auto"` finds a dispersive material.
+/// Wavelengths per camera sample when `spectral = "auto"` finds a material that needs
+/// them (dispersive or iridescent).
 pub const AUTO_WAVELENGTHS: u32 = 16;
 
 /// The transport the scene needs: (wavelengths per camera sample, 0 for RGB; the reason,
 /// one line). "Model only what the scene requires": `auto` renders RGB, at no spectral
-/// cost, unless a material has a dispersive IOR; `rgb` and N force either.
+/// cost, unless a material has a dispersive IOR or a thin film
+/// ([`crate::shading::material::Model::needs_spectral`]); `rgb` and N force either.
 #[must_use]
 pub fn transport(scene: &Scene) -> (u32, String) {
-    let dispersive = scene.materials.iter().find(|m| match &m.model {
-        crate::shading::material::Model::Dielectric(d) => d.ior.is_dispersive(),
-        _ => false,
-    });
+    let spectral = scene.materials.iter().find_map(|m| Some((m, m.model.needs_spectral()?)));
     let rgb_nm = crate::shading::ior::RGB_WAVELENGTH_NM;
-    match (scene.settings.spectral, dispersive) {
-        (SpectralMode::Auto, Some(m)) => (
+    match (scene.settings.spectral, spectral) {
+        (SpectralMode::Auto, Some((m, why))) => (
             AUTO_WAVELENGTHS,
-            format!("spectral, {AUTO_WAVELENGTHS} wavelengths per sample (auto: material '{}' is dispersive)", m.name),
+            format!("spectral, {AUTO_WAVELENGTHS} wavelengths per sample (auto: material '{}' is {why})", m.name),
         ),
-        (SpectralMode::Auto, None) => (0, "RGB (auto: no dispersive material)".into()),
-        (SpectralMode::Rgb, Some(m)) => (
+        (SpectralMode::Auto, None) => (0, "RGB (auto: no dispersive or iridescent material)".into()),
+        (SpectralMode::Rgb, Some((m, "dispersive"))) => (
             0,
             format!("RGB (forced: spectral = rgb; '{}' and other dispersive IORs evaluated at {rgb_nm} nm)", m.name),
+        ),
+        (SpectralMode::Rgb, Some((m, _))) => (
+            0,
+            format!(
+                "RGB (forced: spectral = rgb; the thin film of '{}' and any other by the glTF extension's RGB approximation)",
+                m.name
+            ),
         ),
         (SpectralMode::Rgb, None) => (0, "RGB (forced: spectral = rgb)".into()),
         (SpectralMode::Wavelengths(n), _) => {

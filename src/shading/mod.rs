@@ -20,6 +20,7 @@ pub mod refraction;
 pub mod rgb_to_spectrum;
 pub mod spectrum;
 pub mod texture;
+pub mod thin_film;
 
 pub use fresnel::{fresnel, fresnel_dielectric, fresnel_schlick};
 pub use ior_stack::IorStack;

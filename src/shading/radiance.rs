@@ -60,6 +60,9 @@ pub trait Radiance: Copy + Debug + Mul<Output = Self> + MulAssign + AddAssign {
     fn fresnel_weighted(self, f: f32, tint: Rgb, wl: &Self::Wavelengths) -> Self;
     /// This throughput after `length` inside the absorbing medium `a` (Beer–Lambert).
     fn absorbed(self, a: &Attenuation, length: f32, wl: &Self::Wavelengths) -> Self;
+    /// 1 − this value at every wavelength (what a lossless layer transmits of what it
+    /// reflects).
+    fn complement(self) -> Self;
     /// A value computed per wavelength by `at(λ)`, or as the colour `rgb()` in RGB.
     fn per_wavelength(wl: &Self::Wavelengths, rgb: impl FnOnce() -> Rgb, at: impl Fn(f32) -> f32) -> Self;
 
@@ -168,6 +171,11 @@ impl Radiance for Rgb {
     #[inline]
     fn absorbed(self, a: &Attenuation, length: f32, (): &()) -> Self {
         self * a.transmittance(length)
+    }
+
+    #[inline]
+    fn complement(self) -> Self {
+        Rgb::ONE - self
     }
 
     #[inline]
@@ -300,6 +308,12 @@ impl<const C: usize> Radiance for Spectrum<C> {
     }
 
     #[inline]
+    fn complement(mut self) -> Self {
+        self.values_mut().iter_mut().for_each(|x| *x = 1.0 - *x);
+        self
+    }
+
+    #[inline]
     fn per_wavelength(wl: &Wavelengths<C>, _rgb: impl FnOnce() -> Rgb, at: impl Fn(f32) -> f32) -> Self {
         Spectrum::from_slots(wl.len(), wl.lambda_slots().map(at))
     }
@@ -337,9 +351,9 @@ impl<const C: usize> Radiance for Spectrum<C> {
         model: FresnelModel,
         wl: &Wavelengths<C>,
     ) -> Self {
-        if d.ior.is_dispersive() {
+        if d.ior.is_dispersive() || d.film.as_ref().is_some_and(|f| !f.is_off()) {
             for (x, &lambda) in self.values_mut().iter_mut().zip(wl.lambdas()) {
-                *x *= d.shadow_fresnel(cos, entering, model, d.ior.at(lambda));
+                *x *= d.shadow_pass(cos, entering, model, lambda);
             }
         } else {
             self = self.scaled(d.shadow_fresnel(cos, entering, model, d.ior.rgb()));

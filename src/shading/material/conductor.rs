@@ -25,19 +25,28 @@
 //! is upsampled as a reflectance is. A conductor does not split paths: every wavelength
 //! leaves along the one mirror direction.
 //!
+//! A thin film on the metal (`film`, [`crate::shading::thin_film`]: tempered steel,
+//! anodised titanium) replaces F by the film's interference reflectance over the metal,
+//! mixed by its strength: per wavelength in spectral transport, with η(λ) and k(λ)
+//! from the table, or for a conductor given per RGB channel interpolated linearly
+//! between [`RGB_WAVELENGTHS_NM`] (held beyond them); in RGB transport by the glTF
+//! extension's RGB evaluation, which reads the metal as the dielectric of its
+//! normal-incidence reflectance.
+//!
 //! Scene files: `type = "conductor"`, `preset = "gold"` (see [`PRESETS`]) or
 //! `eta = [r, g, b]` and `k = [r, g, b]` (or one number each), `tint = [1, 1, 1]`
-//! (multiplies the reflection).
+//! (multiplies the reflection), `iridescence = { thickness = 400, ior = 1.3 }`.
 
 use serde::Deserialize;
 use serde::de::IgnoredAny;
 use toml::Spanned;
 
-use super::params::{Params, Surface, TextureDef, Triple};
+use super::params::{FilmDef, Params, Surface, TextureDef, Triple};
 use super::{Incident, Lobe, Model, Scattered};
 use crate::Result;
 use crate::color::Rgb;
 use crate::shading::radiance::Radiance;
+use crate::shading::thin_film::{Substrate, ThinFilm, ior_from_f0};
 
 /// The wavelengths (nm) at which a tabulated conductor's η and k are taken for RGB
 /// transport: the CIE 1931 RGB primaries (700, 546.1 and 435.8 nm), the monochromatic
@@ -58,20 +67,28 @@ pub struct Conductor {
     pub spectrum: Option<NkTable>,
     /// Multiplies the reflection (white: the metal's own colour only).
     pub tint: Rgb,
+    /// A thin film on the metal (glTF `KHR_materials_iridescence`).
+    pub film: Option<ThinFilm>,
 }
 
 impl Conductor {
     /// A conductor of η and k per channel (no spectrum), untinted.
     #[must_use]
     pub fn rgb(eta: Rgb, k: Rgb) -> Self {
-        Conductor { eta, k, spectrum: None, tint: Rgb::ONE }
+        Conductor { eta, k, spectrum: None, tint: Rgb::ONE, film: None }
     }
 
     /// The conductor of a spectrum, its RGB η and k the table at [`RGB_WAVELENGTHS_NM`].
     #[must_use]
     pub fn tabulated(table: NkTable) -> Self {
         let [r, g, b] = RGB_WAVELENGTHS_NM.map(|l| nk_at(table, l));
-        Conductor { eta: Rgb::new(r.0, g.0, b.0), k: Rgb::new(r.1, g.1, b.1), spectrum: Some(table), tint: Rgb::ONE }
+        Conductor {
+            eta: Rgb::new(r.0, g.0, b.0),
+            k: Rgb::new(r.1, g.1, b.1),
+            spectrum: Some(table),
+            tint: Rgb::ONE,
+            film: None,
+        }
     }
 
     /// The preset `name` of [`PRESETS`] (`aluminum` is `aluminium`).
@@ -115,8 +132,17 @@ impl Conductor {
     pub fn scatter<R: Radiance>(&self, at: &Incident, throughput: R, wl: &R::Wavelengths) -> Scattered<R> {
         let dir = at.normals.reflect(at.d);
         let (cos, outside) = (at.normals.cos_theta(at.d), at.media.ior());
-        let weighted = match self.spectrum {
-            Some(table) => {
+        let film = self.film.as_ref().filter(|f| !f.is_off());
+        let weighted = match (film, self.spectrum) {
+            (Some(film), _) => {
+                let f = R::per_wavelength(
+                    wl,
+                    || self.film_reflectance_rgb(film, cos, outside),
+                    |l| self.film_reflectance(film, cos, outside, l),
+                );
+                (throughput * f).times_reflectance(self.tint, wl)
+            }
+            (None, Some(table)) => {
                 let f = R::per_wavelength(
                     wl,
                     || self.reflectance_rgb(cos, outside),
@@ -127,16 +153,50 @@ impl Conductor {
                 );
                 (throughput * f).times_reflectance(self.tint, wl)
             }
-            None => throughput.times_reflectance(self.reflectance_rgb(cos, outside) * self.tint, wl),
+            (None, None) => throughput.times_reflectance(self.reflectance_rgb(cos, outside) * self.tint, wl),
         };
         Scattered::one(Some(Lobe::reflection(at, dir, weighted)))
+    }
+
+    /// η and k at `lambda` nm: the table's, or for a conductor given per channel,
+    /// interpolated between [`RGB_WAVELENGTHS_NM`].
+    #[must_use]
+    pub fn nk(&self, lambda: f32) -> (f32, f32) {
+        match self.spectrum {
+            Some(table) => nk_at(table, lambda),
+            None => {
+                let [r, g, b] = RGB_WAVELENGTHS_NM;
+                let rgb = [[b, self.eta.z, self.k.z], [g, self.eta.y, self.k.y], [r, self.eta.x, self.k.x]];
+                nk_at(&rgb, lambda)
+            }
+        }
+    }
+
+    /// F with the film at incidence cosine `cos` from a medium of index `outside`, at
+    /// `lambda` nm: the film's reflectance over the metal mixed with the bare metal's
+    /// by its strength.
+    #[must_use]
+    pub fn film_reflectance(&self, film: &ThinFilm, cos: f32, outside: f32, lambda: f32) -> f32 {
+        let (eta, k) = self.nk(lambda);
+        let base = fresnel_conductor(cos, eta / outside, k / outside);
+        film.mix(base, film.reflectance(cos, outside, Substrate::Conductor { eta, k }, lambda))
+    }
+
+    /// [`Self::film_reflectance`] in RGB transport: the film's RGB evaluation over the
+    /// dielectric of the metal's normal-incidence reflectance per channel.
+    #[must_use]
+    pub fn film_reflectance_rgb(&self, film: &ThinFilm, cos: f32, outside: f32) -> Rgb {
+        let base = self.reflectance_rgb(cos, outside);
+        let f0 = self.reflectance_rgb(1.0, 1.0);
+        let rgb = film.reflectance_rgb(cos, outside, f0.map(ior_from_f0));
+        Rgb::new(film.mix(base.x, rgb.x), film.mix(base.y, rgb.y), film.mix(base.z, rgb.z))
     }
 }
 
 /// η and k at `lambda` nm, linearly interpolated in `table`, constant beyond its ends
 /// (spectra's unused slots ask at λ = 0).
 #[must_use]
-pub fn nk_at(table: NkTable, lambda: f32) -> (f32, f32) {
+pub fn nk_at(table: &[[f32; 3]], lambda: f32) -> (f32, f32) {
     let i = table.partition_point(|s| s[0] <= lambda);
     if i == 0 {
         return (table[0][1], table[0][2]);
@@ -280,6 +340,7 @@ pub(super) struct ConductorDef {
     eta: Option<Spanned<Triple>>,
     k: Option<Spanned<Triple>>,
     tint: Option<Triple>,
+    iridescence: Option<Spanned<FilmDef>>,
     emission: Option<Triple>,
     texture: Option<Spanned<IgnoredAny>>,
     bump: Option<Spanned<TextureDef>>,
@@ -317,6 +378,9 @@ pub(super) fn from_params<'i>(d: ConductorDef, p: &impl Params<'i>) -> Result<(M
         }
     };
     conductor.tint = p.color(d.tint, Rgb::ONE, "tint")?;
+    if let Some(f) = &d.iridescence {
+        conductor.film = p.film(f)?;
+    }
     Ok((Model::Conductor(conductor), Surface { emission: d.emission, normal_map: d.normal_map, bump: d.bump }))
 }
 

@@ -43,11 +43,14 @@ pub(super) struct MirrorDef {
     texture: Option<Spanned<IgnoredAny>>,
     bump: Option<Spanned<TextureDef>>,
     normal_map: Option<Spanned<TextureDef>>,
+    /// Refused: a film needs a Fresnel interface.
+    iridescence: Option<Spanned<IgnoredAny>>,
 }
 
 /// Reads a mirror: `reflectance` (0.9).
 pub(super) fn from_params<'i>(d: MirrorDef, p: &impl Params<'i>) -> Result<(Model, Surface)> {
     p.no_texture(&d.texture)?;
+    p.no_film(&d.iridescence)?;
     let reflectance = p.color(d.reflectance, Rgb::splat(0.9), "reflectance")?;
     Ok((
         Model::Mirror(Mirror { reflectance }),

@@ -11,7 +11,8 @@
 //!   one or two), each a direction with its throughput, its media and its kind;
 //! * [`Model::eval`]: what it reflects from a light, f_r(ω_o, ω_i) ([`Brdf`]), for
 //!   direct lighting; `None` for purely specular models;
-//! * [`Model::is_dispersive`]: whether it needs spectral transport;
+//! * [`Model::needs_spectral`]: whether it needs spectral transport (a dispersive
+//!   index, a thin film);
 //! * [`Model::textured`]: the model with its textures applied at a hit, before it is
 //!   asked anything.
 //!
@@ -37,6 +38,7 @@ use super::ior_stack::IorStack;
 use super::normals::Normals;
 use super::radiance::Radiance;
 use super::texture::{Bump, MaterialTextures, NormalMap, TexPoint, TextureRef};
+use super::thin_film::ThinFilm;
 use crate::color::Rgb;
 
 /// A surface's material.
@@ -184,6 +186,26 @@ impl Model {
         }
     }
 
+    /// Why the model needs spectral transport, `None` when it does not: "dispersive"
+    /// (its index varies with the wavelength) or "iridescent" (a thin film interferes).
+    #[must_use]
+    pub fn needs_spectral(&self) -> Option<&'static str> {
+        if self.is_dispersive() {
+            return Some("dispersive");
+        }
+        self.film().is_some().then_some("iridescent")
+    }
+
+    /// The thin film on the model's surface (dielectrics and conductors).
+    #[must_use]
+    pub fn film(&self) -> Option<&ThinFilm> {
+        match self {
+            Model::Dielectric(d) => d.film.as_ref(),
+            Model::Conductor(c) => c.film.as_ref(),
+            Model::Phong(_) | Model::Mirror(_) => None,
+        }
+    }
+
     /// True when the model reflects light from the light sources ([`Model::eval`] can
     /// be non-zero), so shadow rays are worth tracing.
     #[must_use]
@@ -221,8 +243,20 @@ impl Model {
     /// borrowed, when no texture colours it).
     #[must_use]
     pub fn textured<'a>(&'a self, t: &MaterialTextures, q: &TexPoint) -> Cow<'a, Model> {
+        let film = |f: &Option<ThinFilm>| {
+            f.as_ref().map(|f| {
+                let [thickness, factor] = &t.film;
+                f.at_texel(thickness.as_ref().map(|x| x.channel(q, 1)), factor.as_ref().map(|x| x.channel(q, 0)))
+            })
+        };
         match self {
             Model::Phong(p) if t.colors_phong() => Cow::Owned(Model::Phong(p.textured(t, q))),
+            Model::Dielectric(d) if t.colors_film() => {
+                Cow::Owned(Model::Dielectric(Dielectric { film: film(&d.film), ..d.clone() }))
+            }
+            Model::Conductor(c) if t.colors_film() => {
+                Cow::Owned(Model::Conductor(Conductor { film: film(&c.film), ..c.clone() }))
+            }
             _ => Cow::Borrowed(self),
         }
     }
@@ -236,6 +270,12 @@ impl Model {
             Model::Dielectric(d) => Some(d),
             Model::Phong(_) | Model::Mirror(_) | Model::Conductor(_) => None,
         }
+    }
+
+    /// The textures of the model's thin film: (thickness, strength).
+    #[must_use]
+    pub fn film_textures(&self) -> [Option<&TextureRef>; 2] {
+        self.film().map_or([None, None], |f| [f.thickness_texture.as_ref(), f.factor_texture.as_ref()])
     }
 
     /// The textures of the model's own parameters (the diffuse and specular colours).
@@ -258,9 +298,12 @@ impl Material {
     /// Every texture the material reads.
     pub fn textures(&self) -> impl Iterator<Item = &TextureRef> {
         let [d, s] = self.model.color_textures();
+        let [thickness, factor] = self.model.film_textures();
         [
             d,
             s,
+            thickness,
+            factor,
             self.emission_texture.as_ref(),
             self.normal_map.as_ref().map(|n| &n.texture),
             self.bump.as_ref().map(|b| &b.texture),

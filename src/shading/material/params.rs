@@ -18,6 +18,7 @@ use toml::Spanned;
 use super::{Material, Model};
 use crate::color::Rgb;
 use crate::shading::texture::{Bump, NormalMap, TextureRef};
+use crate::shading::thin_film::ThinFilm;
 use crate::{Error, Result};
 
 /// A colour or scale: one number for all three channels, or `[r, g, b]`.
@@ -76,6 +77,26 @@ pub struct TextureDef {
     pub height: Option<Spanned<f32>>,
 }
 
+/// A thin film on a dielectric or a conductor: `iridescence = { thickness = 400,
+/// ior = 1.3, factor = 1 }`, as glTF's `KHR_materials_iridescence` gives it.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FilmDef {
+    /// Thickness in nm (default 400); with `thickness_texture`, where it reads 1.
+    pub thickness: Option<Spanned<f32>>,
+    /// Thickness in nm where `thickness_texture` reads 0 (default 100).
+    pub thickness_min: Option<Spanned<f32>>,
+    /// The film's index of refraction (default 1.3).
+    pub ior: Option<Spanned<f32>>,
+    /// Strength in [0, 1] (default 1).
+    pub factor: Option<Spanned<f32>>,
+    /// Thickness from `thickness_min` to `thickness` by its green channel (a pattern's
+    /// value).
+    pub thickness_texture: Option<Spanned<TextureDef>>,
+    /// Multiplies `factor` by its red channel (a pattern's value).
+    pub factor_texture: Option<Spanned<TextureDef>>,
+}
+
 /// What every material may have besides its model: emission, a normal map, a bump map.
 #[derive(Debug, Default)]
 pub struct Surface {
@@ -132,6 +153,58 @@ pub trait Params<'i> {
             Ok(x)
         } else {
             Err(self.error(v.map(Spanned::span), format!("{} must be positive", self.what(field))))
+        }
+    }
+
+    /// The film of `def`, `None` when it changes nothing (no strength or no thickness).
+    ///
+    /// # Errors
+    /// Thicknesses that are negative or not finite, an index below 1, a strength
+    /// outside [0, 1], textures that cannot be found, at their place.
+    fn film(&self, def: &Spanned<FilmDef>) -> Result<Option<ThinFilm>> {
+        let d = def.get_ref();
+        let what = self.what("iridescence");
+        let number = |v: &Option<Spanned<f32>>, default: f32, key: &str, ok: &dyn Fn(f32) -> bool, rule: &str| {
+            let x = v.as_ref().map_or(default, |v| *v.get_ref());
+            if x.is_finite() && ok(x) {
+                Ok(x)
+            } else {
+                let span = v.as_ref().map_or_else(|| def.span(), Spanned::span);
+                Err(self.error(Some(span), format!("{what}: {key} = {x} {rule}")))
+            }
+        };
+        let film = ThinFilm {
+            thickness: number(&d.thickness, 400.0, "thickness", &|x| x >= 0.0, "must be a thickness in nm, 0 or more")?,
+            thickness_min: number(&d.thickness_min, 100.0, "thickness_min", &|x| x >= 0.0, "must be 0 or more")?,
+            ior: number(&d.ior, 1.3, "ior", &|x| x >= 1.0, "must be at least 1")?,
+            factor: number(&d.factor, 1.0, "factor", &|x| (0.0..=1.0).contains(&x), "must be in [0, 1]")?,
+            thickness_texture: match &d.thickness_texture {
+                Some(t) => Some(self.texture(t, false, &format!("{what}: thickness_texture"))?),
+                None => None,
+            },
+            factor_texture: match &d.factor_texture {
+                Some(t) => Some(self.texture(t, false, &format!("{what}: factor_texture"))?),
+                None => None,
+            },
+        };
+        Ok((!film.is_inert()).then_some(film))
+    }
+
+    /// An error when a model without a Fresnel interface is given a thin film.
+    ///
+    /// # Errors
+    /// A message naming `iridescence`, at its place.
+    fn no_film(&self, f: &Option<Spanned<de::IgnoredAny>>) -> Result<()> {
+        match f {
+            Some(f) => Err(self.error(
+                Some(f.span()),
+                format!(
+                    "{}: only dielectric and conductor materials take a thin film (it lies on a Fresnel \
+                     interface)",
+                    self.what("iridescence")
+                ),
+            )),
+            None => Ok(()),
         }
     }
 

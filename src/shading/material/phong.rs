@@ -166,11 +166,14 @@ pub(super) struct PhongDef {
     specular_texture: Option<Spanned<TextureDef>>,
     bump: Option<Spanned<TextureDef>>,
     normal_map: Option<Spanned<TextureDef>>,
+    /// Refused: a film needs a Fresnel interface.
+    iridescence: Option<Spanned<serde::de::IgnoredAny>>,
 }
 
 /// Reads a Phong material: `diffuse` (0.8), `specular` (0), `shininess` (32), `mirror`
 /// (0), and colour textures `texture` (on the diffuse) and `specular_texture`.
 pub(super) fn from_params<'i>(d: PhongDef, p: &impl Params<'i>) -> Result<(Model, Surface)> {
+    p.no_film(&d.iridescence)?;
     let tex = |t: &Option<Spanned<TextureDef>>, field: &str| {
         t.as_ref().map(|t| p.texture(t, true, &p.what(field))).transpose()
     };

@@ -131,6 +131,12 @@ impl Texture {
         }
     }
 
+    /// Channel `c` (0 to 3) at `q`: of the image's RGBA, or (f, f, f, 1) for procedurals.
+    #[must_use]
+    pub fn channel(&self, q: &TexPoint, c: usize) -> f32 {
+        self.lookup(q, Vec2::ZERO)[c.min(3)]
+    }
+
     /// The scalar at `q` (first channel of images; f of procedurals).
     #[must_use]
     pub fn scalar(&self, q: &TexPoint) -> f32 {
@@ -188,6 +194,8 @@ pub struct MaterialTextures {
     pub normal: Option<(Texture, f32)>,
     /// Height map and its scale.
     pub bump: Option<(Texture, f32)>,
+    /// A thin film's thickness (green channel) and strength (red channel).
+    pub film: [Option<Texture>; 2],
 }
 
 impl MaterialTextures {
@@ -219,6 +227,12 @@ impl MaterialTextures {
     #[must_use]
     pub fn colors_phong(&self) -> bool {
         self.diffuse.is_some() || self.specular.is_some()
+    }
+
+    /// True when a texture sets a thin film's thickness or strength.
+    #[must_use]
+    pub fn colors_film(&self) -> bool {
+        self.film.iter().any(Option::is_some)
     }
 
     /// `e` multiplied by the emission texture at `q`.

@@ -157,12 +157,14 @@ impl TextureSet {
                     return None;
                 }
                 let [d, s] = m.model.color_textures();
+                let [thickness, factor] = m.model.film_textures();
                 Some(MaterialTextures {
                     diffuse: d.map(texture),
                     specular: s.map(texture),
                     emission: m.emission_texture.as_ref().map(texture),
                     normal: m.normal_map.as_ref().map(|n| (texture(&n.texture), n.scale)),
                     bump: m.bump.as_ref().map(|b| (texture(&b.texture), b.scale)),
+                    film: [thickness.map(texture), factor.map(texture)],
                 })
             })
             .collect();

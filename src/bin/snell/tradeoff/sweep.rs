@@ -141,7 +141,7 @@ impl<'a> Sweep<'a> {
         let name = &self.job.name;
         if knob.needs_dispersion() && !dispersive(&self.job.scene) {
             eprintln!(
-                "snell: tradeoff: {name}: no dispersive material, so no {} sweep (auto renders RGB)",
+                "snell: tradeoff: {name}: no dispersive or iridescent material, so no {} sweep (auto renders RGB)",
                 knob.name()
             );
             return true;

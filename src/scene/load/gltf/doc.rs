@@ -34,6 +34,7 @@ pub(crate) const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_transmission",
     "KHR_materials_volume",
     "KHR_materials_dispersion",
+    "KHR_materials_iridescence",
     "KHR_texture_transform",
     "KHR_mesh_quantization",
 ];

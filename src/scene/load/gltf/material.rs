@@ -21,6 +21,7 @@ use crate::scene::load::uri::{UriTarget, gltf_uri};
 use crate::shading::ior::Ior;
 use crate::shading::material::{Attenuation, Conductor, Dielectric, Material, Model, Phong};
 use crate::shading::texture::{EmbeddedImage, NormalMap, TextureRef, UvTransform, Wrap};
+use crate::shading::thin_film::ThinFilm;
 use crate::{Error, Result, files};
 
 /// Metallic at or above this is a metal.
@@ -119,6 +120,31 @@ struct Dispersion {
 
 #[derive(Deserialize)]
 #[serde(rename_all = "camelCase")]
+struct Iridescence {
+    #[serde(default)]
+    iridescence_factor: f32,
+    iridescence_texture: Option<TexInfo>,
+    #[serde(default = "film_ior")]
+    iridescence_ior: f32,
+    #[serde(default = "film_min")]
+    iridescence_thickness_minimum: f32,
+    #[serde(default = "film_max")]
+    iridescence_thickness_maximum: f32,
+    iridescence_thickness_texture: Option<TexInfo>,
+}
+
+fn film_ior() -> f32 {
+    1.3
+}
+fn film_min() -> f32 {
+    100.0
+}
+fn film_max() -> f32 {
+    400.0
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "camelCase")]
 struct EmissiveStrength {
     #[serde(default = "one")]
     emissive_strength: f32,
@@ -136,6 +162,8 @@ struct Extensions {
     dispersion: Option<Dispersion>,
     #[serde(rename = "KHR_materials_emissive_strength")]
     emissive_strength: Option<EmissiveStrength>,
+    #[serde(rename = "KHR_materials_iridescence")]
+    iridescence: Option<Iridescence>,
 }
 
 #[derive(Deserialize, Default)]
@@ -185,6 +213,8 @@ struct Slot {
 const BASE_COLOR: Slot = Slot { name: "baseColorTexture", srgb: true };
 const EMISSIVE: Slot = Slot { name: "emissiveTexture", srgb: true };
 const NORMAL: Slot = Slot { name: "normalTexture", srgb: false };
+const IRIDESCENCE: Slot = Slot { name: "iridescenceTexture", srgb: false };
+const IRIDESCENCE_THICKNESS: Slot = Slot { name: "iridescenceThicknessTexture", srgb: false };
 
 /// An image resolved to a file (or a name for an embedded one) and its bytes if embedded.
 type ResolvedImage = (PathBuf, Option<EmbeddedImage>);
@@ -286,12 +316,14 @@ impl<'a> Materials<'a> {
                 reflection_tint: Vec3::ONE,
                 attenuation,
                 thin_walled: volume.is_none(),
+                film: self.film(&m, &mut needs, warnings)?,
             })
         } else if metallic >= METAL_THRESHOLD && roughness < MIRROR_ROUGHNESS {
             // The base colour is the metal's reflectance at normal incidence (glTF's
             // metallic BRDF, F₀ = base); its F rises to white at grazing incidence.
-            Model::Conductor(Conductor::from_f0(base))
+            Model::Conductor(Conductor { film: self.film(&m, &mut needs, warnings)?, ..Conductor::from_f0(base) })
         } else {
+            self.warn_film_ignored(&m, &needs, warnings);
             let texture =
                 pbr.base_color_texture.as_ref().and_then(|t| self.texture(t, BASE_COLOR, &mut needs, warnings));
             let metal = metallic >= METAL_THRESHOLD;
@@ -321,6 +353,62 @@ impl<'a> Materials<'a> {
         let material =
             Material { name, model, emission, emission_texture, normal_map, bump: None, double_sided: m.double_sided };
         Ok((material, needs))
+    }
+
+    /// The warning for a film on a material that renders as Phong, which has no
+    /// Fresnel interface for it.
+    fn warn_film_ignored(&self, m: &MaterialJson, needs: &Needs, warnings: &mut Warnings) {
+        if m.extensions.iridescence.as_ref().is_some_and(|i| i.iridescence_factor > 0.0) {
+            warnings.add(
+                &self.doc.path,
+                format!(
+                    "{}: KHR_materials_iridescence ignored: the film needs a dielectric (transmission) or a \
+                     polished metal (metallic ≥ {METAL_THRESHOLD}, roughness < {MIRROR_ROUGHNESS}); this one renders as Phong",
+                    needs.material
+                ),
+            );
+        }
+    }
+
+    /// The thin film of `m`'s `KHR_materials_iridescence`, `None` without one or when
+    /// it changes nothing (factor 0, or no thickness).
+    fn film(&mut self, m: &MaterialJson, needs: &mut Needs, warnings: &mut Warnings) -> Result<Option<ThinFilm>> {
+        let Some(i) = &m.extensions.iridescence else { return Ok(None) };
+        let at = |key: &str, v: f32, rule: &str| {
+            Error::load(&self.doc.path, format!("{}: KHR_materials_iridescence: {key} {v} {rule}", needs.material))
+        };
+        let (min, max) = (i.iridescence_thickness_minimum, i.iridescence_thickness_maximum);
+        for (key, v) in [("iridescenceThicknessMinimum", min), ("iridescenceThicknessMaximum", max)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(at(key, v, "is not a thickness in nm (0 or more)"));
+            }
+        }
+        let ior = i.iridescence_ior;
+        if !(ior.is_finite() && ior >= 1.0) {
+            return Err(at("iridescenceIor", ior, "is below 1 or not finite"));
+        }
+        let factor = i.iridescence_factor;
+        if !factor.is_finite() {
+            return Err(at("iridescenceFactor", factor, "is not finite"));
+        }
+        let mut film = ThinFilm {
+            thickness: max,
+            thickness_min: min,
+            ior,
+            factor: factor.clamp(0.0, 1.0),
+            thickness_texture: None,
+            factor_texture: None,
+        };
+        if film.is_inert() {
+            return Ok(None);
+        }
+        film.factor_texture =
+            i.iridescence_texture.as_ref().and_then(|t| self.texture(t, IRIDESCENCE, needs, warnings));
+        film.thickness_texture = i
+            .iridescence_thickness_texture
+            .as_ref()
+            .and_then(|t| self.texture(t, IRIDESCENCE_THICKNESS, needs, warnings));
+        Ok((!film.is_inert()).then_some(film))
     }
 
     /// A texture reference for `info` in `slot`, or `None` (with a warning) when its

@@ -51,6 +51,7 @@
 //! | m ≥ 0.5 and r < 0.3 | [`Model::Conductor`](crate::shading::material::Model) with F₀ = base ([`Conductor::from_f0`](crate::shading::material::Conductor::from_f0): η = 1, k = 2√(F₀/(1 − F₀)), clamped to [0, 1]) |
 //! | m ≥ 0.5, r ≥ 0.3 | Phong: diffuse = base·(1−m), specular = 0.04·(1−m) + base·m (base texture on both), exponent 2/α² − 2 |
 //! | m < 0.5 | Phong: diffuse = base·(1−m) (base texture), specular as above, exponent 2/α² − 2; r < 0.3 adds a 0.04 mirror term |
+//! | `KHR_materials_iridescence` factor > 0 on a dielectric or polished metal | [`ThinFilm`](crate::shading::thin_film::ThinFilm): ior, thickness = maximum (minimum to maximum by the thickness texture's G), strength = factor × R of its texture; ignored, with a warning, on Phong |
 //! | emissiveFactor × `KHR_materials_emissive_strength` | emission (radiance), emissiveTexture multiplies it |
 //! | normalTexture (+ scale) | normal map (linear), tangents from the file or MikkTSpace |
 //! | doubleSided | `double_sided` |

@@ -408,6 +408,7 @@ fn material(mtl_path: &Path, m: &MtlMaterial, warnings: &mut Warnings) -> Result
             reflection_tint: Vec3::ONE,
             attenuation: None,
             thin_walled,
+            film: None,
         })
     };
     let mut uvs = false;
