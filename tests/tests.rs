@@ -13,6 +13,7 @@ mod files_and_messages;
 mod fuzz_replay;
 mod gltf_hardening;
 mod instancing;
+mod iridescence;
 mod layers;
 mod loaders;
 mod render;
