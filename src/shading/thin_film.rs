@@ -131,22 +131,18 @@ impl ThinFilm {
     /// 0 at a non-positive wavelength (a spectrum's unused slots).
     #[must_use]
     pub fn reflectance(&self, cos_theta_1: f32, n1: f32, base: Substrate, lambda: f32) -> f32 {
-        if lambda.is_nan() || lambda <= 0.0 {
-            return 0.0;
-        }
+        at_wavelength(&self.stack(cos_theta_1, n1, base), lambda)
+    }
+
+    /// The film's [`Stack`] at one incidence over `base`, for reflectances at many
+    /// wavelengths ([`at_wavelength`]).
+    #[must_use]
+    pub fn stack(&self, cos_theta_1: f32, n1: f32, base: Substrate) -> Stack {
         let n3 = match base {
             Substrate::Dielectric(n) => Complex64::new(f64::from(n), 0.0),
             Substrate::Conductor { eta, k } => Complex64::new(f64::from(eta), f64::from(k)),
         };
-        let r = airy_reflectance(
-            f64::from(cos_theta_1),
-            f64::from(n1),
-            f64::from(self.ior),
-            n3,
-            f64::from(self.thickness),
-            f64::from(lambda),
-        );
-        r as f32
+        Stack::new(f64::from(cos_theta_1), f64::from(n1), f64::from(self.ior), n3, f64::from(self.thickness))
     }
 
     /// The film's reflectance in RGB ([`spec_rgb`]) from a medium of index `n1` over
@@ -164,32 +160,71 @@ impl ThinFilm {
 /// index (a perfect reflector).
 #[must_use]
 pub fn airy_reflectance(cos_theta_1: f64, n1: f64, n2: f64, n3: Complex64, d: f64, lambda: f64) -> f64 {
-    let c1 = cos_theta_1.clamp(0.0, 1.0);
-    if c1 == 0.0 || !n3.is_finite() {
-        return 1.0;
+    Stack::new(cos_theta_1, n1, n2, n3, d).reflectance(lambda)
+}
+
+/// The film's stack at one incidence, ready for any wavelength: the Fresnel amplitude
+/// coefficients of both interfaces, for s and p, and the phase's factor, computed
+/// once; each wavelength then costs one complex exponential and two divisions
+/// ([`Stack::reflectance`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Stack {
+    /// (r₁₂, r₂₃) for s, then p; `None` where R is 1 at every wavelength.
+    r: Option<[(Complex64, Complex64); 2]>,
+    /// i·4π·d·q₂: the phase is e^{this/λ}.
+    phase: Complex64,
+}
+
+impl Stack {
+    /// The stack of a film of index `n2` and thickness `d` nm between `n1`, at
+    /// incidence cosine `cos_theta_1`, and a base of complex index `n3`.
+    #[must_use]
+    pub fn new(cos_theta_1: f64, n1: f64, n2: f64, n3: Complex64, d: f64) -> Self {
+        let c1 = cos_theta_1.clamp(0.0, 1.0);
+        if c1 == 0.0 || !n3.is_finite() {
+            return Stack { r: None, phase: Complex64::ZERO };
+        }
+        // (n₁ sinθ₁)², the invariant of Snell's law.
+        let beta = n1 * n1 * (1.0 - c1 * c1);
+        // n·cosθ in a medium of index n: the root with Im ≥ 0 (a wave that decays).
+        let q = |n: Complex64| {
+            let z = (n * n - beta).sqrt();
+            if z.im < 0.0 { -z } else { z }
+        };
+        let (m1, m2) = (Complex64::new(n1, 0.0), Complex64::new(n2, 0.0));
+        let (q1, q2, q3) = (Complex64::new(n1 * c1, 0.0), q(m2), q(n3));
+        let s = |qi: Complex64, qj: Complex64| (qi - qj) / (qi + qj);
+        let p = |ni: Complex64, qi: Complex64, nj: Complex64, qj: Complex64| {
+            let (a, b) = (nj * nj * qi, ni * ni * qj);
+            (a - b) / (a + b)
+        };
+        let r = [(s(q1, q2), s(q2, q3)), (p(m1, q1, m2, q2), p(m2, q2, n3, q3))];
+        Stack { r: Some(r), phase: Complex64::i() * (4.0 * PI * d) * q2 }
     }
-    // (n₁ sinθ₁)², the invariant of Snell's law.
-    let beta = n1 * n1 * (1.0 - c1 * c1);
-    // n·cosθ in a medium of index n: the root with Im ≥ 0 (a wave that decays).
-    let q = |n: Complex64| {
-        let z = (n * n - beta).sqrt();
-        if z.im < 0.0 { -z } else { z }
-    };
-    let (m1, m2) = (Complex64::new(n1, 0.0), Complex64::new(n2, 0.0));
-    let (q1, q2, q3) = (Complex64::new(n1 * c1, 0.0), q(m2), q(n3));
-    let s = |qi: Complex64, qj: Complex64| (qi - qj) / (qi + qj);
-    let p = |ni: Complex64, qi: Complex64, nj: Complex64, qj: Complex64| {
-        let (a, b) = (nj * nj * qi, ni * ni * qj);
-        (a - b) / (a + b)
-    };
-    let phase = (Complex64::i() * (4.0 * PI * d / lambda) * q2).exp();
-    let airy = |r12: Complex64, r23: Complex64| {
-        let x = r23 * phase;
-        ((r12 + x) / (1.0 + r12 * x)).norm_sqr()
-    };
-    let rs = airy(s(q1, q2), s(q2, q3));
-    let rp = airy(p(m1, q1, m2, q2), p(m2, q2, n3, q3));
-    (0.5 * (rs + rp)).clamp(0.0, 1.0)
+
+    /// R at `lambda` nm (positive).
+    #[must_use]
+    pub fn reflectance(&self, lambda: f64) -> f64 {
+        let Some([(s12, s23), (p12, p23)]) = self.r else { return 1.0 };
+        let e = (self.phase / lambda).exp();
+        // |r|² = |r₁₂ + x|²/|1 + r₁₂x|², x = r₂₃e^{iδ}: no complex division.
+        let airy = |r12: Complex64, r23: Complex64| {
+            let x = r23 * e;
+            (r12 + x).norm_sqr() / (1.0 + r12 * x).norm_sqr()
+        };
+        (0.5 * (airy(s12, s23) + airy(p12, p23))).clamp(0.0, 1.0)
+    }
+}
+
+/// The film's reflectance in `stack` at `lambda` nm, rounded to f32; 0 at a
+/// non-positive wavelength (a spectrum's unused slots).
+#[inline]
+#[must_use]
+pub fn at_wavelength(stack: &Stack, lambda: f32) -> f32 {
+    if lambda.is_nan() || lambda <= 0.0 {
+        return 0.0;
+    }
+    stack.reflectance(f64::from(lambda)) as f32
 }
 
 /// The index of a dielectric whose normal-incidence reflectance from vacuum is `f0`,

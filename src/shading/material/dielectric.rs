@@ -45,7 +45,7 @@ use crate::shading::ior::{Ior, IorDef};
 use crate::shading::ior_stack::IorStack;
 use crate::shading::radiance::Radiance;
 use crate::shading::spectrum::{Spectrum, Wavelengths};
-use crate::shading::thin_film::{Substrate, ThinFilm};
+use crate::shading::thin_film::{Substrate, ThinFilm, at_wavelength};
 
 /// A dielectric: index of refraction, tint and absorption.
 #[derive(Clone, Debug, PartialEq)]
@@ -128,10 +128,15 @@ impl Dielectric {
             // The film's F per wavelength (n(λ) on a hero path through a dispersive
             // interface), 1 − F transmitted.
             Some(film) => {
+                // One index for every wavelength the ray carries (a dispersive index
+                // only on a hero path, which carries one): the stack is built once, F
+                // of the bare interface is the split's.
+                let (n1, n3) = self.film_media(at, n);
+                let stack = film.stack(at.normals.cos_theta(at.d), n1, Substrate::Dielectric(n3));
                 let f = R::per_wavelength(
                     wl,
                     || self.film_reflectance_rgb(film, at, n),
-                    |l| self.film_reflectance(film, at, if self.ior.is_dispersive() { self.ior.at(l) } else { n }, l),
+                    |l| film.mix(s.f, at_wavelength(&stack, l)),
                 );
                 let t = throughput * f.complement();
                 (
