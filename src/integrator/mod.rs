@@ -212,7 +212,10 @@ fn render_on(pool: &rayon::ThreadPool, scene: &Scene, accel: &dyn Accel, options
     let mut whitted = whitted::Whitted::new(scene, accel)?;
     let warnings = warnings::of_scene(scene);
     let (wavelengths, why) = transport(scene);
-    let (split, dispersion) = if wavelengths > 0 {
+    // Without a dispersive material (an iridescent scene, or spectral forced) no
+    // refraction parts the wavelengths: nothing to choose, no pre-pass.
+    let dispersive = scene.materials.iter().any(|m| m.model.is_dispersive());
+    let (split, dispersion) = if wavelengths > 0 && dispersive {
         let n = wavelengths as usize;
         let prepass = || dispersion::estimate(scene, &whitted, accel, &camera_def, n, options.cancel.clone());
         dispersion::choose(s.dispersion, n, || pool.install(prepass))?
