@@ -209,3 +209,32 @@ fn shadow_transmittance_is_one_minus_f() {
     assert_eq!(g.shadow_transmittance(0.1, false, FresnelModel::Exact), Rgb::ZERO, "TIR");
     assert_eq!(glass(f32::INFINITY).shadow_transmittance(1.0, true, FresnelModel::Exact), Rgb::ZERO);
 }
+
+#[test]
+fn shadows_through_a_film_keep_what_it_transmits() {
+    use crate::shading::thin_film::ThinFilm;
+    let film = ThinFilm::new(300.0, 1.33);
+    let g = Dielectric { film: Some(film.clone()), ..glass(1.5) };
+    let d = Vec3::new(0.6, -0.8, 0.0);
+    let at = Incident {
+        d,
+        normals: Normals::new(Vec3::Y, Vec3::Y, d),
+        media: &IorStack::VACUUM,
+        material: 1,
+        fresnel: FresnelModel::Exact,
+        hero: false,
+    };
+    let cos = at.normals.cos_theta(d);
+    // In vacuum, entering: what a shadow ray keeps is 1 − F of the film, per channel
+    // and per wavelength.
+    assert_eq!(
+        g.shadow_transmittance(cos, true, FresnelModel::Exact),
+        Rgb::ONE - g.film_reflectance_rgb(&film, &at, 1.5)
+    );
+    for lambda in [400.0, 550.0, 700.0] {
+        let pass = g.shadow_pass(cos, true, FresnelModel::Exact, lambda);
+        assert_eq!(pass, 1.0 - g.film_reflectance(&film, &at, 1.5, lambda), "λ {lambda}");
+    }
+    // Without the film, the bare interface's.
+    assert_eq!(glass(1.5).shadow_pass(cos, true, FresnelModel::Exact, 550.0), 1.0 - fresnel_dielectric(cos, 1.5));
+}
