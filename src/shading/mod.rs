@@ -2,7 +2,8 @@
 //!
 //! One concept per file: [`refraction`] (reflect, Snell's law), [`fresnel`](mod@fresnel) (exact and
 //! Schlick), [`ior`] (n(λ)), [`ior_stack`] (nested media), [`normals`] (oriented
-//! geometric and shading normals), [`light`] (irradiance from each light), and one file
+//! geometric and shading normals), [`light`] (irradiance from each light), [`thin_film`]
+//! (interference of a film on dielectrics and conductors), and one file
 //! per material model: [`material`] (`phong`, `mirror`, `dielectric`, `conductor`, behind one interface). Spectral transport:
 //! [`spectrum`] (sampled wavelengths), [`rgb_to_spectrum`] (Smits), [`cie`] (CMFs, D65, sRGB; the CIE 1931 table in `cie_1931`).
 //! Textures, normal and bump maps, Perlin noise: [`texture`].

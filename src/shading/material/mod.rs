@@ -251,12 +251,22 @@ impl Model {
         };
         match self {
             Model::Phong(p) if t.colors_phong() => Cow::Owned(Model::Phong(p.textured(t, q))),
-            Model::Dielectric(d) if t.colors_film() => {
-                Cow::Owned(Model::Dielectric(Dielectric { film: film(&d.film), ..d.clone() }))
-            }
-            Model::Conductor(c) if t.colors_film() => {
-                Cow::Owned(Model::Conductor(Conductor { film: film(&c.film), ..c.clone() }))
-            }
+            // Field by field: the film's texture references are not copied per hit.
+            Model::Dielectric(d) if t.colors_film() => Cow::Owned(Model::Dielectric(Dielectric {
+                ior: d.ior,
+                transmission_tint: d.transmission_tint,
+                reflection_tint: d.reflection_tint,
+                attenuation: d.attenuation,
+                thin_walled: d.thin_walled,
+                film: film(&d.film),
+            })),
+            Model::Conductor(c) if t.colors_film() => Cow::Owned(Model::Conductor(Conductor {
+                eta: c.eta,
+                k: c.k,
+                spectrum: c.spectrum,
+                tint: c.tint,
+                film: film(&c.film),
+            })),
             _ => Cow::Borrowed(self),
         }
     }
