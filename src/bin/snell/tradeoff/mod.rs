@@ -6,7 +6,7 @@
 //! ꟻLIP, fraction of pixels with visible error).
 //!
 //! The reference: max depth 16, exact Fresnel, the robust offset, throughput cutoff 0,
-//! 64 wavelengths on dispersive scenes (RGB on others, where `auto` renders RGB),
+//! 64 wavelengths on dispersive or iridescent scenes (RGB on others, where `auto` renders RGB),
 //! Embree at medium quality with its robust flag (our BVH with default options in a
 //! build without Embree), at `--spp` samples per pixel. Renders are deterministic per
 //! pixel, so a knob's render and the reference share their samples and the difference
@@ -49,7 +49,8 @@ pub struct TradeoffArgs {
     /// to f32 there, rendered camera-relative). Default:
     /// showcase (all knobs but spectral), showcase-far (acne), scenes/glass-dragon.toml
     /// (Fresnel, depth, cutoff, Embree, BVH, at 2/5 of the width and 1/4 of the spp;
-    /// skipped when its mesh is missing) and scenes/prism.toml (spectral, Fresnel, depth).
+    /// skipped when its mesh is missing), scenes/prism.toml (spectral, Fresnel, depth),
+    /// the dispersive gem and sphere (dispersion) and scenes/iridescence.toml (spectral).
     scenes: Vec<String>,
     /// Output folder (created if missing).
     #[arg(long, default_value = "tradeoff")]
@@ -91,7 +92,7 @@ pub struct TradeoffArgs {
 /// A quality knob.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 enum Knob {
-    /// RGB or N wavelengths per sample (dispersive scenes only).
+    /// RGB or N wavelengths per sample (dispersive or iridescent scenes only).
     Spectral,
     /// Hero or split dispersion, crossed with N and spp (dispersive scenes only).
     Dispersion,
@@ -158,7 +159,7 @@ impl Knob {
         matches!(self, Knob::Spp | Knob::Spectral | Knob::Dispersion)
     }
 
-    /// Knobs that only dispersive scenes have.
+    /// Knobs that only scenes with spectral materials (dispersive or iridescent) have.
     fn needs_dispersion(self) -> bool {
         matches!(self, Knob::Spectral | Knob::Dispersion)
     }
@@ -301,13 +302,14 @@ fn jobs(args: &TradeoffArgs) -> anyhow::Result<Vec<Job>> {
     let all_but_spectral: Vec<Knob> = Knob::ALL.into_iter().filter(|&k| !k.needs_dispersion()).collect();
     let mut jobs = Vec::new();
     if args.scenes.is_empty() {
-        let plan: [(&str, Vec<Knob>); 6] = [
+        let plan: [(&str, Vec<Knob>); 7] = [
             ("showcase", all_but_spectral),
             ("showcase-far", vec![Knob::Acne]),
             ("scenes/glass-dragon.toml", vec![Knob::Fresnel, Knob::Depth, Knob::Cutoff, Knob::Embree, Knob::Bvh]),
             ("scenes/prism.toml", vec![Knob::Spectral, Knob::Dispersion, Knob::Fresnel, Knob::Depth]),
             ("scenes/dispersive-gem.toml", vec![Knob::Dispersion]),
             ("scenes/dispersive-sphere.toml", vec![Knob::Dispersion]),
+            ("scenes/iridescence.toml", vec![Knob::Spectral]),
         ];
         for (name, knobs) in plan {
             let knobs = filter(&knobs);
@@ -369,7 +371,7 @@ fn load(name: &str) -> anyhow::Result<Scene> {
     crate::load(&path, &Default::default())
 }
 
-/// True when `auto` renders the scene spectrally (a dispersive material).
+/// True when `auto` renders the scene spectrally (a dispersive or iridescent material).
 fn dispersive(scene: &Scene) -> bool {
     let mut s = scene.clone();
     s.settings.spectral = SpectralMode::Auto;

@@ -146,6 +146,10 @@ impl<'a> Sweep<'a> {
             );
             return true;
         }
+        if knob == Knob::Dispersion && !self.job.scene.materials.iter().any(|m| m.model.is_dispersive()) {
+            eprintln!("snell: tradeoff: {name}: no dispersive material, so no dispersion sweep");
+            return true;
+        }
         if knob == Knob::Embree && !Backend::available().contains(&Backend::Embree) {
             eprintln!("snell: tradeoff: {name}: Embree is not built in, so no Embree sweep");
             return true;
