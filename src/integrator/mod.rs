@@ -45,7 +45,7 @@ use crate::Error;
 use crate::Result;
 use crate::accel::{self, Accel, AccelInfo, AccelOptions, Backend};
 use crate::film::Film;
-use crate::scene::settings::SpectralMode;
+use crate::scene::settings::{DispersionMode, SpectralMode};
 use crate::scene::{RenderSettings, Scene};
 
 /// Called from the render threads each time a tile is finished, with the tiles done
@@ -213,9 +213,10 @@ fn render_on(pool: &rayon::ThreadPool, scene: &Scene, accel: &dyn Accel, options
     let warnings = warnings::of_scene(scene);
     let (wavelengths, why) = transport(scene);
     // Without a dispersive material (an iridescent scene, or spectral forced) no
-    // refraction parts the wavelengths: nothing to choose, no pre-pass.
+    // refraction parts the wavelengths: `auto` has nothing to choose, so no pre-pass
+    // and no line; a forced mode is still reported as asked.
     let dispersive = scene.materials.iter().any(|m| m.model.is_dispersive());
-    let (split, dispersion) = if wavelengths > 0 && dispersive {
+    let (split, dispersion) = if wavelengths > 0 && (dispersive || s.dispersion != DispersionMode::Auto) {
         let n = wavelengths as usize;
         let prepass = || dispersion::estimate(scene, &whitted, accel, &camera_def, n, options.cancel.clone());
         dispersion::choose(s.dispersion, n, || pool.install(prepass))?

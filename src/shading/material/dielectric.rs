@@ -125,18 +125,22 @@ impl Dielectric {
         let n = R::ior(&self.ior, wl);
         let s = self.split(at, n);
         let (reflected, transmitted) = match self.film(&s) {
-            // The film's F per wavelength (n(λ) on a hero path through a dispersive
-            // interface), 1 − F transmitted.
+            // The film's F per wavelength, 1 − F transmitted. One index for every
+            // wavelength the ray carries (a dispersive index only on a hero path, which
+            // carries one), so the stack is built once (not at all in RGB), and F of
+            // the bare interface is the split's.
             Some(film) => {
-                // One index for every wavelength the ray carries (a dispersive index
-                // only on a hero path, which carries one): the stack is built once, F
-                // of the bare interface is the split's.
-                let (n1, n3) = self.film_media(at, n);
-                let stack = film.stack(at.normals.cos_theta(at.d), n1, Substrate::Dielectric(n3));
+                let cell = std::cell::OnceCell::new();
+                let stack = || {
+                    cell.get_or_init(|| {
+                        let (n1, n3) = self.film_media(at, n);
+                        film.stack(at.normals.cos_theta(at.d), n1, Substrate::Dielectric(n3))
+                    })
+                };
                 let f = R::per_wavelength(
                     wl,
                     || self.film_reflectance_rgb(film, at, n),
-                    |l| film.mix(s.f, at_wavelength(&stack, l)),
+                    |l| film.mix(s.f, at_wavelength(stack(), l)),
                 );
                 let t = throughput * f.complement();
                 (
