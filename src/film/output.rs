@@ -64,16 +64,35 @@ struct Temporary {
     path: PathBuf,
 }
 
+/// The N of the next temporary file's name.
+static COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// Names [`Temporary::create`] tries before it gives up on a folder whose every name it
+/// tried is taken.
+const NAME_TRIES: u32 = 1000;
+
 impl Temporary {
-    /// Creates `.NAME.tmp-PID-N` in `dir`; registered for [`abandon_writes`].
+    /// Creates `.NAME.tmp-PID-N` in `dir`; registered for [`abandon_writes`]. A name
+    /// that is taken (left by a dead process that had this one's PID, or by anything
+    /// else) is skipped for the next N.
     fn create(dir: &Path, name: &str) -> std::io::Result<(Temporary, File)> {
-        static COUNTER: AtomicU64 = AtomicU64::new(0);
-        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-        let path = dir.join(format!(".{name}.tmp-{}-{n}", std::process::id()));
         let mut registry = in_progress();
-        let file = OpenOptions::new().write(true).create_new(true).open(&path)?;
-        registry.push(path.clone());
-        Ok((Temporary { path }, file))
+        for _ in 0..NAME_TRIES {
+            let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+            let path = dir.join(format!(".{name}.tmp-{}-{n}", std::process::id()));
+            match OpenOptions::new().write(true).create_new(true).open(&path) {
+                Ok(file) => {
+                    registry.push(path.clone());
+                    return Ok((Temporary { path }, file));
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+                Err(e) => return Err(e),
+            }
+        }
+        Err(std::io::Error::new(
+            std::io::ErrorKind::AlreadyExists,
+            format!("{NAME_TRIES} temporary names .{name}.tmp-{}-N in a row are taken", std::process::id()),
+        ))
     }
 
     /// Renames the file to `to`, unless [`abandon_writes`] removed it first.
@@ -252,6 +271,24 @@ pub fn write_exr(film: &Film, path: &Path, w: &mut (impl Write + Seek)) -> Resul
 mod tests {
     use super::*;
     use crate::color::Rgb;
+
+    #[test]
+    fn a_temporary_name_that_is_taken_is_skipped() {
+        // Names this process would try next, taken (as a dead process with the same PID
+        // would leave them): the write goes on under the first free one.
+        let dir = tempfile::tempdir().unwrap();
+        let next = COUNTER.load(Ordering::Relaxed);
+        let taken: Vec<PathBuf> =
+            (next..next + 50).map(|n| dir.path().join(format!(".a.png.tmp-{}-{n}", std::process::id()))).collect();
+        for t in &taken {
+            std::fs::write(t, b"").unwrap();
+        }
+        let (t, _file) = Temporary::create(dir.path(), "a.png").unwrap();
+        assert!(!taken.contains(&t.path), "{} was taken", t.path.display());
+        for t in &taken {
+            assert!(t.exists(), "{} is kept", t.display());
+        }
+    }
 
     fn film_of(values: &[Rgb], width: u32) -> Film {
         let mut f = Film::new(width, values.len() as u32 / width);
