@@ -53,7 +53,7 @@ fn bad_input_scene_file_references_and_materials() {
     );
     assert_eq!(
         toml_error(d, "[lights]\nx = 1\n"),
-        "s.toml:1:2: unknown field `lights`, expected one of `camera`, `render`, `include`, `material`, `light`, `object`"
+        "s.toml:1:2: unknown field `lights`, expected one of `camera`, `render`, `environment`, `include`, `material`, `light`, `object`"
     );
 }
 

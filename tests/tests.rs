@@ -8,6 +8,7 @@ mod bad_scene_file;
 mod budget;
 mod conductor;
 mod dispersion;
+mod environment;
 mod far;
 mod files_and_messages;
 mod fuzz_replay;

@@ -21,6 +21,9 @@ pub fn estimate(scene: &Scene, limits: &Limits) -> Result<Estimate> {
     e.film = Estimate::film_bytes(s.width, s.height);
     let images = TextureSet::plan(&scene.materials, limits).map_err(|e| in_scene(scene, e))?;
     e.textures = images.iter().map(|i| i.bytes).sum();
+    if let Some(env) = &scene.environment {
+        e.textures += crate::shading::environment::planned_bytes(env, limits).map_err(|e| in_scene(scene, e))?;
+    }
     Ok(e)
 }
 

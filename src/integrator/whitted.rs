@@ -48,10 +48,9 @@ use glam::Vec3;
 use super::camera::Cone;
 use super::stats::{RayKind, RenderStats};
 use crate::accel::{Accel, Hit};
-use crate::geom::offset::AcneMethod;
-use crate::geom::shape::SurfacePoint;
-use crate::geom::{Ray, spawn_ray, spawn_ray_to};
+use crate::geom::{Ray, offset::AcneMethod, shape::SurfacePoint, spawn_ray, spawn_ray_to};
 use crate::scene::Scene;
+use crate::shading::environment::EnvironmentMap;
 use crate::shading::fresnel::FresnelModel;
 use crate::shading::material::{Attenuation, Dielectric, Incident, Lobe, LobeKind, Material, Model, Scattered};
 use crate::shading::radiance::Radiance;
@@ -173,6 +172,8 @@ pub(super) struct Whitted<'a> {
     textures: TextureSet,
     /// Per light of `scene.lights`, its colour.
     light_colors: Vec<LightColor>,
+    /// What rays that leave the scene see (`None`: black, at no cost).
+    environment: Option<EnvironmentMap>,
 }
 
 /// A hit being shaded: where it is, how the ray meets it, and the material's model
@@ -223,6 +224,7 @@ impl<'a> Whitted<'a> {
             split: false,
             textures: TextureSet::load(&scene.materials, &s.limits())?,
             light_colors: scene.lights.iter().map(|l| LightColor::new(l.illuminant())).collect(),
+            environment: scene.environment.as_ref().map(|e| EnvironmentMap::load(e, &s.limits())).transpose()?,
         })
     }
 
@@ -343,7 +345,15 @@ impl<'a> Whitted<'a> {
         stats: &mut RenderStats,
     ) {
         stats.max_depth_reached = stats.max_depth_reached.max(b.depth);
-        let Some(hit) = hit else { return };
+        let Some(hit) = hit else {
+            // Leaving the scene: the environment, unless an absorbing medium takes all.
+            if let Some(env) = self.environment.as_ref().filter(|_| self.medium(&b.media).is_none())
+                && let Some(e) = env.seen::<R>(b.ray.d.normalize(), b.cone.spread, wl)
+            {
+                *l += b.throughput * e;
+            }
+            return;
+        };
         let mut sp = self.scene.surface_point(&b.ray, &hit);
         // Beer–Lambert over the segment travelled inside the current medium.
         let dist = (sp.p - b.from).length();

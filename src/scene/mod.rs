@@ -22,6 +22,7 @@ use rayon::prelude::*;
 use crate::color::Rgb;
 use crate::geom::shape::{SurfacePoint, TexPoint, VertexData};
 use crate::geom::{Aabb, Hit, Instance, Ray, Shape, Sphere, TriangleMesh, prototype_mask};
+use crate::shading::environment::Environment;
 use crate::shading::light::{Illuminant, Light};
 use crate::shading::material::{Material, Model};
 
@@ -74,6 +75,8 @@ pub struct Scene {
     pub materials: Vec<Material>,
     /// Light sources.
     pub lights: Vec<Light>,
+    /// What rays that leave the scene see (`None`: black).
+    pub environment: Option<Environment>,
     /// The camera (`None`: a default one framing the scene is made at render time).
     pub camera: Option<Camera>,
     /// How to render.

@@ -6,11 +6,13 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use snell::color::Rgb;
 use snell::film::{self, ImageFormat};
 use snell::scene::builtin;
 use snell::scene::settings::{
     AcneMethod, Backend, BuildQuality, CameraRelative, DispersionMode, FresnelModel, Overrides, SpectralMode,
 };
+use snell::shading::environment::{Environment, EnvironmentSource};
 use snell::{LoadOptions, RenderOptions, Scene, integrator};
 
 #[derive(clap::Args)]
@@ -28,8 +30,31 @@ pub struct RenderArgs {
     /// default +Y, glTF's convention. Scene files set `up` on each include instead.
     #[arg(long)]
     up: Option<snell::scene::load::UpAxis>,
+    /// What rays that leave the scene see: an equirectangular radiance image (.hdr,
+    /// .exr; +Y up, its centre column facing −Z), or a constant radiance R,G,B (or one
+    /// number); replaces the scene file's `[environment]`.
+    #[arg(long, value_name = "FILE|COLOR", value_parser = parse_environment)]
+    environment: Option<Environment>,
     #[command(flatten)]
     settings: SettingsArgs,
+}
+
+/// `--environment`: one number or three, comma-separated, is a colour; anything else
+/// names an image, which must be a readable file.
+fn parse_environment(s: &str) -> Result<Environment, String> {
+    let numbers: Option<Vec<f32>> = s.split(',').map(|x| x.trim().parse::<f32>().ok()).collect();
+    let env = match numbers.as_deref() {
+        Some(&[v]) => Environment::color(Rgb::splat(v)),
+        Some(&[r, g, b]) => Environment::color(Rgb::new(r, g, b)),
+        Some(_) => return Err(format!("'{s}': a colour is one number or three (R,G,B)")),
+        None => {
+            let path = PathBuf::from(s);
+            snell::files::check_regular(&path).map_err(|e| format!("'{s}': {e}"))?;
+            Environment { source: EnvironmentSource::Image(path), intensity: 1.0, rotation: 0.0 }
+        }
+    };
+    env.check().map_err(|m| format!("'{s}': {m}"))?;
+    Ok(env)
 }
 
 /// The flags that override the scene's settings: a scene file's `[render]` keys, with
@@ -128,6 +153,7 @@ impl RenderArgs {
             output: PathBuf::from("showcase.png"),
             no_packets: false,
             up: None,
+            environment: None,
             settings: SettingsArgs::default(),
         }
     }
@@ -139,6 +165,9 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     ImageFormat::from_path(&args.output)?;
     film::output::check_writable(&args.output)?;
     let mut scene = scene(args)?;
+    if let Some(env) = &args.environment {
+        scene.environment = Some(env.clone());
+    }
     scene.settings.apply(&args.settings.overrides());
     scene.settings.check()?;
     // A scene f32 cannot render is named in the user's coordinates, before rebasing;

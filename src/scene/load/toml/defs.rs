@@ -394,6 +394,7 @@ pub(crate) struct CheckerDef {
 pub(crate) struct TopDef {
     pub camera: Option<Spanned<CameraDef>>,
     pub render: Option<RenderDef>,
+    pub environment: Option<Spanned<super::environment::EnvironmentDef>>,
     #[serde(default)]
     pub include: Vec<Spanned<IncludeDef>>,
     // Taken out before, handled with `tagged`: listed so that messages name them.

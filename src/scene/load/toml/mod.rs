@@ -25,6 +25,11 @@
 //! memory_limit = "12 GiB"        # most the render may take (default: 80% of what the machine allows)
 //! texture_budget = "4 GiB"       # most one decoded texture may take (default 2 GiB)
 //!
+//! [environment]                  # what rays that leave the scene see (default: black)
+//! file = "sky.hdr"               # equirectangular radiance (.hdr, .exr): +Y up, centre column facing −Z; or color = [r, g, b]
+//! intensity = 1
+//! rotation = 0                   # degrees about +Y
+//!
 //! [material.glass]
 //! type = "dielectric"            # phong | mirror | dielectric | conductor
 //! ior = "bk7"                    # a number, a preset (bk7, fused_silica, water, diamond),
@@ -91,6 +96,7 @@
 //! `file.toml:line:column: message`.
 
 mod defs;
+mod environment;
 mod values;
 
 use std::collections::HashMap;
@@ -176,6 +182,9 @@ pub(crate) fn load(path: &Path, options: &LoadOptions, warnings: &mut Warnings) 
     }
     for item in b.array(lights, "light")? {
         b.light(item)?;
+    }
+    if let Some(e) = &top.environment {
+        b.scene.environment = Some(b.environment(e)?);
     }
     b.scene.camera = match &top.camera {
         Some(c) => Some(b.camera(c)?),
