@@ -219,3 +219,17 @@ fn environment_images_that_are_not_radiance_are_refused_at_render() {
         "{e}"
     );
 }
+
+#[test]
+fn environment_images_count_in_the_memory_estimate() {
+    let mut s = load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/glass-sphere.toml")).unwrap();
+    let limits = Limits::new(None, None);
+    let without = integrator::memory::estimate(&s, &limits).unwrap().textures;
+    let sky = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sky.hdr");
+    s.environment = Some(Environment { source: EnvironmentSource::Image(sky), intensity: 1.0, rotation: 0.0 });
+    let with = integrator::memory::estimate(&s, &limits).unwrap().textures;
+    // 256×128 and its pyramid down to 1×1, 16 B per texel.
+    assert_eq!(with - without, snell::shading::texture::decode::pyramid_bytes(256, 128));
+    s.environment = Some(Environment::color(Rgb::ONE));
+    assert_eq!(integrator::memory::estimate(&s, &limits).unwrap().textures, without);
+}
