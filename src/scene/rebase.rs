@@ -109,6 +109,7 @@ impl Scene {
             match light {
                 Light::Point { position, .. } | Light::Spot { position, .. } => *position = moved(*position),
                 Light::Directional { .. } => {}
+                Light::Area(a) => a.shape = a.shape.moved(moved),
             }
         }
         if let Some(c) = &mut self.camera {

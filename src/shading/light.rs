@@ -8,6 +8,7 @@
 
 use glam::Vec3;
 
+use super::area_light::AreaLight;
 use super::cie::Blackbody;
 use crate::color::Rgb;
 
@@ -66,6 +67,9 @@ pub enum Light {
         /// Spectral shape.
         illuminant: Illuminant,
     },
+    /// A quad, disk or sphere of uniform radiance ([`AreaLight`]), sampled with
+    /// [`AreaLight::samples`] shadow rays per shading point.
+    Area(AreaLight),
 }
 
 impl Light {
@@ -76,7 +80,15 @@ impl Light {
             Light::Point { illuminant, .. }
             | Light::Spot { illuminant, .. }
             | Light::Directional { illuminant, .. } => illuminant,
+            Light::Area(ref a) => a.illuminant,
         }
+    }
+
+    /// The area light this is, if it is one.
+    #[inline]
+    #[must_use]
+    pub fn as_area(&self) -> Option<&AreaLight> {
+        if let Light::Area(a) = self { Some(a) } else { None }
     }
 }
 
@@ -137,6 +149,8 @@ impl Light {
     ///   smoothstep(cos θ_outer, cos θ_inner, cos θ), θ the angle between the spot's
     ///   axis and the direction from the light to `p` (pbrt-v4 `SpotLight`, §12.1.2).
     /// * Directional: ωᵢ = −direction, E⊥ = E.
+    /// * Area: `None`; an area light gives many directions ([`AreaLight`]'s shape
+    ///   samples them).
     #[must_use]
     pub fn sample(&self, p: Vec3) -> Option<LightSample> {
         let point = |position: Vec3, intensity: Rgb, range: Option<f32>| -> Option<(Vec3, f32, Rgb)> {
@@ -163,6 +177,7 @@ impl Light {
                 let wi = -direction.normalize_or_zero();
                 (wi != Vec3::ZERO && irradiance != Rgb::ZERO).then_some(LightSample { wi, position: None, irradiance })
             }
+            Light::Area(_) => None,
         }
     }
 }

@@ -2,12 +2,14 @@
 //!
 //! One concept per file: [`refraction`] (reflect, Snell's law), [`fresnel`](mod@fresnel) (exact and
 //! Schlick), [`ior`] (n(λ)), [`ior_stack`] (nested media), [`normals`] (oriented
-//! geometric and shading normals), [`light`] (irradiance from each light), [`thin_film`]
+//! geometric and shading normals), [`light`] (irradiance from each light), [`area_light`]
+//! (quads, disks and spheres, and sampling them), [`thin_film`]
 //! (interference of a film on dielectrics and conductors), and one file
 //! per material model: [`material`] (`phong`, `mirror`, `dielectric`, `conductor`, behind one interface). Spectral transport:
 //! [`spectrum`] (sampled wavelengths), [`rgb_to_spectrum`] (Smits), [`cie`] (CMFs, D65, sRGB; the CIE 1931 table in `cie_1931`).
 //! Textures, normal and bump maps, Perlin noise: [`texture`]. The sky: [`environment`].
 
+pub mod area_light;
 pub mod cie;
 mod cie_1931;
 pub mod environment;

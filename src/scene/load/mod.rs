@@ -158,6 +158,7 @@ impl Model {
                 Light::Directional { direction, .. } => {
                     *direction = m.transform_vector3(*direction).normalize_or(*direction)
                 }
+                Light::Area(a) => a.shape = a.shape.transformed(&m),
             }
         }
         for c in &mut self.cameras {
