@@ -51,7 +51,9 @@
 //! [[light]]
 //! type = "point"                 # point (position, intensity W/sr, color, range) | spot (+ direction or
 //! position = [2, 4, 3]           # target, inner_cone, outer_cone in degrees) | directional (direction,
-//! intensity = 20                 # irradiance W/m², color)
+//! intensity = 20                 # irradiance W/m², color) | quad (corner, edges) | disk (center,
+//!                                # normal, radius) | sphere (center, radius): area lights, with
+//!                                # radiance W/(sr·m²) or power W, color, samples (area_light.rs)
 //!
 //! [[object]]
 //! type = "sphere"                # mesh (file, transform, material) | sphere (center, radius) |
@@ -95,6 +97,7 @@
 //! Every unknown key is an error naming it and its place, as
 //! `file.toml:line:column: message`.
 
+mod area_light;
 mod defs;
 mod environment;
 mod values;

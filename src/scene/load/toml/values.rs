@@ -22,7 +22,7 @@ use crate::shading::texture::{Pattern, Procedural, TexSpace, TextureRef, UvTrans
 
 /// Procedural texture patterns, in [`Pattern`]'s order.
 const PATTERNS: &[&str] = &["checker", "noise", "fbm", "turbulence", "marble", "wood"];
-const LIGHT_TYPES: &[&str] = &["point", "spot", "directional"];
+const LIGHT_TYPES: &[&str] = &["point", "spot", "directional", "quad", "disk", "sphere"];
 impl Builder<'_> {
     pub(super) fn color(&self, t: Option<Triple>, default: Vec3, span: Range<usize>, what: &str) -> Result<Vec3> {
         let v = t.map_or(default, |t| t.0);
@@ -290,6 +290,7 @@ impl Builder<'_> {
                     illuminant: illuminant(d.temperature)?,
                 }
             }
+            "quad" | "disk" | "sphere" => Light::Area(self.area_light(tagged, illuminant)?),
             _ => {
                 let d: DirectionalDef = tagged.parse().map_err(|e| self.toml_error(e))?;
                 let direction = Vec3::from(d.direction).normalize_or_zero();
@@ -308,6 +309,7 @@ impl Builder<'_> {
                 position.is_finite() && intensity.is_finite() && intensity.min_element() >= 0.0
             }
             Light::Directional { irradiance, .. } => irradiance.is_finite() && irradiance.min_element() >= 0.0,
+            Light::Area(_) => true, // checked as it was made
         };
         if !ok {
             return Err(self.err(span, "light: position and power must be finite, power not negative"));
