@@ -3,6 +3,7 @@
 mod util;
 
 mod agreement;
+mod area_lights;
 mod bad_input;
 mod bad_scene_file;
 mod budget;

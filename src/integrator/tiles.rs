@@ -23,7 +23,7 @@ use super::RenderOptions;
 use super::camera::CameraRays;
 use super::sampler::{SpectralStrata, pixel_samples, strata};
 use super::stats::RenderStats;
-use super::whitted::{Stacks, Whitted};
+use super::whitted::{Primary, Stacks, Whitted};
 use crate::accel::{Accel, Hit};
 use crate::color::Rgb;
 use crate::film::Film;
@@ -55,6 +55,14 @@ pub fn tiles(width: u32, height: u32, size: u32) -> Vec<Tile> {
         }
     }
     out
+}
+
+/// The seed of camera sample `k` of pixel (`x`, `y`) in an image `width` wide: what its
+/// light samples draw from, the same in every render of the scene, whatever the tiles,
+/// parts or threads.
+fn sample_seed(x: u32, y: u32, width: u32, k: usize) -> u64 {
+    let index = u64::from(y) * u64::from(width) + u64::from(x);
+    crate::geom::SplitMix64(index ^ ((k as u64) << 40) ^ 0x11A7_5EED_0000_0000).next_u64()
 }
 
 /// Scratch buffers of one render thread, for spectra of capacity `C`
@@ -125,8 +133,9 @@ impl Job<'_> {
         for ((rays, hits), (x, y)) in scratch.rays.chunks(n2).zip(scratch.hits.chunks(n2)).zip(pixels) {
             let mut sum = Rgb::ZERO;
             if self.wavelengths == 0 {
-                for (ray, hit) in rays.iter().zip(hits) {
-                    sum += self.whitted.radiance(ray, *hit, cone, &(), &mut scratch.rgb, stats);
+                for (k, (ray, hit)) in rays.iter().zip(hits).enumerate() {
+                    let camera = Primary { ray, hit: *hit, cone, seed: sample_seed(x, y, self.width, k) };
+                    sum += self.whitted.radiance(camera, &(), &mut scratch.rgb, stats);
                 }
                 scratch.pixels.push(sum * inv);
                 continue;
@@ -138,7 +147,8 @@ impl Job<'_> {
                 let u = scratch.strata.hero(k);
                 let wl = scratch.wavelengths.get_or_insert_with(|| Box::new(Wavelengths::sample(n, u)));
                 wl.resample(n, u);
-                let l = self.whitted.radiance(ray, *hit, cone, &**wl, &mut scratch.spectral, stats);
+                let camera = Primary { ray, hit: *hit, cone, seed: sample_seed(x, y, self.width, k) };
+                let l = self.whitted.radiance(camera, &**wl, &mut scratch.spectral, stats);
                 sum += wl.to_rgb(&l);
             }
             scratch.pixels.push(sum * inv);

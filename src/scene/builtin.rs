@@ -18,11 +18,12 @@ use std::sync::Arc;
 use glam::{DVec3, Vec3};
 
 use super::{Camera, Illuminant, Light, Material, Model, Rgb, Scene, Shape, Sphere, Surface, TriangleMesh};
+use crate::shading::area_light::{AreaLight, AreaShape, DEFAULT_LIGHT_SAMPLES};
 use crate::shading::ior::Ior;
 use crate::shading::material::{Attenuation, Dielectric, Mirror, Phong};
 
 /// The names [`by_name`] knows, in the order listed by `--help` texts.
-pub const NAMES: [&str; 2] = ["showcase", "showcase-far"];
+pub const NAMES: [&str; 3] = ["showcase", "showcase-far", "showcase-area"];
 
 /// How far `showcase-far` is moved from the origin, along each axis.
 pub const FAR: f32 = 1e4;
@@ -33,6 +34,7 @@ pub fn by_name(name: &str) -> Option<Scene> {
     match name {
         "showcase" => Some(showcase()),
         "showcase-far" => Some(showcase_far()),
+        "showcase-area" => Some(showcase_area()),
         _ => None,
     }
 }
@@ -121,6 +123,39 @@ pub fn showcase_far() -> Scene {
 pub fn placed(mut scene: Scene, t: DVec3) -> Scene {
     scene.origin += t;
     scene
+}
+
+/// The showcase lit by area lights for soft shadows: its key light becomes a
+/// 1.5 × 1.5 m rectangle at the same place facing the scene, of the same intensity
+/// along its normal (I = L·A), and its fill light a sphere of radius 0.3 m of the same
+/// power (Φ = 4π·I).
+#[must_use]
+pub fn showcase_area() -> Scene {
+    let mut s = showcase();
+    let (key, fill) = (Vec3::new(-4.0, 7.0, 5.0), Vec3::new(6.0, 4.5, 2.0));
+    let normal = (Vec3::new(-0.6, 0.7, 0.0) - key).normalize();
+    let side = 1.5;
+    let e0 = normal.cross(Vec3::Y).normalize() * side;
+    let e1 = e0.cross(normal).normalize() * side;
+    let key_shape = AreaShape::Quad { corner: key - 0.5 * (e0 + e1), edge0: e0, edge1: e1 };
+    debug_assert!(e0.cross(e1).dot(normal) > 0.0, "the rectangle faces the scene");
+    let fill_shape = AreaShape::Sphere { center: fill, radius: 0.3 };
+    let fill_power = 4.0 * std::f32::consts::PI;
+    s.lights = vec![
+        Light::Area(AreaLight {
+            shape: key_shape,
+            radiance: Rgb::new(130.0, 125.0, 115.0) / (side * side),
+            samples: DEFAULT_LIGHT_SAMPLES,
+            illuminant: Illuminant::D65,
+        }),
+        Light::Area(AreaLight {
+            radiance: AreaLight::radiance_for_power(&fill_shape, Rgb::new(30.0, 33.0, 40.0), fill_power),
+            shape: fill_shape,
+            samples: DEFAULT_LIGHT_SAMPLES,
+            illuminant: Illuminant::D65,
+        }),
+    ];
+    s
 }
 
 /// `scene` moved by `t` in world f32 coordinates: every position rounded to f32 at its

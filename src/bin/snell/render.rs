@@ -17,8 +17,8 @@ use snell::{LoadOptions, RenderOptions, Scene, integrator};
 
 #[derive(clap::Args)]
 pub struct RenderArgs {
-    /// Scene file (.toml) or model (.gltf, .glb, .obj); `showcase` or `showcase-far` for a
-    /// built-in scene.
+    /// Scene file (.toml) or model (.gltf, .glb, .obj); `showcase`, `showcase-far` or
+    /// `showcase-area` (soft shadows from area lights) for a built-in scene.
     scene: PathBuf,
     /// Output image: .png (sRGB, 8-bit) or .exr (linear float).
     #[arg(short, long, default_value = "out.png")]

@@ -48,18 +48,17 @@ use glam::Vec3;
 use super::camera::Cone;
 use super::stats::{RayKind, RenderStats};
 use crate::accel::{Accel, Hit};
-use crate::geom::{Ray, offset::AcneMethod, shape::SurfacePoint, spawn_ray, spawn_ray_to};
+use crate::geom::{Ray, offset::AcneMethod, shape::SurfacePoint, spawn_ray};
 use crate::scene::Scene;
 use crate::shading::environment::EnvironmentMap;
 use crate::shading::fresnel::FresnelModel;
 use crate::shading::material::{Attenuation, Dielectric, Incident, Lobe, LobeKind, Material, Model, Scattered};
 use crate::shading::radiance::Radiance;
 use crate::shading::texture::{MaterialTextures, TexPoint, TextureSet};
-use crate::shading::{IorStack, LightColor, LightSample, Normals};
+use crate::shading::{IorStack, LightColor, Normals};
 use crate::{Error, Result};
 
-/// Most surfaces one transmissive shadow ray passes before it counts as blocked.
-pub const MAX_SHADOW_SURFACES: usize = 64;
+mod direct;
 
 /// A branch of the ray tree waiting to be traced.
 #[derive(Clone, Copy, Debug)]
@@ -78,13 +77,33 @@ pub(super) struct Branch<R> {
     slot: u8,
     /// The ray's cone (texture footprints).
     cone: Cone,
+    /// Seeds the random numbers of this branch's light samples and, mixed with the
+    /// child's index, its children's: a camera sample's tree is the same whatever the
+    /// order it is traced in.
+    seed: u64,
+}
+
+/// The seed of child `k` of a branch seeded `seed`.
+#[inline]
+fn child_seed(seed: u64, k: u64) -> u64 {
+    crate::geom::SplitMix64(seed ^ k.wrapping_mul(0xA076_1D64_78BD_642F)).next_u64()
+}
+
+/// A camera sample: its ray, the ray's closest hit (traced by the caller, in packets
+/// where the backend has them), its cone and the seed of its random numbers.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Primary<'r> {
+    pub ray: &'r Ray,
+    pub hit: Option<Hit>,
+    pub cone: Cone,
+    pub seed: u64,
 }
 
 impl<R: Radiance> Branch<R> {
     /// This one-wavelength branch with its throughput cut down to its slot.
     fn to_single(self) -> Branch<R::Hero> {
-        let Branch { ray, from, throughput, media, depth, hero, slot, cone } = self;
-        Branch { ray, from, throughput: throughput.to_slot(usize::from(slot)), media, depth, hero, slot, cone }
+        let Branch { ray, from, throughput, media, depth, hero, slot, cone, seed } = self;
+        Branch { ray, from, throughput: throughput.to_slot(usize::from(slot)), media, depth, hero, slot, cone, seed }
     }
 }
 
@@ -143,16 +162,6 @@ impl<R: Radiance> Default for Stacks<R> {
     }
 }
 
-/// What a shadow ray found between a surface point and a light.
-enum Visibility<R> {
-    /// Something opaque (or too much glass) is in the way.
-    Blocked,
-    /// Nothing is.
-    Clear,
-    /// Dielectrics are, which let this fraction through (transmissive shadows).
-    Filtered(R),
-}
-
 /// The integrator over one scene and its accelerator.
 pub(super) struct Whitted<'a> {
     scene: &'a Scene,
@@ -174,6 +183,8 @@ pub(super) struct Whitted<'a> {
     light_colors: Vec<LightColor>,
     /// What rays that leave the scene see (`None`: black, at no cost).
     environment: Option<EnvironmentMap>,
+    /// The indices in `scene.lights` of the area lights, which rays can see.
+    area_lights: Vec<usize>,
 }
 
 /// A hit being shaded: where it is, how the ray meets it, and the material's model
@@ -225,6 +236,13 @@ impl<'a> Whitted<'a> {
             textures: TextureSet::load(&scene.materials, &s.limits())?,
             light_colors: scene.lights.iter().map(|l| LightColor::new(l.illuminant())).collect(),
             environment: scene.environment.as_ref().map(|e| EnvironmentMap::load(e, &s.limits())).transpose()?,
+            area_lights: scene
+                .lights
+                .iter()
+                .enumerate()
+                .filter(|(_, l)| l.as_area().is_some())
+                .map(|(i, _)| i)
+                .collect(),
         })
     }
 
@@ -269,17 +287,14 @@ impl<'a> Whitted<'a> {
         Some((t, q))
     }
 
-    /// The radiance arriving along the camera ray `ray`, whose closest hit is `hit`,
-    /// with the camera's ray `cone`, at the wavelengths `wl`. `stacks` is scratch
-    /// space, reused across calls.
+    /// The radiance arriving along the camera sample `camera` at the wavelengths `wl`.
+    /// `stacks` is scratch space, reused across calls.
     ///
     /// Branches left with one wavelength are traced first, on a stack of their own with
     /// spectra of one slot; their radiance goes to their slot of the sample's.
     pub(super) fn radiance<R: Radiance>(
         &self,
-        ray: &Ray,
-        hit: Option<Hit>,
-        cone: Cone,
+        camera: Primary,
         wl: &R::Wavelengths,
         stacks: &mut Stacks<R>,
         stats: &mut RenderStats,
@@ -289,17 +304,18 @@ impl<'a> Whitted<'a> {
         hero.clear();
         let splits = stats.hero_splits;
         let mut l = R::zero(wl);
-        let camera = Branch {
-            ray: *ray,
-            from: ray.o,
+        let root = Branch {
+            ray: *camera.ray,
+            from: camera.ray.o,
             throughput: R::one(wl),
             media: IorStack::VACUUM,
             depth: 0,
             hero: R::starts_hero(wl),
             slot: 0,
-            cone,
+            cone: camera.cone,
+            seed: camera.seed,
         };
-        self.shade(&camera, hit, wl, &mut l, &mut Route { full, single: hero }, stats);
+        self.shade(&root, camera.hit, wl, &mut l, &mut Route { full, single: hero }, stats);
         stats.single_wavelength_rays += hero.len() as u64;
         // The wavelengths of the last slot traced alone.
         let mut single_wl: Option<(u8, _)> = None;
@@ -345,6 +361,12 @@ impl<'a> Whitted<'a> {
         stats: &mut RenderStats,
     ) {
         stats.max_depth_reached = stats.max_depth_reached.max(b.depth);
+        if !self.area_lights.is_empty()
+            && let Some(e) = self.light_seen(b, hit.as_ref(), wl)
+        {
+            *l += e;
+            return;
+        }
         let Some(hit) = hit else {
             // Leaving the scene: the environment, unless an absorbing medium takes all.
             if let Some(env) = self.environment.as_ref().filter(|_| self.medium(&b.media).is_none())
@@ -368,7 +390,7 @@ impl<'a> Whitted<'a> {
         let s = self.shading(&mut sp, &hit, b.ray.d.normalize(), b.cone.width_at(dist), &mut textured);
         let mut local = R::emitted(s.emission, wl);
         if s.model.reflects_light() {
-            let direct = self.direct(&s, wl, stats);
+            let direct = self.direct(&s, b.seed, wl, stats);
             local = Some(match local {
                 Some(mut e) => {
                     e += direct;
@@ -391,7 +413,7 @@ impl<'a> Whitted<'a> {
             && !b.hero
             && let Some(d) = s.model.as_dielectric().filter(|d| d.ior.is_dispersive())
         {
-            self.split_each(d, &s.sp, &at, throughput, (b.depth, cone), wl, queue, stats)
+            self.split_each(d, &s.sp, &at, throughput, (b.depth, cone, b.seed), wl, queue, stats)
         } else {
             s.model.scatter(&at, throughput, wl)
         };
@@ -401,11 +423,11 @@ impl<'a> Whitted<'a> {
             *l += throughput * e;
         }
         // By reference: moving the lobes into an iterator copies them (two IorStacks).
-        for lobe in scattered.lobes.iter().flatten() {
+        for (k, lobe) in scattered.lobes.iter().flatten().enumerate() {
             let m = lobe.throughput.max_value();
             let share = if lobe.hero { m / R::hero_weight(wl) as f32 } else { m };
             if let Some(branch) = self.spawn(&s.sp, lobe, share, (b.depth, cone), stats) {
-                queue.full(Branch { slot: b.slot, ..branch });
+                queue.full(Branch { slot: b.slot, seed: child_seed(b.seed, k as u64), ..branch });
             }
         }
     }
@@ -423,7 +445,7 @@ impl<'a> Whitted<'a> {
         sp: &SurfacePoint,
         at: &Incident,
         throughput: R,
-        (depth, cone): (u32, Cone),
+        (depth, cone, seed): (u32, Cone, u64),
         wl: &R::Wavelengths,
         queue: &mut impl Queue<R>,
         stats: &mut RenderStats,
@@ -432,7 +454,8 @@ impl<'a> Whitted<'a> {
             // Each wavelength carries its own share: compared with the cutoff as it is.
             let share = lobe.throughput.max_value();
             if let Some(branch) = self.spawn(sp, &lobe, share, (depth, cone), stats) {
-                queue.single(Branch { slot: i as u8, ..branch });
+                // Seeds 2.. (the lobes of `shade` take 0 and 1).
+                queue.single(Branch { slot: i as u8, seed: child_seed(seed, 2 + i as u64), ..branch });
             }
         })
     }
@@ -472,7 +495,7 @@ impl<'a> Whitted<'a> {
     /// times its share (×N from [`crate::shading::spectrum::Spectrum::hero_only`]) and
     /// is compared at 1/N of it. Compared at full weight, hero paths ran past the
     /// cutoff and traced 19% more rays than RGB (prism, 16 wavelengths) for
-    /// contributions RGB transport drops. The branch's slot is the caller's to set.
+    /// contributions RGB transport drops. The branch's slot and seed are the caller's to set.
     #[inline]
     fn spawn<X: Radiance>(
         &self,
@@ -499,6 +522,7 @@ impl<'a> Whitted<'a> {
             hero: lobe.hero,
             slot: 0,
             cone,
+            seed: 0,
         })
     }
 
@@ -519,82 +543,5 @@ impl<'a> Whitted<'a> {
         }
         stats.count(kind);
         true
-    }
-
-    /// Σ over lights of f_r·E⊥·cosθ·V at the hit `s`, seen along `-s.d`.
-    fn direct<R: Radiance>(&self, s: &Shading, wl: &R::Wavelengths, stats: &mut RenderStats) -> R {
-        let (normals, wo) = (&s.normals, -s.d);
-        let mut l = R::zero(wl);
-        let mut albedo = None;
-        for (light, color) in self.scene.lights.iter().zip(&self.light_colors) {
-            let Some(sample) = light.sample(s.sp.p) else { continue };
-            // Lights behind the surface (geometric or shaded) give nothing.
-            if normals.ng.dot(sample.wi) <= 0.0 || normals.ns.dot(sample.wi) <= 0.0 {
-                continue;
-            }
-            let Some(brdf) = s.model.eval(normals.ns, wo, sample.wi) else { continue };
-            let cos = normals.ns.dot(sample.wi).max(0.0);
-            let albedo = albedo.get_or_insert_with(|| R::albedo(&brdf, wl));
-            let f = R::reflected(&brdf, albedo, cos, R::light(sample.irradiance, color, wl));
-            if f.is_black() {
-                continue;
-            }
-            match self.visibility(&s.sp, &sample, wl, stats) {
-                Visibility::Blocked => {}
-                Visibility::Clear => l += f,
-                Visibility::Filtered(t) => l += f * t,
-            }
-        }
-        l
-    }
-
-    /// The shadow ray toward `light` from `sp`: `None` when the light is no farther
-    /// than the acne method's start.
-    fn shadow_ray(&self, sp: &SurfacePoint, light: &LightSample) -> Option<Ray> {
-        match light.position {
-            Some(x) => spawn_ray_to(sp.p, sp.p_error, sp.ng, x, self.acne),
-            None => Some(spawn_ray(sp.p, sp.p_error, sp.ng, light.wi, self.acne)),
-        }
-    }
-
-    /// V between `sp` and `light`: blocked or clear; with transmissive shadows, the
-    /// product over the dielectrics the shadow ray passes of (1 − F)·tint and, for
-    /// each segment inside an absorbing one, exp(−σ·ℓ). Opaque surfaces block.
-    fn visibility<R: Radiance>(
-        &self,
-        sp: &SurfacePoint,
-        light: &LightSample,
-        wl: &R::Wavelengths,
-        stats: &mut RenderStats,
-    ) -> Visibility<R> {
-        let Some(mut ray) = self.shadow_ray(sp, light) else { return Visibility::Clear };
-        if !self.transmissive_shadows {
-            stats.count(RayKind::Shadow);
-            return if self.accel.occluded(&ray) { Visibility::Blocked } else { Visibility::Clear };
-        }
-        let mut t = R::one(wl);
-        let mut from = sp.p;
-        for _ in 0..MAX_SHADOW_SURFACES {
-            stats.count(RayKind::Shadow);
-            let Some(hit) = self.accel.intersect(&ray) else { return Visibility::Filtered(t) };
-            let Some(d) = self.material(self.material_id(&hit)).model.as_dielectric() else {
-                return Visibility::Blocked;
-            };
-            let sp = self.scene.surface_point(&ray, &hit);
-            let normals = Normals::new(sp.ng, sp.ns, ray.d);
-            t = t.shadow_filtered(d, (normals.cos_theta(ray.d), normals.entering), self.fresnel, wl);
-            if let (false, Some(a)) = (normals.entering, &d.attenuation) {
-                t = t.absorbed(a, (sp.p - from).length(), wl);
-            }
-            from = sp.p;
-            if t.max_value() <= 0.0 {
-                return Visibility::Blocked;
-            }
-            match self.shadow_ray(&sp, light) {
-                Some(next) => ray = next,
-                None => return Visibility::Filtered(t),
-            }
-        }
-        Visibility::Blocked
     }
 }

@@ -1,0 +1,199 @@
+//! Direct lighting: Σ over lights of f_r·E·cosθ·V at a hit, its shadow rays, and the
+//! area lights that rays see.
+//!
+//! A point light (or spot, or directional) gives one direction and one shadow ray. An
+//! area light of radiance L gives N = `samples` directions ωₖ, stratified over the
+//! light ([`stratified`], rotated per shading point and light by the branch's seed) and
+//! drawn by [`AreaShape::sample`]: each is a light sample of irradiance
+//! E⊥ₖ = L·weightₖ/N toward its point on the light, and goes through the same
+//! material evaluation and shadow ray as a point light's. So every material that
+//! reflects light ([`Model::eval`]) is lit by area lights, and transmissive shadows
+//! filter them too.
+
+use super::{Branch, Shading, Whitted};
+use crate::accel::Hit;
+use crate::geom::{Ray, SplitMix64, shape::SurfacePoint, spawn_ray, spawn_ray_to};
+use crate::integrator::stats::{RayKind, RenderStats};
+use crate::shading::area_light::{AreaLight, stratified};
+use crate::shading::light::Light;
+use crate::shading::material::Brdf;
+use crate::shading::radiance::Radiance;
+use crate::shading::{LightColor, LightSample, Normals};
+
+#[cfg(doc)]
+use crate::shading::{area_light::AreaShape, material::Model};
+
+/// Most surfaces one transmissive shadow ray passes before it counts as blocked.
+pub const MAX_SHADOW_SURFACES: usize = 64;
+
+/// What a shadow ray found between a surface point and a light.
+enum Visibility<R> {
+    /// Something opaque (or too much glass) is in the way.
+    Blocked,
+    /// Nothing is.
+    Clear,
+    /// Dielectrics are, which let this fraction through (transmissive shadows).
+    Filtered(R),
+}
+
+/// The rotation of light `index`'s stratified samples at a shading point seeded `seed`.
+#[inline]
+fn shift(seed: u64, index: usize) -> (f32, f32) {
+    let mut rng = SplitMix64(seed ^ (index as u64 + 1).wrapping_mul(0xD1B5_4A32_D192_ED03));
+    (rng.next_f32(), rng.next_f32())
+}
+
+impl Whitted<'_> {
+    /// Σ over lights of f_r·E⊥·cosθ·V at the hit `s`, seen along `-s.d`; `seed` rotates
+    /// the area lights' samples.
+    pub(super) fn direct<R: Radiance>(
+        &self,
+        s: &Shading,
+        seed: u64,
+        wl: &R::Wavelengths,
+        stats: &mut RenderStats,
+    ) -> R {
+        let mut l = R::zero(wl);
+        let mut albedo = None;
+        for (index, (light, color)) in self.scene.lights.iter().zip(&self.light_colors).enumerate() {
+            match light {
+                Light::Area(area) => self.area(s, area, (color, shift(seed, index)), &mut albedo, &mut l, wl, stats),
+                _ => {
+                    if let Some(sample) = light.sample(s.sp.p) {
+                        self.add_light(s, &sample, color, &mut albedo, &mut l, wl, stats);
+                    }
+                }
+            }
+        }
+        l
+    }
+
+    /// Adds to `l` what the area light `area` gives the hit `s`: its `samples`
+    /// stratified directions, rotated by `shift`, each weighted 1/N.
+    #[allow(clippy::too_many_arguments)]
+    fn area<R: Radiance>(
+        &self,
+        s: &Shading,
+        area: &AreaLight,
+        (color, shift): (&LightColor, (f32, f32)),
+        albedo: &mut Option<R::Albedo>,
+        l: &mut R,
+        wl: &R::Wavelengths,
+        stats: &mut RenderStats,
+    ) {
+        let n = area.samples.max(1);
+        let per_sample = area.radiance / n as f32;
+        for i in 0..n {
+            let Some(x) = area.shape.sample(s.sp.p, stratified(i, n, shift)) else { continue };
+            let sample = LightSample { wi: x.wi, position: Some(x.point), irradiance: per_sample * x.weight };
+            self.add_light(s, &sample, color, albedo, l, wl, stats);
+        }
+    }
+
+    /// Adds to `l` the radiance the hit `s` reflects from one light sample: f_r·E⊥·cosθ·V,
+    /// nothing for lights behind the surface (geometric or shaded normal) or materials
+    /// that reflect none of it, and no shadow ray then. `albedo` caches the material's
+    /// upsampled colours over the hit's samples.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn add_light<R: Radiance>(
+        &self,
+        s: &Shading,
+        sample: &LightSample,
+        color: &LightColor,
+        albedo: &mut Option<R::Albedo>,
+        l: &mut R,
+        wl: &R::Wavelengths,
+        stats: &mut RenderStats,
+    ) {
+        let normals = &s.normals;
+        if normals.ng.dot(sample.wi) <= 0.0 || normals.ns.dot(sample.wi) <= 0.0 {
+            return;
+        }
+        let Some(brdf): Option<Brdf> = s.model.eval(normals.ns, -s.d, sample.wi) else { return };
+        let cos = normals.ns.dot(sample.wi).max(0.0);
+        let albedo = albedo.get_or_insert_with(|| R::albedo(&brdf, wl));
+        let f = R::reflected(&brdf, albedo, cos, R::light(sample.irradiance, color, wl));
+        if f.is_black() {
+            return;
+        }
+        match self.visibility(&s.sp, sample, wl, stats) {
+            Visibility::Blocked => {}
+            Visibility::Clear => *l += f,
+            Visibility::Filtered(t) => *l += f * t,
+        }
+    }
+
+    /// What branch `b` sees of the area lights before its closest hit `hit` (or before
+    /// its range ends, when it hits nothing): the nearest light's radiance times the
+    /// branch's throughput (absorbed on the way inside a medium), or `None` when no
+    /// light is nearer.
+    pub(super) fn light_seen<R: Radiance>(&self, b: &Branch<R>, hit: Option<&Hit>, wl: &R::Wavelengths) -> Option<R> {
+        let ray = &b.ray;
+        let mut nearest: Option<(f32, usize)> = None;
+        for &i in &self.area_lights {
+            let Some(area) = self.scene.lights[i].as_area() else { continue };
+            let t_max = nearest.map_or_else(|| hit.map_or(ray.t_max, |h| h.t), |(t, _)| t);
+            if let Some(t) = area.shape.hit(ray.o, ray.d, ray.t_min, t_max) {
+                nearest = Some((t, i));
+            }
+        }
+        let (t, i) = nearest?;
+        let area = self.scene.lights[i].as_area()?;
+        let mut throughput = b.throughput;
+        if let Some(a) = self.medium(&b.media) {
+            throughput = throughput.absorbed(a, (ray.o + t * ray.d - b.from).length(), wl);
+        }
+        Some(throughput * R::light(area.radiance, &self.light_colors[i], wl))
+    }
+
+    /// The shadow ray toward `light` from `sp`: `None` when the light is no farther
+    /// than the acne method's start.
+    fn shadow_ray(&self, sp: &SurfacePoint, light: &LightSample) -> Option<Ray> {
+        match light.position {
+            Some(x) => spawn_ray_to(sp.p, sp.p_error, sp.ng, x, self.acne),
+            None => Some(spawn_ray(sp.p, sp.p_error, sp.ng, light.wi, self.acne)),
+        }
+    }
+
+    /// V between `sp` and `light`: blocked or clear; with transmissive shadows, the
+    /// product over the dielectrics the shadow ray passes of (1 − F)·tint and, for
+    /// each segment inside an absorbing one, exp(−σ·ℓ). Opaque surfaces block.
+    fn visibility<R: Radiance>(
+        &self,
+        sp: &SurfacePoint,
+        light: &LightSample,
+        wl: &R::Wavelengths,
+        stats: &mut RenderStats,
+    ) -> Visibility<R> {
+        let Some(mut ray) = self.shadow_ray(sp, light) else { return Visibility::Clear };
+        if !self.transmissive_shadows {
+            stats.count(RayKind::Shadow);
+            return if self.accel.occluded(&ray) { Visibility::Blocked } else { Visibility::Clear };
+        }
+        let mut t = R::one(wl);
+        let mut from = sp.p;
+        for _ in 0..MAX_SHADOW_SURFACES {
+            stats.count(RayKind::Shadow);
+            let Some(hit) = self.accel.intersect(&ray) else { return Visibility::Filtered(t) };
+            let Some(d) = self.material(self.material_id(&hit)).model.as_dielectric() else {
+                return Visibility::Blocked;
+            };
+            let sp = self.scene.surface_point(&ray, &hit);
+            let normals = Normals::new(sp.ng, sp.ns, ray.d);
+            t = t.shadow_filtered(d, (normals.cos_theta(ray.d), normals.entering), self.fresnel, wl);
+            if let (false, Some(a)) = (normals.entering, &d.attenuation) {
+                t = t.absorbed(a, (sp.p - from).length(), wl);
+            }
+            from = sp.p;
+            if t.max_value() <= 0.0 {
+                return Visibility::Blocked;
+            }
+            match self.shadow_ray(&sp, light) {
+                Some(next) => ray = next,
+                None => return Visibility::Filtered(t),
+            }
+        }
+        Visibility::Blocked
+    }
+}
