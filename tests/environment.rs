@@ -44,7 +44,8 @@ fn octant_map(dir: &Path) -> std::path::PathBuf {
 }
 
 fn image(path: &Path, rotation: f32) -> EnvironmentMap {
-    let env = Environment { source: EnvironmentSource::Image(path.to_path_buf()), intensity: 1.0, rotation };
+    let env =
+        Environment { source: EnvironmentSource::Image(path.to_path_buf()), intensity: 1.0, rotation, light: None };
     EnvironmentMap::load(&env, &Limits::new(None, None)).unwrap()
 }
 
@@ -110,7 +111,8 @@ fn environment_camera_rays_that_leave_see_it_in_both_transports() {
     let tmp = tempfile::tempdir().unwrap();
     let path = octant_map(tmp.path());
     for d in DIAGONALS.map(|d| Vec3::from(d).normalize()) {
-        let env = Environment { source: EnvironmentSource::Image(path.clone()), intensity: 1.0, rotation: 0.0 };
+        let env =
+            Environment { source: EnvironmentSource::Image(path.clone()), intensity: 1.0, rotation: 0.0, light: None };
         let r = integrator::render(&empty_sky(d, env, SpectralMode::Rgb), &RenderOptions::default()).unwrap();
         let centre = r.film.pixel(2, 2);
         assert_eq!(centre, octant_colour(d), "looking along {d}");
@@ -165,7 +167,12 @@ fn environment_in_scene_files_and_its_errors() {
     let p = d.join("ok.toml");
     std::fs::write(&p, format!("{SPHERE}[environment]\nfile = \"sky.hdr\"\nintensity = 0.5\nrotation = 30\n")).unwrap();
     let s = load(&p).unwrap();
-    let want = Environment { source: EnvironmentSource::Image(d.join("sky.hdr")), intensity: 0.5, rotation: 30.0 };
+    let want = Environment {
+        source: EnvironmentSource::Image(d.join("sky.hdr")),
+        intensity: 0.5,
+        rotation: 30.0,
+        light: None,
+    };
     assert_eq!(s.environment, Some(want));
     std::fs::write(&p, format!("{SPHERE}[environment]\ncolor = 0.25\n")).unwrap();
     assert_eq!(load(&p).unwrap().environment, Some(Environment::color(Rgb::splat(0.25))));
@@ -180,7 +187,7 @@ fn environment_in_scene_files_and_its_errors() {
     assert_eq!(env("file = \"none.hdr\"\n"), "s.toml:6:8: environment: 'none.hdr' not found");
     assert_eq!(
         env("colour = 1\n"),
-        "s.toml:6:1: unknown field `colour`, expected one of `color`, `file`, `intensity`, `rotation`"
+        "s.toml:6:1: unknown field `colour`, expected one of `color`, `file`, `intensity`, `rotation`, `light`, `samples`"
     );
 }
 
@@ -191,7 +198,7 @@ fn environment_images_that_are_not_radiance_are_refused_at_render() {
     film.set_pixel(1, 1, Rgb::new(f32::NAN, 0.0, 0.0));
     let nan = tmp.path().join("nan.exr");
     film.write(&nan).unwrap();
-    let env = Environment { source: EnvironmentSource::Image(nan.clone()), intensity: 1.0, rotation: 0.0 };
+    let env = Environment { source: EnvironmentSource::Image(nan.clone()), intensity: 1.0, rotation: 0.0, light: None };
     let e = EnvironmentMap::load(&env, &Limits::new(None, None)).unwrap_err().to_string();
     assert_eq!(
         e,
@@ -226,7 +233,8 @@ fn environment_images_count_in_the_memory_estimate() {
     let limits = Limits::new(None, None);
     let without = integrator::memory::estimate(&s, &limits).unwrap().textures;
     let sky = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sky.hdr");
-    s.environment = Some(Environment { source: EnvironmentSource::Image(sky), intensity: 1.0, rotation: 0.0 });
+    s.environment =
+        Some(Environment { source: EnvironmentSource::Image(sky), intensity: 1.0, rotation: 0.0, light: None });
     let with = integrator::memory::estimate(&s, &limits).unwrap().textures;
     // 256×128 and its pyramid down to 1×1, 16 B per texel.
     assert_eq!(with - without, snell::shading::texture::decode::pyramid_bytes(256, 128));

@@ -10,6 +10,7 @@ mod budget;
 mod conductor;
 mod dispersion;
 mod environment;
+mod environment_light;
 mod far;
 mod files_and_messages;
 mod fuzz_replay;

@@ -3,7 +3,7 @@
 //! - Camera: horizontal field of view 40°, looking at the centre of the scene's bounds
 //!   from the front (+Z) and above (about 19° up), far enough that the bounding
 //!   sphere fits the image (the image's aspect comes from the render settings).
-//! - Lights, when the scene has none: each emissive mesh (up to
+//! - Lights, when the scene has none and its environment lights nothing: each emissive mesh (up to
 //!   [`MAX_EMITTER_LIGHTS`], the brightest) becomes a point light at its centre,
 //!   just off the surface towards the scene, with intensity L·A (radiance × area, the
 //!   on-axis intensity of a Lambertian emitter). Without emitters, a key and a fill
@@ -31,10 +31,12 @@ pub fn add_defaults(scene: &mut Scene) {
         let aspect = scene.settings.width.max(1) as f32 / scene.settings.height.max(1) as f32;
         scene.camera = Some(framing_camera(center, radius, aspect));
     }
-    if scene.lights.is_empty() {
+    // An environment that lights the scene is its light.
+    let lit = scene.environment.as_ref().is_some_and(|e| e.light.is_some());
+    if scene.lights.is_empty() && !lit {
         scene.lights = emitter_lights(scene, center, radius);
     }
-    if scene.lights.is_empty() {
+    if scene.lights.is_empty() && !lit {
         let camera = scene.camera.as_ref().map_or_else(|| framing_camera(center, radius, 1.0), Clone::clone);
         scene.lights = light_rig(&camera, center, radius);
     }

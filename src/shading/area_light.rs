@@ -4,7 +4,7 @@
 //! A point p receives from an area light the irradiance E = ∫ L cosθ dω over the solid
 //! angle the light subtends. Direct lighting estimates it with N directions ωₖ drawn
 //! with density pdf(ω): E ≈ (1/N) Σ L cosθₖ/pdf(ωₖ), each direction checked by a shadow
-//! ray toward its point on the light. [`AreaLight::sample`] returns, per direction, the
+//! ray toward its point on the light. [`AreaShape::sample`] returns, per direction, the
 //! point and the weight 1/pdf(ω):
 //!
 //! * **Quad** (a rectangle: a corner and two perpendicular edges): uniform over its
@@ -31,7 +31,7 @@
 //! van der Corput second axis, for any N.
 //!
 //! Lights are not surfaces: camera, reflected and refracted rays that reach a light's
-//! emitting side see its radiance ([`AreaLight::hit`]), and nothing else meets them:
+//! emitting side see its radiance ([`AreaShape::hit`]), and nothing else meets them:
 //! they cast no shadows and are transparent from behind, like the point lights.
 
 use std::f64::consts::PI as PI64;

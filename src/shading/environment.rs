@@ -43,6 +43,10 @@ pub struct Environment {
     pub intensity: f32,
     /// Degrees about +Y (see the module's documentation).
     pub rotation: f32,
+    /// Lights the surfaces that reflect light (`[environment] light = true`), with
+    /// this many directions per shading point ([`crate::shading::environment_light`]);
+    /// `None`: only seen by the rays that leave the scene.
+    pub light: Option<u32>,
 }
 
 /// Where an environment's radiance comes from.
@@ -58,7 +62,7 @@ impl Environment {
     /// A constant environment of radiance `c`.
     #[must_use]
     pub fn color(c: Rgb) -> Self {
-        Environment { source: EnvironmentSource::Color(c), intensity: 1.0, rotation: 0.0 }
+        Environment { source: EnvironmentSource::Color(c), intensity: 1.0, rotation: 0.0, light: None }
     }
 
     /// Checks that the colour and intensity are finite and not negative and the
@@ -89,6 +93,16 @@ pub fn equirect_uv(d: Vec3) -> Vec2 {
     let u = 0.5 + d.x.atan2(-d.z) * (0.5 / std::f32::consts::PI);
     let v = d.y.clamp(-1.0, 1.0).acos() * std::f32::consts::FRAC_1_PI;
     Vec2::new(u, v)
+}
+
+/// The unit direction of the equirectangular image coordinates `uv`, unrotated: the
+/// inverse of [`equirect_uv`].
+#[must_use]
+pub fn equirect_direction(uv: Vec2) -> Vec3 {
+    let (phi, theta) = ((uv.x - 0.5) * std::f32::consts::TAU, uv.y * std::f32::consts::PI);
+    let (sp, cp) = phi.sin_cos();
+    let (st, ct) = theta.sin_cos();
+    Vec3::new(st * sp, ct, -st * cp)
 }
 
 /// An environment ready to render.
@@ -126,6 +140,21 @@ impl EnvironmentMap {
         Ok(EnvironmentMap { source, intensity: env.intensity, turn: (sin, cos) })
     }
 
+    /// The decoded image (`None` for a constant colour).
+    #[must_use]
+    pub fn image(&self) -> Option<&MipMap> {
+        match &self.source {
+            Decoded::Image(m) => Some(m),
+            Decoded::Color(_) => None,
+        }
+    }
+
+    /// sin and cos of the rotation.
+    #[must_use]
+    pub fn turn(&self) -> (f32, f32) {
+        self.turn
+    }
+
     /// [`Self::radiance`] in the transport `R` at the wavelengths `wl` (upsampled as
     /// emission is), `None` where it is black.
     #[inline]
@@ -152,15 +181,20 @@ impl EnvironmentMap {
     }
 }
 
-/// The bytes `env`'s image will take decoded, from its header (0 for a colour),
-/// checked against the per-texture budget: what the render's memory estimate adds.
+/// The bytes `env`'s image will take decoded, from its header (0 for a colour), and
+/// its sampling distribution when it is a light, the image checked against the
+/// per-texture budget: what the render's memory estimate adds.
 ///
 /// # Errors
 /// As [`EnvironmentMap::load`], for the header.
 pub fn planned_bytes(env: &Environment, limits: &Limits) -> Result<u64> {
     match &env.source {
         EnvironmentSource::Color(_) => Ok(0),
-        EnvironmentSource::Image(path) => Ok(plan(path, &read(path)?, limits)?.2),
+        EnvironmentSource::Image(path) => {
+            let (w, h, bytes) = plan(path, &read(path)?, limits)?;
+            let light = env.light.map_or(0, |_| super::environment_light::planned_bytes(w, h));
+            Ok(bytes + light)
+        }
     }
 }
 
@@ -216,5 +250,9 @@ mod tests {
         assert_eq!(uv(Vec3::Z).x.rem_euclid(1.0), 0.0, "the seam faces +Z");
         assert_eq!(uv(Vec3::Y).y, 0.0);
         assert_eq!(uv(Vec3::NEG_Y).y, 1.0);
+        for d in [Vec3::new(0.3, 0.5, -0.8), Vec3::new(-0.9, -0.2, 0.1), Vec3::new(0.1, 0.9, 0.4)] {
+            let d = d.normalize();
+            assert!((equirect_direction(equirect_uv(d)) - d).length() < 1e-6, "{d} round trips");
+        }
     }
 }

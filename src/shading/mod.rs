@@ -7,12 +7,14 @@
 //! (interference of a film on dielectrics and conductors), and one file
 //! per material model: [`material`] (`phong`, `mirror`, `dielectric`, `conductor`, behind one interface). Spectral transport:
 //! [`spectrum`] (sampled wavelengths), [`rgb_to_spectrum`] (Smits), [`cie`] (CMFs, D65, sRGB; the CIE 1931 table in `cie_1931`).
-//! Textures, normal and bump maps, Perlin noise: [`texture`]. The sky: [`environment`].
+//! Textures, normal and bump maps, Perlin noise: [`texture`]. The sky: [`environment`], and as a light,
+//! [`environment_light`].
 
 pub mod area_light;
 pub mod cie;
 mod cie_1931;
 pub mod environment;
+pub mod environment_light;
 pub mod fresnel;
 pub mod ior;
 pub mod ior_stack;

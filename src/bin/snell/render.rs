@@ -50,7 +50,7 @@ fn parse_environment(s: &str) -> Result<Environment, String> {
         None => {
             let path = PathBuf::from(s);
             snell::files::check_regular(&path).map_err(|e| format!("'{s}': {e}"))?;
-            Environment { source: EnvironmentSource::Image(path), intensity: 1.0, rotation: 0.0 }
+            Environment { source: EnvironmentSource::Image(path), intensity: 1.0, rotation: 0.0, light: None }
         }
     };
     env.check().map_err(|m| format!("'{s}': {m}"))?;

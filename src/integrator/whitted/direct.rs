@@ -8,10 +8,13 @@
 //! E⊥ₖ = L·weightₖ/N toward its point on the light, and goes through the same
 //! material evaluation and shadow ray as a point light's. So every material that
 //! reflects light ([`Model::eval`]) is lit by area lights, and transmissive shadows
-//! filter them too.
+//! filter them too. The environment, when it is a light, gives `samples` directions
+//! ([`crate::shading::environment_light`]) the same way, toward infinity, each of
+//! irradiance L(ω)·weight/N.
 
 use super::{Branch, Shading, Whitted};
 use crate::accel::Hit;
+use crate::color::Rgb;
 use crate::geom::{Ray, SplitMix64, shape::SurfacePoint, spawn_ray, spawn_ray_to};
 use crate::integrator::stats::{RayKind, RenderStats};
 use crate::shading::area_light::{AreaLight, stratified};
@@ -63,6 +66,19 @@ impl Whitted<'_> {
                         self.add_light(s, &sample, color, &mut albedo, &mut l, wl, stats);
                     }
                 }
+            }
+        }
+        if let (Some(map), Some((light, color))) = (&self.environment, &self.environment_light) {
+            let shift = shift(seed, self.scene.lights.len());
+            let n = light.samples;
+            for i in 0..n {
+                let Some(x) = light.sample(s.normals.ns, stratified(i, n, shift)) else { continue };
+                let radiance = map.radiance(x.wi, 0.0);
+                if radiance == Rgb::ZERO {
+                    continue;
+                }
+                let sample = LightSample { wi: x.wi, position: None, irradiance: radiance * (x.weight / n as f32) };
+                self.add_light(s, &sample, color, &mut albedo, &mut l, wl, stats);
             }
         }
         l

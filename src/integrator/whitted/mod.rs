@@ -51,6 +51,7 @@ use crate::accel::{Accel, Hit};
 use crate::geom::{Ray, offset::AcneMethod, shape::SurfacePoint, spawn_ray};
 use crate::scene::Scene;
 use crate::shading::environment::EnvironmentMap;
+use crate::shading::environment_light::EnvironmentLight;
 use crate::shading::fresnel::FresnelModel;
 use crate::shading::material::{Attenuation, Dielectric, Incident, Lobe, LobeKind, Material, Model, Scattered};
 use crate::shading::radiance::Radiance;
@@ -185,6 +186,8 @@ pub(super) struct Whitted<'a> {
     environment: Option<EnvironmentMap>,
     /// The indices in `scene.lights` of the area lights, which rays can see.
     area_lights: Vec<usize>,
+    /// The environment as a light (`[environment] light = true`), and its colour.
+    environment_light: Option<(EnvironmentLight, LightColor)>,
 }
 
 /// A hit being shaded: where it is, how the ray meets it, and the material's model
@@ -222,6 +225,11 @@ impl<'a> Whitted<'a> {
             })
             .collect::<Result<Vec<_>>>()?;
         let s = &scene.settings;
+        let environment = scene.environment.as_ref().map(|e| EnvironmentMap::load(e, &s.limits())).transpose()?;
+        let environment_light =
+            environment.as_ref().zip(scene.environment.as_ref().and_then(|e| e.light)).map(|(map, samples)| {
+                (EnvironmentLight::new(map, samples), LightColor::new(crate::shading::light::Illuminant::D65))
+            });
         Ok(Whitted {
             scene,
             accel,
@@ -235,7 +243,8 @@ impl<'a> Whitted<'a> {
             split: false,
             textures: TextureSet::load(&scene.materials, &s.limits())?,
             light_colors: scene.lights.iter().map(|l| LightColor::new(l.illuminant())).collect(),
-            environment: scene.environment.as_ref().map(|e| EnvironmentMap::load(e, &s.limits())).transpose()?,
+            environment,
+            environment_light,
             area_lights: scene
                 .lights
                 .iter()

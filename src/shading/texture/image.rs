@@ -146,6 +146,12 @@ impl MipMap {
         (self.levels[0].width, self.levels[0].height)
     }
 
+    /// Size of `level`, if there is one.
+    #[must_use]
+    pub fn level_size(&self, level: usize) -> Option<(u32, u32)> {
+        self.levels.get(level).map(|l| (l.width, l.height))
+    }
+
     /// Number of levels (1 for a 1×1 image).
     #[must_use]
     pub fn levels(&self) -> usize {
