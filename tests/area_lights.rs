@@ -47,7 +47,14 @@ fn area_disk_light_on_its_axis_gives_rho_l_r2_over_r2_plus_h2() {
     // each set rotated its own way: 1024 stratified samples, within 1e-3.
     for (r, h) in [(1.0f32, 2.0f32), (0.25, 1.0), (3.0, 0.5), (0.5, 8.0)] {
         let disk = AreaShape::Disk { center: Vec3::new(0.0, 0.0, h), normal: -Vec3::Z, radius: r };
-        let rendered = render(&lit_plane(area(disk, 10.0, 64)));
+        let mut scene = lit_plane(area(disk, 10.0, 64));
+        // [render] light_samples overrides every light's own: 8 shadow rays per sample.
+        scene.settings.light_samples = Some(8);
+        let eight = render(&scene);
+        scene.settings.light_samples = None;
+        let rendered = render(&scene);
+        assert!(eight.stats.shadow_rays <= 8 * eight.stats.camera_rays, "light_samples = 8");
+        assert!(eight.stats.shadow_rays > 6 * eight.stats.camera_rays, "light_samples = 8");
         let e_over_l = PI * f64::from(r * r) / f64::from(r * r + h * h);
         assert_close(center(&rendered), want(10.0, e_over_l), 1e-3, &format!("disk r {r}, h {h}"));
         // One shadow ray per sample; from closer than its radius, none for the samples

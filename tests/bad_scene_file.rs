@@ -203,6 +203,7 @@ fn scene_file_settings_read_as_the_flags_do() {
     assert_eq!(bad("width = 0"), "s.toml:6:9: width 0 must be between 1 and 65536");
     assert_eq!(bad("spp = 70000"), "s.toml:6:7: spp 70000 must be between 1 and 65536");
     assert_eq!(bad("throughput_cutoff = -1"), "s.toml:6:21: throughput cutoff -1 must be finite and ≥ 0");
+    assert_eq!(bad("light_samples = 0"), "s.toml:6:17: light_samples 0 must be between 1 and 4096");
 }
 
 #[test]
@@ -213,7 +214,7 @@ fn bad_input_scene_file_settings_and_transforms() {
     write_gltf(d, "tri.gltf", &doc, &bin);
     let text = "[render]\nwidth = 320\nheight = 200\nspp = 9\nmax_depth = 3\naccel = \"bvh\"\nquality = \"high\"\n\
         fresnel = \"schlick\"\nacne = { epsilon = 1e-4 }\nspectral = 8\nthroughput_cutoff = 0.01\n\
-        transmissive_shadows = true\nthreads = 2\n\
+        transmissive_shadows = true\nthreads = 2\nlight_samples = 7\n\
         [[object]]\ntype = \"mesh\"\nfile = \"tri.gltf\"\ntransform = { translate = [1, 2, 3], scale = [-2, 1, 1] }\n";
     let p = write(d, "ok.toml", text);
     let (s, w) = loads(&p);
@@ -227,6 +228,7 @@ fn bad_input_scene_file_settings_and_transforms() {
         (FresnelModel::Schlick, AcneMethod::Epsilon(1e-4), SpectralMode::Wavelengths(8))
     );
     assert_eq!((r.throughput_cutoff, r.transmissive_shadows, r.threads), (0.01, true, 2));
+    assert_eq!(r.light_samples, Some(7));
     let Shape::Triangles(m) = &s.shapes[0] else { panic!() };
     // Mirrored by scale x = −2: positions moved, winding flipped so the face still points +z.
     assert_eq!(

@@ -53,6 +53,9 @@ pub struct RenderSettings {
     pub camera_relative: CameraRelative,
     /// Branches whose throughput falls below this (max over channels) are not traced.
     pub throughput_cutoff: f32,
+    /// Shadow rays per shading point of every area light and of an environment that
+    /// lights the scene, over each one's own `samples` (`None`: their own).
+    pub light_samples: Option<u32>,
     /// Shadow rays pass dielectrics, weighted by their Fresnel transmittance (no
     /// refraction of the shadow ray); off by default: dielectrics cast shadows (Whitted).
     pub transmissive_shadows: bool,
@@ -81,6 +84,7 @@ impl Default for RenderSettings {
             dispersion: DispersionMode::Auto,
             camera_relative: CameraRelative::Auto,
             throughput_cutoff: 1e-3,
+            light_samples: None,
             transmissive_shadows: false,
             threads: 0,
             memory_limit: None,
@@ -290,6 +294,7 @@ pub struct Overrides {
     pub dispersion: Option<DispersionMode>,
     pub camera_relative: Option<CameraRelative>,
     pub throughput_cutoff: Option<f32>,
+    pub light_samples: Option<u32>,
     pub transmissive_shadows: Option<bool>,
     pub threads: Option<usize>,
     pub memory_limit: Option<u64>,
@@ -304,9 +309,12 @@ impl Overrides {
     /// # Errors
     /// [`Error::Setting`] for the first setting out of range.
     pub fn check(&self) -> Result<()> {
-        for (key, value, max) in
-            [("width", self.width, MAX_EDGE), ("height", self.height, MAX_EDGE), ("spp", self.spp, MAX_SPP)]
-        {
+        for (key, value, max) in [
+            ("width", self.width, MAX_EDGE),
+            ("height", self.height, MAX_EDGE),
+            ("spp", self.spp, MAX_SPP),
+            ("light_samples", self.light_samples, crate::shading::area_light::MAX_LIGHT_SAMPLES),
+        ] {
             if let Some(v) = value
                 && !(1..=max).contains(&v)
             {
@@ -344,6 +352,7 @@ impl From<&RenderSettings> for Overrides {
             dispersion: Some(s.dispersion),
             camera_relative: Some(s.camera_relative),
             throughput_cutoff: Some(s.throughput_cutoff),
+            light_samples: s.light_samples,
             transmissive_shadows: Some(s.transmissive_shadows),
             threads: Some(s.threads),
             memory_limit: s.memory_limit,
@@ -370,6 +379,7 @@ impl RenderSettings {
             dispersion,
             camera_relative,
             throughput_cutoff,
+            light_samples,
             transmissive_shadows,
             threads,
             memory_limit,
@@ -392,6 +402,7 @@ impl RenderSettings {
         set(&mut self.dispersion, dispersion);
         set(&mut self.camera_relative, camera_relative);
         set(&mut self.throughput_cutoff, throughput_cutoff);
+        self.light_samples = light_samples.or(self.light_samples);
         set(&mut self.transmissive_shadows, transmissive_shadows);
         set(&mut self.threads, threads);
         self.memory_limit = memory_limit.or(self.memory_limit);

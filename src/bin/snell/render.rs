@@ -96,6 +96,10 @@ struct SettingsArgs {
     /// Branches whose throughput falls below this (max over channels) are not traced.
     #[arg(long)]
     throughput_cutoff: Option<f32>,
+    /// Shadow rays per shading point of every area light and of an environment that
+    /// lights the scene, over their own `samples`.
+    #[arg(long)]
+    light_samples: Option<u32>,
     /// Transport: `auto` (spectral only for dispersive scenes), `rgb`, or N wavelengths
     /// (1 to 64).
     #[arg(long)]
@@ -137,6 +141,7 @@ impl SettingsArgs {
             dispersion: self.dispersion,
             camera_relative: self.camera_relative,
             throughput_cutoff: self.throughput_cutoff,
+            light_samples: self.light_samples,
             transmissive_shadows: self.transmissive_shadows,
             threads: self.threads,
             memory_limit: self.memory_limit,

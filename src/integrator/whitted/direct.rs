@@ -70,7 +70,7 @@ impl Whitted<'_> {
         }
         if let (Some(map), Some((light, color))) = (&self.environment, &self.environment_light) {
             let shift = shift(seed, self.scene.lights.len());
-            let n = light.samples;
+            let n = self.light_samples.unwrap_or(light.samples).max(1);
             for i in 0..n {
                 let Some(x) = light.sample(s.normals.ns, stratified(i, n, shift)) else { continue };
                 let radiance = map.radiance(x.wi, 0.0);
@@ -97,7 +97,7 @@ impl Whitted<'_> {
         wl: &R::Wavelengths,
         stats: &mut RenderStats,
     ) {
-        let n = area.samples.max(1);
+        let n = self.light_samples.unwrap_or(area.samples).max(1);
         let per_sample = area.radiance / n as f32;
         for i in 0..n {
             let Some(x) = area.shape.sample(s.sp.p, stratified(i, n, shift)) else { continue };

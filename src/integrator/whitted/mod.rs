@@ -186,6 +186,9 @@ pub(super) struct Whitted<'a> {
     environment: Option<EnvironmentMap>,
     /// The indices in `scene.lights` of the area lights, which rays can see.
     area_lights: Vec<usize>,
+    /// Shadow rays per shading point of every area light and of the environment, over
+    /// their own (`[render] light_samples`).
+    light_samples: Option<u32>,
     /// The environment as a light (`[environment] light = true`), and its colour.
     environment_light: Option<(EnvironmentLight, LightColor)>,
 }
@@ -245,6 +248,7 @@ impl<'a> Whitted<'a> {
             light_colors: scene.lights.iter().map(|l| LightColor::new(l.illuminant())).collect(),
             environment,
             environment_light,
+            light_samples: s.light_samples,
             area_lights: scene
                 .lights
                 .iter()

@@ -7,6 +7,7 @@
 //!
 //! The reference: max depth 16, exact Fresnel, the robust offset, throughput cutoff 0,
 //! 64 wavelengths on dispersive or iridescent scenes (RGB on others, where `auto` renders RGB),
+//! each light's own sample count (the light knob's converged reference: 16),
 //! Embree at medium quality with its robust flag (our BVH with default options in a
 //! build without Embree), at `--spp` samples per pixel. Renders are deterministic per
 //! pixel, so a knob's render and the reference share their samples and the difference
@@ -47,7 +48,8 @@ pub struct TradeoffArgs {
     /// Scene files (.toml, .gltf, .glb, .obj), `showcase`, or `showcase-far` (the
     /// showcase moved 10⁴ units from the origin along each axis, its positions rounded
     /// to f32 there, rendered camera-relative). Default:
-    /// showcase (all knobs but spectral), showcase-far (acne), scenes/glass-dragon.toml
+    /// showcase (all knobs but spectral and light), showcase-far (acne), showcase-area
+    /// (light), scenes/glass-dragon.toml
     /// (Fresnel, depth, cutoff, Embree, BVH, at 2/5 of the width and 1/4 of the spp;
     /// skipped when its mesh is missing), scenes/prism.toml (spectral, Fresnel, depth),
     /// the dispersive gem and sphere (dispersion) and scenes/iridescence.toml (spectral).
@@ -110,10 +112,16 @@ enum Knob {
     Embree,
     /// Our BVH's build parameters.
     Bvh,
+    /// Shadow rays per shading point of area lights and a lighting environment
+    /// (`light_samples`; scenes with such lights only).
+    Light,
 }
 
+/// Light samples per shading point of the light knob's converged reference.
+const LIGHT_REFERENCE_SAMPLES: u32 = 16;
+
 impl Knob {
-    const ALL: [Knob; 9] = [
+    const ALL: [Knob; 10] = [
         Knob::Spectral,
         Knob::Dispersion,
         Knob::Fresnel,
@@ -123,6 +131,7 @@ impl Knob {
         Knob::Acne,
         Knob::Embree,
         Knob::Bvh,
+        Knob::Light,
     ];
 
     fn name(self) -> &'static str {
@@ -136,6 +145,7 @@ impl Knob {
             Knob::Acne => "acne",
             Knob::Embree => "embree",
             Knob::Bvh => "bvh",
+            Knob::Light => "light",
         }
     }
 
@@ -150,13 +160,14 @@ impl Knob {
             Knob::Acne => "Shadow-acne avoidance",
             Knob::Embree => "Embree build quality and robust flag",
             Knob::Bvh => "BVH build parameters",
+            Knob::Light => "Light samples per shading point (area lights, lighting environment)",
         }
     }
 
     /// Knobs that change how pixels are sampled, so that their noise does not cancel
     /// against a reference at the same spp: compared with a converged reference.
     fn converges(self) -> bool {
-        matches!(self, Knob::Spp | Knob::Spectral | Knob::Dispersion)
+        matches!(self, Knob::Spp | Knob::Spectral | Knob::Dispersion | Knob::Light)
     }
 
     /// Knobs that only scenes with spectral materials (dispersive or iridescent) have.
@@ -302,8 +313,9 @@ fn jobs(args: &TradeoffArgs) -> anyhow::Result<Vec<Job>> {
     let all_but_spectral: Vec<Knob> = Knob::ALL.into_iter().filter(|&k| !k.needs_dispersion()).collect();
     let mut jobs = Vec::new();
     if args.scenes.is_empty() {
-        let plan: [(&str, Vec<Knob>); 7] = [
-            ("showcase", all_but_spectral),
+        let plan: [(&str, Vec<Knob>); 8] = [
+            ("showcase", all_but_spectral.iter().copied().filter(|&k| k != Knob::Light).collect()),
+            ("showcase-area", vec![Knob::Light]),
             ("showcase-far", vec![Knob::Acne]),
             ("scenes/glass-dragon.toml", vec![Knob::Fresnel, Knob::Depth, Knob::Cutoff, Knob::Embree, Knob::Bvh]),
             ("scenes/prism.toml", vec![Knob::Spectral, Knob::Dispersion, Knob::Fresnel, Knob::Depth]),
@@ -439,6 +451,13 @@ fn variants(knob: Knob, base: &RenderSettings, base_accel: &AccelOptions) -> Vec
             v
         }
         Knob::Dispersion => dispersion_variants(base, base_accel),
+        Knob::Light => {
+            let mut v = vec![with("scene".into(), &|s, _| s.light_samples = None)];
+            for n in [1, 2, 4, 8, 16, 32] {
+                v.push(with(n.to_string(), &|s, _| s.light_samples = Some(n)));
+            }
+            v
+        }
         Knob::Fresnel => vec![
             with("exact".into(), &|s, _| s.fresnel = FresnelModel::Exact),
             with("schlick".into(), &|s, _| s.fresnel = FresnelModel::Schlick),

@@ -6,7 +6,9 @@ use snell::film::{Film, metrics};
 use snell::integrator::{self, RenderOptions};
 use snell::scene::{RenderSettings, Scene};
 
-use super::{Job, Knob, Row, TradeoffArgs, Variant, converged, dispersive, reference, report, variants};
+use super::{
+    Job, Knob, LIGHT_REFERENCE_SAMPLES, Row, TradeoffArgs, Variant, converged, dispersive, reference, report, variants,
+};
 
 /// Sweeps every knob of `job`. Each setting's time is measured in `--reps` pairs with
 /// the base render (the reference's settings at `--spp`), run back to back, and its
@@ -22,7 +24,11 @@ pub(super) fn sweep(job: &Job, args: &TradeoffArgs) -> anyhow::Result<Vec<Row>> 
         // noise does not cancel against a reference at the same spp: they are measured
         // against a converged one, at `--reference-spp` (64 wavelengths, split).
         let converged = if knob.converges() {
-            let settings = converged(&sweep.base, args.reference_spp);
+            let mut settings = converged(&sweep.base, args.reference_spp);
+            if knob == Knob::Light {
+                // Converged in the light's samples too: 16 per shading point.
+                settings.light_samples = Some(LIGHT_REFERENCE_SAMPLES);
+            }
             let (scene, shared) = sweep.reference_scene();
             Some(render_once(scene, &settings, &sweep.base_accel, shared, false, &sweep.pool)?.1.film)
         } else {
@@ -148,6 +154,13 @@ impl<'a> Sweep<'a> {
         }
         if knob == Knob::Dispersion && !self.job.scene.materials.iter().any(|m| m.model.is_dispersive()) {
             eprintln!("snell: tradeoff: {name}: no dispersive material, so no dispersion sweep");
+            return true;
+        }
+        let scene = &self.job.scene;
+        let sampled = scene.lights.iter().any(|l| l.as_area().is_some())
+            || scene.environment.as_ref().is_some_and(|e| e.light.is_some());
+        if knob == Knob::Light && !sampled {
+            eprintln!("snell: tradeoff: {name}: no area light and no lighting environment, so no light sweep");
             return true;
         }
         if knob == Knob::Embree && !Backend::available().contains(&Backend::Embree) {

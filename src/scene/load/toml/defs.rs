@@ -81,6 +81,7 @@ pub(crate) struct RenderDef {
     pub dispersion: Option<Spanned<String>>,
     pub camera_relative: Option<Spanned<String>>,
     pub throughput_cutoff: Option<Spanned<f32>>,
+    pub light_samples: Option<Spanned<u32>>,
     pub transmissive_shadows: Option<bool>,
     pub threads: Option<usize>,
     pub memory_limit: Option<Spanned<BytesDef>>,

@@ -20,6 +20,7 @@
 //! dispersion = "auto"            # "hero" or "split": what a dispersive refraction does in spectral transport
 //! camera_relative = "auto"       # "on" or "off": rebase the scene on the camera (auto: when far from the origin)
 //! throughput_cutoff = 1e-3
+//! light_samples = 8              # shadow rays per shading point of every area light and a lighting environment (over their own)
 //! transmissive_shadows = false
 //! threads = 0
 //! memory_limit = "12 GiB"        # most the render may take (default: 80% of what the machine allows)
@@ -29,6 +30,7 @@
 //! file = "sky.hdr"               # equirectangular radiance (.hdr, .exr): +Y up, centre column facing −Z; or color = [r, g, b]
 //! intensity = 1
 //! rotation = 0                   # degrees about +Y
+//! light = false                  # true: it lights surfaces too, by `samples` (default 16) directions per shading point
 //!
 //! [material.glass]
 //! type = "dielectric"            # phong | mirror | dielectric | conductor
