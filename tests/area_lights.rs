@@ -3,7 +3,6 @@
 //! both backends; scene-file syntax and errors.
 
 use std::f64::consts::PI;
-use std::path::Path;
 
 use glam::Vec3;
 use snell::accel::Backend;
@@ -14,7 +13,7 @@ use snell::shading::area_light::{AreaLight, AreaShape};
 use snell::shading::light::{Illuminant, Light};
 
 use crate::render::{add, assert_close, base, center, cuboid, lambert, mesh, mirror, ortho, render, render_on, square};
-use crate::util::load_warned;
+use crate::util::{load_warned, toml_error};
 
 const RHO: f32 = 0.5;
 
@@ -194,16 +193,6 @@ fn area_light_half_hidden_by_an_edge_gives_half_its_light() {
     s.camera = Some(ortho(Vec3::new(0.0, 0.0, 0.5), -Vec3::Z, 1e-5));
     let e_over_l = 0.5 * PI * f64::from(r * r) / f64::from(r * r + h * h);
     assert_close(center(&render(&s)), want(10.0, e_over_l), 1e-2, "half the disk");
-}
-
-/// The error loading a scene file of `text` in `dir`, its path shortened to `s.toml`.
-fn toml_error(dir: &Path, text: &str) -> String {
-    let p = dir.join("s.toml");
-    std::fs::write(&p, text).unwrap();
-    match load_warned(&p) {
-        Ok(_) => panic!("loaded:\n{text}"),
-        Err(e) => e.to_string().replacen(&p.display().to_string(), "s.toml", 1),
-    }
 }
 
 #[test]

@@ -17,7 +17,7 @@ use snell::shading::cie::{D65_SCALE, cmf, d65, integrate, xyz_to_linear_srgb};
 use snell::shading::material::conductor::{fresnel_conductor, nk_at};
 use snell::shading::material::{Conductor, Material, Model, Phong};
 
-use crate::util::{load, load_warned};
+use crate::util::{load, toml_error};
 
 fn add(scene: &mut Scene, shape: TriangleMesh, material: Material) {
     scene.surfaces.push(Surface { material: scene.materials.len() as u32, ..Surface::default() });
@@ -105,16 +105,6 @@ fn conductor_gold_is_gold_in_rgb_and_spectral_on_every_backend() {
     // spectrum at three wavelengths misses (at 45°: RGB (0.969, 0.774, 0.415), spectral
     // (1.032, 0.729, 0.373); blue differs most, by 11%).
     assert!(((f_rgb - f_spectral).abs() / f_spectral).max_element() < 0.15, "{f_rgb} against {f_spectral}");
-}
-
-/// The error loading a scene file of `text` in `dir`, its path shortened to `s.toml`.
-fn toml_error(dir: &Path, text: &str) -> String {
-    let p = dir.join("s.toml");
-    std::fs::write(&p, text).unwrap();
-    match load_warned(&p) {
-        Ok(_) => panic!("loaded:\n{text}"),
-        Err(e) => e.to_string().replacen(&p.display().to_string(), "s.toml", 1),
-    }
 }
 
 #[test]

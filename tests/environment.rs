@@ -13,7 +13,7 @@ use snell::scene::settings::SpectralMode;
 use snell::scene::{Camera, Scene};
 use snell::shading::environment::{Environment, EnvironmentMap, EnvironmentSource, equirect_uv};
 
-use crate::util::{load, load_warned};
+use crate::util::{load, toml_error};
 
 /// The colour a map of [`octant_map`] has in the octant of `d`: 2 on each axis where
 /// the direction's component is positive, 0.5 where it is negative.
@@ -145,16 +145,6 @@ fn environment_is_reflected_by_mirrors() {
         sky_pixels += usize::from(*a == Rgb::ZERO && *b == Rgb::new(0.0, 0.0, 3.0));
     }
     assert!(sky_pixels > 100 && changed > sky_pixels, "{sky_pixels} sky pixels, {changed} changed");
-}
-
-/// The error loading a scene file of `text` in `dir`, its path shortened to `s.toml`.
-fn toml_error(dir: &Path, text: &str) -> String {
-    let p = dir.join("s.toml");
-    std::fs::write(&p, text).unwrap();
-    match load_warned(&p) {
-        Ok(_) => panic!("loaded:\n{text}"),
-        Err(e) => e.to_string().replacen(&p.display().to_string(), "s.toml", 1),
-    }
 }
 
 const SPHERE: &str = "[[object]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\n";

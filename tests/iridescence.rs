@@ -25,7 +25,7 @@ use snell::shading::spectrum::{Spectrum, Wavelengths};
 use snell::shading::thin_film::ThinFilm;
 use snell::shading::{IorStack, Normals};
 
-use crate::util::{load, load_warned};
+use crate::util::{load, load_warned, toml_error};
 
 /// The two-interface Airy formula for a film of index `n2` and thickness `d` nm between
 /// dielectrics `n1` (incident, at cosine `cos1`) and `n3`, at `lambda` nm, written
@@ -370,16 +370,6 @@ fn iridescence_gltf_films_out_of_place_or_out_of_range() {
     ] {
         let e = with(&|d| d.pointer_mut(ext).unwrap()[key] = serde_json::json!(value)).unwrap_err();
         assert_eq!(e, format!("m.gltf: material 2 'coated metal': KHR_materials_iridescence: {want}"));
-    }
-}
-
-/// The error loading a scene file of `text`, its path shortened to `s.toml`.
-fn toml_error(dir: &Path, text: &str) -> String {
-    let p = dir.join("s.toml");
-    std::fs::write(&p, text).unwrap();
-    match load_warned(&p) {
-        Ok(_) => panic!("loaded:\n{text}"),
-        Err(e) => e.to_string().replacen(&p.display().to_string(), "s.toml", 1),
     }
 }
 

@@ -81,3 +81,13 @@ pub fn compare(a: &Film, b: &Film) -> (f64, f64) {
     let off = sa.chunks(3).zip(sb.chunks(3)).filter(|(p, q)| p.iter().zip(*q).any(|(u, v)| u.abs_diff(*v) > 1)).count();
     ((se / sum.max(1e-30)).sqrt(), off as f64 / a.pixels().len() as f64)
 }
+
+/// The error loading a scene file of `text` in `dir`, its path shortened to `s.toml`.
+pub fn toml_error(dir: &Path, text: &str) -> String {
+    let p = dir.join("s.toml");
+    std::fs::write(&p, text).unwrap();
+    match load_warned(&p) {
+        Ok(_) => panic!("loaded:\n{text}"),
+        Err(e) => e.to_string().replacen(&p.display().to_string(), "s.toml", 1),
+    }
+}

@@ -133,7 +133,7 @@ fn concentric(u: f32, v: f32) -> (f32, f32) {
 }
 
 /// Two unit vectors completing the unit `n` to an orthonormal basis (Duff et al. 2017).
-fn basis(n: Vec3) -> (Vec3, Vec3) {
+pub(super) fn basis(n: Vec3) -> (Vec3, Vec3) {
     let sign = 1f32.copysign(n.z);
     let a = -1.0 / (sign + n.z);
     let b = n.x * n.y * a;

@@ -20,6 +20,7 @@
 
 use glam::{Vec2, Vec3};
 
+use super::area_light::basis;
 use super::environment::{EnvironmentMap, equirect_direction};
 use crate::color::Rgb;
 
@@ -146,14 +147,6 @@ pub struct EnvironmentLight {
     turn: (f32, f32),
     /// Directions per shading point.
     pub samples: u32,
-}
-
-/// Two unit vectors completing the unit `n` to an orthonormal basis (Duff et al. 2017).
-fn basis(n: Vec3) -> (Vec3, Vec3) {
-    let sign = 1f32.copysign(n.z);
-    let a = -1.0 / (sign + n.z);
-    let b = n.x * n.y * a;
-    (Vec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x), Vec3::new(b, sign + n.y * n.y * a, -n.y))
 }
 
 impl EnvironmentLight {
