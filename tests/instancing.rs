@@ -349,44 +349,34 @@ fn a_scene_file_including_an_instanced_model_keeps_its_instances() {
 }
 
 #[test]
-fn emissive_instances_get_stand_in_lights_where_they_are() {
-    // An emissive quad (prototype at the origin) placed at x = −5 and x = +5, no lights:
-    // the stand-in point lights sit at the two placed quads, none at the origin.
-    let mesh = snell::geom::TriangleMesh::new(
-        vec![
-            Vec3::new(-1.0, 0.0, -1.0),
-            Vec3::new(1.0, 0.0, -1.0),
-            Vec3::new(1.0, 0.0, 1.0),
-            Vec3::new(-1.0, 0.0, 1.0),
-        ],
-        vec![[0, 2, 1], [0, 3, 2]],
-    );
-    let glow = snell::shading::material::Material {
-        emission: Vec3::splat(2.0),
-        ..snell::shading::material::Material::default()
-    };
-    let mut s = Scene {
-        shapes: vec![snell::geom::Shape::Triangles(std::sync::Arc::new(mesh))],
-        surfaces: vec![snell::scene::Surface::default()],
-        materials: vec![glow],
-        ..Scene::default()
-    };
+fn emissive_instances_light_where_they_are() {
+    // An emitting quad (prototype at the origin, facing down) placed at x = −5 and
+    // x = +5, 2 up: a floor point under each is lit, the origin between them far less.
+    use crate::render::{add, emitter, lambert, mesh, square};
+    let mut s = Scene::default();
+    let glow = snell::shading::material::Material { light: true, ..emitter(Vec3::splat(2.0)) };
+    add(&mut s, mesh(square(Vec3::ZERO, -Vec3::Y, 1.0)), glow);
+    add(&mut s, mesh(square(Vec3::ZERO, Vec3::Y, 50.0)), lambert(0.8));
     for x in [-5.0, 5.0] {
         s.instances.push(Instance::new(0, Affine3A::from_translation(Vec3::new(x, 2.0, 0.0))).unwrap());
     }
     scene::defaults::add_defaults(&mut s);
-    let mut xs: Vec<(f32, f32)> = s
-        .lights
-        .iter()
-        .map(|l| match l {
-            Light::Point { position, .. } => (position.x, position.y),
-            other => panic!("{other:?}"),
-        })
-        .collect();
-    xs.sort_by(|a, b| a.0.total_cmp(&b.0));
-    assert_eq!(xs.len(), 2, "{:?}", s.lights);
-    assert!((xs[0].0 + 5.0).abs() < 1e-5 && (xs[1].0 - 5.0).abs() < 1e-5, "{xs:?}");
-    assert!(xs.iter().all(|&(_, y)| (y - 2.0).abs() < 0.1), "{xs:?}");
+    assert!(s.lights.is_empty(), "the two lamps light the scene");
+    let placed: Vec<f32> = scene::emitters(&s).iter().map(|e| e.to_world.unwrap().translation.x).collect();
+    assert_eq!(placed, [-5.0, 5.0]);
+    let at = |x: f32| {
+        let mut view = s.clone();
+        view.camera = Some(crate::render::ortho(Vec3::new(x, 1.0, 0.0), -Vec3::Y, 1e-5));
+        (view.settings.width, view.settings.height, view.settings.spp) = (2, 2, 16);
+        view.settings.light_samples = Some(16);
+        crate::render::center(&crate::render::render(&view)).x
+    };
+    let (left, middle, right) = (at(-5.0), at(0.0), at(5.0));
+    // Under a lamp: ρ/π·L·E/L = 0.8/π · 2 · 0.7520 = 0.3830 (E/L = 4·corner(1, 1, 2), the
+    // rectangle's form factor), and 0.2% more from the other lamp, 10 away.
+    assert!((left - right).abs() < 1e-2 * left, "{left} {right}");
+    assert!((left / 0.3830 - 1.0).abs() < 1e-2, "{left}");
+    assert!(middle < 0.1 * left, "{middle}");
 }
 
 /// A grid of `n`×`n` quads over the unit square in xz, with UVs = (x, z) and normals +y.

@@ -45,7 +45,9 @@ fn load_corpus(dir: &Path) -> (usize, usize) {
     for file in &files {
         match catch_unwind(AssertUnwindSafe(|| load_warned(file))) {
             Ok(Ok((scene, _))) => {
-                assert!(!scene.shapes.is_empty() && scene.camera.is_some() && !scene.lights.is_empty());
+                // Lit by lights of its own or the default ones, or by a lamp it emits.
+                let lit = !scene.lights.is_empty() || snell::scene::defaults::has_lamp(&scene);
+                assert!(!scene.shapes.is_empty() && scene.camera.is_some() && lit, "{}", file.display());
                 loaded += 1;
             }
             Ok(Err(e)) => {
@@ -311,12 +313,13 @@ fn loaders_cornell_sphere_materials() {
     assert_eq!(find("leftSphere"), &Model::Mirror(Mirror { reflectance: Vec3::splat(0.95) }));
     let Model::Phong(floor) = find("floor") else { panic!("phong") };
     assert_eq!((floor.diffuse, floor.specular, floor.shininess), (Vec3::new(0.725, 0.71, 0.0), Vec3::ZERO, 10.0));
-    // The original box's area light becomes a point light below it.
+    // The original box's lamp (Ke 17 12 4, no map_Ke) is its light: a mesh light, and
+    // no key and fill.
     let (s, _) = load(&dir.join("obj/mcguire-cornell/CornellBox-Original.obj"));
-    assert_eq!(s.lights.len(), 1);
-    let Light::Point { position, intensity, .. } = s.lights[0] else { panic!("point") };
-    assert!(position.y < 1.98 && position.y > 1.975, "just below the lamp at y = 1.98: {position}");
-    assert!(intensity.x > intensity.z && intensity.x > 0.0, "Ke 17 12 4 times the area: {intensity}");
+    assert!(s.lights.is_empty());
+    let lamps = snell::scene::emitters(&s);
+    assert_eq!(lamps.len(), 1);
+    assert_eq!((lamps[0].emission, lamps[0].textured, lamps[0].mesh.len()), (Vec3::new(17.0, 12.0, 4.0), false, 2));
 }
 
 #[test]
@@ -349,7 +352,7 @@ fn loaders_scene_files_load() {
         ("glass-sphere.toml", 3, 1, 3),
         ("glass-sphere-two-lights.toml", 3, 2, 3),
         ("mirror-glass.toml", 8, 2, 7),
-        ("cornell-box.toml", 8, 1, 6),
+        ("cornell-box.toml", 8, 0, 6), // lit by its lamp panel
         ("conductors.toml", 8, 2, 8),
     ];
     for (file, shapes, lights, materials) in expect {

@@ -19,6 +19,7 @@ mod instancing;
 mod iridescence;
 mod layers;
 mod loaders;
+mod mesh_lights;
 mod render;
 mod render_glass;
 #[cfg(feature = "cli")]

@@ -18,6 +18,9 @@ use crate::{Error, Result};
 pub fn estimate(scene: &Scene, limits: &Limits) -> Result<Estimate> {
     let s = &scene.settings;
     let mut e = Estimate::of_geometry(scene);
+    // The mesh light's tables, per emitting triangle.
+    let emitting: u64 = crate::scene::emitters(scene).iter().map(|m| m.mesh.len() as u64).sum();
+    e.geometry += emitting * crate::shading::mesh_light::BYTES_PER_TRIANGLE;
     e.film = Estimate::film_bytes(s.width, s.height);
     let images = TextureSet::plan(&scene.materials, limits).map_err(|e| in_scene(scene, e))?;
     e.textures = images.iter().map(|i| i.bytes).sum();

@@ -234,5 +234,6 @@ fn render_on(pool: &rayon::ThreadPool, scene: &Scene, accel: &dyn Accel, options
     stats.transport = why;
     stats.dispersion = dispersion;
     stats.frame = scene.frame_note();
+    stats.lights = whitted.mesh_light_note();
     Ok(Render { film, stats, accel: accel.info(), warnings })
 }

@@ -56,6 +56,8 @@ pub struct RenderStats {
     pub transport: String,
     /// What dispersive refractions did and why, one line (empty in RGB transport).
     pub dispersion: String,
+    /// The emitting meshes the render sampled as a light, one line (empty without).
+    pub lights: String,
     /// Where the render's coordinates were centred, when not on the user's origin
     /// ([`crate::scene::rebase`]).
     pub frame: String,
@@ -120,6 +122,9 @@ impl fmt::Display for RenderStats {
         }
         if !self.frame.is_empty() {
             writeln!(f, "frame: {}", self.frame)?;
+        }
+        if !self.lights.is_empty() {
+            writeln!(f, "lights: {}", self.lights)?;
         }
         writeln!(
             f,

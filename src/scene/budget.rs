@@ -85,7 +85,7 @@ pub struct Estimate {
     /// Triangles and spheres drawn (each prototype once per instance).
     pub drawn: u64,
     /// The scene's geometry: vertices, indices, normals, UVs, tangents, spheres and
-    /// instance transforms.
+    /// instance transforms (and, in a render's estimate, the mesh light's tables).
     pub geometry: u64,
     /// The accelerator, at its build's peak.
     pub accel: u64,

@@ -3,22 +3,24 @@
 //! - Camera: horizontal field of view 40°, looking at the centre of the scene's bounds
 //!   from the front (+Z) and above (about 19° up), far enough that the bounding
 //!   sphere fits the image (the image's aspect comes from the render settings).
-//! - Lights, when the scene has none and its environment lights nothing: each emissive mesh (up to
-//!   [`MAX_EMITTER_LIGHTS`], the brightest) becomes a point light at its centre,
-//!   just off the surface towards the scene, with intensity L·A (radiance × area, the
-//!   on-axis intensity of a Lambertian emitter). Without emitters, a key and a fill
-//!   point light around the camera, at the camera's distance d, with intensity
-//!   E·d² so that the irradiance they give at the scene's centre is E = 1.0 (key)
-//!   and E = 0.25 (fill) W/m².
+//! - Lights, when the scene has none, its environment lights nothing and no emitting
+//!   mesh is a lamp: a key and a fill point light around the camera, at the camera's
+//!   distance d, with intensity E·d² so that the irradiance they give at the scene's
+//!   centre is E = 1.0 (key) and E = 0.25 (fill) W/m².
+//!
+//! Emitting meshes ([`super::emitters`]) always light the scene, as a mesh light. They
+//! count as *the scene's lights*, and replace the key and fill, when one of them is a
+//! lamp: its emission is uniform, a colour with no texture (OBJ `Ke` without `map_Ke`,
+//! glTF `emissiveFactor` without `emissiveTexture`). Emission painted by a texture is
+//! taken for details (a screen, a visor's glow, lit windows), which light their
+//! surroundings but not a whole model, so the key and fill stay.
 
 use glam::Vec3;
 
-use super::{Camera, Illuminant, Light, Projection, Scene, Shape};
+use super::{Camera, Illuminant, Light, Projection, Scene};
 
 /// Horizontal field of view of the default camera.
 pub const DEFAULT_FOV_X_DEGREES: f32 = 40.0;
-/// Most lights made from emissive meshes.
-pub const MAX_EMITTER_LIGHTS: usize = 8;
 /// Irradiance of the default key light at the scene's centre (W/m²).
 pub const KEY_IRRADIANCE: f32 = 1.0;
 /// Irradiance of the default fill light at the scene's centre (W/m²).
@@ -33,10 +35,7 @@ pub fn add_defaults(scene: &mut Scene) {
     }
     // An environment that lights the scene is its light.
     let lit = scene.environment.as_ref().is_some_and(|e| e.light.is_some());
-    if scene.lights.is_empty() && !lit {
-        scene.lights = emitter_lights(scene, center, radius);
-    }
-    if scene.lights.is_empty() && !lit {
+    if scene.lights.is_empty() && !lit && !has_lamp(scene) {
         let camera = scene.camera.as_ref().map_or_else(|| framing_camera(center, radius, 1.0), Clone::clone);
         scene.lights = light_rig(&camera, center, radius);
     }
@@ -53,6 +52,13 @@ pub fn render_camera(scene: &Scene) -> std::borrow::Cow<'_, Camera> {
     let (center, radius) = if b.is_empty() { (Vec3::ZERO, 1.0) } else { (b.center(), 0.5 * b.extent().length()) };
     let aspect = scene.settings.width as f32 / scene.settings.height as f32;
     std::borrow::Cow::Owned(framing_camera(center, radius.max(1e-6), aspect))
+}
+
+/// Whether an emitting mesh of `scene` has untextured emission: a lamp, which lights
+/// the scene in place of the default key and fill.
+#[must_use]
+pub fn has_lamp(scene: &Scene) -> bool {
+    super::emitters(scene).iter().any(|e| !e.textured)
 }
 
 /// Centre and radius of the sphere around the scene's bounds (unit sphere at the
@@ -100,57 +106,16 @@ fn light_rig(camera: &Camera, center: Vec3, radius: f32) -> Vec<Light> {
     vec![place(back + up + 0.7 * right, KEY_IRRADIANCE), place(back + 0.2 * up - right, FILL_IRRADIANCE)]
 }
 
-/// Point lights standing in for the brightest emissive meshes.
-fn emitter_lights(scene: &Scene, center: Vec3, radius: f32) -> Vec<Light> {
-    let mut found: Vec<(f32, Light)> = Vec::new();
-    let prototype = scene.prototypes();
-    for (shape, surface, instance) in (0..scene.geometry_count() as u32).filter_map(|g| {
-        let (s, instance) = scene.placement(g)?;
-        (instance.is_some() || !prototype[s as usize]).then_some((
-            &scene.shapes[s as usize],
-            scene.surface(g)?,
-            instance,
-        ))
-    }) {
-        let Some(material) = scene.materials.get(surface.material as usize) else { continue };
-        let (Shape::Triangles(mesh), true) = (shape, material.emission.max_element() > 0.0) else { continue };
-        let place = |p: Vec3| instance.map_or(p, |i| i.to_world().transform_point3(p));
-        let (mut area, mut centroid, mut normal) = (0.0f32, Vec3::ZERO, Vec3::ZERO);
-        for i in (0..mesh.len()).filter(|&i| mesh.is_valid_triangle(i)) {
-            let Some([a, b, c]) = mesh.triangle(i).map(|t| t.map(place)) else { continue };
-            let n = (b - a).cross(c - a);
-            let da = 0.5 * n.length();
-            area += da;
-            centroid += da * (a + b + c) / 3.0;
-            normal += n;
-        }
-        if area <= 0.0 || !area.is_finite() {
-            continue;
-        }
-        centroid /= area;
-        let mut n = normal.normalize_or_zero();
-        if n.dot(center - centroid) < 0.0 {
-            n = -n;
-        }
-        let intensity = material.emission * area;
-        let position = centroid + n * (1e-3 * radius);
-        found.push((
-            intensity.element_sum(),
-            Light::Point { position, intensity, range: None, illuminant: Illuminant::D65 },
-        ));
-    }
-    found.sort_by(|a, b| b.0.total_cmp(&a.0));
-    found.into_iter().take(MAX_EMITTER_LIGHTS).map(|(_, l)| l).collect()
-}
-
 #[cfg(test)]
 mod tests {
     use std::sync::Arc;
 
     use super::*;
-    use crate::geom::TriangleMesh;
+    use crate::color::Rgb;
+    use crate::geom::{Shape, TriangleMesh};
     use crate::scene::Surface;
     use crate::shading::material::Material;
+    use crate::shading::texture::{Pattern, Procedural, TexSpace, TextureRef};
 
     fn quad_scene(emission: Vec3) -> Scene {
         let mesh = TriangleMesh::new(
@@ -186,12 +151,27 @@ mod tests {
     }
 
     #[test]
-    fn emitters_become_point_lights() {
+    fn lamps_replace_the_rig_and_painted_emission_keeps_it() {
+        // A lamp: untextured emission that lights.
+        let mut s = quad_scene(Vec3::splat(2.0));
+        s.materials[0].light = true;
+        add_defaults(&mut s);
+        assert!(s.lights.is_empty(), "the emitting mesh is the scene's light");
+        // Emission that only glows: the rig.
         let mut s = quad_scene(Vec3::splat(2.0));
         add_defaults(&mut s);
-        assert_eq!(s.lights.len(), 1);
-        let Light::Point { position, intensity, .. } = s.lights[0] else { panic!("point light") };
-        assert_eq!(intensity, Vec3::splat(8.0), "L·A = 2 · 4");
-        assert!(position.x.abs() < 1e-6 && position.z.abs() < 1e-6);
+        assert_eq!(s.lights.len(), 2);
+        // Painted by a texture: details, the rig stays.
+        let mut s = quad_scene(Vec3::splat(2.0));
+        s.materials[0].light = true;
+        let glow = Procedural {
+            pattern: Pattern::Checker,
+            colors: [Rgb::ZERO, Rgb::ONE],
+            space: TexSpace::Uv,
+            frequency: 8.0,
+        };
+        s.materials[0].emission_texture = Some(TextureRef::procedural("glow", glow));
+        add_defaults(&mut s);
+        assert_eq!(s.lights.len(), 2);
     }
 }

@@ -5,6 +5,7 @@ pub mod budget;
 pub mod builtin;
 pub(crate) mod camera;
 pub mod defaults;
+mod emitters;
 pub mod load;
 pub mod rebase;
 pub mod settings;
@@ -13,6 +14,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 pub use camera::{Camera, Fov, Projection};
+pub use emitters::emitters;
 pub use load::{LoadOptions, Loaded, load};
 pub use settings::RenderSettings;
 

@@ -475,4 +475,4 @@ impl AreaLight {
 
 #[cfg(test)]
 #[path = "area_light_tests.rs"]
-mod tests;
+pub(super) mod tests;

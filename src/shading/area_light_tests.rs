@@ -12,7 +12,7 @@ fn irradiance_per_radiance(shape: &AreaShape, p: Vec3, n: Vec3, count: u32, shif
     sum / f64::from(count)
 }
 
-fn relative(a: f64, b: f64) -> f64 {
+pub(in crate::shading) fn relative(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
 
@@ -74,7 +74,7 @@ fn disk_light_on_its_axis_gives_pi_l_r2_over_r2_plus_h2() {
 /// E/L at a point at height h below the corner of an a×b rectangle parallel to its
 /// surface: π times the form factor (1/2π)[X/√(1+X²)·atan(Y/√(1+X²)) + Y/√(1+Y²)·atan(X/√(1+Y²))],
 /// X = a/h, Y = b/h.
-fn corner_irradiance(a: f64, b: f64, h: f64) -> f64 {
+pub(in crate::shading) fn corner_irradiance(a: f64, b: f64, h: f64) -> f64 {
     let (x, y) = (a / h, b / h);
     let (sx, sy) = ((1.0 + x * x).sqrt(), (1.0 + y * y).sqrt());
     0.5 * (x / sx * (y / sx).atan() + y / sy * (x / sy).atan())

@@ -22,7 +22,7 @@ use glam::{Vec2, Vec3};
 
 use super::area_light::basis;
 use super::environment::{EnvironmentMap, equirect_direction};
-use crate::color::Rgb;
+use crate::color::luminance;
 
 /// Directions per shading point unless the scene says otherwise.
 pub const DEFAULT_ENVIRONMENT_SAMPLES: u32 = 16;
@@ -42,11 +42,6 @@ pub fn planned_bytes(width: u32, height: u32) -> u64 {
         (w, h) = ((w / 2).max(1), (h / 2).max(1));
     }
     4 * (w * h + (w + 1) * h + h + 1)
-}
-
-/// Rec. 709 luminance of linear RGB.
-fn luminance(c: Rgb) -> f32 {
-    0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
 }
 
 /// Index of the interval of the non-decreasing `cdf` (first 0, last 1) that holds `u`,

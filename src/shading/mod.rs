@@ -3,7 +3,8 @@
 //! One concept per file: [`refraction`] (reflect, Snell's law), [`fresnel`](mod@fresnel) (exact and
 //! Schlick), [`ior`] (n(λ)), [`ior_stack`] (nested media), [`normals`] (oriented
 //! geometric and shading normals), [`light`] (irradiance from each light), [`area_light`]
-//! (quads, disks and spheres, and sampling them), [`thin_film`]
+//! (quads, disks and spheres, and sampling them), [`mesh_light`] (emitting meshes, with
+//! [`spherical_triangle`]), [`thin_film`]
 //! (interference of a film on dielectrics and conductors), and one file
 //! per material model: [`material`] (`phong`, `mirror`, `dielectric`, `conductor`, behind one interface). Spectral transport:
 //! [`spectrum`] (sampled wavelengths), [`rgb_to_spectrum`] (Smits), [`cie`] (CMFs, D65, sRGB; the CIE 1931 table in `cie_1931`).
@@ -20,11 +21,13 @@ pub mod ior;
 pub mod ior_stack;
 pub mod light;
 pub mod material;
+pub mod mesh_light;
 pub mod normals;
 pub mod radiance;
 pub mod refraction;
 pub mod rgb_to_spectrum;
 pub mod spectrum;
+pub mod spherical_triangle;
 pub mod texture;
 pub mod thin_film;
 

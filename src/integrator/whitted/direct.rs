@@ -10,7 +10,9 @@
 //! reflects light ([`Model::eval`]) is lit by area lights, and transmissive shadows
 //! filter them too. The environment, when it is a light, gives `samples` directions
 //! ([`crate::shading::environment_light`]) the same way, toward infinity, each of
-//! irradiance L(ω)·weight/N.
+//! irradiance L(ω)·weight/N. The emitting meshes, one light ([`MeshLight`]), give
+//! `samples` points on their triangles, each of irradiance Lₑ(x)·weight/N toward a
+//! point just off the triangle, so that the emitter does not shadow its own light.
 
 use super::{Branch, Shading, Whitted};
 use crate::accel::Hit;
@@ -24,7 +26,7 @@ use crate::shading::radiance::Radiance;
 use crate::shading::{LightColor, LightSample, Normals};
 
 #[cfg(doc)]
-use crate::shading::{area_light::AreaShape, material::Model};
+use crate::shading::{area_light::AreaShape, material::Model, mesh_light::MeshLight};
 
 /// Most surfaces one transmissive shadow ray passes before it counts as blocked.
 pub const MAX_SHADOW_SURFACES: usize = 64;
@@ -78,6 +80,24 @@ impl Whitted<'_> {
                     continue;
                 }
                 let sample = LightSample { wi: x.wi, position: None, irradiance: radiance * (x.weight / n as f32) };
+                self.add_light(s, &sample, color, &mut albedo, &mut l, wl, stats);
+            }
+        }
+        if let Some((light, color)) = &self.mesh_light {
+            let shift = shift(seed, self.scene.lights.len() + 1);
+            let n = self.light_samples.unwrap_or(light.samples).max(1);
+            for i in 0..n {
+                let Some(x) = light.sample(s.sp.p, stratified(i, n, shift)) else { continue };
+                // Behind the surface: no texture lookup (add_light would refuse it too).
+                if s.normals.ng.dot(x.wi) <= 0.0 || s.normals.ns.dot(x.wi) <= 0.0 {
+                    continue;
+                }
+                let radiance = self.mesh_emission(light, &x);
+                if radiance == Rgb::ZERO {
+                    continue;
+                }
+                let irradiance = radiance * (x.weight / n as f32);
+                let sample = LightSample { wi: x.wi, position: Some(x.target), irradiance };
                 self.add_light(s, &sample, color, &mut albedo, &mut l, wl, stats);
             }
         }

@@ -50,16 +50,20 @@ use super::stats::{RayKind, RenderStats};
 use crate::accel::{Accel, Hit};
 use crate::geom::{Ray, offset::AcneMethod, shape::SurfacePoint, spawn_ray};
 use crate::scene::Scene;
+use crate::shading::area_light::DEFAULT_LIGHT_SAMPLES;
 use crate::shading::environment::EnvironmentMap;
 use crate::shading::environment_light::EnvironmentLight;
 use crate::shading::fresnel::FresnelModel;
+use crate::shading::light::Illuminant;
 use crate::shading::material::{Attenuation, Dielectric, Incident, Lobe, LobeKind, Material, Model, Scattered};
+use crate::shading::mesh_light::MeshLight;
 use crate::shading::radiance::Radiance;
 use crate::shading::texture::{MaterialTextures, TexPoint, TextureSet};
 use crate::shading::{IorStack, LightColor, Normals};
 use crate::{Error, Result};
 
 mod direct;
+mod emitters;
 
 /// A branch of the ray tree waiting to be traced.
 #[derive(Clone, Copy, Debug)]
@@ -191,6 +195,8 @@ pub(super) struct Whitted<'a> {
     light_samples: Option<u32>,
     /// The environment as a light (`[environment] light = true`), and its colour.
     environment_light: Option<(EnvironmentLight, LightColor)>,
+    /// The emitting meshes as one light, and its colour (D65, as emission is).
+    mesh_light: Option<(MeshLight, LightColor)>,
 }
 
 /// A hit being shaded: where it is, how the ray meets it, and the material's model
@@ -229,10 +235,13 @@ impl<'a> Whitted<'a> {
             .collect::<Result<Vec<_>>>()?;
         let s = &scene.settings;
         let environment = scene.environment.as_ref().map(|e| EnvironmentMap::load(e, &s.limits())).transpose()?;
-        let environment_light =
-            environment.as_ref().zip(scene.environment.as_ref().and_then(|e| e.light)).map(|(map, samples)| {
-                (EnvironmentLight::new(map, samples), LightColor::new(crate::shading::light::Illuminant::D65))
-            });
+        let environment_light = environment
+            .as_ref()
+            .zip(scene.environment.as_ref().and_then(|e| e.light))
+            .map(|(map, samples)| (EnvironmentLight::new(map, samples), LightColor::new(Illuminant::D65)));
+        let textures = TextureSet::load(&scene.materials, &s.limits())?;
+        let mesh_light = emitters::mesh_light(scene, &textures, DEFAULT_LIGHT_SAMPLES)
+            .map(|light| (light, LightColor::new(Illuminant::D65)));
         Ok(Whitted {
             scene,
             accel,
@@ -244,7 +253,8 @@ impl<'a> Whitted<'a> {
             fresnel: s.fresnel,
             transmissive_shadows: s.transmissive_shadows,
             split: false,
-            textures: TextureSet::load(&scene.materials, &s.limits())?,
+            textures,
+            mesh_light,
             light_colors: scene.lights.iter().map(|l| LightColor::new(l.illuminant())).collect(),
             environment,
             environment_light,

@@ -342,6 +342,8 @@ pub(super) struct ConductorDef {
     tint: Option<Triple>,
     iridescence: Option<Spanned<FilmDef>>,
     emission: Option<Triple>,
+    /// Whether the emission lights other surfaces.
+    light: Option<Spanned<bool>>,
     texture: Option<Spanned<IgnoredAny>>,
     bump: Option<Spanned<TextureDef>>,
     normal_map: Option<Spanned<TextureDef>>,
@@ -381,7 +383,10 @@ pub(super) fn from_params<'i>(d: ConductorDef, p: &impl Params<'i>) -> Result<(M
     if let Some(f) = &d.iridescence {
         conductor.film = p.film(f)?;
     }
-    Ok((Model::Conductor(conductor), Surface { emission: d.emission, normal_map: d.normal_map, bump: d.bump }))
+    Ok((
+        Model::Conductor(conductor),
+        Surface { emission: d.emission, light: d.light, normal_map: d.normal_map, bump: d.bump },
+    ))
 }
 
 #[cfg(test)]

@@ -461,6 +461,8 @@ pub(super) struct DielectricDef {
     thin_walled: bool,
     iridescence: Option<Spanned<FilmDef>>,
     emission: Option<Triple>,
+    /// Whether the emission lights other surfaces.
+    light: Option<Spanned<bool>>,
     texture: Option<Spanned<IgnoredAny>>,
 }
 
@@ -500,7 +502,7 @@ pub(super) fn from_params<'i>(d: DielectricDef, p: &impl Params<'i>) -> Result<(
             None => None,
         },
     });
-    Ok((model, Surface { emission: d.emission, ..Surface::default() }))
+    Ok((model, Surface { emission: d.emission, light: d.light, ..Surface::default() }))
 }
 
 #[cfg(test)]

@@ -40,6 +40,8 @@ impl Mirror {
 pub(super) struct MirrorDef {
     reflectance: Option<Triple>,
     emission: Option<Triple>,
+    /// Whether the emission lights other surfaces.
+    light: Option<Spanned<bool>>,
     texture: Option<Spanned<IgnoredAny>>,
     bump: Option<Spanned<TextureDef>>,
     normal_map: Option<Spanned<TextureDef>>,
@@ -54,7 +56,7 @@ pub(super) fn from_params<'i>(d: MirrorDef, p: &impl Params<'i>) -> Result<(Mode
     let reflectance = p.color(d.reflectance, Rgb::splat(0.9), "reflectance")?;
     Ok((
         Model::Mirror(Mirror { reflectance }),
-        Surface { emission: d.emission, normal_map: d.normal_map, bump: d.bump },
+        Surface { emission: d.emission, light: d.light, normal_map: d.normal_map, bump: d.bump },
     ))
 }
 

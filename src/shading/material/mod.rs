@@ -52,6 +52,10 @@ pub struct Material {
     pub emission: Rgb,
     /// Texture multiplying `emission` (glTF `emissiveTexture`, sRGB).
     pub emission_texture: Option<TextureRef>,
+    /// Whether its emission lights other surfaces: its triangles are sampled as a light
+    /// ([`crate::shading::mesh_light`]). glTF and OBJ emission always does; in scene
+    /// files, a material says `light = true`.
+    pub light: bool,
     /// Tangent-space normal map (glTF `normalTexture`, OBJ `norm`).
     pub normal_map: Option<NormalMap>,
     /// Height map perturbing the shading normal (OBJ `bump`/`map_Bump`).
@@ -68,6 +72,7 @@ impl Default for Material {
             model: Model::Phong(Phong::default()),
             emission: Rgb::ZERO,
             emission_texture: None,
+            light: false,
             normal_map: None,
             bump: None,
             double_sided: true,

@@ -6,6 +6,10 @@
 //! Colours and scales are one number or `[r, g, b]` ([`Triple`]); a texture is an
 //! image `file` or a procedural `pattern` ([`TextureDef`]); every colour must be finite
 //! and not negative. Errors name the material, the key and the place in the file.
+//!
+//! Every model also takes `emission` (radiance, default black), `light = true` (the
+//! emission lights other surfaces as a mesh light; without it, it only glows), and,
+//! where the model has a shading normal, `normal_map` and `bump`.
 
 use std::fmt;
 use std::ops::Range;
@@ -102,6 +106,8 @@ pub struct FilmDef {
 pub struct Surface {
     /// Emitted radiance (default black).
     pub emission: Option<Triple>,
+    /// Whether the emission lights other surfaces (default: it only glows).
+    pub light: Option<Spanned<bool>>,
     /// A tangent-space normal map.
     pub normal_map: Option<Spanned<TextureDef>>,
     /// A height map.
@@ -257,13 +263,12 @@ impl Material {
             }
             None => None,
         };
-        Ok(Material {
-            name: p.name().to_string(),
-            model,
-            emission: p.color(surface.emission, Rgb::ZERO, "emission")?,
-            normal_map,
-            bump,
-            ..Material::default()
-        })
+        let emission = p.color(surface.emission, Rgb::ZERO, "emission")?;
+        let light = surface.light.as_ref().is_some_and(|l| *l.get_ref());
+        if light && emission == Rgb::ZERO {
+            let span = surface.light.as_ref().map(Spanned::span);
+            return Err(p.error(span, format!("{}: a light needs an emission", p.what("light"))));
+        }
+        Ok(Material { name: p.name().to_string(), model, emission, light, normal_map, bump, ..Material::default() })
     }
 }

@@ -160,6 +160,8 @@ pub(super) struct PhongDef {
     shininess: Option<Spanned<f32>>,
     mirror: Option<Triple>,
     emission: Option<Triple>,
+    /// Whether the emission lights other surfaces.
+    light: Option<Spanned<bool>>,
     /// Multiplies `diffuse`.
     texture: Option<Spanned<TextureDef>>,
     /// Multiplies `specular`.
@@ -187,7 +189,7 @@ pub(super) fn from_params<'i>(d: PhongDef, p: &impl Params<'i>) -> Result<(Model
         diffuse_texture,
         specular_texture,
     };
-    Ok((Model::Phong(phong), Surface { emission: d.emission, normal_map: d.normal_map, bump: d.bump }))
+    Ok((Model::Phong(phong), Surface { emission: d.emission, light: d.light, normal_map: d.normal_map, bump: d.bump }))
 }
 
 #[cfg(test)]

@@ -350,8 +350,8 @@ impl<'a> Materials<'a> {
         });
         needs.uv_sets.sort_by_key(|u| u.set);
         needs.uv_sets.dedup_by_key(|u| u.set);
-        let material =
-            Material { name, model, emission, emission_texture, normal_map, bump: None, double_sided: m.double_sided };
+        let (light, bump, double_sided) = (emission != Vec3::ZERO, None, m.double_sided);
+        let material = Material { name, model, emission, emission_texture, light, normal_map, bump, double_sided };
         Ok((material, needs))
     }
 

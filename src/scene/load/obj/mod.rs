@@ -445,7 +445,15 @@ fn material(mtl_path: &Path, m: &MtlMaterial, warnings: &mut Warnings) -> Result
         .and_then(|t| texture_ref(mtl_path, t, false, warnings).map(|texture| Bump { texture, scale: t.bm }));
     let tangent_frame = normal_map.is_some() || bump.is_some();
     uvs |= tangent_frame || emission_texture.is_some();
-    let material =
-        Material { name: m.name.clone(), model, emission, emission_texture, normal_map, bump, double_sided: true };
+    let material = Material {
+        name: m.name.clone(),
+        model,
+        emission,
+        emission_texture,
+        light: emission != Vec3::ZERO,
+        normal_map,
+        bump,
+        double_sided: true,
+    };
     Ok((material, uvs, tangent_frame))
 }

@@ -385,6 +385,15 @@ impl Builder<'_> {
                     );
                 }
                 let material = self.material_index(d.material.as_ref())?;
+                if let Some(m) = self.scene.materials.get(material as usize).filter(|m| m.light) {
+                    let span = d.material.as_ref().map_or(d.radius.span(), Spanned::span);
+                    let why = format!(
+                        "sphere: material `{}` has light = true, but only triangle meshes light; \
+                         a sphere light is a [[light]] of type = \"sphere\"",
+                        m.name
+                    );
+                    return Err(self.err(span, why));
+                }
                 self.push(Shape::Spheres(Arc::new(vec![sphere])), material);
             }
             "plane" => {
