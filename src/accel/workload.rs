@@ -1,5 +1,6 @@
 //! Ray workloads for measuring backends: coherent camera rays, shadow rays toward a
-//! light, and incoherent rays leaving surface points in random directions.
+//! point light or a quad light, and incoherent rays leaving surface points in random
+//! directions.
 //!
 //! Used by `snell bench`, the criterion benches and the agreement tests, so that all
 //! three measure and compare the same rays.
@@ -98,6 +99,79 @@ pub fn shadow_rays(bounds: &Aabb, points: &[(Vec3, Vec3)]) -> Vec<Ray> {
             Ray::with_range(o, light - o, 0.0, 1.0)
         })
         .collect()
+}
+
+/// Shadow rays from surface points toward a quad light, `per_point` consecutive rays
+/// per point (what [`trace_area_shadow`] batches).
+#[derive(Clone, Debug, Default)]
+pub struct AreaShadow {
+    /// The rays, point by point.
+    pub rays: Vec<Ray>,
+    /// Rays per surface point (at least 1).
+    pub per_point: usize,
+}
+
+/// The quad light of [`area_shadow_rays`]: its corner and two edges. Centred where
+/// [`shadow_rays`] puts its point light, horizontal (facing down at the scene), its
+/// sides a quarter of the bounds' diagonal.
+#[must_use]
+pub fn area_light(bounds: &Aabb) -> (Vec3, Vec3, Vec3) {
+    let diagonal = bounds.extent().length();
+    let center = bounds.center() + diagonal * Vec3::new(0.3, 1.0, 0.6);
+    let side = 0.25 * diagonal;
+    let (u, v) = (side * Vec3::X, side * Vec3::Z);
+    (center - 0.5 * (u + v), u, v)
+}
+
+/// From each surface point, `per_point` shadow rays toward [`area_light`], one per
+/// stratum of a ⌈√n⌉-column grid over the quad, jittered (seeded SplitMix64); each
+/// ray's range ends just before its light point (`t_max = 1 − 10⁻⁴`, direction
+/// unnormalized), so a light that is geometry would not occlude itself.
+#[must_use]
+pub fn area_shadow_rays(bounds: &Aabb, points: &[(Vec3, Vec3)], per_point: usize, seed: u64) -> AreaShadow {
+    let per_point = per_point.max(1);
+    let (corner, u, v) = area_light(bounds);
+    let cols = per_point.isqrt() + usize::from(per_point.isqrt().pow(2) < per_point);
+    let rows = per_point.div_ceil(cols);
+    let mut rng = SplitMix64(seed);
+    let mut rays = Vec::with_capacity(points.len() * per_point);
+    for &(p, n) in points {
+        let o = offset_origin(p, n);
+        for i in 0..per_point {
+            let su = ((i % cols) as f32 + rng.next_f32()) / cols as f32;
+            let sv = ((i / cols) as f32 + rng.next_f32()) / rows as f32;
+            let q = corner + su * u + sv * v;
+            rays.push(Ray::with_range(o, q - o, 0.0, 1.0 - 1e-4));
+        }
+    }
+    AreaShadow { rays, per_point }
+}
+
+/// Traces an [`AreaShadow`] workload on the current rayon pool, whole points to a
+/// chunk of about 256 rays; returns how many rays were occluded. `batch`: each
+/// point's rays as one [`Accel::occluded_batch`]; otherwise one [`Accel::occluded`]
+/// per ray.
+pub fn trace_area_shadow(accel: &dyn Accel, work: &AreaShadow, batch: bool) -> usize {
+    use rayon::prelude::*;
+    let n = work.per_point.max(1);
+    let chunk = n * (256 / n).max(1);
+    work.rays
+        .par_chunks(chunk)
+        .map(|chunk| {
+            if !batch {
+                return chunk.iter().filter(|r| accel.occluded(r)).count();
+            }
+            let mut answers = vec![false; n];
+            chunk
+                .chunks(n)
+                .map(|point| {
+                    let out = &mut answers[..point.len()];
+                    accel.occluded_batch(point, out);
+                    out.iter().filter(|&&o| o).count()
+                })
+                .sum()
+        })
+        .sum()
 }
 
 /// From each surface point, a ray in a uniformly random direction (seeded SplitMix64).

@@ -1,11 +1,16 @@
 //! `snell bench`: both backends side by side on the same rays, in one run.
 //!
 //! Configurations: Embree at each build quality (low, medium, high), with and without
-//! `RTC_SCENE_FLAG_ROBUST`, single rays (and packets for camera rays, robust only);
+//! `RTC_SCENE_FLAG_ROBUST`, single rays (and packets for camera rays and batched shadow rays, robust
+//! only);
 //! our BVH. Workloads: `primary` (camera rays), `shadow` (toward a point light),
-//! `incoherent` (random directions from the camera hits) and `secondary` (the
+//! `incoherent` (random directions from the camera hits), `secondary` (the
 //! reflected and refracted rays of a glass render at the camera hits, η = 1.5: one
-//! reflection and, unless totally reflected, one refraction per hit). Times are the
+//! reflection and, unless totally reflected, one refraction per hit), and
+//! `area-shadow` (`--area-samples` stratified rays from each camera hit toward a quad
+//! light, one `occluded` call per ray) with `area-shadow-batch` (the same rays, each
+//! hit's as one `occluded_batch`: Embree's occlusion packets in the `-packets`
+//! configurations, `--packet-width` choosing their widths). Times are the
 //! median of `--reps` runs, taken round robin (each repetition runs every backend
 //! and workload once, all backends built beforehand and held at once), as wall-clock rates and as rates per CPU second of the
 //! process (steadier on a shared machine); memory is the structure's own bytes per
@@ -60,6 +65,13 @@ pub struct BenchArgs {
     /// Our BVH's SAH cost of a node visit, in block tests.
     #[arg(long, default_value_t = BvhOptions::default().traversal_cost)]
     bvh_traversal_cost: f32,
+    /// Shadow rays per camera hit toward the quad light (`area-shadow` workloads).
+    #[arg(long, default_value_t = 16)]
+    area_samples: usize,
+    /// Embree packet widths of the `-packets` configurations, comma-separated (4, 8,
+    /// 16; each becomes `-packets<W>`). Default: the widest the library runs natively.
+    #[arg(long, value_delimiter = ',')]
+    packet_width: Vec<usize>,
     /// Write the records as a JSON array here.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -92,21 +104,34 @@ enum Kind {
     Base(Workload),
     /// Reflection and refraction rays at the camera hits (intersected one by one).
     Secondary,
+    /// Shadow rays toward a quad light, per ray (`false`) or per camera hit (`true`).
+    AreaShadow {
+        batch: bool,
+    },
 }
 
 impl Kind {
-    const ALL: [Kind; 4] = [
+    const ALL: [Kind; 6] = [
         Kind::Base(Workload::Primary),
         Kind::Base(Workload::Shadow),
         Kind::Base(Workload::Incoherent),
         Kind::Secondary,
+        Kind::AreaShadow { batch: false },
+        Kind::AreaShadow { batch: true },
     ];
 
     fn name(self) -> &'static str {
         match self {
             Kind::Base(w) => w.name(),
             Kind::Secondary => "secondary",
+            Kind::AreaShadow { batch: false } => "area-shadow",
+            Kind::AreaShadow { batch: true } => "area-shadow-batch",
         }
+    }
+
+    /// What a packet configuration changes: camera rays and batched shadow rays.
+    fn uses_packets(self) -> bool {
+        matches!(self, Kind::Base(Workload::Primary) | Kind::AreaShadow { batch: true })
     }
 }
 
@@ -159,14 +184,20 @@ fn secondary_rays(accel: &dyn Accel, camera: &[Ray]) -> Vec<Ray> {
     rays
 }
 
-fn trace(accel: &dyn Accel, kind: Kind, rays: &[Ray]) -> usize {
+fn trace(accel: &dyn Accel, kind: Kind, rays: &Rays) -> usize {
     match kind {
-        Kind::Base(w) => workload::trace(accel, w, rays),
-        Kind::Secondary => workload::trace(accel, Workload::Incoherent, rays),
+        Kind::Base(w) => workload::trace(accel, w, rays.of(kind)),
+        Kind::Secondary => workload::trace(accel, Workload::Incoherent, rays.of(kind)),
+        Kind::AreaShadow { batch } => workload::trace_area_shadow(accel, &rays.area, batch),
     }
 }
 
-fn configs(qualities: &[BuildQuality], robust: &[bool], bvh: &BvhOptions) -> Vec<(String, AccelOptions)> {
+fn configs(
+    qualities: &[BuildQuality],
+    robust: &[bool],
+    widths: &[usize],
+    bvh: &BvhOptions,
+) -> Vec<(String, AccelOptions)> {
     let mut configs = Vec::new();
     if Backend::available().contains(&Backend::Embree) {
         for &q in qualities {
@@ -174,8 +205,13 @@ fn configs(qualities: &[BuildQuality], robust: &[bool], bvh: &BvhOptions) -> Vec
                 let name = format!("embree-{q}{}", if rb { "-robust" } else { "" });
                 let base = AccelOptions { backend: Backend::Embree, quality: q, robust: rb, ..Default::default() };
                 configs.push((name.clone(), AccelOptions { packet_width: Some(1), ..base.clone() }));
-                if rb {
+                if rb && widths.is_empty() {
                     configs.push((format!("{name}-packets"), base));
+                } else if rb {
+                    for &w in widths {
+                        let options = AccelOptions { packet_width: Some(w), ..base.clone() };
+                        configs.push((format!("{name}-packets{w}"), options));
+                    }
                 }
             }
         }
@@ -199,7 +235,10 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         traversal_cost: args.bvh_traversal_cost,
         ..BvhOptions::default()
     };
-    let configs = configs(&qualities, &args.robust, &bvh);
+    if let Some(w) = args.packet_width.iter().find(|w| ![4, 8, 16].contains(*w)) {
+        bail!("--packet-width {w}: expected 4, 8 or 16");
+    }
+    let configs = configs(&qualities, &args.robust, &args.packet_width, &bvh);
     let mut records = Vec::new();
     for spec in &mesh_specs(args) {
         let t = Instant::now();
@@ -207,7 +246,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         let triangles = mesh.len();
         eprintln!("{spec}: {triangles} triangles, loaded in {:.2} s", t.elapsed().as_secs_f64());
         let shapes = vec![Shape::Triangles(Arc::new(mesh))];
-        let rays = Rays::new(&shapes, &configs[0].1, args.width)?;
+        let rays = Rays::new(&shapes, &configs[0].1, args.width, args.area_samples)?;
         for &threads in &args.threads {
             let pool = accel::thread_pool(threads)?;
             let built = build_all(&pool, &shapes, triangles, &configs, args.reps)?;
@@ -241,10 +280,11 @@ struct Rays {
     shadow: Vec<Ray>,
     incoherent: Vec<Ray>,
     secondary: Vec<Ray>,
+    area: workload::AreaShadow,
 }
 
 impl Rays {
-    fn new(shapes: &[Shape], options: &AccelOptions, width: usize) -> anyhow::Result<Rays> {
+    fn new(shapes: &[Shape], options: &AccelOptions, width: usize, area_samples: usize) -> anyhow::Result<Rays> {
         let probe = accel::build(shapes, options)?;
         let bounds = shapes_bounds(shapes);
         let primary = workload::primary_rays(&bounds, width, width);
@@ -252,7 +292,8 @@ impl Rays {
         let secondary = secondary_rays(probe.as_ref(), &primary);
         let shadow = workload::shadow_rays(&bounds, &points);
         let incoherent = workload::incoherent_rays(&points, 7);
-        Ok(Rays { primary, shadow, incoherent, secondary })
+        let area = workload::area_shadow_rays(&bounds, &points, area_samples, 11);
+        Ok(Rays { primary, shadow, incoherent, secondary, area })
     }
 
     fn of(&self, kind: Kind) -> &[Ray] {
@@ -261,6 +302,7 @@ impl Rays {
             Kind::Base(Workload::Shadow) => &self.shadow,
             Kind::Base(Workload::Incoherent) => &self.incoherent,
             Kind::Secondary => &self.secondary,
+            Kind::AreaShadow { .. } => &self.area.rays,
         }
     }
 }
@@ -306,17 +348,18 @@ fn build_all<'a>(
 ///
 /// The measurements go round robin, one run of each (backend, workload) in turn per
 /// repetition, so that a shared machine's changing load falls on all of them alike.
-/// Packets only change camera rays; single-ray configs cover the rest.
+/// Packets only change camera rays and batched shadow rays; single-ray configs cover
+/// the rest.
 fn measure(pool: &rayon::ThreadPool, built: &[Built], rays: &Rays, triangles: usize, reps: usize) -> Vec<Record> {
     let jobs: Vec<(usize, Kind)> = (0..built.len())
         .flat_map(|b| Kind::ALL.map(|kind| (b, kind)))
-        .filter(|&(b, kind)| !built[b].name.ends_with("-packets") || kind == Kind::Base(Workload::Primary))
+        .filter(|&(b, kind)| !built[b].name.contains("-packets") || kind.uses_packets())
         .collect();
     let mut times = vec![(Vec::new(), Vec::new()); jobs.len()];
     for _ in 0..reps.max(1) {
         for (&(b, kind), (secs, cpu)) in jobs.iter().zip(&mut times) {
             let (t, c) = (Instant::now(), cpu_seconds());
-            std::hint::black_box(pool.install(|| trace(built[b].accel.as_ref(), kind, rays.of(kind))));
+            std::hint::black_box(pool.install(|| trace(built[b].accel.as_ref(), kind, rays)));
             secs.push(t.elapsed().as_secs_f64());
             cpu.push(cpu_seconds() - c);
         }
@@ -401,7 +444,7 @@ fn table(records: &[Record]) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "{:<30} {:<11} {:>7} {:>10} {:>8} {:>9} {:>9} {:>8} {:>9} {:>8}",
+        "{:<30} {:<17} {:>7} {:>10} {:>8} {:>9} {:>9} {:>8} {:>9} {:>8}",
         "backend", "workload", "threads", "triangles", "build s", "Mrays/s", "B/tri", "vs bvh", "Mr/cpu-s", "vs (cpu)"
     );
     for r in records {
@@ -409,7 +452,7 @@ fn table(records: &[Record]) -> String {
         let cpu_ratio = r.vs_bvh_cpu.map(|x| format!("{x:.2}×")).unwrap_or_default();
         let _ = writeln!(
             out,
-            "{:<30} {:<11} {:>7} {:>10} {:>8.3} {:>9.2} {:>9.1} {:>8} {:>9.2} {:>8}",
+            "{:<30} {:<17} {:>7} {:>10} {:>8.3} {:>9.2} {:>9.1} {:>8} {:>9.2} {:>8}",
             r.backend,
             r.workload,
             r.threads,
@@ -453,17 +496,19 @@ mod tests {
             bvh_bins: BvhOptions::default().bins,
             bvh_leaf: BvhOptions::default().max_leaf_size,
             bvh_traversal_cost: BvhOptions::default().traversal_cost,
+            area_samples: 5,
+            packet_width: Vec::new(),
             json: Some(json.clone()),
         };
         run(&args).expect("bench run");
         let records: Vec<serde_json::Value> =
             serde_json::from_str(&std::fs::read_to_string(&json).expect("json written")).expect("valid json");
-        let mut expected = vec![("bvh", "primary"), ("bvh", "shadow"), ("bvh", "incoherent"), ("bvh", "secondary")];
+        let all = ["primary", "shadow", "incoherent", "secondary", "area-shadow", "area-shadow-batch"];
+        let mut expected: Vec<(&str, &str)> = all.iter().map(|&w| ("bvh", w)).collect();
         if Backend::available().contains(&Backend::Embree) {
-            for w in ["primary", "shadow", "incoherent", "secondary"] {
-                expected.push(("embree-medium-robust", w));
-            }
+            expected.extend(all.iter().map(|&w| ("embree-medium-robust", w)));
             expected.push(("embree-medium-robust-packets", "primary"));
+            expected.push(("embree-medium-robust-packets", "area-shadow-batch"));
         }
         let mut got: Vec<(&str, &str)> =
             records.iter().map(|r| (r["backend"].as_str().unwrap(), r["workload"].as_str().unwrap())).collect();
@@ -482,5 +527,8 @@ mod tests {
         }
         let primary = records.iter().find(|r| r["workload"] == "primary").unwrap();
         assert_eq!(primary["rays"], 24 * 24);
+        let hits = records.iter().find(|r| r["workload"] == "incoherent").unwrap()["rays"].as_u64().unwrap();
+        let area = records.iter().find(|r| r["workload"] == "area-shadow").unwrap();
+        assert_eq!(area["rays"].as_u64().unwrap(), 5 * hits, "five shadow rays per camera hit");
     }
 }
