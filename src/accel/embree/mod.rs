@@ -535,6 +535,18 @@ impl Accel for EmbreeAccel {
         }
     }
 
+    fn occluded_batch(&self, rays: &[Ray], occluded: &mut [bool]) {
+        assert_eq!(rays.len(), occluded.len(), "one answer slot per ray");
+        let width = self.packet_width;
+        let chunks = rays.chunks(width.max(1)).zip(occluded.chunks_mut(width.max(1)));
+        match width {
+            16 => chunks.for_each(|(r, o)| self.occluded16(r, o)),
+            8 => chunks.for_each(|(r, o)| self.occluded8(r, o)),
+            4 => chunks.for_each(|(r, o)| self.occluded4(r, o)),
+            _ => rays.iter().zip(occluded).for_each(|(r, o)| *o = self.occluded(r)),
+        }
+    }
+
     fn info(&self) -> AccelInfo {
         self.info.clone()
     }
@@ -561,5 +573,7 @@ pub fn set_flush_denormals() {
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_occlusion;
 #[cfg(test)]
 mod tests_range;

@@ -18,7 +18,8 @@ use crate::geom::{MAX_COORDINATE, TriangleMesh};
 const PROBE_VAR: &str = "SNELL_EMBREE_PROBE";
 
 /// Ways a ray reaches Embree.
-const MODES: [&str; 5] = ["single", "occluded", "packet4", "packet8", "packet16"];
+const MODES: [&str; 8] =
+    ["single", "occluded", "packet4", "packet8", "packet16", "occluded4", "occluded8", "occluded16"];
 
 /// A triangle in the plane x = 0, facing +x, and one in z = 0, facing +z.
 fn targets() -> Vec<Shape> {
@@ -47,16 +48,20 @@ fn scaled_instance(s: f32) -> (Vec<Shape>, Vec<Instance>) {
 /// Traces `ray` by `mode`, unchecked, as `probe_child` does; `Some(hit)` or `None`.
 fn trace_unchecked(accel: &EmbreeAccel, mode: &str, ray: &Ray) -> Option<bool> {
     let mut hits = [None; 16];
+    let mut occluded = [false; 16];
     let rays = [*ray; 16];
     match mode {
         "single" => return Some(accel.intersect1(ray).is_some()),
         "occluded" => return Some(accel.occluded1(ray)),
+        "occluded4" => accel.occluded4_lanes(&rays[..4], &mut occluded[..4], |_| true),
+        "occluded8" => accel.occluded8_lanes(&rays[..8], &mut occluded[..8], |_| true),
+        "occluded16" => accel.occluded16_lanes(&rays, &mut occluded, |_| true),
         "packet4" => accel.intersect4_lanes(&rays[..4], &mut hits[..4], |_| true),
         "packet8" => accel.intersect8_lanes(&rays[..8], &mut hits[..8], |_| true),
         "packet16" => accel.intersect16_lanes(&rays, &mut hits, |_| true),
         _ => return None,
     }
-    Some(hits[0].is_some())
+    Some(hits[0].is_some() || occluded[0])
 }
 
 #[test]
@@ -77,6 +82,9 @@ fn probe_child() {
         let mut packet = [None; 8];
         embree.intersect8(&[ray; 8], &mut packet);
         assert!(packet.iter().all(|p| p.is_some() == e.is_some()));
+        let mut occluded = [e.is_none(); 16];
+        embree.occluded16(&[ray; 16], &mut occluded);
+        assert!(occluded.iter().all(|&o| o == e.is_some()), "{occluded:?}");
         println!("probe: {}", if e.is_some() { "hit" } else { "miss" });
         return;
     }
@@ -174,20 +182,22 @@ fn both_backends_agree_at_the_bound() {
     }
     let batch: Vec<Ray> = rays.iter().map(|r| r.0).collect();
     let mut packets = vec![None; batch.len()];
+    let mut occluded = vec![false; batch.len()];
     for width in [4, 8, 16] {
-        for (r, h) in batch.chunks(width).zip(packets.chunks_mut(width)) {
+        for ((r, h), o) in batch.chunks(width).zip(packets.chunks_mut(width)).zip(occluded.chunks_mut(width)) {
             match width {
-                4 => embree.intersect4(r, h),
-                8 => embree.intersect8(r, h),
-                _ => embree.intersect16(r, h),
-            }
+                4 => (embree.intersect4(r, h), embree.occluded4(r, o)),
+                8 => (embree.intersect8(r, h), embree.occluded8(r, o)),
+                _ => (embree.intersect16(r, h), embree.occluded16(r, o)),
+            };
         }
-        for (k, ((ray, hits), packet)) in rays.iter().zip(&packets).enumerate() {
+        for (k, (((ray, hits), packet), occluded)) in rays.iter().zip(&packets).zip(&occluded).enumerate() {
             let (e, b) = (embree.intersect(ray), bvh.intersect(ray));
             assert_eq!(e.is_some(), *hits, "Embree, ray {k} {ray:?}");
             assert_eq!(b.is_some(), *hits, "BVH, ray {k} {ray:?}");
             assert_eq!(packet.is_some(), *hits, "Embree packet of {width}, ray {k} {ray:?}");
             assert_eq!(embree.occluded(ray), *hits, "Embree occlusion, ray {k}");
+            assert_eq!(*occluded, *hits, "Embree occlusion packet of {width}, ray {k} {ray:?}");
             assert_eq!(bvh.occluded(ray), *hits, "BVH occlusion, ray {k}");
             if let (Some(e), Some(b), Some(p)) = (e, b, packet) {
                 assert_eq!((e.geom_id, e.prim_id), (b.geom_id, b.prim_id), "ray {k}");
