@@ -44,6 +44,7 @@
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 mod avx2;
+mod batch;
 mod builder;
 mod intersect;
 mod leaf;
@@ -62,6 +63,8 @@ pub use two_level::TwoLevel;
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_batch;
 #[cfg(test)]
 mod tests_offset;
 #[cfg(test)]
@@ -276,6 +279,10 @@ impl Accel for Bvh {
 
     fn occluded(&self, ray: &Ray) -> bool {
         self.any_hit(ray)
+    }
+
+    fn occluded_batch(&self, rays: &[Ray], occluded: &mut [bool]) {
+        self.any_hit_batch(rays, occluded);
     }
 
     fn info(&self) -> AccelInfo {

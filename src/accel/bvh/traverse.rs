@@ -29,7 +29,7 @@ use crate::geom::{Hit, Ray, triangle_normal};
 
 /// The per-ray constants of the slab test.
 #[derive(Clone, Copy, Debug)]
-struct Slab {
+pub(super) struct Slab {
     /// Per axis, the origin coordinate in all four lanes.
     o: [Vec4; 3],
     /// Per axis, `1/d` scaled down in magnitude (for entry distances), in all lanes.
@@ -42,7 +42,7 @@ struct Slab {
 }
 
 impl Slab {
-    fn new(ray: &Ray) -> Self {
+    pub(super) fn new(ray: &Ray) -> Self {
         let inv = ray.d.recip();
         let (near, far) = (inv * (1.0 - 2.0 * gamma(4)), inv * (1.0 + 2.0 * gamma(4)));
         Slab {
@@ -58,7 +58,7 @@ impl Slab {
     /// set when child `i` is hit, and entry `i` of the array is its entry distance.
     /// An unused slot (min = +∞, max = −∞) is never hit.
     #[inline(always)]
-    fn enter(&self, node: &WideNode, t_max: f32) -> (u32, [f32; WIDTH]) {
+    pub(super) fn enter(&self, node: &WideNode, t_max: f32) -> (u32, [f32; WIDTH]) {
         let mut mask = 0;
         let mut entry = [0.0; WIDTH];
         for (g, out) in entry.chunks_exact_mut(4).enumerate().take(GROUPS) {
