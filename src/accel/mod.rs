@@ -145,8 +145,9 @@ pub struct AccelOptions {
     pub quality: BuildQuality,
     /// Embree's `RTC_SCENE_FLAG_ROBUST`: slower, but no hits lost on edges and vertices.
     pub robust: bool,
-    /// Embree's packet width for [`Accel::intersect_batch`]: 1 (single rays), 4, 8 or
-    /// 16; `None` takes the widest the library runs natively.
+    /// Embree's packet width for [`Accel::intersect_batch`] and
+    /// [`Accel::occluded_batch`]: 1 (single rays), 4, 8 or 16; `None` takes the widest
+    /// the library runs natively.
     pub packet_width: Option<usize>,
     /// Our BVH's build parameters.
     pub bvh: bvh::BvhOptions,

@@ -158,7 +158,8 @@ impl EmbreeAccel {
         &self.device
     }
 
-    /// The packet width [`Accel::intersect_batch`] uses (see [`AccelOptions::packet_width`]).
+    /// The packet width [`Accel::intersect_batch`] and [`Accel::occluded_batch`] use
+    /// (see [`AccelOptions::packet_width`]).
     #[must_use]
     pub fn packet_width(&self) -> usize {
         self.packet_width
