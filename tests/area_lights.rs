@@ -176,6 +176,42 @@ fn area_light_renders_are_deterministic_and_agree_across_backends() {
 }
 
 #[test]
+fn batched_shadow_rays_give_the_bits_of_single_rays() {
+    // Each light's shadow rays from a shading point are answered together, by Embree as
+    // packets; with packets off (width 1), one by one. The showcase under its area
+    // lights, and the Cornell box lit by its panel: the same pixels either way. (Our
+    // BVH's batch traversal is checked against its single rays in its own tests.)
+    // 16 samples per light: two packets of 8 (batches start at a full packet).
+    let mut area = snell::scene::builtin::showcase_area();
+    (area.settings.width, area.settings.height, area.settings.spp) = (48, 36, 4);
+    area.settings.light_samples = Some(16);
+    let cornell = crate::util::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.toml"));
+    let mut cornell = cornell.unwrap();
+    (cornell.settings.width, cornell.settings.height, cornell.settings.spp) = (32, 32, 1);
+    cornell.settings.light_samples = Some(13);
+    for (name, s) in [("showcase-area", &area), ("cornell-box", &cornell)] {
+        for backend in Backend::available().iter().copied().filter(|b| b.name() != "bvh") {
+            let film = |width: Option<usize>| {
+                let options = snell::accel::AccelOptions {
+                    backend,
+                    packet_width: width,
+                    ..snell::integrator::accel_options(&s.settings)
+                };
+                let accel = snell::accel::build(&s.shapes, &options).unwrap();
+                // Camera rays one by one in both, so that only the shadow rays differ.
+                let single_camera = snell::integrator::RenderOptions { camera_packets: false, ..Default::default() };
+                let r = snell::integrator::render_with(s, accel.as_ref(), &single_camera).unwrap();
+                (r.film, r.stats.shadow_rays)
+            };
+            let (batched, rays) = film(None);
+            let (single, single_rays) = film(Some(1));
+            assert!(batched.pixels() == single.pixels(), "{name} on {backend}");
+            assert_eq!(rays, single_rays, "{name} on {backend}");
+        }
+    }
+}
+
+#[test]
 fn area_light_half_hidden_by_an_edge_gives_half_its_light() {
     // A half-plane x < 0 at height h/2 over the point under a disk's centre hides the
     // half of the disk with x < 0: exactly half the irradiance, the middle of the

@@ -48,6 +48,13 @@ pub trait Accel: Send + Sync {
         }
     }
 
+    /// The fewest rays for which [`Accel::occluded_batch`] is faster than as many
+    /// [`Accel::occluded`] calls (`usize::MAX`: never, the default), so that callers
+    /// batch only where it pays.
+    fn occlusion_batch_size(&self) -> usize {
+        usize::MAX
+    }
+
     /// What was built, and what it costs.
     fn info(&self) -> AccelInfo;
 }

@@ -548,6 +548,14 @@ impl Accel for EmbreeAccel {
         }
     }
 
+    /// A full packet: 8 rays (AVX2) through `rtcOccluded8` take 0.56 the time of 8
+    /// `rtcOccluded1` calls on the dragon, 16 rays 0.57; 4 rays through `rtcOccluded4`,
+    /// 0.79 in the bench but no gain in a render's shadow rays (`snell bench`'s
+    /// `area-shadow` rows; renders of `showcase-area` at 4, 8 and 16 samples).
+    fn occlusion_batch_size(&self) -> usize {
+        if self.packet_width >= 8 { self.packet_width } else { usize::MAX }
+    }
+
     fn info(&self) -> AccelInfo {
         self.info.clone()
     }

@@ -13,7 +13,15 @@
 //! irradiance L(ω)·weight/N. The emitting meshes, one light ([`MeshLight`]), give
 //! `samples` points on their triangles, each of irradiance Lₑ(x)·weight/N toward a
 //! point just off the triangle, so that the emitter does not shadow its own light.
+//!
+//! The shadow rays of one light's samples at one point leave together ([`ShadowBatch`],
+//! Embree's occlusion packets) when they are enough for the backend to answer them
+//! faster ([`crate::accel::Accel::occlusion_batch_size`]: a full packet of 8 on
+//! Embree, never on our BVH, whose batch traversal gains too little), the same bits as
+//! one at a time; point lights' single rays, and every ray with transmissive shadows
+//! (which follows each through the glass it meets), go one by one.
 
+use super::shadow_batch::ShadowBatch;
 use super::{Branch, Shading, Whitted};
 use crate::accel::Hit;
 use crate::color::Rgb;
@@ -73,6 +81,7 @@ impl Whitted<'_> {
         if let (Some(map), Some((light, color))) = (&self.environment, &self.environment_light) {
             let shift = shift(seed, self.scene.lights.len());
             let n = self.light_samples.unwrap_or(light.samples).max(1);
+            let mut batch = self.batch(n, l);
             for i in 0..n {
                 let Some(x) = light.sample(s.normals.ns, stratified(i, n, shift)) else { continue };
                 let radiance = map.radiance(x.wi, 0.0);
@@ -80,12 +89,16 @@ impl Whitted<'_> {
                     continue;
                 }
                 let sample = LightSample { wi: x.wi, position: None, irradiance: radiance * (x.weight / n as f32) };
-                self.add_light(s, &sample, color, &mut albedo, &mut l, wl, stats);
+                self.add_sample(s, &sample, color, &mut albedo, (&mut l, &mut batch), wl, stats);
+            }
+            if let Some(b) = batch {
+                l = b.finish(self.accel, stats);
             }
         }
         if let Some((light, color)) = &self.mesh_light {
             let shift = shift(seed, self.scene.lights.len() + 1);
             let n = self.light_samples.unwrap_or(light.samples).max(1);
+            let mut batch = self.batch(n, l);
             for i in 0..n {
                 let Some(x) = light.sample(s.sp.p, stratified(i, n, shift)) else { continue };
                 // Behind the surface: no texture lookup (add_light would refuse it too).
@@ -98,7 +111,10 @@ impl Whitted<'_> {
                 }
                 let irradiance = radiance * (x.weight / n as f32);
                 let sample = LightSample { wi: x.wi, position: Some(x.target), irradiance };
-                self.add_light(s, &sample, color, &mut albedo, &mut l, wl, stats);
+                self.add_sample(s, &sample, color, &mut albedo, (&mut l, &mut batch), wl, stats);
+            }
+            if let Some(b) = batch {
+                l = b.finish(self.accel, stats);
             }
         }
         l
@@ -119,10 +135,14 @@ impl Whitted<'_> {
     ) {
         let n = self.light_samples.unwrap_or(area.samples).max(1);
         let per_sample = area.radiance / n as f32;
+        let mut batch = self.batch(n, *l);
         for i in 0..n {
             let Some(x) = area.shape.sample(s.sp.p, stratified(i, n, shift)) else { continue };
             let sample = LightSample { wi: x.wi, position: Some(x.point), irradiance: per_sample * x.weight };
-            self.add_light(s, &sample, color, albedo, l, wl, stats);
+            self.add_sample(s, &sample, color, albedo, (l, &mut batch), wl, stats);
+        }
+        if let Some(b) = batch {
+            *l = b.finish(self.accel, stats);
         }
     }
 
@@ -142,22 +162,63 @@ impl Whitted<'_> {
         wl: &R::Wavelengths,
         stats: &mut RenderStats,
     ) {
-        let normals = &s.normals;
-        if normals.ng.dot(sample.wi) <= 0.0 || normals.ns.dot(sample.wi) <= 0.0 {
-            return;
-        }
-        let Some(brdf): Option<Brdf> = s.model.eval(normals.ns, -s.d, sample.wi) else { return };
-        let cos = normals.ns.dot(sample.wi).max(0.0);
-        let albedo = albedo.get_or_insert_with(|| R::albedo(&brdf, wl));
-        let f = R::reflected(&brdf, albedo, cos, R::light(sample.irradiance, color, wl));
-        if f.is_black() {
-            return;
-        }
+        let Some(f) = self.reflected(s, sample, color, albedo, wl) else { return };
         match self.visibility(&s.sp, sample, wl, stats) {
             Visibility::Blocked => {}
             Visibility::Clear => *l += f,
             Visibility::Filtered(t) => *l += f * t,
         }
+    }
+
+    /// A batch for a light's `n` samples, adding to `sum`, where batches pay
+    /// ([`Whitted::batch_from`]); `None` sends them one by one.
+    #[inline]
+    fn batch<R: Radiance>(&self, n: u32, sum: R) -> Option<ShadowBatch<R>> {
+        (n as usize >= self.batch_from).then(|| ShadowBatch::new(sum))
+    }
+
+    /// [`Self::add_light`] to `l`, or through `batch` when there is one (the sum is then
+    /// the batch's, until it finishes): the shadow ray waits to be answered with the
+    /// light's other samples.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn add_sample<R: Radiance>(
+        &self,
+        s: &Shading,
+        sample: &LightSample,
+        color: &LightColor,
+        albedo: &mut Option<R::Albedo>,
+        (l, batch): (&mut R, &mut Option<ShadowBatch<R>>),
+        wl: &R::Wavelengths,
+        stats: &mut RenderStats,
+    ) {
+        let Some(batch) = batch else { return self.add_light(s, sample, color, albedo, l, wl, stats) };
+        if let Some(f) = self.reflected(s, sample, color, albedo, wl) {
+            batch.push(f, self.shadow_ray(&s.sp, sample), self.accel, stats);
+        }
+    }
+
+    /// f_r·E⊥·cosθ of one light sample at the hit `s`, before its shadow ray: `None` for
+    /// lights behind the surface (geometric or shaded normal) and materials that reflect
+    /// none of it.
+    #[inline]
+    fn reflected<R: Radiance>(
+        &self,
+        s: &Shading,
+        sample: &LightSample,
+        color: &LightColor,
+        albedo: &mut Option<R::Albedo>,
+        wl: &R::Wavelengths,
+    ) -> Option<R> {
+        let normals = &s.normals;
+        if normals.ng.dot(sample.wi) <= 0.0 || normals.ns.dot(sample.wi) <= 0.0 {
+            return None;
+        }
+        let brdf: Brdf = s.model.eval(normals.ns, -s.d, sample.wi)?;
+        let cos = normals.ns.dot(sample.wi).max(0.0);
+        let albedo = albedo.get_or_insert_with(|| R::albedo(&brdf, wl));
+        let f = R::reflected(&brdf, albedo, cos, R::light(sample.irradiance, color, wl));
+        (!f.is_black()).then_some(f)
     }
 
     /// What branch `b` sees of the area lights before its closest hit `hit` (or before

@@ -64,6 +64,7 @@ use crate::{Error, Result};
 
 mod direct;
 mod emitters;
+mod shadow_batch;
 
 /// A branch of the ray tree waiting to be traced.
 #[derive(Clone, Copy, Debug)]
@@ -197,6 +198,10 @@ pub(super) struct Whitted<'a> {
     environment_light: Option<(EnvironmentLight, LightColor)>,
     /// The emitting meshes as one light, and its colour (D65, as emission is).
     mesh_light: Option<(MeshLight, LightColor)>,
+    /// A light's samples at a point go through [`shadow_batch::ShadowBatch`] when they
+    /// are at least this many (the backend's [`Accel::occlusion_batch_size`]) and
+    /// shadows are not transmissive.
+    batch_from: usize,
 }
 
 /// A hit being shaded: where it is, how the ray meets it, and the material's model
@@ -255,6 +260,7 @@ impl<'a> Whitted<'a> {
             split: false,
             textures,
             mesh_light,
+            batch_from: if s.transmissive_shadows { usize::MAX } else { accel.occlusion_batch_size() },
             light_colors: scene.lights.iter().map(|l| LightColor::new(l.illuminant())).collect(),
             environment,
             environment_light,
