@@ -465,3 +465,33 @@ fn compare_reports_the_error_and_the_mean_colours_of_a_region() {
     assert_eq!((code, err.lines().count()), (Some(2), 1), "{err}");
     assert!(err.contains("missing.exr"), "{err}");
 }
+
+#[cfg(feature = "cli")]
+#[test]
+fn environment_light_from_the_command_line_replaces_the_default_lights() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write(d, "quad.obj", QUAD);
+    let rays = |extra: &[&str]| {
+        let mut args = vec!["render", "quad.obj", "-o", "out.exr", "--width", "8", "--height", "8", "--spp", "1"];
+        args.extend(extra);
+        let (code, out, err) = snell(&args, d);
+        assert_eq!(code, Some(0), "{err}");
+        let line = out.lines().find(|l| l.starts_with("rays: ")).expect("a rays line").to_string();
+        let number = |what: &str| -> u64 {
+            let before = line.split(&format!(" {what}")).next().unwrap();
+            before.rsplit([' ', ',']).next().unwrap().parse().unwrap()
+        };
+        (number("camera"), number("shadow"))
+    };
+    // The default key and fill: at most two shadow rays per camera ray; the sky lighting
+    // the quad instead: 5 per hit, so a multiple of 5, and more than the rig's.
+    let (camera, rig) = rays(&[]);
+    let (_, sky) = rays(&["--environment", "0.5", "--environment-light", "5"]);
+    assert!(rig <= 2 * camera && rig > 0 && sky % 5 == 0 && sky > rig, "rig {rig}, sky {sky}");
+    let (_, backdrop) = rays(&["--environment", "0.5"]);
+    assert_eq!(backdrop, rig, "a backdrop alone keeps the key and fill");
+    let (code, _, err) = snell(&["render", "quad.obj", "-o", "o.png", "--environment-light"], d);
+    assert_eq!(code, Some(2), "{err}");
+    assert_eq!(err.trim(), "snell: --environment-light: the scene has no environment (give --environment FILE|COLOR)");
+}

@@ -33,12 +33,31 @@ pub fn add_defaults(scene: &mut Scene) {
         let aspect = scene.settings.width.max(1) as f32 / scene.settings.height.max(1) as f32;
         scene.camera = Some(framing_camera(center, radius, aspect));
     }
-    // An environment that lights the scene is its light.
+    add_lights(scene, center, radius);
+}
+
+/// The key and fill, when `scene` has no lights, its environment lights nothing and no
+/// emitter is a lamp (an environment that lights the scene is its light).
+fn add_lights(scene: &mut Scene, center: Vec3, radius: f32) {
     let lit = scene.environment.as_ref().is_some_and(|e| e.light.is_some());
     if scene.lights.is_empty() && !lit && !has_lamp(scene) {
         let camera = scene.camera.as_ref().map_or_else(|| framing_camera(center, radius, 1.0), Clone::clone);
         scene.lights = light_rig(&camera, center, radius);
+        scene.default_lights = true;
     }
+}
+
+/// Applies the default-lights rule again after the scene's environment changed (the
+/// command line's `--environment`, `--environment-light`): the key and fill go when
+/// the environment now lights the scene, and come when it no longer does and nothing
+/// else lights it. Lights of the scene's own stay.
+pub fn relight(scene: &mut Scene) {
+    if scene.default_lights {
+        scene.lights.clear();
+        scene.default_lights = false;
+    }
+    let (center, radius) = bounding_sphere(scene);
+    add_lights(scene, center, radius);
 }
 
 /// The camera a render sees `scene` through: its own, or (for scenes made in code
@@ -148,6 +167,28 @@ mod tests {
         let forward = c.to_world.transform_vector3(-Vec3::Z);
         let to_center = (Vec3::ZERO - c.to_world.transform_point3(Vec3::ZERO)).normalize();
         assert!(forward.dot(to_center) > 0.9999);
+    }
+
+    #[test]
+    fn relighting_follows_the_environment() {
+        let mut s = quad_scene(Vec3::ZERO);
+        add_defaults(&mut s);
+        assert!(s.default_lights && s.lights.len() == 2);
+        let mut sky = crate::shading::environment::Environment::color(Rgb::ONE);
+        sky.light = Some(16);
+        s.environment = Some(sky);
+        relight(&mut s);
+        assert!(s.lights.is_empty() && !s.default_lights, "the sky lights the scene");
+        s.environment.as_mut().unwrap().light = None;
+        relight(&mut s);
+        assert!(s.default_lights && s.lights.len() == 2, "a backdrop alone: the rig again");
+        // A scene's own lights stay whatever the environment does.
+        let mut own = quad_scene(Vec3::ZERO);
+        own.lights = vec![s.lights[0].clone()];
+        own.environment = s.environment.clone();
+        own.environment.as_mut().unwrap().light = Some(4);
+        relight(&mut own);
+        assert_eq!(own.lights.len(), 1);
     }
 
     #[test]

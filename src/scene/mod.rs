@@ -77,6 +77,9 @@ pub struct Scene {
     pub materials: Vec<Material>,
     /// Light sources.
     pub lights: Vec<Light>,
+    /// `lights` are the default key and fill ([`defaults`]), made because nothing else
+    /// lit the scene.
+    pub default_lights: bool,
     /// What rays that leave the scene see (`None`: black).
     pub environment: Option<Environment>,
     /// The camera (`None`: a default one framing the scene is made at render time).

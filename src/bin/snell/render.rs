@@ -35,6 +35,12 @@ pub struct RenderArgs {
     /// number); replaces the scene file's `[environment]`.
     #[arg(long, value_name = "FILE|COLOR", value_parser = parse_environment)]
     environment: Option<Environment>,
+    /// The environment (this command's or the scene file's) also lights the scene, by
+    /// SAMPLES shadow rays per shading point (default 16), in place of the default key
+    /// and fill lights; a scene's own lights stay.
+    #[arg(long, value_name = "SAMPLES", num_args = 0..=1, default_missing_value = "16",
+          value_parser = clap::value_parser!(u32).range(1..=4096))]
+    environment_light: Option<u32>,
     #[command(flatten)]
     settings: SettingsArgs,
 }
@@ -159,6 +165,7 @@ impl RenderArgs {
             no_packets: false,
             up: None,
             environment: None,
+            environment_light: None,
             settings: SettingsArgs::default(),
         }
     }
@@ -172,6 +179,15 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let mut scene = scene(args)?;
     if let Some(env) = &args.environment {
         scene.environment = Some(env.clone());
+    }
+    if let Some(samples) = args.environment_light {
+        let Some(env) = scene.environment.as_mut() else {
+            anyhow::bail!("--environment-light: the scene has no environment (give --environment FILE|COLOR)");
+        };
+        env.light = Some(samples);
+    }
+    if args.environment.is_some() || args.environment_light.is_some() {
+        snell::scene::defaults::relight(&mut scene);
     }
     scene.settings.apply(&args.settings.overrides());
     scene.settings.check()?;
