@@ -117,7 +117,8 @@ impl AliasTable {
         let mut scaled: Vec<f64> = p.iter().map(|x| x * n as f64).collect();
         let mut bins = vec![(1.0f32, 0u32); n];
         let (mut small, mut large): (Vec<usize>, Vec<usize>) = (0..n).partition(|&i| scaled[i] < 1.0);
-        while let (Some(s), Some(&l)) = (small.pop(), large.last()) {
+        while let (Some(&s), Some(&l)) = (small.last(), large.last()) {
+            small.pop();
             bins[s] = (scaled[s] as f32, l as u32);
             scaled[l] -= 1.0 - scaled[s];
             if scaled[l] < 1.0 {
@@ -151,9 +152,10 @@ impl AliasTable {
         let n = self.bins.len();
         let x = f64::from(u) * n as f64;
         let i = (x as usize).min(n - 1);
-        let frac = (x - i as f64).clamp(0.0, 1.0) as f32;
-        let (q, alias) = self.bins[i];
         let below = 1.0 - f32::EPSILON / 2.0;
+        // Below 1 in f32 too, so that a bin kept whole (q = 1) is never left for its alias.
+        let frac = ((x - i as f64) as f32).clamp(0.0, below);
+        let (q, alias) = self.bins[i];
         if frac < q { (i, (frac / q).min(below)) } else { (alias as usize, ((frac - q) / (1.0 - q)).min(below)) }
     }
 
@@ -174,7 +176,8 @@ pub struct MeshLight {
     table: AliasTable,
     /// Shadow rays per shading point.
     pub samples: u32,
-    /// Estimated emitted power, π·Σ A·luminance(mean Lₑ) (W, in luminance).
+    /// Estimated power emitted from each side, π·Σ A·luminance(mean Lₑ) (W, in
+    /// luminance).
     pub power: f64,
 }
 
