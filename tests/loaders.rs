@@ -354,6 +354,7 @@ fn loaders_scene_files_load() {
         ("mirror-glass.toml", 8, 2, 7),
         ("cornell-box.toml", 8, 0, 6), // lit by its lamp panel
         ("conductors.toml", 8, 2, 8),
+        ("lecture-spheres.toml", 5, 2, 5),
     ];
     for (file, shapes, lights, materials) in expect {
         let (s, warnings) = load(&scenes_dir().join(file));
