@@ -287,9 +287,12 @@ impl MeshLight {
             .then(|| SphericalTriangle::new(p, [a, b, c]))
             .flatten()
             .filter(|s| SOLID_ANGLE_RANGE.contains(&s.solid_angle()));
-        let (bary, weight) = match spherical {
-            Some(s) => (plane_hit(p, s.sample((u0, u.1))?, [a, b, c])?, (s.solid_angle() / f64::from(pmf)) as f32),
-            None => (square_to_triangle(u0, u.1), f32::NAN),
+        // By solid angle, 1/pdf(ω) = Ω/P whatever the direction.
+        let (bary, by_solid_angle) = match spherical {
+            Some(s) => {
+                (plane_hit(p, s.sample((u0, u.1))?, [a, b, c])?, Some((s.solid_angle() / f64::from(pmf)) as f32))
+            }
+            None => (square_to_triangle(u0, u.1), None),
         };
         let point = bary[0] * a + bary[1] * b + bary[2] * c;
         let to = point - p;
@@ -300,7 +303,7 @@ impl MeshLight {
         }
         let wi = to / distance;
         // By area: 1/pdf(ω) = A·|cos θₓ|/(d²·P).
-        let weight = if weight.is_nan() { 0.5 * twice_area * ng.dot(wi).abs() / (d2 * pmf) } else { weight };
+        let weight = by_solid_angle.unwrap_or_else(|| 0.5 * twice_area * ng.dot(wi).abs() / (d2 * pmf));
         if !(weight > 0.0 && weight.is_finite()) {
             return None;
         }

@@ -54,6 +54,14 @@ impl Normals {
         }
     }
 
+    /// Whether light arriving from the unit direction `wi` reaches the side the ray came
+    /// from: above both the geometric and the shading surface.
+    #[inline]
+    #[must_use]
+    pub fn sees(&self, wi: Vec3) -> bool {
+        self.ng.dot(wi) > 0.0 && self.ns.dot(wi) > 0.0
+    }
+
     /// cosθ₁ = −d·n_s, the incidence cosine the shading models use (> 0).
     #[must_use]
     pub fn cos_theta(&self, d: Vec3) -> f32 {

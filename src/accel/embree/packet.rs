@@ -12,6 +12,16 @@ use super::{EmbreeAccel, sys, to_hit};
 use crate::accel::Hit;
 use crate::geom::{Ray, shadow_t_max};
 
+/// Lane `$i` of the SoA packet ray `$r` set to `$ray`, its range ending at `$tfar`, every
+/// mask bit on.
+macro_rules! set_lane {
+    ($r:expr, $i:expr, $ray:expr, $tfar:expr) => {
+        ($r.org_x[$i], $r.org_y[$i], $r.org_z[$i]) = ($ray.o.x, $ray.o.y, $ray.o.z);
+        ($r.dir_x[$i], $r.dir_y[$i], $r.dir_z[$i]) = ($ray.d.x, $ray.d.y, $ray.d.z);
+        ($r.tnear[$i], $r.tfar[$i], $r.mask[$i]) = ($ray.t_min, $tfar, u32::MAX);
+    };
+}
+
 /// Packet queries of width `$n` over `rtcIntersect$n` with `RTCRayHit$n`.
 macro_rules! packet_intersect {
     ($name:ident, $lanes:ident, $n:literal, $rayhit:ident, $valid:ident, $call:ident) => {
@@ -39,9 +49,7 @@ macro_rules! packet_intersect {
                             continue;
                         }
                         valid.0[i] = -1;
-                        (r.org_x[i], r.org_y[i], r.org_z[i]) = (ray.o.x, ray.o.y, ray.o.z);
-                        (r.dir_x[i], r.dir_y[i], r.dir_z[i]) = (ray.d.x, ray.d.y, ray.d.z);
-                        (r.tnear[i], r.tfar[i], r.mask[i]) = (ray.t_min, ray.t_max, u32::MAX);
+                        set_lane!(r, i, ray, ray.t_max);
                         h.geomID[i] = sys::RTC_INVALID_GEOMETRY_ID;
                         h.instID[0][i] = sys::RTC_INVALID_GEOMETRY_ID;
                     }
@@ -94,9 +102,7 @@ macro_rules! packet_occluded {
                         continue;
                     }
                     valid.0[i] = -1;
-                    (r.org_x[i], r.org_y[i], r.org_z[i]) = (ray.o.x, ray.o.y, ray.o.z);
-                    (r.dir_x[i], r.dir_y[i], r.dir_z[i]) = (ray.d.x, ray.d.y, ray.d.z);
-                    (r.tnear[i], r.tfar[i], r.mask[i]) = (ray.t_min, shadow_t_max(ray.t_max), u32::MAX);
+                    set_lane!(r, i, ray, shadow_t_max(ray.t_max));
                 }
                 #[cfg(embree3)]
                 {

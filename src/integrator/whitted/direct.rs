@@ -102,7 +102,7 @@ impl Whitted<'_> {
             for i in 0..n {
                 let Some(x) = light.sample(s.sp.p, stratified(i, n, shift)) else { continue };
                 // Behind the surface: no texture lookup (add_light would refuse it too).
-                if s.normals.ng.dot(x.wi) <= 0.0 || s.normals.ns.dot(x.wi) <= 0.0 {
+                if !s.normals.sees(x.wi) {
                     continue;
                 }
                 let radiance = self.mesh_emission(light, &x);
@@ -211,7 +211,7 @@ impl Whitted<'_> {
         wl: &R::Wavelengths,
     ) -> Option<R> {
         let normals = &s.normals;
-        if normals.ng.dot(sample.wi) <= 0.0 || normals.ns.dot(sample.wi) <= 0.0 {
+        if !normals.sees(sample.wi) {
             return None;
         }
         let brdf: Brdf = s.model.eval(normals.ns, -s.d, sample.wi)?;
