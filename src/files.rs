@@ -6,10 +6,18 @@
 //! file is opened without blocking (`O_NONBLOCK`, which regular files ignore) and
 //! checked on the open handle, so a path swapped for a FIFO after the check cannot
 //! hang the loader either.
+//!
+//! A process that needs to know what it read (a render in parts, whose parts must come
+//! from the same scene) turns on the [digest log](log_digests): from then on every file
+//! read is hashed (SHA-256) and listed by path, and [`content_hash`] sums the list up.
 
+use std::collections::BTreeMap;
 use std::fmt;
 use std::io::Read;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use sha2::{Digest, Sha256};
 
 /// Why a file could not be read. Its `Display` is one line, without the path: callers
 /// put the path in front (`Error::Load` does).
@@ -109,12 +117,91 @@ pub fn read(path: &Path) -> Result<Vec<u8>, ReadError> {
     }
     let mut bytes = Vec::with_capacity(usize::try_from(meta.len()).unwrap_or(0));
     file.read_to_end(&mut bytes)?;
+    if logging() {
+        let digest: [u8; 32] = Sha256::digest(&bytes).into();
+        let path = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+        if let Some(log) = log().as_mut() {
+            log.insert(path, digest);
+        }
+    }
     Ok(bytes)
+}
+
+/// The digest log: every file [`read`] since [`log_digests`], by absolute path
+/// (`None`: off).
+static LOG: Mutex<Option<BTreeMap<PathBuf, [u8; 32]>>> = Mutex::new(None);
+
+fn log() -> std::sync::MutexGuard<'static, Option<BTreeMap<PathBuf, [u8; 32]>>> {
+    LOG.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+fn logging() -> bool {
+    log().is_some()
+}
+
+/// Turns on the process's digest log (emptying it): every file [`read`] from now on
+/// is hashed with SHA-256 and listed, for [`logged_digests`]. It costs one hash per
+/// file read, so only a process that needs the list turns it on.
+pub fn log_digests() {
+    *log() = Some(BTreeMap::new());
+}
+
+/// The files [`read`] since [`log_digests`], by absolute path, with their SHA-256;
+/// empty when the log is off.
+#[must_use]
+pub fn logged_digests() -> Vec<(PathBuf, [u8; 32])> {
+    log().as_ref().map(|l| l.iter().map(|(p, d)| (p.clone(), *d)).collect()).unwrap_or_default()
+}
+
+/// The SHA-256 of the file `path`, read as [`read`] reads it.
+///
+/// # Errors
+/// As [`read`].
+pub fn digest(path: &Path) -> Result<[u8; 32], ReadError> {
+    Ok(Sha256::digest(read(path)?).into())
+}
+
+/// One hash of a set of files and a label: SHA-256 over the label and, sorted, each
+/// file's path relative to `base` (absolute when it is not under it) and its digest, as
+/// 64 hex digits. Files moved together with their base, as a scene's folder copied to
+/// another machine, keep the hash; a file changed, added, or renamed changes it.
+#[must_use]
+pub fn content_hash(label: &str, files: &[(PathBuf, [u8; 32])], base: &Path) -> String {
+    let mut entries: Vec<(String, [u8; 32])> =
+        files.iter().map(|(p, d)| (p.strip_prefix(base).unwrap_or(p).to_string_lossy().into_owned(), *d)).collect();
+    entries.sort();
+    entries.dedup();
+    let mut h = Sha256::new();
+    h.update(label.as_bytes());
+    h.update([0]);
+    for (path, digest) in &entries {
+        h.update(path.as_bytes());
+        h.update([0]);
+        h.update(digest);
+    }
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn content_hashes_see_contents_and_relative_names() {
+        let d = |b: &[u8]| -> [u8; 32] { Sha256::digest(b).into() };
+        let a = vec![(PathBuf::from("/x/s.toml"), d(b"a")), (PathBuf::from("/x/m/t.png"), d(b"t"))];
+        let moved = vec![(PathBuf::from("/y/m/t.png"), d(b"t")), (PathBuf::from("/y/s.toml"), d(b"a"))];
+        let h = content_hash("s.toml", &a, Path::new("/x"));
+        assert_eq!(h.len(), 64);
+        assert_eq!(h, content_hash("s.toml", &moved, Path::new("/y")), "the folder moved, in another order");
+        let changed = vec![(PathBuf::from("/x/s.toml"), d(b"a")), (PathBuf::from("/x/m/t.png"), d(b"u"))];
+        assert_ne!(h, content_hash("s.toml", &changed, Path::new("/x")));
+        let renamed = vec![(PathBuf::from("/x/s.toml"), d(b"a")), (PathBuf::from("/x/m/u.png"), d(b"t"))];
+        assert_ne!(h, content_hash("s.toml", &renamed, Path::new("/x")));
+        assert_ne!(h, content_hash("other", &a, Path::new("/x")));
+        // SHA-256 of "" is the well-known e3b0c442…
+        assert_eq!(&Sha256::digest(b"").iter().map(|b| format!("{b:02x}")).collect::<String>()[..8], "e3b0c442");
+    }
 
     #[test]
     fn regular_files_are_read_and_others_refused() {

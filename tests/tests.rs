@@ -12,6 +12,9 @@ mod dispersion;
 mod environment;
 mod environment_light;
 mod far;
+mod farm;
+#[cfg(feature = "cli")]
+mod farm_cli;
 mod files_and_messages;
 mod fuzz_replay;
 mod gltf_hardening;

@@ -8,6 +8,7 @@
 pub mod input;
 pub mod metrics;
 pub mod output;
+pub mod parts;
 pub mod srgb;
 
 use std::path::{Path, PathBuf};
@@ -44,15 +45,13 @@ impl ImageFormat {
     }
 }
 
-/// Where the image of an interrupted render goes: `out.png` → `out.partial.png`.
+/// Where a render keeps its checkpoint, the tiles done so far ([`parts`]): `out.png` →
+/// `out.partial.exr` (always EXR: linear floats, bit for bit, with the render's
+/// description).
 #[must_use]
 pub fn partial_path(path: &Path) -> PathBuf {
     let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    let name = match path.extension() {
-        Some(ext) => format!("{stem}.partial.{}", ext.to_string_lossy()),
-        None => format!("{stem}.partial"),
-    };
-    path.with_file_name(name)
+    path.with_file_name(format!("{stem}.partial.exr"))
 }
 
 /// A `width`×`height` image of linear RGB radiance, row-major, row 0 at the top.
@@ -140,8 +139,8 @@ mod tests {
     }
 
     #[test]
-    fn partial_paths_keep_the_extension() {
-        assert_eq!(partial_path(Path::new("out/x.png")), PathBuf::from("out/x.partial.png"));
+    fn partial_paths_are_exr() {
+        assert_eq!(partial_path(Path::new("out/x.png")), PathBuf::from("out/x.partial.exr"));
         assert_eq!(partial_path(Path::new("x.exr")), PathBuf::from("x.partial.exr"));
     }
 

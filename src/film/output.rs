@@ -357,7 +357,7 @@ mod tests {
         assert!(e.contains("unknown image format"), "{e}");
         assert!(f.write(&dir.path().join("missing/out.png")).is_err());
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
-        assert_eq!(crate::film::partial_path(&path), dir.path().join("out.partial.png"));
+        assert_eq!(crate::film::partial_path(&path), dir.path().join("out.partial.exr"));
     }
 
     #[test]

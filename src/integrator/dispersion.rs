@@ -113,8 +113,9 @@ pub(super) fn estimate(
     let (w, h) = ((s.width / 8).max(1), (s.height / 8).max(1));
     let rays = CameraRays::new(camera, w, h)?;
     let mut film = Film::new(w, h);
-    let options = RenderOptions { progress: None, cancel, camera_packets: true, tile_size: 16 };
-    let stats = tiles::render_tiles(whitted, accel, &rays, &mut film, Sampling { spp: 1, wavelengths: n }, &options);
+    let options = RenderOptions { cancel, ..RenderOptions::default() };
+    let (stats, _) =
+        tiles::render_tiles(whitted, accel, &rays, &mut film, Sampling { spp: 1, wavelengths: n }, &options);
     let samples = stats.camera_rays.max(1) as f64;
     let total = stats.total_rays().max(1) as f64;
     Ok(Estimate {

@@ -65,11 +65,39 @@ pub struct RenderOptions {
     pub camera_packets: bool,
     /// Tile edge in pixels.
     pub tile_size: u32,
+    /// Which tiles of the image to render, by index in scanline order
+    /// ([`crate::film::parts::TileGrid`]); `None`: all. The rest stay black: a part of
+    /// a render farm's image, or the tiles a cut render left.
+    pub tiles: Option<Arc<[bool]>>,
+    /// Told of the image and the tiles finished so far, now and then.
+    pub checkpoint: Option<Checkpoint>,
 }
+
+/// A render's checkpoints: at most every `every`, a render thread that has just
+/// finished a tile hands a copy of the image and of the tiles rendered (by index) to
+/// `save`, so that a process killed outright loses at most that much work.
+#[derive(Clone)]
+pub struct Checkpoint {
+    /// Least time between two checkpoints.
+    pub every: std::time::Duration,
+    /// Keeps a checkpoint (writes it to a file); called from a render thread, while the
+    /// others go on.
+    pub save: SaveCheckpoint,
+}
+
+/// What keeps a [`Checkpoint`]: given the image and which tiles (by index) are done.
+pub type SaveCheckpoint = Arc<dyn Fn(&Film, &[bool]) + Send + Sync>;
 
 impl Default for RenderOptions {
     fn default() -> Self {
-        RenderOptions { progress: None, cancel: None, camera_packets: true, tile_size: 16 }
+        RenderOptions {
+            progress: None,
+            cancel: None,
+            camera_packets: true,
+            tile_size: 16,
+            tiles: None,
+            checkpoint: None,
+        }
     }
 }
 
@@ -80,6 +108,8 @@ impl std::fmt::Debug for RenderOptions {
             .field("cancel", &self.cancel)
             .field("camera_packets", &self.camera_packets)
             .field("tile_size", &self.tile_size)
+            .field("tiles", &self.tiles.as_ref().map(|t| t.iter().filter(|b| **b).count()))
+            .field("checkpoint", &self.checkpoint.as_ref().map(|c| c.every))
             .finish()
     }
 }
@@ -99,10 +129,13 @@ pub struct Render {
     /// UV set past the last one kept; and, from [`render`]'s build, `quality = low` on
     /// our BVH and `threads` with Embree's build. The library prints nothing.
     pub warnings: Vec<String>,
+    /// Which tiles of the image this render rendered, by index in scanline order
+    /// ([`crate::film::parts::TileGrid`]).
+    pub rendered: Vec<bool>,
 }
 
 impl Render {
-    /// True when every tile was rendered (false after a cancellation).
+    /// True when every tile asked for was rendered (false after a cancellation).
     #[must_use]
     pub fn is_complete(&self) -> bool {
         self.stats.tiles_done == self.stats.tiles_total
@@ -225,15 +258,14 @@ fn render_on(pool: &rayon::ThreadPool, scene: &Scene, accel: &dyn Accel, options
     };
     whitted.set_split(split);
     let mut film = Film::new(s.width, s.height);
-    let stats = pool.install(|| {
+    let (mut stats, rendered) = pool.install(|| {
         let sampling = tiles::Sampling { spp: s.spp, wavelengths: wavelengths as usize };
         tiles::render_tiles(&whitted, accel, &camera, &mut film, sampling, options)
     });
-    let mut stats = stats;
     stats.wavelengths = wavelengths;
     stats.transport = why;
     stats.dispersion = dispersion;
     stats.frame = scene.frame_note();
     stats.lights = whitted.mesh_light_note();
-    Ok(Render { film, stats, accel: accel.info(), warnings })
+    Ok(Render { film, stats, accel: accel.info(), warnings, rendered })
 }

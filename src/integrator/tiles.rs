@@ -1,6 +1,8 @@
-//! The image in square tiles, rendered in parallel: every thread of the pool takes the
-//! next tile in scanline order until none are left (or the render is cancelled), so an
-//! interrupted render has its top rows done.
+//! The image in square tiles ([`TileGrid`]), rendered in parallel: every thread of the
+//! pool takes the next tile in scanline order until none are left (or the render is
+//! cancelled), so an interrupted render has its top rows done. A render may be asked for
+//! some tiles only ([`RenderOptions::tiles`]: a part, or what a cut render left), and
+//! hands the tiles it finished to [`RenderOptions::checkpoint`] now and then.
 //!
 //! Per tile, the camera rays of all its samples are generated first and intersected
 //! together ([`Accel::intersect_batch`]: Embree traces them as ray packets), then each
@@ -27,35 +29,9 @@ use super::whitted::{Primary, Stacks, Whitted};
 use crate::accel::{Accel, Hit};
 use crate::color::Rgb;
 use crate::film::Film;
+use crate::film::parts::{Tile, TileGrid};
 use crate::geom::Ray;
 use crate::shading::spectrum::{Spectrum, Wavelengths, capacity};
-
-/// A rectangle of pixels, `[x0, x1) × [y0, y1)`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Tile {
-    /// First column.
-    pub x0: u32,
-    /// First row.
-    pub y0: u32,
-    /// One past the last column.
-    pub x1: u32,
-    /// One past the last row.
-    pub y1: u32,
-}
-
-/// The tiles of a `width`×`height` image, `size` pixels square (smaller at the right
-/// and bottom edges), in scanline order.
-#[must_use]
-pub fn tiles(width: u32, height: u32, size: u32) -> Vec<Tile> {
-    let size = size.max(1);
-    let mut out = Vec::new();
-    for y0 in (0..height).step_by(size as usize) {
-        for x0 in (0..width).step_by(size as usize) {
-            out.push(Tile { x0, y0, x1: (x0 + size).min(width), y1: (y0 + size).min(height) });
-        }
-    }
-    out
-}
 
 /// The seed of camera sample `k` of pixel (`x`, `y`) in an image `width` wide: what its
 /// light samples draw from, the same in every render of the scene, whatever the tiles,
@@ -164,9 +140,10 @@ pub(super) struct Sampling {
     pub wavelengths: usize,
 }
 
-/// Renders every tile of `film` on the current rayon pool's threads, reporting each
-/// finished tile to the options' progress callback. Returns the merged statistics
-/// (render time included).
+/// Renders the tiles of `film` that the options ask for (all by default) on the current
+/// rayon pool's threads, reporting each finished tile to the options' progress callback
+/// and checkpointing as they ask. Returns the merged statistics (render time included)
+/// and which tiles were rendered.
 pub(super) fn render_tiles(
     whitted: &Whitted,
     accel: &dyn Accel,
@@ -174,7 +151,7 @@ pub(super) fn render_tiles(
     film: &mut Film,
     sampling: Sampling,
     options: &RenderOptions,
-) -> RenderStats {
+) -> (RenderStats, Vec<bool>) {
     let Sampling { spp, wavelengths } = sampling;
     let job = Job {
         whitted,
@@ -195,54 +172,64 @@ pub(super) fn render_tiles(
 }
 
 /// [`render_tiles`] with spectra of capacity `C` (any, for RGB transport).
-fn render_job<const C: usize>(job: &Job, film: &mut Film, options: &RenderOptions) -> RenderStats {
-    let (width, height) = (film.width(), film.height());
-    let all = tiles(width, height, options.tile_size);
+fn render_job<const C: usize>(job: &Job, film: &mut Film, options: &RenderOptions) -> (RenderStats, Vec<bool>) {
+    let grid = TileGrid::new(film.width(), film.height(), options.tile_size);
+    let wanted = |i: usize| options.tiles.as_ref().is_none_or(|m| m.get(i).copied().unwrap_or(false));
+    let todo: Vec<(usize, Tile)> = (0..grid.len()).filter(|&i| wanted(i)).map(|i| (i, grid.tile(i))).collect();
     let next = AtomicUsize::new(0);
     let finished = AtomicU64::new(0);
-    let shared_film = Mutex::new(std::mem::replace(film, Film::new(0, 0)));
-    let total = Mutex::new(RenderStats { tiles_total: all.len() as u64, ..RenderStats::default() });
+    let shared = Mutex::new((std::mem::replace(film, Film::new(0, 0)), vec![false; grid.len()]));
+    let total = Mutex::new(RenderStats { tiles_total: todo.len() as u64, ..RenderStats::default() });
     let cancelled = || options.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
     let start = Instant::now();
+    let saved = Mutex::new(start);
     rayon::broadcast(|_| {
         let mut scratch = Scratch::<C>::default();
         let mut stats = RenderStats::default();
         while !cancelled() {
-            let Some(&tile) = all.get(next.fetch_add(1, Ordering::Relaxed)) else { break };
+            let Some(&(index, tile)) = todo.get(next.fetch_add(1, Ordering::Relaxed)) else { break };
             job.render_tile(tile, &mut scratch, &mut stats);
             stats.tiles_done += 1;
-            {
-                let mut film = shared_film.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+            let snapshot = {
+                let mut shared = lock(&shared);
+                let (film, done) = &mut *shared;
                 let mut pixels = scratch.pixels.iter();
                 for y in tile.y0..tile.y1 {
                     for x in tile.x0..tile.x1 {
                         film.set_pixel(x, y, *pixels.next().unwrap_or(&Rgb::ZERO));
                     }
                 }
+                done[index] = true;
+                // One thread at a time copies the image for a checkpoint, when one is due.
+                options.checkpoint.as_ref().filter(|c| due(&saved, c.every)).map(|_| shared.clone())
+            };
+            if let (Some(checkpoint), Some((film, done))) = (&options.checkpoint, snapshot) {
+                (checkpoint.save)(&film, &done);
             }
             if let Some(progress) = &options.progress {
-                progress(finished.fetch_add(1, Ordering::Relaxed) + 1, all.len() as u64);
+                progress(finished.fetch_add(1, Ordering::Relaxed) + 1, todo.len() as u64);
             }
         }
-        total.lock().unwrap_or_else(std::sync::PoisonError::into_inner).merge(&stats);
+        lock(&total).merge(&stats);
     });
-    *film = shared_film.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
+    let (done_film, done) = shared.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
+    *film = done_film;
     let mut total = total.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
     total.render_seconds = start.elapsed().as_secs_f64();
-    total
+    (total, done)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
 
-    #[test]
-    fn tiles_cover_the_image_once() {
-        let t = tiles(37, 20, 16);
-        assert_eq!(t.len(), 3 * 2);
-        assert_eq!(t[2], Tile { x0: 32, y0: 0, x1: 37, y1: 16 });
-        assert_eq!(t[5], Tile { x0: 32, y0: 16, x1: 37, y1: 20 });
-        let area: u32 = t.iter().map(|t| (t.x1 - t.x0) * (t.y1 - t.y0)).sum();
-        assert_eq!(area, 37 * 20);
+/// True (and the clock reset) when `every` has passed since `last`.
+fn due(last: &Mutex<Instant>, every: std::time::Duration) -> bool {
+    let mut last = lock(last);
+    let now = Instant::now();
+    let due = now.duration_since(*last) >= every;
+    if due {
+        *last = now;
     }
+    due
 }

@@ -8,7 +8,9 @@ use clap::{Parser, Subcommand};
 
 mod bench;
 mod compare;
+mod farm;
 mod info;
+mod merge;
 mod render;
 mod tradeoff;
 
@@ -27,8 +29,13 @@ enum Command {
     /// Print the version, the linked Embree and the backends of this build.
     Info,
     /// Render a scene file (.toml) or a model (.gltf, .glb, .obj) to PNG or EXR; flags
-    /// override the scene's settings; Ctrl-C writes the tiles done to OUT.partial.EXT.
+    /// override the scene's settings; a signal (Ctrl-C, SIGTERM, SIGUSR1) keeps the tiles
+    /// done in OUT.partial.exr, which --resume completes; --part renders a part of the
+    /// image for a render farm.
     Render(render::RenderArgs),
+    /// Put the parts of an image (snell render --part) together, bit for bit the image
+    /// one render would give, after checking they are all there and of one render.
+    Merge(merge::MergeArgs),
     /// Measure both backends side by side: build time and Mrays/s per workload.
     Bench(bench::BenchArgs),
     /// Sweep each quality knob alone against a reference render: time against error
@@ -44,6 +51,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Some(Command::Info) => info::run(),
         Some(Command::Render(args)) => render::run(&args),
+        Some(Command::Merge(args)) => merge::run(&args),
         Some(Command::Bench(args)) => bench::run(&args),
         Some(Command::Tradeoff(args)) => tradeoff::run(&args),
         Some(Command::Compare(args)) => compare::run(&args),

@@ -1,5 +1,7 @@
 //! `snell render`: a scene file or model to an image, the flags over the scene's
-//! settings, with a progress bar and Ctrl-C writing the tiles done.
+//! settings, with a progress bar; the image in parts for a render farm (`--part`,
+//! [`crate::farm`]); checkpoints of the tiles done, now and then and when a signal
+//! (Ctrl-C, SIGTERM, SIGUSR1) stops the render, which `--resume` completes.
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -7,13 +9,16 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use snell::color::Rgb;
-use snell::film::{self, ImageFormat};
+use snell::film::parts::{PartInfo, TileGrid};
+use snell::film::{self, Film, ImageFormat};
 use snell::scene::builtin;
 use snell::scene::settings::{
     AcneMethod, Backend, BuildQuality, CameraRelative, DispersionMode, FresnelModel, Overrides, SpectralMode,
 };
 use snell::shading::environment::{Environment, EnvironmentSource};
 use snell::{LoadOptions, RenderOptions, Scene, integrator};
+
+use crate::farm::{self, PartArg, Task};
 
 #[derive(clap::Args)]
 pub struct RenderArgs {
@@ -41,6 +46,27 @@ pub struct RenderArgs {
     #[arg(long, value_name = "SAMPLES", num_args = 0..=1, default_missing_value = "16",
           value_parser = clap::value_parser!(u32).range(1..=4096))]
     environment_light: Option<u32>,
+    /// Render part K of N (0-based; tile i is part i mod N) to a part file (.exr) for
+    /// `snell merge`; `auto`: K and N from the scheduler (SLURM_ARRAY_TASK_ID with the
+    /// array's size, or JOB_COMPLETION_INDEX with --parts). `{part}` in -o is K.
+    #[arg(long, value_name = "K/N|auto", value_parser = farm::parse_part)]
+    part: Option<PartArg>,
+    /// Parts per frame for --part auto: needed with JOB_COMPLETION_INDEX, checked
+    /// against a Slurm array's size.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=65536))]
+    parts: Option<u32>,
+    /// The camera to render, by name or 0-based index; `all` with --part auto spreads
+    /// every camera over the tasks (task T: camera T / N, part T mod N; `{camera}` in -o).
+    #[arg(long, value_name = "NAME|INDEX|all")]
+    camera: Option<String>,
+    /// Render only the tiles a checkpoint lacks: FILE, or without one the output's own
+    /// checkpoint (OUT.partial.exr) when it exists; same bits as an uninterrupted render.
+    #[arg(long, value_name = "FILE", num_args = 0..=1)]
+    resume: Option<Option<PathBuf>>,
+    /// Seconds between checkpoints of the tiles done to OUT.partial.exr (0: only when
+    /// a signal stops the render).
+    #[arg(long, value_name = "SECONDS", default_value_t = 60)]
+    checkpoint: u64,
     #[command(flatten)]
     settings: SettingsArgs,
 }
@@ -166,6 +192,11 @@ impl RenderArgs {
             up: None,
             environment: None,
             environment_light: None,
+            part: None,
+            parts: None,
+            camera: None,
+            resume: None,
+            checkpoint: 60,
             settings: SettingsArgs::default(),
         }
     }
@@ -175,8 +206,64 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     // Refuse a bad output before any work: its format, and whether its folder takes a
     // file (made and removed at once), so a read-only place fails now, not after the render.
     ImageFormat::from_path(&args.output)?;
-    film::output::check_writable(&args.output)?;
+    // What the scene is made of, for the part files and checkpoints: every file read.
+    snell::files::log_digests();
     let mut scene = scene(args)?;
+    let (task, output) = task(args, &mut scene)?;
+    if args.part.is_some() && ImageFormat::from_path(&output)? != ImageFormat::Exr {
+        anyhow::bail!("--part: {} must be .exr, a part file for snell merge", output.display());
+    }
+    film::output::check_writable(&output)?;
+    let label =
+        if scene.source.is_some() { file_name(&args.scene) } else { format!("built-in {}", args.scene.display()) };
+    let info = part_info(args, &scene, &task, label)?;
+    scene.settings.check()?;
+    // A scene f32 cannot render is named in the user's coordinates, before rebasing;
+    // rebased in place, the scene is not copied by the render.
+    snell::integrator::extent::check_scene(&scene)?;
+    scene.camera_relative();
+    let resumed = farm::resume_from(args.resume.as_ref(), &output, &info)?;
+    let base = Arc::new(match resumed {
+        Some((film, found, path)) => {
+            let (held, wanted) = found.progress();
+            say(&format!("resuming from {}: {held} of {wanted} tiles done\n", path.display()))?;
+            Base { film, info: found }
+        }
+        None => Base { film: Film::new(info.width, info.height), info },
+    });
+    let partial = film::partial_path(&output);
+    let (film, info) = match render_missing(args, &scene, &base, &partial)? {
+        Some(render) => base.with(&render.film, &render.rendered),
+        None => (base.film.clone(), base.info.clone()),
+    };
+    if !info.is_complete() {
+        film::parts::write_part(&film, &info, &partial)?;
+        let (held, wanted) = info.progress();
+        anyhow::bail!(
+            "interrupted after {held}/{wanted} tiles; wrote them to {} (finish with --resume)",
+            partial.display()
+        )
+    }
+    if args.part.is_some() {
+        film::parts::write_part(&film, &info, &output)?;
+    } else {
+        film.write(&output)?;
+    }
+    // The checkpoint is superseded by the finished image.
+    if partial.exists() {
+        std::fs::remove_file(&partial)?;
+    }
+    say(&format!("wrote {}\n", output.display()))
+}
+
+/// The scene's file name (the label of its content hash: the folder may move).
+fn file_name(path: &std::path::Path) -> String {
+    path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned())
+}
+
+/// The flags' changes to the scene (environment, camera, settings), and the task and
+/// output file of this render.
+fn task(args: &RenderArgs, scene: &mut Scene) -> anyhow::Result<(Task, PathBuf)> {
     if let Some(env) = &args.environment {
         scene.environment = Some(env.clone());
     }
@@ -187,23 +274,117 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         env.light = Some(samples);
     }
     if args.environment.is_some() || args.environment_light.is_some() {
-        snell::scene::defaults::relight(&mut scene);
+        snell::scene::defaults::relight(scene);
     }
     scene.settings.apply(&args.settings.overrides());
-    scene.settings.check()?;
-    // A scene f32 cannot render is named in the user's coordinates, before rebasing;
-    // rebased in place, the scene is not copied by the render.
-    snell::integrator::extent::check_scene(&scene)?;
-    scene.camera_relative();
-    let cancel = on_interrupt()?;
+    let all = args.camera.as_deref() == Some("all");
+    let frames = if all { Some(camera_count(scene)?) } else { None };
+    let task = match args.part {
+        None if all => anyhow::bail!("--camera all: spreads the cameras over a job array's tasks, with --part auto"),
+        None => Task { part: 0, parts: 1, frame: None },
+        Some(PartArg::Given(_, _)) if all => anyhow::bail!("--camera all: needs --part auto, not a given part"),
+        Some(PartArg::Given(part, parts)) => Task { part, parts, frame: None },
+        Some(PartArg::Auto) => farm::task_from_env(&|name| std::env::var(name).ok(), args.parts, frames)?,
+    };
+    match (task.frame, &args.camera) {
+        (Some(frame), _) => select_camera(scene, &frame.to_string())?,
+        (None, Some(which)) => select_camera(scene, which)?,
+        (None, None) => {}
+    }
+    let auto = args.part == Some(PartArg::Auto);
+    Ok((task, farm::expand_output(&args.output, &task, auto, frames.unwrap_or(1))?))
+}
+
+/// How many cameras `--camera all` spans.
+fn camera_count(scene: &Scene) -> anyhow::Result<u32> {
+    // TODO(cameras): the scene's list of named cameras.
+    Ok(u32::from(scene.camera.is_some()))
+}
+
+/// Makes the camera `which` names (a name or an index) the one rendered.
+fn select_camera(scene: &mut Scene, which: &str) -> anyhow::Result<()> {
+    // TODO(cameras): the scene's list of named cameras.
+    match which {
+        "0" if scene.camera.is_some() => Ok(()),
+        _ => anyhow::bail!("--camera {which}: no such camera"),
+    }
+}
+
+/// What this render's part file (or checkpoint) says of itself, no tile done yet.
+fn part_info(args: &RenderArgs, scene: &Scene, task: &Task, label: String) -> anyhow::Result<PartInfo> {
+    let s = &scene.settings;
+    let tile_size = RenderOptions::default().tile_size;
+    Ok(PartInfo {
+        scene_hash: farm::scene_hash(&label, scene)?,
+        scene: label,
+        settings: farm::settings_line(scene, !args.no_packets, args.up),
+        camera: task.frame.map(|f| f.to_string()).or_else(|| args.camera.clone()).unwrap_or_default(),
+        width: s.width,
+        height: s.height,
+        tile_size,
+        part: task.part,
+        parts: task.parts,
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        backend: snell::integrator::accel_options(s).backend.to_string(),
+        done: vec![false; TileGrid::new(s.width, s.height, tile_size).len()],
+    })
+}
+
+/// The tiles a render starts from (none, or a checkpoint's) and its description.
+struct Base {
+    film: Film,
+    info: PartInfo,
+}
+
+impl Base {
+    /// This base with the tiles `done` of `film` added.
+    fn with(&self, film: &Film, done: &[bool]) -> (Film, PartInfo) {
+        let mut film = film.clone();
+        let grid = self.info.grid();
+        film::parts::copy_tiles(&mut film, &self.film, &grid, &self.info.done);
+        let mut info = self.info.clone();
+        for (d, new) in info.done.iter_mut().zip(done) {
+            *d |= *new;
+        }
+        (film, info)
+    }
+}
+
+/// Renders the tiles of the part that `base` lacks, checkpointing to `partial`, and
+/// prints the render's report; `None` when nothing was missing.
+fn render_missing(
+    args: &RenderArgs,
+    scene: &Scene,
+    base: &Arc<Base>,
+    partial: &std::path::Path,
+) -> anyhow::Result<Option<snell::Render>> {
+    let todo: Vec<bool> = base.info.wanted().iter().zip(&base.info.done).map(|(w, d)| *w && !*d).collect();
+    if !todo.contains(&true) {
+        return Ok(None);
+    }
+    let cancel = on_signals()?;
     let bar = std::io::stderr().is_terminal().then(progress_bar);
+    let checkpoint = (args.checkpoint > 0).then(|| {
+        let (base, path) = (Arc::clone(base), partial.to_path_buf());
+        integrator::Checkpoint {
+            every: std::time::Duration::from_secs(args.checkpoint),
+            save: Arc::new(move |film: &Film, done: &[bool]| {
+                let (film, info) = base.with(film, done);
+                if let Err(e) = film::parts::write_part(&film, &info, &path) {
+                    eprintln!("warning: checkpoint: {e}");
+                }
+            }),
+        }
+    });
     let options = RenderOptions {
         progress: bar.as_ref().map(|(_, p)| Arc::clone(p)),
         cancel: Some(cancel),
         camera_packets: !args.no_packets,
+        tiles: Some(todo.into()),
+        checkpoint,
         ..RenderOptions::default()
     };
-    let render = snell::render(&scene, &options);
+    let render = snell::render(scene, &options);
     if let Some((bar, _)) = bar {
         bar.finish_and_clear();
     }
@@ -214,19 +395,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         "{}×{}, {} spp, {} ({} primitives)\n{}\n",
         s.width, s.height, s.spp, render.accel.backend, render.accel.primitives, render.stats
     ))?;
-    if render.is_complete() {
-        render.film.write(&args.output)?;
-        say(&format!("wrote {}\n", args.output.display()))
-    } else {
-        let partial = film::partial_path(&args.output);
-        render.film.write(&partial)?;
-        anyhow::bail!(
-            "interrupted after {}/{} tiles; wrote the tiles done to {} (the rest are black)",
-            render.stats.tiles_done,
-            render.stats.tiles_total,
-            partial.display()
-        )
-    }
+    Ok(Some(render))
 }
 
 /// The scene `args` name: a built-in one when no file has its name, else the file's
@@ -244,21 +413,31 @@ fn scene(args: &RenderArgs) -> anyhow::Result<Scene> {
     crate::load(&args.scene, &options)
 }
 
-/// Ctrl-C stops the render at tile granularity (the flag returned is its
-/// [`RenderOptions::cancel`]); a second Ctrl-C exits at once.
-fn on_interrupt() -> anyhow::Result<Arc<AtomicBool>> {
+/// Ctrl-C, SIGTERM (a scheduler's time limit) and SIGUSR1 (Slurm's `--signal`) stop the
+/// render at tile granularity (the flag returned is its [`RenderOptions::cancel`]), and
+/// the tiles done are kept; a second Ctrl-C or SIGTERM exits at once.
+fn on_signals() -> anyhow::Result<Arc<AtomicBool>> {
     use anyhow::Context;
+    use signal_hook::consts::{SIGINT, SIGTERM, SIGUSR1};
     let cancel = Arc::new(AtomicBool::new(false));
     let flag = Arc::clone(&cancel);
-    ctrlc::set_handler(move || {
-        if flag.swap(true, Ordering::SeqCst) {
-            // Quitting in the middle of writing the image leaves no temporary file.
-            film::output::abandon_writes();
-            std::process::exit(130);
+    let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGUSR1])
+        .context("cannot install the signal handlers")?;
+    std::thread::spawn(move || {
+        for signal in signals.forever() {
+            let name = match signal {
+                SIGINT => "interrupted",
+                SIGTERM => "terminated (SIGTERM)",
+                _ => "asked to stop (SIGUSR1)",
+            };
+            if flag.swap(true, Ordering::SeqCst) && signal != SIGUSR1 {
+                // Quitting in the middle of writing the image leaves no temporary file.
+                film::output::abandon_writes();
+                std::process::exit(if signal == SIGINT { 130 } else { 143 });
+            }
+            eprintln!("\nsnell: {name}: finishing the tiles in progress to keep them (Ctrl-C again to quit)");
         }
-        eprintln!("\nsnell: interrupted: finishing the tiles in progress (Ctrl-C again to quit)");
-    })
-    .context("cannot install the Ctrl-C handler")?;
+    });
     Ok(cancel)
 }
 
