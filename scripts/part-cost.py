@@ -1,0 +1,82 @@
+#!/usr/bin/env python3
+"""The cost of splitting a render into parts, measured.
+
+    python3 scripts/part-cost.py [--snell BIN] [--parts 1,2,4,8,16] [--size 1024]
+                                 [--spp 16] [--threads 0] SCENE
+
+Renders SCENE once whole and then as N parts (`snell render --part K/N`, each part its
+own process, one after another, as N tasks of a job array would on N machines) for
+every N given, and reports per N:
+
+  * the sum of the parts' times against the single render (the overhead of splitting:
+    every part loads the scene and builds its accelerator again),
+  * the parts' time outside the render (start, load, build, write), summed,
+  * the slowest part against the mean (the balance: 1.0 is perfect),
+
+and checks that the merged parts are the single render's file byte for byte. Times are
+wall-clock seconds of each process (the machine should be otherwise idle); the report
+is markdown, on standard output.
+"""
+
+import argparse
+import filecmp
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+
+
+def run(cmd):
+    start = time.perf_counter()
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    seconds = time.perf_counter() - start
+    build = re.search(r"time: build ([0-9.]+) s, render ([0-9.]+) s", out)
+    # Everything but the render itself: start, load, build, write.
+    return seconds, seconds - (float(build.group(2)) if build else 0.0)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("scene")
+    p.add_argument("--snell", default="target/release/snell")
+    p.add_argument("--parts", default="1,2,4,8,16")
+    p.add_argument("--size", type=int, default=1024)
+    p.add_argument("--spp", type=int, default=16)
+    p.add_argument("--threads", type=int, default=0)
+    a = p.parse_args()
+    counts = [int(n) for n in a.parts.split(",")]
+    settings = ["--width", str(a.size), "--height", str(a.size), "--spp", str(a.spp), "--threads", str(a.threads)]
+    with tempfile.TemporaryDirectory() as d:
+        single_path = os.path.join(d, "single.exr")
+        load_start = time.perf_counter()
+        single, single_build = run([a.snell, "render", a.scene, *settings, "-o", single_path])
+        print(f"# Cost of splitting {a.scene}, {a.size}×{a.size}, {a.spp} spp\n")
+        print(f"single render: {single:.2f} s ({single_build:.2f} s of it outside the render: load, build, write)\n")
+        print("| parts | sum of parts, s | sum / single | outside the render, summed, s | slowest / mean | merged = single |")
+        print("|--:|--:|--:|--:|--:|:-:|")
+        for n in counts:
+            times, builds, files = [], [], []
+            for k in range(n):
+                path = os.path.join(d, f"n{n}-p{k}.exr")
+                t, b = run([a.snell, "render", a.scene, *settings, "--part", f"{k}/{n}", "-o", path])
+                times.append(t)
+                builds.append(b)
+                files.append(path)
+            merged = os.path.join(d, f"n{n}.exr")
+            subprocess.run([a.snell, "merge", *files, "-o", merged], check=True, capture_output=True)
+            same = filecmp.cmp(merged, single_path, shallow=False)
+            total, mean = sum(times), sum(times) / n
+            print(
+                f"| {n} | {total:.2f} | {total / single:.3f} | {sum(builds):.2f} | {max(times) / mean:.3f} |"
+                f" {'yes' if same else 'NO'} |"
+            )
+            sys.stdout.flush()
+            if not same:
+                sys.exit(f"part-cost: {n} parts merged differ from the single render")
+        print(f"\n({time.perf_counter() - load_start:.0f} s in all)")
+
+
+if __name__ == "__main__":
+    main()
