@@ -5,11 +5,12 @@
 #   pkg-config      to find Embree 4's .pc file where there is one
 #   g++             the image-error metric (nv-flip) builds NVIDIA's FLIP from C++
 #   assimp-testmodels, debootstrap   only for the test suite (pass --test)
+#   slurm-wlm, munge                  the test suite's one-node Slurm cluster (tests/slurm.rs)
 set -euo pipefail
 
 packages=(libembree-dev libclang-dev pkg-config g++)
 if [[ "${1:-}" == "--test" ]]; then
-    packages+=(assimp-testmodels debootstrap)
+    packages+=(assimp-testmodels debootstrap slurm-wlm munge)
 fi
 
 missing=()

@@ -24,6 +24,7 @@ mod render;
 mod render_glass;
 #[cfg(feature = "cli")]
 mod repro;
+mod slurm;
 mod spectral;
 mod stability;
 mod textures;
