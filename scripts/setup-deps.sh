@@ -6,11 +6,18 @@
 #   g++             the image-error metric (nv-flip) builds NVIDIA's FLIP from C++
 #   assimp-testmodels, debootstrap   only for the test suite (pass --test)
 #   slurm-wlm, munge                  the test suite's one-node Slurm cluster (tests/slurm.rs)
+# and with --test, from PyPI where pip is there and the package is not:
+#   kubernetes-validate               the k8s manifests' offline check (tests/k8s.rs)
 set -euo pipefail
 
 packages=(libembree-dev libclang-dev pkg-config g++)
 if [[ "${1:-}" == "--test" ]]; then
     packages+=(assimp-testmodels debootstrap slurm-wlm munge)
+    if command -v python3 >/dev/null && ! python3 -c 'import kubernetes_validate' 2>/dev/null; then
+        echo "snell: installing kubernetes-validate (pip)" >&2
+        python3 -m pip install -q --disable-pip-version-check --root-user-action=ignore kubernetes-validate ||
+            echo "snell: pip install kubernetes-validate failed; tests/k8s.rs will say so" >&2
+    fi
 fi
 
 missing=()

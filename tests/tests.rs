@@ -17,6 +17,7 @@ mod fuzz_replay;
 mod gltf_hardening;
 mod instancing;
 mod iridescence;
+mod k8s;
 mod layers;
 mod loaders;
 mod mesh_lights;
