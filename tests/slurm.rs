@@ -8,6 +8,7 @@
 //! - the cluster and the scripts, with a stand-in for snell: an array of 4 tasks and the
 //!   merge chained after it, each task's arguments and index checked, the checkpoints
 //!   left out of the merge, and no merge after a failed task;
+//! - the guard: a running job and the daemons end with the cluster;
 //! - the real thing: the showcase rendered in 4 parts and merged, byte for byte the file
 //!   that one `snell render` writes.
 
@@ -129,6 +130,11 @@ impl Cluster {
             c.output("sinfo", &["-h", "-o", "%T"]).is_some_and(|s| s.trim() == "idle")
         });
         cluster
+    }
+
+    /// `MARK=folder`, as the cluster's processes carry it in their environment.
+    fn mark(&self) -> String {
+        format!("{MARK}={}", self.dir.path().display())
     }
 
     fn path(&self, name: &str) -> PathBuf {
@@ -317,9 +323,14 @@ impl Drop for Cluster {
             let _ = child.kill();
             let _ = child.wait();
         }
-        let mark = format!("{MARK}={}", self.dir.path().display());
-        for pid in marked_processes(&mark) {
-            let _ = Command::new("kill").args(["-KILL", &pid]).output();
+        // Again until none is left: a step being killed may have forked.
+        for _ in 0..20 {
+            let left = marked_processes(&self.mark());
+            if left.is_empty() {
+                break;
+            }
+            let _ = Command::new("kill").arg("-KILL").args(left).output();
+            std::thread::sleep(Duration::from_millis(100));
         }
     }
 }
@@ -407,6 +418,31 @@ fn a_failed_task_holds_the_merge_back() {
     let record = cluster.records(&merge).concat();
     assert_eq!(field(&record, "JobState"), "PENDING", "{record}");
     assert!(!merged.exists(), "a merge ran after a failed task");
+}
+
+/// The guard: a job still running and every daemon end with the cluster, and nothing
+/// that carries its mark is left.
+#[test]
+fn dropping_the_cluster_ends_its_jobs_and_daemons() {
+    if !can_run("slurm::dropping_the_cluster_ends_its_jobs_and_daemons") {
+        return;
+    }
+    let mut cluster = Cluster::start();
+    let mark = cluster.mark();
+    let job = cluster.output("sbatch", &["--parsable", "--output=/dev/null", "--wrap", "exec sleep 300"]);
+    let job = job.unwrap_or_else(|| cluster.fail("sbatch --wrap failed")).trim().to_string();
+    cluster.wait_until("the job to run", JOB_TIMEOUT, |c| {
+        c.records(&job).iter().any(|l| field(l, "JobState") == "RUNNING")
+    });
+    let sleeping = |pid: &String| std::fs::read(format!("/proc/{pid}/cmdline")).is_ok_and(|c| c == b"sleep\x00300\x00");
+    cluster.wait_until("its sleep", JOB_TIMEOUT, |_| marked_processes(&mark).iter().any(sleeping));
+    let daemons: Vec<u32> = cluster.daemons.iter().map(|(_, child)| child.id()).collect();
+    assert_eq!(daemons.len(), 3);
+    drop(cluster);
+    assert_eq!(marked_processes(&mark), Vec::<String>::new(), "processes left with {mark}");
+    for pid in daemons {
+        assert!(!Path::new(&format!("/proc/{pid}")).exists(), "daemon {pid} is still there");
+    }
 }
 
 /// The showcase rendered in 4 parts on the cluster and merged: the same bytes as one
