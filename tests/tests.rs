@@ -20,6 +20,7 @@ mod fuzz_replay;
 mod gltf_hardening;
 mod instancing;
 mod iridescence;
+mod k8s;
 mod layers;
 mod loaders;
 mod mesh_lights;
@@ -27,6 +28,7 @@ mod render;
 mod render_glass;
 #[cfg(feature = "cli")]
 mod repro;
+mod slurm;
 mod spectral;
 mod stability;
 mod textures;
