@@ -388,7 +388,7 @@ fn an_array_and_its_merge_run_on_a_slurm_cluster() {
     let expected: String = (0..4)
         .map(|k| {
             format!(
-                "task {k} of 4\nrender\nscene.toml\n--part\nauto\n-o\n{o}/part-{{part}}.exr\n--resume\n--width\n8\n"
+                "task {k} of 4\nrender\nscene.toml\n--part\nauto\n-o\n{o}/part-{{part}}.exr\n--resume\n--parts\n4\n--width\n8\n"
             )
         })
         .collect();
@@ -449,7 +449,6 @@ fn dropping_the_cluster_ends_its_jobs_and_daemons() {
 /// render with the same settings.
 #[cfg(feature = "cli")]
 #[test]
-#[ignore = "needs snell render --part (lands with the merge)"]
 fn a_render_in_four_parts_merges_to_the_single_render() {
     if !can_run("slurm::a_render_in_four_parts_merges_to_the_single_render") {
         return;

@@ -3,7 +3,8 @@
 #
 #   scripts/slurm/submit.sh SCENE OUTDIR N OUT.exr|OUT.png [snell flags...]
 #
-# Submits render.sbatch as an array of N tasks (parts in OUTDIR/part-K.exr), then
+# Submits render.sbatch as an array of N tasks (parts in OUTDIR/part-K.exr; --parts N
+# is passed on, so a task re-run alone, `sbatch --array=K`, still renders part K of N), then
 # merge.sbatch to run once every task has succeeded (afterok). Prints the two job ids,
 # the render array's then the merge's, one a line. Job logs go to OUTDIR/logs/.
 # The binary is $SNELL if set, else `snell` on PATH (on the compute nodes); sbatch's
@@ -22,7 +23,7 @@ mkdir -p "$outdir/logs"
 # --parsable prints JOBID (or JOBID;CLUSTER).
 # shellcheck disable=SC2086 # RENDER_SBATCH_FLAGS is a list of options
 render=$(sbatch --parsable --array="0-$((parts - 1))" --output="$outdir/logs/render-%A_%a.out" \
-    ${RENDER_SBATCH_FLAGS:-} "$here/render.sbatch" "$scene" "$outdir" "$@")
+    ${RENDER_SBATCH_FLAGS:-} "$here/render.sbatch" "$scene" "$outdir" --parts "$parts" "$@")
 render=${render%%;*}
 merge=$(sbatch --parsable --dependency="afterok:$render" --output="$outdir/logs/merge-%j.out" \
     "$here/merge.sbatch" "$outdir" "$out")

@@ -61,25 +61,22 @@ pub fn task_from_env(
             .transpose()
     };
     let f = u64::from(frames.unwrap_or(1));
+    // The array's task id is the index itself, so that re-running some tasks of an
+    // array (`sbatch --array=2`) renders the same parts, given --parts.
     let (index, count, from) = if let Some(id) = number("SLURM_ARRAY_TASK_ID")? {
-        let min = number("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
-        let count = match (number("SLURM_ARRAY_TASK_COUNT")?, number("SLURM_ARRAY_TASK_MAX")?) {
-            (Some(c), _) => Some(c),
-            (None, Some(max)) => Some(max.saturating_sub(min) + 1),
-            (None, None) => None,
+        let count = match (number("SLURM_ARRAY_TASK_MIN")?, number("SLURM_ARRAY_TASK_COUNT")?) {
+            (Some(min), _) if min > 0 && parts.is_none() => {
+                anyhow::bail!("--part auto: the array starts at {min}, not 0: give --parts N")
+            }
+            (_, count) => count.or(number("SLURM_ARRAY_TASK_MAX")?.map(|max| max + 1)),
         };
-        (id.saturating_sub(min), count, "SLURM_ARRAY_TASK_ID")
+        (id, count, "SLURM_ARRAY_TASK_ID")
     } else if let Some(i) = number("JOB_COMPLETION_INDEX")? {
         (i, None, "JOB_COMPLETION_INDEX")
     } else {
         anyhow::bail!("--part auto: neither SLURM_ARRAY_TASK_ID nor JOB_COMPLETION_INDEX is set (give --part K/N)")
     };
     let n = match (parts, count) {
-        (Some(n), Some(c)) if u64::from(n) * f != c => anyhow::bail!(
-            "--part auto: the array has {c} tasks, but --parts {n} × {f} frame{} is {}",
-            if f == 1 { "" } else { "s" },
-            u64::from(n) * f
-        ),
         (Some(n), _) => u64::from(n),
         (None, Some(c)) if c % f != 0 => {
             anyhow::bail!("--part auto: the array's {c} tasks are not a whole number of parts for each of {f} frames")
@@ -198,16 +195,23 @@ mod tests {
     fn slurm_arrays_name_the_part() {
         let e = env(&[("SLURM_ARRAY_TASK_ID", "3"), ("SLURM_ARRAY_TASK_COUNT", "4")]);
         assert_eq!(task_from_env(&e, None, None).unwrap(), Task { part: 3, parts: 4, frame: None });
-        // --array=10-13: MIN and MAX, no COUNT.
-        let e = env(&[("SLURM_ARRAY_TASK_ID", "11"), ("SLURM_ARRAY_TASK_MIN", "10"), ("SLURM_ARRAY_TASK_MAX", "13")]);
+        // MIN and MAX, no COUNT.
+        let e = env(&[("SLURM_ARRAY_TASK_ID", "1"), ("SLURM_ARRAY_TASK_MIN", "0"), ("SLURM_ARRAY_TASK_MAX", "3")]);
         assert_eq!(task_from_env(&e, None, None).unwrap(), Task { part: 1, parts: 4, frame: None });
+        // A task re-run alone (--array=2) renders its part with --parts; without, refused.
+        let e = env(&[("SLURM_ARRAY_TASK_ID", "2"), ("SLURM_ARRAY_TASK_MIN", "2"), ("SLURM_ARRAY_TASK_COUNT", "1")]);
+        assert_eq!(task_from_env(&e, Some(4), None).unwrap(), Task { part: 2, parts: 4, frame: None });
+        assert_eq!(
+            task_from_env(&e, None, None).unwrap_err().to_string(),
+            "--part auto: the array starts at 2, not 0: give --parts N"
+        );
         // Frames × parts: 3 cameras × 4 parts, task 9 is part 1 of camera 2.
         let e = env(&[("SLURM_ARRAY_TASK_ID", "9"), ("SLURM_ARRAY_TASK_COUNT", "12")]);
         assert_eq!(task_from_env(&e, None, Some(3)).unwrap(), Task { part: 1, parts: 4, frame: Some(2) });
         assert_eq!(task_from_env(&e, Some(4), Some(3)).unwrap(), Task { part: 1, parts: 4, frame: Some(2) });
         assert_eq!(
             task_from_env(&e, Some(5), None).unwrap_err().to_string(),
-            "--part auto: the array has 12 tasks, but --parts 5 × 1 frame is 5"
+            "--part auto: task 9 is outside the 5 tasks of 5 parts × 1 frames"
         );
         assert_eq!(
             task_from_env(&e, None, Some(5)).unwrap_err().to_string(),
