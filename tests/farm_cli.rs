@@ -1,6 +1,6 @@
 //! `snell render --part`, `snell merge` and `--resume`, through the command line: the
 //! merged file is the single render's file byte for byte; a render stopped by SIGINT,
-//! SIGTERM or SIGKILL resumes to the same bytes; mismatched sets are refused by name.
+//! SIGTERM, SIGUSR1 or SIGKILL resumes to the same bytes; mismatched sets are refused by name.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -161,7 +161,7 @@ fn renders_stopped_by_signals_resume_to_the_same_bytes() {
         assert!(!partial.exists(), "{sig}: the checkpoint is removed once the image is written");
     }
     ok(&[&slow[..], &["-o", "whole.exr"]].concat(), d);
-    for out in ["int.exr", "term.exr", "kill.exr"] {
+    for out in ["int.exr", "term.exr", "usr1.exr", "kill.exr"] {
         assert!(read(d.join(out)) == read(d.join("whole.exr")), "{out}: resumed render is the uninterrupted one");
     }
 }
