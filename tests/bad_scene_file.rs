@@ -22,7 +22,7 @@ fn bad_input_scene_file_errors() {
     let d = tmp.path();
     assert_eq!(
         toml_error(d, "[camera]\neye = [0, 0, 5]\ntarget = [0, 0, 0]\ncolour = 3\n"),
-        "s.toml:4:1: unknown field `colour`, expected one of `eye`, `target`, `up`, `fov`, `fov_y`, `half_width`, `half_height`, `gltf`"
+        "s.toml:4:1: unknown field `colour`, expected one of `eye`, `target`, `up`, `fov`, `fov_y`, `half_width`, `half_height`, `gltf`, `name`"
     );
     assert_eq!(
         toml_error(d, &format!("{SPHERE}colour = 3\n")),

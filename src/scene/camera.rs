@@ -1,6 +1,28 @@
-//! Cameras: a pinhole or orthographic camera looking down its local −Z, +Y up.
+//! Cameras: a pinhole or orthographic camera looking down its local −Z, +Y up, and the
+//! scene's named list of them ([`Scene::cameras`], [`Scene::select_camera`]).
 
 use glam::{Mat4, Vec3};
+
+use super::Scene;
+use crate::{Error, Result};
+
+/// One of a scene's cameras, with the name it is picked by ([`Scene::select_camera`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneCamera {
+    /// Its name: the scene file's `name`, the glTF camera's or node's name, else
+    /// `camera N` for the N-th (0-based) of the scene's list.
+    pub name: String,
+    /// The camera, in the scene's coordinates.
+    pub camera: Camera,
+}
+
+impl SceneCamera {
+    /// The default name of the `index`-th camera of a list: `camera N`.
+    #[must_use]
+    pub fn default_name(index: usize) -> String {
+        format!("camera {index}")
+    }
+}
 
 /// A camera.
 #[derive(Clone, Debug, PartialEq)]
@@ -64,6 +86,56 @@ impl Camera {
             projection: Projection::Perspective { fov: Fov::Horizontal(fov_x_degrees.to_radians()) },
             aspect: None,
         }
+    }
+}
+
+impl Scene {
+    /// The names of the scene's cameras ([`Scene::cameras`]), in order.
+    #[must_use]
+    pub fn camera_names(&self) -> Vec<&str> {
+        self.cameras.iter().map(|c| c.name.as_str()).collect()
+    }
+
+    /// Makes camera `which` of [`Scene::cameras`] the one rendered ([`Scene::camera`]):
+    /// the first camera named exactly `which`, else, when `which` is a number, the
+    /// camera of that 0-based index. When the scene is lit by the default key and fill
+    /// ([`Scene::default_lights`]), they are placed again around the new camera, so
+    /// that the scene is the one its file would give with that camera alone.
+    ///
+    /// Call it before the scene is rebased on its camera ([`Scene::camera_relative`],
+    /// which the render does when it is asked to): a rebase centres the coordinates
+    /// on the camera rendered at the time (the listed cameras move with the scene, so
+    /// selecting afterwards still shows the right view, centred on the old camera).
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] when no camera has that name or index, listing the scene's
+    /// cameras (`no camera 'x'; the scene's cameras: 0 'Front', 1 'Side'`), or saying
+    /// that the scene has none. The scene is then unchanged.
+    pub fn select_camera(&mut self, which: &str) -> Result<()> {
+        let index = which.trim().parse::<usize>().ok();
+        let by_name = self.cameras.iter().position(|c| c.name == which);
+        let Some(i) = by_name.or(index.filter(|&i| i < self.cameras.len())) else {
+            let which = index.map_or_else(|| format!("'{which}'"), |i| i.to_string());
+            if self.cameras.is_empty() {
+                return Err(Error::Invalid(format!("no camera {which}: the scene defines no cameras")));
+            }
+            return Err(Error::Invalid(format!("no camera {which}; the scene's cameras: {}", self.camera_list())));
+        };
+        self.camera = Some(self.cameras[i].camera.clone());
+        if self.default_lights {
+            super::defaults::relight(self);
+        }
+        Ok(())
+    }
+
+    /// The scene's cameras as `0 'Front', 1 'Side'` (`none` without any).
+    #[must_use]
+    pub fn camera_list(&self) -> String {
+        if self.cameras.is_empty() {
+            return "none".to_string();
+        }
+        let names = self.cameras.iter().enumerate().map(|(i, c)| format!("{i} '{}'", c.name));
+        names.collect::<Vec<_>>().join(", ")
     }
 }
 

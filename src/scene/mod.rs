@@ -13,7 +13,7 @@ pub mod settings;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-pub use camera::{Camera, Fov, Projection};
+pub use camera::{Camera, Fov, Projection, SceneCamera};
 pub use emitters::emitters;
 pub use load::{LoadOptions, Loaded, load};
 pub use settings::RenderSettings;
@@ -82,8 +82,13 @@ pub struct Scene {
     pub default_lights: bool,
     /// What rays that leave the scene see (`None`: black).
     pub environment: Option<Environment>,
-    /// The camera (`None`: a default one framing the scene is made at render time).
+    /// The camera rendered (`None`: a default one framing the scene is made at render
+    /// time): the first of `cameras` unless the scene file or
+    /// [`Scene::select_camera`] chose another.
     pub camera: Option<Camera>,
+    /// Every camera the scene's file defines, named, in order (empty for a model
+    /// without cameras and for scenes made in code, whose `camera` may still be set).
+    pub cameras: Vec<SceneCamera>,
     /// How to render.
     pub settings: RenderSettings,
     /// The file the scene came from.

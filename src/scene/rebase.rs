@@ -80,8 +80,9 @@ impl Scene {
 
     /// Moves the scene by `d` in its own coordinates: every world-space position
     /// (vertices of shapes that are not prototypes, sphere centres, instance
-    /// translations, lights, the camera) becomes p + d, added in f64 and rounded to f32
-    /// once. Directions, normals and prototypes in object space do not change.
+    /// translations, lights, the camera and every listed one) becomes p + d, added in
+    /// f64 and rounded to f32 once. Directions, normals and prototypes in object space
+    /// do not change.
     pub fn shift(&mut self, d: DVec3) {
         if d == DVec3::ZERO {
             return;
@@ -112,7 +113,7 @@ impl Scene {
                 Light::Area(a) => a.shape = a.shape.moved(moved),
             }
         }
-        if let Some(c) = &mut self.camera {
+        for c in self.camera.iter_mut().chain(self.cameras.iter_mut().map(|c| &mut c.camera)) {
             let eye = moved(c.to_world.w_axis.truncate());
             c.to_world.w_axis = eye.extend(1.0);
         }

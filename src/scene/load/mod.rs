@@ -1,9 +1,10 @@
 //! Loading a scene from a file: TOML scene files, glTF and OBJ models.
 //!
 //! [`load`] picks the loader by the file's extension (`.toml`, `.gltf`, `.glb`,
-//! `.obj`, any case) and checks that the content matches it. A bare model gets what it
-//! lacks from [`add_defaults`](crate::scene::defaults::add_defaults): a camera framing it, and
-//! lights. Warnings (a missing texture, dropped triangles, an ignored extension...) are
+//! `.obj`, any case) and checks that the content matches it. A bare model lists its
+//! cameras ([`Scene::cameras`]; glTF only) and renders the first; it gets what it lacks
+//! from [`add_defaults`](crate::scene::defaults::add_defaults): a camera framing it
+//! (not listed), and lights. Warnings (a missing texture, dropped triangles, an ignored extension...) are
 //! returned with the scene ([`Loaded::warnings`], one line each, `file: message`); the
 //! library prints nothing.
 
@@ -25,14 +26,15 @@ use self::diag::Warnings;
 use self::meshdata::MeshData;
 pub use self::up::UpAxis;
 use crate::geom::{Instance, Shape, Sphere, TriangleMesh};
-use crate::scene::{Camera, Scene, defaults};
+use crate::scene::{Camera, Scene, SceneCamera, defaults};
 use crate::shading::light::Light;
 use crate::{Error, Result};
 
 /// A model file's content before a scene file places it.
 #[derive(Debug)]
 pub(crate) struct Model {
-    /// Shapes, surfaces, materials and lights (the camera is left `None`).
+    /// Shapes, surfaces, materials and lights (its camera and camera list are left
+    /// empty: see `cameras`).
     pub scene: Scene,
     /// Every camera the model defines, in the order they were found.
     pub cameras: Vec<NamedCamera>,
@@ -47,6 +49,14 @@ pub(crate) struct NamedCamera {
     pub name: Option<String>,
     /// The camera, in world space.
     pub camera: Camera,
+}
+
+impl NamedCamera {
+    /// The camera as a scene lists it at `position`: named by its own name, else
+    /// [`SceneCamera::default_name`].
+    pub(crate) fn listed(self, position: usize) -> SceneCamera {
+        SceneCamera { name: self.name.unwrap_or_else(|| SceneCamera::default_name(position)), camera: self.camera }
+    }
 }
 
 /// The kinds of file [`load`] reads.
@@ -212,7 +222,8 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded> {
                 let why = if why.is_empty() { String::new() } else { format!(" ({})", why.join("; ")) };
                 return Err(Error::load(path, format!("nothing to render: no triangles in the model{why}")));
             }
-            scene.camera = model.cameras.into_iter().next().map(|c| c.camera);
+            scene.cameras = model.cameras.into_iter().enumerate().map(|(i, c)| c.listed(i)).collect();
+            scene.camera = scene.cameras.first().map(|c| c.camera.clone());
             defaults::add_defaults(&mut scene);
             scene
         }

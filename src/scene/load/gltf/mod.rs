@@ -35,8 +35,10 @@
 //! Perspective cameras keep `yfov` as [`Fov::Vertical`](crate::scene::Fov) and `aspectRatio`
 //! as [`Camera::aspect`](crate::scene::Camera); orthographic ones `xmag`/`ymag` as half
 //! extents. The camera's node transform, less any scale, is its pose (looking down −Z).
-//! Every camera node is listed in node order; the first one is the scene's camera
-//! unless a scene file picks another.
+//! Every camera node is listed in node order ([`Scene::cameras`](crate::scene::Scene)),
+//! named by its camera's `name`, else its node's, else `camera N` (N its 0-based place
+//! in the list); the first one is the scene's camera unless a scene file or
+//! [`Scene::select_camera`](crate::scene::Scene::select_camera) picks another.
 //!
 //! # Materials
 //! `base` is `baseColorFactor` (its texture multiplies the factor where a texture is

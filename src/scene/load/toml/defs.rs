@@ -15,7 +15,7 @@ use toml::de::{DeTable, DeValue, ValueDeserializer};
 
 pub(crate) use crate::shading::material::params::{TextureDef as TexDef, Triple};
 
-/// `[camera]`.
+/// `[camera]`, or one of `[[camera]]`.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct CameraDef {
@@ -32,6 +32,9 @@ pub(crate) struct CameraDef {
     pub half_height: Option<f32>,
     /// Use a camera of an included model, by index or name.
     pub gltf: Option<Spanned<CameraPick>>,
+    /// The name the camera is selected by (default: the picked model camera's, else
+    /// `camera N`).
+    pub name: Option<Spanned<String>>,
 }
 
 /// A model's camera, by index or by name.
@@ -393,12 +396,13 @@ pub(crate) struct CheckerDef {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct TopDef {
-    pub camera: Option<Spanned<CameraDef>>,
+    // Taken out before, handled with `tagged`: listed so that messages name them.
+    #[allow(dead_code)]
+    pub camera: Option<IgnoredAny>,
     pub render: Option<RenderDef>,
     pub environment: Option<Spanned<super::environment::EnvironmentDef>>,
     #[serde(default)]
     pub include: Vec<Spanned<IncludeDef>>,
-    // Taken out before, handled with `tagged`: listed so that messages name them.
     #[allow(dead_code)]
     pub material: Option<IgnoredAny>,
     #[allow(dead_code)]

@@ -1,7 +1,8 @@
 //! TOML scene files: camera, lights, render settings, materials and objects.
 //!
 //! ```toml
-//! [camera]                       # or: gltf = 0 / gltf = "Name" (a camera of an [[include]])
+//! [camera]                       # or: gltf = 0 / gltf = "Name" (a camera of an [[include]]); or [[camera]], several
+//! name = "front"                 # what the camera is selected by (default "camera N", N its 0-based place)
 //! eye = [0, 2, 6]
 //! target = [0, 0.5, 0]
 //! up = [0, 1, 0]                 # default
@@ -68,6 +69,16 @@
 //! transform = { translate = [0, 1, 0], rotate = { axis = [0, 1, 0], angle = 30 }, scale = 2 }
 //! up = "z"                       # the model's up axis (y default; -y, z, -z, x, -x), turned to +Y before `transform`
 //! ```
+//!
+//! A scene lists its cameras ([`Scene::cameras`]) and renders the first, unless
+//! [`Scene::select_camera`] (the command line's `--camera NAME|INDEX`) picks another
+//! by name or 0-based place. `[camera]` is one camera; `[[camera]]` tables are
+//! several, listed in the file's order. Then come the cameras of the `[[include]]`s
+//! (not those with `cameras = false`), in order, named by their glTF name, else
+//! `camera N` for their place in the scene's list; a `gltf` entry is the model's camera
+//! it picks, listed at the entry's place (named by its `name`, else the model
+//! camera's) and not again after. Two of the file's own cameras of one name are an
+//! error; an included camera may repeat a name (selecting by name takes the first).
 //!
 //! `[render]` and the command line's flags are one thing: the flag of a key's name
 //! (`--max-depth` for `max_depth`) overrides it and takes the same values, read by the
@@ -137,8 +148,8 @@ pub(super) struct Builder<'a> {
     pub(super) cameras: Vec<NamedCamera>,
     /// The memory limit of [`LoadOptions`], over the file's own.
     memory_limit: Option<u64>,
-    /// The scene's origin ([`Scene::origin`]): the camera's `eye` (read in f64) when
-    /// the camera is far from the file's origin ([`far_eye`]), so that positions given
+    /// The scene's origin ([`Scene::origin`]): the first camera's `eye` (read in f64)
+    /// when that camera is far from the file's origin ([`far_eye`]), so that positions given
     /// far away are stored relative to the viewer; else zero.
     anchor: DVec3,
 }
@@ -168,8 +179,10 @@ pub(crate) fn load(path: &Path, options: &LoadOptions, warnings: &mut Warnings) 
     let materials = root.remove("material");
     let lights = root.remove("light");
     let objects = root.remove("object");
+    let cameras = root.remove("camera");
     let top: TopDef = parse_table(root_span, root).map_err(|e| b.toml_error(e))?;
-    if let Some(eye) = top.camera.as_ref().and_then(|c| far_eye(c.get_ref())) {
+    let cameras = b.camera_defs(cameras)?;
+    if let Some(eye) = cameras.first().and_then(|c| far_eye(c.get_ref())) {
         b.anchor = eye;
         b.scene.origin = eye;
     }
@@ -191,10 +204,7 @@ pub(crate) fn load(path: &Path, options: &LoadOptions, warnings: &mut Warnings) 
     if let Some(e) = &top.environment {
         b.scene.environment = Some(b.environment(e)?);
     }
-    b.scene.camera = match &top.camera {
-        Some(c) => Some(b.camera(c)?),
-        None => b.cameras.first().map(|c| c.camera.clone()),
-    };
+    b.list_cameras(&cameras)?;
     if b.scene.shapes.is_empty() {
         return Err(Error::load(path, "nothing to render: no [[object]] or [[include]] with triangles or spheres"));
     }
@@ -202,7 +212,7 @@ pub(crate) fn load(path: &Path, options: &LoadOptions, warnings: &mut Warnings) 
     Ok(b.scene)
 }
 
-/// The camera's eye, when it is more than [`FAR_RATIO`] times farther from the file's
+/// A camera's eye, when it is more than [`FAR_RATIO`] times farther from the file's
 /// origin than from its target (the picture is far from the origin, so positions are
 /// better stored relative to the eye); `None` otherwise, and the scene keeps the
 /// file's coordinates bit for bit.
@@ -236,6 +246,28 @@ impl Builder<'_> {
             Some(s) => self.err(s, message),
             None => Error::load(self.path, message),
         }
+    }
+
+    /// `[camera]` (one table) or `[[camera]]` (an array of tables), in order.
+    fn camera_defs(&self, value: Option<Spanned<DeValue<'_>>>) -> Result<Vec<Spanned<CameraDef>>> {
+        let Some(value) = value else { return Ok(Vec::new()) };
+        let items = match value.get_ref() {
+            DeValue::Table(_) => vec![value],
+            DeValue::Array(_) => self.array(Some(value), "camera")?,
+            _ => {
+                let why = "`camera` must be a table ([camera]) or an array of tables ([[camera]])";
+                return Err(self.err(value.span(), why));
+            }
+        };
+        let parse = |item: Spanned<DeValue<'_>>| {
+            let span = item.span();
+            let DeValue::Table(table) = item.into_inner() else {
+                return Err(self.err(span, "each [[camera]] must be a table"));
+            };
+            let def: CameraDef = parse_table(span.clone(), table).map_err(|e| self.toml_error(e))?;
+            Ok(Spanned::new(span, def))
+        };
+        items.into_iter().map(parse).collect()
     }
 
     /// The items of `[[name]]`.

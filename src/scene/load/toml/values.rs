@@ -14,7 +14,7 @@ use super::defs::*;
 use crate::Result;
 use crate::scene::defaults::DEFAULT_FOV_X_DEGREES;
 use crate::scene::settings::{Overrides, acne_epsilon, spectral_wavelengths};
-use crate::scene::{Camera, Fov, Projection};
+use crate::scene::{Camera, Fov, Projection, SceneCamera};
 use crate::shading::light::{BLACKBODY_KELVIN, Illuminant, Light};
 use crate::shading::material::Material;
 use crate::shading::material::params::{MODEL_TYPES, Params};
@@ -320,7 +320,42 @@ impl Builder<'_> {
         Ok(())
     }
 
-    pub(super) fn camera(&self, c: &Spanned<CameraDef>) -> Result<Camera> {
+    /// The scene's cameras: the file's own (`[camera]` or each `[[camera]]`, named by
+    /// `name`, else a picked model camera's name, else `camera N`; two of one name are
+    /// an error at the second), then the included models' that no entry picked. The
+    /// first is the one rendered.
+    pub(super) fn list_cameras(&mut self, defs: &[Spanned<CameraDef>]) -> Result<()> {
+        let mut picked = vec![false; self.cameras.len()];
+        let mut list: Vec<SceneCamera> = Vec::new();
+        for (i, def) in defs.iter().enumerate() {
+            let (camera, pick) = self.camera(def)?;
+            let given = def.get_ref().name.as_ref();
+            let own = pick.and_then(|k| self.cameras[k].name.clone());
+            let name = given.map(|n| n.get_ref().clone()).or(own).unwrap_or_else(|| SceneCamera::default_name(i));
+            if let Some(k) = list.iter().position(|c| c.name == name) {
+                let span = given.map_or_else(|| def.span(), Spanned::span);
+                let why = format!("camera '{name}': camera {k} has that name already (camera names must be unique)");
+                return Err(self.err(span, why));
+            }
+            if let Some(k) = pick {
+                picked[k] = true;
+            }
+            list.push(SceneCamera { name, camera });
+        }
+        for (c, picked) in std::mem::take(&mut self.cameras).into_iter().zip(picked) {
+            if !picked {
+                let at = list.len();
+                list.push(c.listed(at));
+            }
+        }
+        self.scene.camera = list.first().map(|c| c.camera.clone());
+        self.scene.cameras = list;
+        Ok(())
+    }
+
+    /// One `[camera]`: the camera, and which of the included models' cameras it
+    /// picks (`gltf`), if it does.
+    fn camera(&self, c: &Spanned<CameraDef>) -> Result<(Camera, Option<usize>)> {
         let span = c.span();
         let d = c.get_ref();
         if let Some(pick) = &d.gltf {
@@ -330,11 +365,11 @@ impl Builder<'_> {
                     "camera: `gltf` picks a model's camera; it cannot be combined with eye, target or fov",
                 ));
             }
-            let found = self.cameras.iter().find(|n| match pick.get_ref() {
+            let found = self.cameras.iter().position(|n| match pick.get_ref() {
                 CameraPick::Index(i) => n.index == *i,
                 CameraPick::Name(s) => n.name.as_deref() == Some(s.as_str()),
             });
-            return found.map(|n| n.camera.clone()).ok_or_else(|| {
+            return found.map(|k| (self.cameras[k].camera.clone(), Some(k))).ok_or_else(|| {
                 let list: Vec<String> =
                     self.cameras.iter().map(|n| format!("{} '{}'", n.index, n.name.as_deref().unwrap_or(""))).collect();
                 let list = if list.is_empty() { "none".to_string() } else { list.join(", ") };
@@ -377,7 +412,7 @@ impl Builder<'_> {
         } else {
             camera.projection
         };
-        Ok(camera)
+        Ok((camera, None))
     }
 }
 
