@@ -14,27 +14,35 @@ every N given, and reports per N:
   * the slowest part against the mean (the balance: 1.0 is perfect),
 
 and checks that the merged parts are the single render's file byte for byte. Times are
-wall-clock seconds of each process (the machine should be otherwise idle); the report
-is markdown, on standard output.
+the CPU seconds (user + system) of each process, which another load on a shared
+machine disturbs far less than wall-clock time; the time outside the render is wall
+clock. The report is markdown, on standard output.
 """
 
 import argparse
 import filecmp
 import os
 import re
+import resource
 import subprocess
 import sys
 import tempfile
 import time
 
 
+def cpu_of_children():
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
 def run(cmd):
-    start = time.perf_counter()
+    """(CPU seconds, wall seconds, wall seconds outside the render) of one snell run."""
+    start, cpu = time.perf_counter(), cpu_of_children()
     out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
     seconds = time.perf_counter() - start
     build = re.search(r"time: build ([0-9.]+) s, render ([0-9.]+) s", out)
     # Everything but the render itself: start, load, build, write.
-    return seconds, seconds - (float(build.group(2)) if build else 0.0)
+    return cpu_of_children() - cpu, seconds, seconds - (float(build.group(2)) if build else 0.0)
 
 
 def main():
@@ -51,16 +59,17 @@ def main():
     with tempfile.TemporaryDirectory() as d:
         single_path = os.path.join(d, "single.exr")
         load_start = time.perf_counter()
-        single, single_build = run([a.snell, "render", a.scene, *settings, "-o", single_path])
+        single, wall, outside = run([a.snell, "render", a.scene, *settings, "-o", single_path])
         print(f"# Cost of splitting {a.scene}, {a.size}×{a.size}, {a.spp} spp\n")
-        print(f"single render: {single:.2f} s ({single_build:.2f} s of it outside the render: load, build, write)\n")
-        print("| parts | sum of parts, s | sum / single | outside the render, summed, s | slowest / mean | merged = single |")
+        print(f"single render: {single:.2f} CPU s, {wall:.2f} s wall ({outside:.2f} s outside the render)\n")
+        print("| parts | sum of parts, CPU s | sum / single | outside the render, summed, s | slowest / mean | merged = single |")
         print("|--:|--:|--:|--:|--:|:-:|")
+        sys.stdout.flush()
         for n in counts:
             times, builds, files = [], [], []
             for k in range(n):
                 path = os.path.join(d, f"n{n}-p{k}.exr")
-                t, b = run([a.snell, "render", a.scene, *settings, "--part", f"{k}/{n}", "-o", path])
+                t, _, b = run([a.snell, "render", a.scene, *settings, "--part", f"{k}/{n}", "-o", path])
                 times.append(t)
                 builds.append(b)
                 files.append(path)

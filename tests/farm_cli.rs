@@ -246,3 +246,79 @@ impl CodeErr for (Option<i32>, String, String) {
         (self.0, self.2.trim().to_string())
     }
 }
+
+/// A scene file with two named cameras.
+const TWO_CAMERAS: &str = r#"
+[[camera]]
+name = "Front"
+eye = [0, 1, 5]
+target = [0, 0.5, 0]
+fov = 40
+
+[[camera]]
+name = "Side"
+eye = [5, 1, 0]
+target = [0, 0.5, 0]
+fov = 40
+
+[render]
+width = 40
+height = 24
+spp = 1
+
+[material.red]
+type = "phong"
+diffuse = [0.8, 0.1, 0.1]
+
+[[object]]
+type = "sphere"
+center = [0, 0.5, 0]
+radius = 0.5
+material = "red"
+
+[[object]]
+type = "sphere"
+center = [1, 0.3, 0]
+radius = 0.3
+material = "red"
+"#;
+
+#[test]
+fn frames_and_parts_span_a_job_array() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("two.toml"), TWO_CAMERAS).unwrap();
+    ok(&["render", "two.toml", "--camera", "Side", "-o", "side.exr"], d);
+    ok(&["render", "two.toml", "--camera", "1", "-o", "one.exr"], d);
+    ok(&["render", "two.toml", "-o", "front.exr"], d);
+    assert!(read(d.join("side.exr")) == read(d.join("one.exr")), "by name and by index");
+    assert!(read(d.join("side.exr")) != read(d.join("front.exr")));
+    // 2 cameras × 3 parts: task T renders part T mod 3 of camera T / 3.
+    for t in 0..6 {
+        let o = Command::new(env!("CARGO_BIN_EXE_snell"))
+            .args(["render", "two.toml", "--part", "auto", "--camera", "all", "-o", "f{camera}-p{part}.exr"])
+            .env("SLURM_ARRAY_TASK_ID", t.to_string())
+            .env("SLURM_ARRAY_TASK_COUNT", "6")
+            .current_dir(d)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "task {t}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+    let (_, info) = parts::read_part(&d.join("f1-p2.exr")).unwrap();
+    assert_eq!((info.camera.as_str(), info.part, info.parts), ("1 'Side'", 2, 3));
+    ok(&["merge", "f0-p0.exr", "f0-p1.exr", "f0-p2.exr", "-o", "f0.exr"], d);
+    ok(&["merge", "f1-p0.exr", "f1-p1.exr", "f1-p2.exr", "-o", "f1.exr"], d);
+    assert!(read(d.join("f0.exr")) == read(d.join("front.exr")));
+    assert!(read(d.join("f1.exr")) == read(d.join("side.exr")));
+    let (code, _, err) = snell(&["merge", "f0-p0.exr", "f1-p1.exr", "f0-p2.exr", "-o", "x.exr"], d);
+    assert_eq!(code, Some(2));
+    assert_eq!(
+        err.trim(),
+        "snell: f1-p1.exr: part 1/3 does not match f0-p0.exr: camera is '1 'Side'', not '0 'Front''"
+    );
+    let (code, _, err) = snell(&["render", "two.toml", "--camera", "Top", "-o", "x.exr"], d);
+    assert_eq!(code, Some(2));
+    assert_eq!(err.trim(), "snell: --camera Top: no camera 'Top'; the scene's cameras: 0 'Front', 1 'Side'");
+    let (_, _, err) = snell(&["render", "two.toml", "--camera", "all", "-o", "x.exr"], d);
+    assert_eq!(err.trim(), "snell: --camera all: spreads the cameras over a job array's tasks, with --part auto");
+}

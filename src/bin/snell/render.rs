@@ -295,19 +295,24 @@ fn task(args: &RenderArgs, scene: &mut Scene) -> anyhow::Result<(Task, PathBuf)>
     Ok((task, farm::expand_output(&args.output, &task, auto, frames.unwrap_or(1))?))
 }
 
-/// How many cameras `--camera all` spans.
+/// How many cameras `--camera all` spans: the scene's, at least one.
 fn camera_count(scene: &Scene) -> anyhow::Result<u32> {
-    // TODO(cameras): the scene's list of named cameras.
-    Ok(u32::from(scene.camera.is_some()))
+    match scene.cameras.len() {
+        0 => anyhow::bail!("--camera all: the scene names no cameras (it renders its default view)"),
+        n => Ok(u32::try_from(n)?),
+    }
 }
 
 /// Makes the camera `which` names (a name or an index) the one rendered.
 fn select_camera(scene: &mut Scene, which: &str) -> anyhow::Result<()> {
-    // TODO(cameras): the scene's list of named cameras.
-    match which {
-        "0" if scene.camera.is_some() => Ok(()),
-        _ => anyhow::bail!("--camera {which}: no such camera"),
-    }
+    scene.select_camera(which).map_err(|e| anyhow::anyhow!("--camera {which}: {e}"))
+}
+
+/// The camera rendered, as its part file names it: `INDEX 'NAME'` of the scene's list,
+/// however it was selected, or empty for the scene's default view.
+fn camera_label(scene: &Scene) -> String {
+    let listed = scene.cameras.iter().position(|c| scene.camera.as_ref() == Some(&c.camera));
+    listed.map(|i| format!("{i} '{}'", scene.cameras[i].name)).unwrap_or_default()
 }
 
 /// What this render's part file (or checkpoint) says of itself, no tile done yet.
@@ -318,7 +323,7 @@ fn part_info(args: &RenderArgs, scene: &Scene, task: &Task, label: String) -> an
         scene_hash: farm::scene_hash(&label, scene)?,
         scene: label,
         settings: farm::settings_line(scene, !args.no_packets, args.up),
-        camera: task.frame.map(|f| f.to_string()).or_else(|| args.camera.clone()).unwrap_or_default(),
+        camera: camera_label(scene),
         width: s.width,
         height: s.height,
         tile_size,
