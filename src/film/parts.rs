@@ -381,60 +381,75 @@ pub fn copy_tiles(into: &mut Film, from: &Film, grid: &TileGrid, mask: &[bool]) 
 /// description) are exactly the N parts of one image, each complete and present once.
 ///
 /// # Errors
-/// [`Error::Invalid`], naming the file: a part that does not match the first (and on
-/// what), a part given twice, an incomplete part (tiles held of tiles wanted), or the
-/// parts missing (by number).
+/// As [`Merge::add`] and [`Merge::finish`].
 pub fn merge(parts: &[(PathBuf, Film, PartInfo)]) -> Result<Film> {
-    let Some((first_path, _, first)) = parts.first() else {
-        return Err(Error::Invalid("merge: no part files given".into()));
-    };
-    let mut seen: Vec<Option<&Path>> = vec![None; first.parts as usize];
-    for (path, _, info) in parts {
+    let mut merge = Merge::default();
+    for (path, film, info) in parts {
+        merge.add(path, film, info)?;
+    }
+    merge.finish()
+}
+
+/// Parts put together one at a time, so that only the image and one part are in
+/// memory however many parts there are.
+#[derive(Debug, Default)]
+pub struct Merge {
+    /// The first part's file and description, and the image so far.
+    first: Option<(PathBuf, PartInfo, Film)>,
+    /// Which file gave each part.
+    seen: Vec<Option<PathBuf>>,
+}
+
+impl Merge {
+    /// Adds the part in `path` (its image and description).
+    ///
+    /// # Errors
+    /// [`Error::Invalid`], naming the file: a part that does not match the first (and on
+    /// what), a part given twice, or an incomplete part (tiles held of tiles wanted).
+    pub fn add(&mut self, path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
+        let (first_path, first, image) =
+            self.first.get_or_insert_with(|| (path.to_path_buf(), info.clone(), Film::new(info.width, info.height)));
+        let name = format!("{}: part {}/{}", path.display(), info.part, info.parts);
         if let Some((what, theirs, ours)) = first.mismatch(info) {
-            return Err(Error::Invalid(format!(
-                "{}: part {}/{} does not match {}: {what} is '{ours}', not '{theirs}'",
-                path.display(),
-                info.part,
-                info.parts,
-                first_path.display()
-            )));
+            let first = first_path.display();
+            return Err(Error::Invalid(format!("{name} does not match {first}: {what} is '{ours}', not '{theirs}'")));
         }
-        if let Some(other) = seen[info.part as usize].replace(path) {
-            return Err(Error::Invalid(format!(
-                "{}: part {}/{} is given twice (also {})",
-                path.display(),
-                info.part,
-                info.parts,
-                other.display()
-            )));
+        self.seen.resize(first.parts as usize, None);
+        if let Some(other) = &self.seen[info.part as usize] {
+            return Err(Error::Invalid(format!("{name} is given twice (also {})", other.display())));
         }
         if !info.is_complete() {
             let (held, wanted) = info.progress();
             return Err(Error::Invalid(format!(
-                "{}: part {}/{} is incomplete: {held} of its {wanted} tiles (resume it with --resume)",
-                path.display(),
-                info.part,
-                info.parts
+                "{name} is incomplete: {held} of its {wanted} tiles (resume it with --resume)"
             )));
         }
+        copy_tiles(image, film, &first.grid(), &info.wanted());
+        self.seen[info.part as usize] = Some(path.to_path_buf());
+        Ok(())
     }
-    let missing: Vec<String> =
-        seen.iter().enumerate().filter(|(_, p)| p.is_none()).map(|(k, _)| k.to_string()).collect();
-    if !missing.is_empty() {
-        return Err(Error::Invalid(format!(
-            "merge: part{} {} of {} missing (of the scene in {})",
-            if missing.len() == 1 { "" } else { "s" },
-            missing.join(", "),
-            first.parts,
-            first_path.display()
-        )));
+
+    /// The image, once every part is in.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`]: no part given, or the parts missing (by number).
+    pub fn finish(self) -> Result<Film> {
+        let Some((first_path, first, image)) = self.first else {
+            return Err(Error::Invalid("merge: no part files given".into()));
+        };
+        let missing: Vec<String> =
+            self.seen.iter().enumerate().filter(|(_, p)| p.is_none()).map(|(k, _)| k.to_string()).collect();
+        if !missing.is_empty() {
+            return Err(Error::Invalid(format!(
+                "merge: part{} {} of {} missing (of the scene in {})",
+                if missing.len() == 1 { "" } else { "s" },
+                missing.join(", "),
+                first.parts,
+                first_path.display()
+            )));
+        }
+        Ok(image)
     }
-    let grid = first.grid();
-    let mut film = Film::new(first.width, first.height);
-    for (_, part, info) in parts {
-        copy_tiles(&mut film, part, &grid, &info.wanted());
-    }
-    Ok(film)
 }
 
 #[cfg(test)]

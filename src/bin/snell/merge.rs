@@ -18,12 +18,12 @@ pub struct MergeArgs {
 pub fn run(args: &MergeArgs) -> anyhow::Result<()> {
     ImageFormat::from_path(&args.output)?;
     film::output::check_writable(&args.output)?;
-    let parts = args
-        .parts
-        .iter()
-        .map(|path| film::parts::read_part(path).map(|(film, info)| (path.clone(), film, info)))
-        .collect::<snell::Result<Vec<_>>>()?;
-    let image = film::parts::merge(&parts)?;
-    image.write(&args.output)?;
-    crate::print_stdout(&format!("merged {} parts into {}\n", parts.len(), args.output.display()))
+    // One part in memory at a time, with the image.
+    let mut merge = film::parts::Merge::default();
+    for path in &args.parts {
+        let (film, info) = film::parts::read_part(path)?;
+        merge.add(path, &film, &info)?;
+    }
+    merge.finish()?.write(&args.output)?;
+    crate::print_stdout(&format!("merged {} parts into {}\n", args.parts.len(), args.output.display()))
 }
