@@ -11,7 +11,8 @@ every N given, and reports per N:
   * the sum of the parts' times against the single render (the overhead of splitting:
     every part loads the scene and builds its accelerator again),
   * the parts' time outside the render (start, load, build, write), summed,
-  * the slowest part against the mean (the balance: 1.0 is perfect),
+  * the slowest part against the mean (the balance: 1.0 is perfect), in time and in
+    rays traced (which no other load on the machine disturbs),
 
 and checks that the merged parts are the single render's file byte for byte. Times are
 the CPU seconds (user + system) of each process, which another load on a shared
@@ -41,8 +42,12 @@ def run(cmd):
     out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
     seconds = time.perf_counter() - start
     build = re.search(r"time: build ([0-9.]+) s, render ([0-9.]+) s", out)
+    rays = re.search(r"\(([0-9.]+)([kMG]?) total", out)
+    scale = {"": 1, "k": 1e3, "M": 1e6, "G": 1e9}
+    traced = float(rays.group(1)) * scale[rays.group(2)] if rays else 0.0
     # Everything but the render itself: start, load, build, write.
-    return cpu_of_children() - cpu, seconds, seconds - (float(build.group(2)) if build else 0.0)
+    outside = seconds - (float(build.group(2)) if build else 0.0)
+    return cpu_of_children() - cpu, seconds, outside, traced
 
 
 def main():
@@ -59,19 +64,20 @@ def main():
     with tempfile.TemporaryDirectory() as d:
         single_path = os.path.join(d, "single.exr")
         load_start = time.perf_counter()
-        single, wall, outside = run([a.snell, "render", a.scene, *settings, "-o", single_path])
+        single, wall, outside, _ = run([a.snell, "render", a.scene, *settings, "-o", single_path])
         print(f"# Cost of splitting {a.scene}, {a.size}×{a.size}, {a.spp} spp\n")
         print(f"single render: {single:.2f} CPU s, {wall:.2f} s wall ({outside:.2f} s outside the render)\n")
-        print("| parts | sum of parts, CPU s | sum / single | outside the render, summed, s | slowest / mean | merged = single |")
-        print("|--:|--:|--:|--:|--:|:-:|")
+        print("| parts | sum of parts, CPU s | sum / single | outside the render, summed, s | slowest / mean | most rays / mean | merged = single |")
+        print("|--:|--:|--:|--:|--:|--:|:-:|")
         sys.stdout.flush()
         for n in counts:
-            times, builds, files = [], [], []
+            times, builds, rays, files = [], [], [], []
             for k in range(n):
                 path = os.path.join(d, f"n{n}-p{k}.exr")
-                t, _, b = run([a.snell, "render", a.scene, *settings, "--part", f"{k}/{n}", "-o", path])
+                t, _, b, r = run([a.snell, "render", a.scene, *settings, "--part", f"{k}/{n}", "-o", path])
                 times.append(t)
                 builds.append(b)
+                rays.append(r)
                 files.append(path)
             merged = os.path.join(d, f"n{n}.exr")
             subprocess.run([a.snell, "merge", *files, "-o", merged], check=True, capture_output=True)
@@ -79,6 +85,7 @@ def main():
             total, mean = sum(times), sum(times) / n
             print(
                 f"| {n} | {total:.2f} | {total / single:.3f} | {sum(builds):.2f} | {max(times) / mean:.3f} |"
+                f" {max(rays) / (sum(rays) / n):.3f} |"
                 f" {'yes' if same else 'NO'} |"
             )
             sys.stdout.flush()

@@ -135,8 +135,13 @@ fn renders_stopped_by_signals_resume_to_the_same_bytes() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let slow = ["render", "showcase", "--width", "480", "--height", "270", "--spp", "36", "--threads", "1"];
-    for (sig, out, code) in [("-INT", "int.exr", Some(2)), ("-TERM", "term.exr", Some(2)), ("-KILL", "kill.exr", None)]
-    {
+    let stops = [
+        ("-INT", "int.exr", Some(2)),
+        ("-TERM", "term.exr", Some(2)),
+        ("-USR1", "usr1.exr", Some(2)),
+        ("-KILL", "kill.exr", None),
+    ];
+    for (sig, out, code) in stops {
         let child = start_slow(d, out);
         signal(&child, sig);
         let o = child.wait_with_output().unwrap();

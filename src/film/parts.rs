@@ -2,17 +2,23 @@
 //! each render a part, and [`merge`] puts the parts together, bit for bit the image
 //! one machine would have rendered.
 //!
-//! * **Tiles.** The image is cut into square tiles in scanline order ([`TileGrid`]);
-//!   tile `i` belongs to part `i mod N` ([`TileGrid::part_tiles`]), so every part gets
-//!   tiles from every region of the image and parts cost about the same (a sky does
-//!   not make one part fast while the glass in another runs for an hour).
+//! * **Tiles.** The image is cut into square tiles in scanline order ([`TileGrid`]).
+//!   The tiles are dealt to the N parts like cards, in the order of a Z-order (Morton)
+//!   curve over the grid ([`TileGrid::part_tiles`]): every run of N tiles along the
+//!   curve is a compact patch, and each part gets one tile of each, so every part
+//!   samples every region of the image evenly and the parts cost about the same (a sky
+//!   does not make one part fast while the glass in another runs for an hour). With N
+//!   a power of two each part is a regular lattice of tiles. Dealing in scanline order
+//!   instead gives a part whole columns of tiles when N divides the grid's width, and
+//!   on the glass dragon its slowest of 16 parts took 1.28 times the mean.
 //! * **Part files** are OpenEXR images of the whole frame, linear 32-bit float RGB,
-//!   holding the pixels of the tiles they list and zero elsewhere (ZIP-compressed, so
-//!   the empty tiles take next to nothing), described by `snell.*=value` lines in the
-//!   header's `snell` text attribute ([`PartInfo`]): the scene's content hash, the settings that decide the pixels, the
-//!   camera, the image and tile size, the part and part count, the version and backend,
-//!   and the tiles held. The same file is a render's checkpoint (`.partial.exr`): a
-//!   part with tiles still missing, which a resumed render completes.
+//!   holding the pixels of the tiles they list and zero elsewhere (run-length coded in
+//!   64-pixel EXR tiles, so the empty tiles take next to nothing), described by
+//!   `snell.*=value` lines in the header's `snell` text attribute ([`PartInfo`]): the
+//!   scene's content hash, the settings that decide the pixels, the camera, the image
+//!   and tile size, the part and part count, the version and backend, and the tiles
+//!   held. The same file is a render's checkpoint (`.partial.exr`): a part with tiles
+//!   still missing, which a resumed render completes.
 //! * **Merging** checks that the files agree on everything but the part and names the
 //!   first that does not, the parts that are missing, and those incomplete.
 
@@ -86,12 +92,35 @@ impl TileGrid {
         (0..self.len()).map(|i| self.tile(i)).collect()
     }
 
-    /// Which tiles part `k` of `n` renders: tile `i` when `i mod n == k`.
+    /// Which tiles part `k` of `n` renders: the tiles whose place along the grid's
+    /// Z-order curve is `k` mod `n` (the module's notes say why).
     #[must_use]
     pub fn part_tiles(&self, k: u32, n: u32) -> Vec<bool> {
         let n = n.max(1) as usize;
-        (0..self.len()).map(|i| i % n == k as usize).collect()
+        let columns = self.columns().max(1);
+        let mut order: Vec<(u64, usize)> =
+            (0..self.len()).map(|i| (morton((i % columns) as u32, (i / columns) as u32), i)).collect();
+        order.sort_unstable();
+        let mut mask = vec![false; self.len()];
+        for (place, (_, i)) in order.iter().enumerate() {
+            mask[*i] = place % n == k as usize;
+        }
+        mask
     }
+}
+
+/// The Z-order (Morton) code of tile column `x`, row `y`: their bits interleaved, `x`'s
+/// in the even places.
+fn morton(x: u32, y: u32) -> u64 {
+    let spread = |v: u32| {
+        let mut v = u64::from(v);
+        v = (v | (v << 16)) & 0x0000_FFFF_0000_FFFF;
+        v = (v | (v << 8)) & 0x00FF_00FF_00FF_00FF;
+        v = (v | (v << 4)) & 0x0F0F_0F0F_0F0F_0F0F;
+        v = (v | (v << 2)) & 0x3333_3333_3333_3333;
+        (v | (v << 1)) & 0x5555_5555_5555_5555
+    };
+    spread(x) | (spread(y) << 1)
 }
 
 /// What a part file says of itself: everything [`merge`] compares, and the tiles it
@@ -238,7 +267,7 @@ impl PartInfo {
 const ATTRIBUTE: &str = "snell";
 
 /// The part-file format this snell writes and reads.
-const FORMAT: &str = "snell-part-1";
+const FORMAT: &str = "snell-part-2";
 
 /// `s` with every character outside printable ASCII escaped (EXR text attributes are
 /// bytes; these stay readable by any tool).
@@ -303,7 +332,7 @@ pub fn write_part(film: &Film, info: &PartInfo, path: &Path) -> Result<()> {
         let p = if held[i] { film.pixels()[i] } else { Rgb::ZERO };
         (p.x, p.y, p.z)
     });
-    let mut image = Image::from_encoded_channels((width, info.height as usize), Encoding::SMALL_LOSSLESS, channels);
+    let mut image = Image::from_encoded_channels((width, info.height as usize), Encoding::FAST_LOSSLESS, channels);
     // One attribute of `key=value` lines: the header's attributes are a hash map, whose
     // order would change the file's bytes from one run to the next.
     let lines: String = info.attributes().iter().map(|(k, v)| format!("{k}={v}\n")).collect();

@@ -44,16 +44,42 @@ fn tiles_cover_the_image_once_in_scanline_order() {
 }
 
 #[test]
-fn parts_interleave_tiles_and_cover_them_once() {
-    let grid = TileGrid::new(100, 70, 16);
-    let n = 3;
-    let masks: Vec<Vec<bool>> = (0..n).map(|k| grid.part_tiles(k, n)).collect();
-    for i in 0..grid.len() {
-        assert_eq!(masks.iter().filter(|m| m[i]).count(), 1, "tile {i}");
-        assert!(masks[i % 3][i]);
+fn parts_are_dealt_along_the_z_order_curve() {
+    assert_eq!(morton(0, 0), 0);
+    assert_eq!(morton(1, 0), 1);
+    assert_eq!(morton(0, 1), 2);
+    assert_eq!(morton(2, 0), 4);
+    assert_eq!(morton(3, 5), 0b10_0111);
+    assert_eq!(morton(u32::MAX, 0), 0x5555_5555_5555_5555);
+    // A 4×4 grid in 4 parts: each part one tile of every 2×2 patch, a lattice.
+    let grid = TileGrid::new(64, 64, 16);
+    let tiles_of = |k| -> Vec<usize> { (0..16).filter(|&i| grid.part_tiles(k, 4)[i]).collect() };
+    assert_eq!(tiles_of(0), [0, 2, 8, 10]);
+    assert_eq!(tiles_of(1), [1, 3, 9, 11]);
+    assert_eq!(tiles_of(3), [5, 7, 13, 15]);
+}
+
+#[test]
+fn parts_cover_the_tiles_once_and_evenly() {
+    for (width, height, n) in [(100, 70, 3), (1024, 1024, 16), (1920, 1080, 7), (16, 16, 5)] {
+        let grid = TileGrid::new(width, height, 16);
+        let masks: Vec<Vec<bool>> = (0..n).map(|k| grid.part_tiles(k, n)).collect();
+        for i in 0..grid.len() {
+            assert_eq!(masks.iter().filter(|m| m[i]).count(), 1, "{width}×{height}, tile {i}");
+        }
+        let counts: Vec<usize> = masks.iter().map(|m| m.iter().filter(|b| **b).count()).collect();
+        let (least, most) = (counts.iter().min().unwrap(), counts.iter().max().unwrap());
+        assert!(most - least <= 1, "{width}×{height} in {n}: {counts:?}");
     }
-    assert_eq!(masks[0].iter().filter(|b| **b).count(), 12, "35 tiles: 12, 12, 11");
-    assert_eq!(masks[2].iter().filter(|b| **b).count(), 11);
+    // Scanline dealing would give part 0 of 16 whole columns of a 64-tile-wide grid;
+    // along the curve, each of its 256 tiles is in another 4×4 patch.
+    let grid = TileGrid::new(1024, 1024, 16);
+    let part = grid.part_tiles(0, 16);
+    let columns: std::collections::BTreeSet<usize> = (0..grid.len()).filter(|&i| part[i]).map(|i| i % 64).collect();
+    assert_eq!(columns.len(), 16, "every 4th column");
+    let patches: std::collections::BTreeSet<(usize, usize)> =
+        (0..grid.len()).filter(|&i| part[i]).map(|i| (i % 64 / 4, i / 64 / 4)).collect();
+    assert_eq!(patches.len(), 256);
 }
 
 #[test]
@@ -177,7 +203,7 @@ fn descriptions_out_of_range_are_refused() {
     assert_eq!(with("snell.size", "32by16").unwrap_err(), "'snell.size' is '32by16', not two numbers");
     assert_eq!(
         with("snell.format", "snell-part-9").unwrap_err(),
-        "part file format 'snell-part-9', this snell reads 'snell-part-1'"
+        "part file format 'snell-part-9', this snell reads 'snell-part-2'"
     );
     assert!(with("snell.part", "1/2").is_ok());
 }

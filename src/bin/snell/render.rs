@@ -46,9 +46,10 @@ pub struct RenderArgs {
     #[arg(long, value_name = "SAMPLES", num_args = 0..=1, default_missing_value = "16",
           value_parser = clap::value_parser!(u32).range(1..=4096))]
     environment_light: Option<u32>,
-    /// Render part K of N (0-based; tile i is part i mod N) to a part file (.exr) for
-    /// `snell merge`; `auto`: K and N from the scheduler (SLURM_ARRAY_TASK_ID with the
-    /// array's size, or JOB_COMPLETION_INDEX with --parts). `{part}` in -o is K.
+    /// Render part K of N (0-based; the tiles dealt along a Z-order curve) to a part
+    /// file (.exr) for `snell merge`; `auto`: K and N from the scheduler
+    /// (SLURM_ARRAY_TASK_ID with the array's size, or JOB_COMPLETION_INDEX with
+    /// --parts). `{part}` in -o is K.
     #[arg(long, value_name = "K/N|auto", value_parser = farm::parse_part)]
     part: Option<PartArg>,
     /// Parts per frame for --part auto: needed with JOB_COMPLETION_INDEX, checked
