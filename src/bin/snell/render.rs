@@ -207,6 +207,10 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     // Refuse a bad output before any work: its format, and whether its folder takes a
     // file (made and removed at once), so a read-only place fails now, not after the render.
     ImageFormat::from_path(&args.output)?;
+    // An output named for its task (`{part}`, `{camera}`) is checked once it is named.
+    if !args.output.to_string_lossy().contains('{') {
+        film::output::check_writable(&args.output)?;
+    }
     // What the scene is made of, for the part files and checkpoints: every file read.
     snell::files::log_digests();
     let mut scene = scene(args)?;
@@ -214,7 +218,9 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
     if args.part.is_some() && ImageFormat::from_path(&output)? != ImageFormat::Exr {
         anyhow::bail!("--part: {} must be .exr, a part file for snell merge", output.display());
     }
-    film::output::check_writable(&output)?;
+    if output != args.output {
+        film::output::check_writable(&output)?;
+    }
     let label =
         if scene.source.is_some() { file_name(&args.scene) } else { format!("built-in {}", args.scene.display()) };
     let info = part_info(args, &scene, &task, label)?;
