@@ -2,6 +2,7 @@
 //! as the linear floats it holds (R, G, B of its first RGBA layer), PNG decoded from
 //! sRGB to linear ([`super::srgb::decode`]).
 
+use std::collections::HashMap;
 use std::io::Cursor;
 use std::path::Path;
 
@@ -26,7 +27,13 @@ pub fn read(path: &Path) -> Result<Film> {
 }
 
 fn read_exr(bytes: &[u8]) -> std::result::Result<Film, String> {
-    use exr::prelude::{ReadChannels, ReadLayers};
+    decode_exr(bytes).map(|(film, _)| film)
+}
+
+/// An OpenEXR image's first RGBA layer as a film (R, G, B), and the text attributes of
+/// its header (the file's and the layer's), by name.
+pub(super) fn decode_exr(bytes: &[u8]) -> std::result::Result<(Film, HashMap<String, String>), String> {
+    use exr::prelude::{AttributeValue, ReadChannels, ReadLayers};
     let image = exr::prelude::read()
         .no_deep_data()
         .largest_resolution_level()
@@ -40,9 +47,17 @@ fn read_exr(bytes: &[u8]) -> std::result::Result<Film, String> {
         .all_attributes()
         .from_buffered(Cursor::new(bytes))
         .map_err(|e| format!("cannot read the EXR image: {e}"))?;
+    // The file's own attributes may be read back as its layer's.
+    let attributes = image.attributes.other.iter().chain(&image.layer_data.attributes.other);
+    let text = attributes
+        .filter_map(|(k, v)| match v {
+            AttributeValue::Text(t) => Some((k.to_string(), t.to_string())),
+            _ => None,
+        })
+        .collect();
     let size = image.layer_data.size;
     let (_, pixels) = image.layer_data.channel_data.pixels;
-    film_of(size.width(), size.height(), pixels)
+    Ok((film_of(size.width(), size.height(), pixels)?, text))
 }
 
 fn read_png(bytes: &[u8]) -> std::result::Result<Film, String> {

@@ -254,13 +254,29 @@ pub fn write_png(film: &Film, path: &Path, w: &mut impl Write) -> Result<()> {
 /// # Errors
 /// [`Error::Io`] when encoding or writing fails.
 pub fn write_exr(film: &Film, path: &Path, w: &mut (impl Write + Seek)) -> Result<()> {
-    use exr::prelude::{Image, SpecificChannels, Vec2, WritableImage};
+    write_exr_with(film, &[], path, w)
+}
+
+/// [`write_exr`] with text attributes (name, value) in the header.
+///
+/// # Errors
+/// [`Error::Invalid`] for an attribute that is not latin-1; [`Error::Io`] when encoding
+/// or writing fails.
+pub fn write_exr_with(film: &Film, text: &[(&str, &str)], path: &Path, w: &mut (impl Write + Seek)) -> Result<()> {
+    use exr::prelude::{AttributeValue, Image, SpecificChannels, Text, Vec2, WritableImage};
     let width = film.width() as usize;
     let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
         let p = film.pixels()[y * width + x];
         (p.x, p.y, p.z)
     });
-    Image::from_channels((width, film.height() as usize), channels)
+    let mut image = Image::from_channels((width, film.height() as usize), channels);
+    for (name, value) in text {
+        let latin1 = |s: &str| {
+            Text::new_or_none(s).ok_or_else(|| Error::Invalid(format!("{}: {name}: not latin-1", path.display())))
+        };
+        image.attributes.other.insert(latin1(name)?, AttributeValue::Text(latin1(value)?));
+    }
+    image
         .write()
         .non_parallel()
         .to_buffered(w)

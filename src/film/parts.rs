@@ -26,7 +26,6 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use super::{Film, output};
-use crate::color::Rgb;
 use crate::{Error, Result};
 
 /// A rectangle of pixels, `[x0, x1) × [y0, y1)`.
@@ -310,7 +309,6 @@ fn mask_from_hex(hex: &str, tiles: usize) -> std::result::Result<Vec<bool>, Stri
 /// [`Error::Invalid`] when `info` does not describe `film` or `path` is not `.exr`;
 /// [`Error::Io`] when writing fails.
 pub fn write_part(film: &Film, info: &PartInfo, path: &Path) -> Result<()> {
-    use exr::prelude::{AttributeValue, Encoding, Image, SpecificChannels, Text, Vec2, WritableImage};
     if super::ImageFormat::from_path(path)? != super::ImageFormat::Exr {
         return Err(Error::Invalid(format!("{}: a part file is an OpenEXR image (.exr)", path.display())));
     }
@@ -318,28 +316,12 @@ pub fn write_part(film: &Film, info: &PartInfo, path: &Path) -> Result<()> {
     if (film.width(), film.height()) != (info.width, info.height) || info.done.len() != grid.len() {
         return Err(Error::Invalid(format!("{}: the part's description does not fit its image", path.display())));
     }
-    let mut held = vec![false; film.pixels().len()];
-    for i in (0..grid.len()).filter(|&i| info.done[i]) {
-        let t = grid.tile(i);
-        for y in t.y0..t.y1 {
-            let row = y as usize * info.width as usize;
-            held[row + t.x0 as usize..row + t.x1 as usize].fill(true);
-        }
-    }
-    let width = info.width as usize;
-    let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
-        let i = y * width + x;
-        let p = if held[i] { film.pixels()[i] } else { Rgb::ZERO };
-        (p.x, p.y, p.z)
-    });
-    let mut image = Image::from_encoded_channels((width, info.height as usize), Encoding::FAST_LOSSLESS, channels);
+    let mut held = Film::new(info.width, info.height);
+    copy_tiles(&mut held, film, &grid, &info.done);
     // One attribute of `key=value` lines: the header's attributes are a hash map, whose
     // order would change the file's bytes from one run to the next.
     let lines: String = info.attributes().iter().map(|(k, v)| format!("{k}={v}\n")).collect();
-    let text = Text::new_or_none(&lines).ok_or_else(|| Error::Invalid(format!("{}: not latin-1", path.display())))?;
-    image.attributes.other.insert(Text::from(ATTRIBUTE), AttributeValue::Text(text));
-    let io = |e: exr::error::Error| Error::Io { path: path.to_path_buf(), error: std::io::Error::other(e.to_string()) };
-    output::write_atomic(path, |w| image.write().non_parallel().to_buffered(w).map_err(io))
+    output::write_atomic(path, |w| output::write_exr_with(&held, &[(ATTRIBUTE, &lines)], path, w))
 }
 
 /// Reads a part file: its image and what it says of itself.
@@ -348,47 +330,22 @@ pub fn write_part(film: &Film, info: &PartInfo, path: &Path) -> Result<()> {
 /// [`Error::Load`] naming the file when it cannot be read, is not an EXR image, or is
 /// not a part file snell wrote (a missing or malformed `snell.*` attribute, named).
 pub fn read_part(path: &Path) -> Result<(Film, PartInfo)> {
-    use exr::prelude::{AttributeValue, ReadChannels, ReadLayers};
     let bytes = crate::files::read(path).map_err(|e| Error::load(path, e.to_string()))?;
-    let image = exr::prelude::read()
-        .no_deep_data()
-        .largest_resolution_level()
-        .rgb_channels(
-            |size, _| (size.width(), vec![Rgb::ZERO; size.width() * size.height()]),
-            |(w, px): &mut (usize, Vec<Rgb>), pos, (r, g, b): (f32, f32, f32)| {
-                px[pos.y() * *w + pos.x()] = Rgb::new(r, g, b)
-            },
-        )
-        .first_valid_layer()
-        .all_attributes()
-        .from_buffered(std::io::Cursor::new(bytes))
-        .map_err(|e| Error::load(path, format!("cannot read the EXR image: {e}")))?;
-    // The file's own attributes may be read back as its layer's.
-    let mut all = image.attributes.other.iter().chain(&image.layer_data.attributes.other);
-    let lines = all.find_map(|(k, v)| match v {
-        AttributeValue::Text(t) if *k == *ATTRIBUTE => Some(t.to_string()),
-        _ => None,
-    });
-    let attributes: HashMap<String, String> = lines
-        .unwrap_or_default()
-        .lines()
-        .filter_map(|l| l.split_once('=').map(|(k, v)| (k.to_string(), v.to_string())))
-        .collect();
-    let info = PartInfo::from_attributes(&|name| attributes.get(name).cloned()).map_err(|m| Error::load(path, m))?;
-    let size = image.layer_data.size;
-    if (size.width(), size.height()) != (info.width as usize, info.height as usize) {
+    let (film, text) = super::input::decode_exr(&bytes).map_err(|m| Error::load(path, m))?;
+    let lines = text.get(ATTRIBUTE).map(String::as_str).unwrap_or_default();
+    let attributes: HashMap<&str, &str> = lines.lines().filter_map(|l| l.split_once('=')).collect();
+    let info = PartInfo::from_attributes(&|name| attributes.get(name).map(|v| (*v).to_string()))
+        .map_err(|m| Error::load(path, m))?;
+    if (film.width(), film.height()) != (info.width, info.height) {
         let m = format!(
             "the image is {}×{} but its header says {}×{}",
-            size.width(),
-            size.height(),
+            film.width(),
+            film.height(),
             info.width,
             info.height
         );
         return Err(Error::load(path, m));
     }
-    let (_, pixels) = image.layer_data.channel_data.pixels;
-    let mut film = Film::new(info.width, info.height);
-    film.pixels.copy_from_slice(&pixels);
     Ok((film, info))
 }
 

@@ -1,4 +1,5 @@
 use super::*;
+use crate::color::Rgb;
 
 fn info(part: u32, parts: u32, grid: TileGrid) -> PartInfo {
     PartInfo {
