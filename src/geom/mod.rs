@@ -10,7 +10,7 @@ pub mod shape;
 mod vector;
 
 pub use bounds::Aabb;
-pub use offset::{offset_ray_origin, robust_origin, spawn_ray, spawn_ray_to};
+pub use offset::{SpawnPoint, offset_ray_origin, robust_origin, spawn_ray, spawn_ray_to};
 pub use ray::{MAX_COORDINATE, Ray, shadow_t_max};
 pub use rng::SplitMix64;
 pub use shape::{Hit, Instance, Shape, Sphere, TriangleMesh, prototype_mask, triangle_normal};

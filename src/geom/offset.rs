@@ -26,6 +26,7 @@
 //!   rounded away from the surface, with δp = γ₇·Σₖ|bₖpₖ| for triangles (§6.8.5). For
 //!   ordinary triangles δ is ~100× below W&B's offset and changes nothing.
 
+use std::cell::Cell;
 use std::fmt;
 
 use glam::Vec3;
@@ -194,12 +195,85 @@ pub fn spawn_ray_to(p: Vec3, p_error: Vec3, ng: Vec3, target: Vec3, acne: AcneMe
         AcneMethod::Robust => (robust_origin(p, p_error, face_toward(ng, target - p)), 0.0),
         AcneMethod::Epsilon(eps) => (p, eps),
     };
+    ray_between(o, t_min, target)
+}
+
+/// The ray from `o` to `target` of [`spawn_ray_to`], starting at `t_min`.
+#[inline]
+fn ray_between(o: Vec3, t_min: f32, target: Vec3) -> Option<Ray> {
     let to = target - o;
     let distance = to.length();
     if distance.is_nan() || distance <= t_min || distance.is_infinite() {
         return None;
     }
     Some(Ray::with_range(o, to / distance, t_min, shadow_t_max(distance)))
+}
+
+/// One surface point that rays leave: [`spawn_ray`] and [`spawn_ray_to`] with each
+/// side's robust origin computed once, on first use, and shared by every ray that
+/// leaves on that side (a shading point's shadow rays and its reflected ray, say).
+/// The rays are the same bits as those functions give.
+#[derive(Clone, Debug)]
+pub struct SpawnPoint {
+    p: Vec3,
+    p_error: Vec3,
+    ng: Vec3,
+    acne: AcneMethod,
+    /// The robust origins on the side `ng` points to and on the other, once computed.
+    origins: [Cell<Option<Vec3>>; 2],
+}
+
+impl SpawnPoint {
+    /// The point `p` (error bound `p_error`, unit geometric normal `ng` in either
+    /// orientation) with the acne method `acne`.
+    #[inline]
+    #[must_use]
+    pub fn new(p: Vec3, p_error: Vec3, ng: Vec3, acne: AcneMethod) -> Self {
+        SpawnPoint { p, p_error, ng, acne, origins: [Cell::new(None), Cell::new(None)] }
+    }
+
+    /// The surface point itself.
+    #[inline]
+    #[must_use]
+    pub fn point(&self) -> Vec3 {
+        self.p
+    }
+
+    /// The origin and `t_min` of a ray leaving toward `w`'s side.
+    #[inline]
+    fn origin(&self, w: Vec3) -> (Vec3, f32) {
+        match self.acne {
+            AcneMethod::Robust => {
+                // `face_toward`'s test: the side of `ng` when ng·w ≥ 0.
+                let side = usize::from(self.ng.dot(w) < 0.0);
+                let cached = &self.origins[side];
+                let o = cached.get().unwrap_or_else(|| {
+                    let n = if side == 0 { self.ng } else { -self.ng };
+                    let o = robust_origin(self.p, self.p_error, n);
+                    cached.set(Some(o));
+                    o
+                });
+                (o, 0.0)
+            }
+            AcneMethod::Epsilon(eps) => (self.p, eps),
+        }
+    }
+
+    /// [`spawn_ray`] from this point in direction `d`.
+    #[inline]
+    #[must_use]
+    pub fn ray(&self, d: Vec3) -> Ray {
+        let (o, t_min) = self.origin(d);
+        Ray::with_range(o, d, t_min, f32::INFINITY)
+    }
+
+    /// [`spawn_ray_to`] from this point to `target`.
+    #[inline]
+    #[must_use]
+    pub fn ray_to(&self, target: Vec3) -> Option<Ray> {
+        let (o, t_min) = self.origin(target - self.p);
+        ray_between(o, t_min, target)
+    }
 }
 
 #[cfg(test)]
@@ -253,5 +327,32 @@ mod tests {
         assert!((shadow.d - Vec3::Y).length() < 1e-6);
         assert!(shadow.t_max < 4.0 && shadow.t_max > 4.0 - 1e-3);
         assert!(spawn_ray_to(p, Vec3::ZERO, ng, p, AcneMethod::Epsilon(1e-3)).is_none());
+    }
+
+    #[test]
+    fn a_spawn_point_gives_the_bits_of_spawn_ray() {
+        let mut rng = crate::geom::SplitMix64(7);
+        for k in 0..2000 {
+            let scale = 10f32.powi(k % 13 - 6);
+            let p = (Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5) * scale;
+            let err = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * scale * 1e-6;
+            let ng = (Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5).normalize();
+            let acne = if k % 3 == 0 { AcneMethod::Epsilon(1e-4) } else { AcneMethod::Robust };
+            let at = SpawnPoint::new(p, err, ng, acne);
+            // Several rays per point, on both sides, each cached origin used again.
+            for _ in 0..4 {
+                let d = (Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5).normalize();
+                let target = p + d * scale * 3.0 * rng.next_f32();
+                let bits =
+                    |r: Ray| [r.o.to_array(), r.d.to_array(), [r.t_min, r.t_max, 0.0]].map(|a| a.map(f32::to_bits));
+                assert_eq!(bits(at.ray(d)), bits(spawn_ray(p, err, ng, d, acne)), "{p} {d}");
+                assert_eq!(
+                    at.ray_to(target).map(bits),
+                    spawn_ray_to(p, err, ng, target, acne).map(bits),
+                    "{p} {target}"
+                );
+            }
+            assert_eq!(at.ray_to(p).map(|r| r.o), spawn_ray_to(p, err, ng, p, acne).map(|r| r.o));
+        }
     }
 }

@@ -25,7 +25,7 @@ use super::shadow_batch::ShadowBatch;
 use super::{Branch, Shading, Whitted};
 use crate::accel::Hit;
 use crate::color::Rgb;
-use crate::geom::{Ray, SplitMix64, shape::SurfacePoint, spawn_ray, spawn_ray_to};
+use crate::geom::{Ray, SpawnPoint, SplitMix64};
 use crate::integrator::stats::{RayKind, RenderStats};
 use crate::shading::area_light::{AreaLight, stratified};
 use crate::shading::light::Light;
@@ -163,7 +163,7 @@ impl Whitted<'_> {
         stats: &mut RenderStats,
     ) {
         let Some(f) = self.reflected(s, sample, color, albedo, wl) else { return };
-        match self.visibility(&s.sp, sample, wl, stats) {
+        match self.visibility(&s.from, sample, wl, stats) {
             Visibility::Blocked => {}
             Visibility::Clear => *l += f,
             Visibility::Filtered(t) => *l += f * t,
@@ -194,7 +194,7 @@ impl Whitted<'_> {
     ) {
         let Some(batch) = batch else { return self.add_light(s, sample, color, albedo, l, wl, stats) };
         if let Some(f) = self.reflected(s, sample, color, albedo, wl) {
-            batch.push(f, self.shadow_ray(&s.sp, sample), self.accel, stats);
+            batch.push(f, Self::shadow_ray(&s.from, sample), self.accel, stats);
         }
     }
 
@@ -244,12 +244,13 @@ impl Whitted<'_> {
         Some(throughput * R::light(area.radiance, &self.light_colors[i], wl))
     }
 
-    /// The shadow ray toward `light` from `sp`: `None` when the light is no farther
+    /// The shadow ray toward `light` from `from`: `None` when the light is no farther
     /// than the acne method's start.
-    fn shadow_ray(&self, sp: &SurfacePoint, light: &LightSample) -> Option<Ray> {
+    #[inline]
+    fn shadow_ray(from: &SpawnPoint, light: &LightSample) -> Option<Ray> {
         match light.position {
-            Some(x) => spawn_ray_to(sp.p, sp.p_error, sp.ng, x, self.acne),
-            None => Some(spawn_ray(sp.p, sp.p_error, sp.ng, light.wi, self.acne)),
+            Some(x) => from.ray_to(x),
+            None => Some(from.ray(light.wi)),
         }
     }
 
@@ -258,18 +259,18 @@ impl Whitted<'_> {
     /// each segment inside an absorbing one, exp(−σ·ℓ). Opaque surfaces block.
     fn visibility<R: Radiance>(
         &self,
-        sp: &SurfacePoint,
+        at: &SpawnPoint,
         light: &LightSample,
         wl: &R::Wavelengths,
         stats: &mut RenderStats,
     ) -> Visibility<R> {
-        let Some(mut ray) = self.shadow_ray(sp, light) else { return Visibility::Clear };
+        let Some(mut ray) = Self::shadow_ray(at, light) else { return Visibility::Clear };
         if !self.transmissive_shadows {
             stats.count(RayKind::Shadow);
             return if self.accel.occluded(&ray) { Visibility::Blocked } else { Visibility::Clear };
         }
         let mut t = R::one(wl);
-        let mut from = sp.p;
+        let mut from = at.point();
         for _ in 0..MAX_SHADOW_SURFACES {
             stats.count(RayKind::Shadow);
             let Some(hit) = self.accel.intersect(&ray) else { return Visibility::Filtered(t) };
@@ -286,7 +287,7 @@ impl Whitted<'_> {
             if t.max_value() <= 0.0 {
                 return Visibility::Blocked;
             }
-            match self.shadow_ray(&sp, light) {
+            match Self::shadow_ray(&SpawnPoint::new(sp.p, sp.p_error, sp.ng, self.acne), light) {
                 Some(next) => ray = next,
                 None => return Visibility::Filtered(t),
             }

@@ -48,7 +48,7 @@ use glam::Vec3;
 use super::camera::Cone;
 use super::stats::{RayKind, RenderStats};
 use crate::accel::{Accel, Hit};
-use crate::geom::{Ray, offset::AcneMethod, shape::SurfacePoint, spawn_ray};
+use crate::geom::{Ray, SpawnPoint, offset::AcneMethod, shape::SurfacePoint};
 use crate::scene::Scene;
 use crate::shading::area_light::DEFAULT_LIGHT_SAMPLES;
 use crate::shading::environment::EnvironmentMap;
@@ -208,6 +208,9 @@ pub(super) struct Whitted<'a> {
 /// there (with its textures applied).
 struct Shading<'s> {
     sp: SurfacePoint,
+    /// Where its shadow rays and children leave from: each side's robust origin,
+    /// computed once for all of them.
+    from: SpawnPoint,
     normals: Normals,
     /// Unit direction of the arriving ray.
     d: Vec3,
@@ -442,7 +445,7 @@ impl<'a> Whitted<'a> {
             && !b.hero
             && let Some(d) = s.model.as_dielectric().filter(|d| d.ior.is_dispersive())
         {
-            self.split_each(d, &s.sp, &at, throughput, (b.depth, cone, b.seed), wl, queue, stats)
+            self.split_each(d, (&s.sp, &s.from), &at, throughput, (b.depth, cone, b.seed), wl, queue, stats)
         } else {
             s.model.scatter(&at, throughput, wl)
         };
@@ -455,7 +458,7 @@ impl<'a> Whitted<'a> {
         for (k, lobe) in scattered.lobes.iter().flatten().enumerate() {
             let m = lobe.throughput.max_value();
             let share = if lobe.hero { m / R::hero_weight(wl) as f32 } else { m };
-            if let Some(branch) = self.spawn(&s.sp, lobe, share, (b.depth, cone), stats) {
+            if let Some(branch) = self.spawn(&s.sp, &s.from, lobe, share, (b.depth, cone), stats) {
                 queue.full(Branch { slot: b.slot, seed: child_seed(b.seed, k as u64), ..branch });
             }
         }
@@ -471,7 +474,7 @@ impl<'a> Whitted<'a> {
     fn split_each<R: Radiance>(
         &self,
         d: &Dielectric,
-        sp: &SurfacePoint,
+        (sp, from): (&SurfacePoint, &SpawnPoint),
         at: &Incident,
         throughput: R,
         (depth, cone, seed): (u32, Cone, u64),
@@ -482,7 +485,7 @@ impl<'a> Whitted<'a> {
         R::split_each(d, at, throughput, wl, &mut |i, lobe| {
             // Each wavelength carries its own share: compared with the cutoff as it is.
             let share = lobe.throughput.max_value();
-            if let Some(branch) = self.spawn(sp, &lobe, share, (depth, cone), stats) {
+            if let Some(branch) = self.spawn(sp, from, &lobe, share, (depth, cone), stats) {
                 // Seeds 2.. (the lobes of `shade` take 0 and 1).
                 queue.single(Branch { slot: i as u8, seed: child_seed(seed, 2 + i as u64), ..branch });
             }
@@ -514,7 +517,8 @@ impl<'a> Whitted<'a> {
             }
             None => (&material.model, material.emission),
         };
-        Shading { sp: *sp, normals: Normals::new(sp.ng, sp.ns, d), d, material: id, model, emission }
+        let from = SpawnPoint::new(sp.p, sp.p_error, sp.ng, self.acne);
+        Shading { sp: *sp, from, normals: Normals::new(sp.ng, sp.ns, d), d, material: id, model, emission }
     }
 
     /// The branch of `lobe`, unless its throughput is zero, it would exceed
@@ -529,6 +533,7 @@ impl<'a> Whitted<'a> {
     fn spawn<X: Radiance>(
         &self,
         sp: &SurfacePoint,
+        from: &SpawnPoint,
         lobe: &Lobe<X>,
         share: f32,
         (depth, cone): (u32, Cone),
@@ -541,7 +546,7 @@ impl<'a> Whitted<'a> {
         if !self.admit(share, depth, kind, stats) {
             return None;
         }
-        let ray = spawn_ray(sp.p, sp.p_error, sp.ng, lobe.dir, self.acne);
+        let ray = from.ray(lobe.dir);
         Some(Branch {
             ray,
             from: sp.p,
