@@ -177,19 +177,27 @@ fn area_light_renders_are_deterministic_and_agree_across_backends() {
 
 #[test]
 fn batched_shadow_rays_give_the_bits_of_single_rays() {
-    // Each light's shadow rays from a shading point are answered together, by Embree as
-    // packets; with packets off (width 1), one by one. The showcase under its area
-    // lights, and the Cornell box lit by its panel: the same pixels either way. (Our
-    // BVH's batch traversal is checked against its single rays in its own tests.)
-    // 16 samples per light: two packets of 8 (batches start at a full packet).
+    // Shadow rays are answered together, by Embree as packets: each light's samples from
+    // a shading point, and the shadow rays of a whole pixel toward one light (grouped
+    // by depth) once its samples are shaded; with packets off (width 1), one by one.
+    // The showcase under its area lights, the Cornell box lit by its panel, and under
+    // point lights the showcase and the lecture's spheres at 16 samples per pixel: the
+    // same pixels either way. (Our BVH's batch traversal is checked against its single
+    // rays in its own tests.) 16 samples per light: two packets of 8.
     let mut area = snell::scene::builtin::showcase_area();
     (area.settings.width, area.settings.height, area.settings.spp) = (48, 36, 4);
     area.settings.light_samples = Some(16);
-    let cornell = crate::util::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.toml"));
-    let mut cornell = cornell.unwrap();
+    let scene = |name: &str| crate::util::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(name)).unwrap();
+    let mut cornell = scene("scenes/cornell-box.toml");
     (cornell.settings.width, cornell.settings.height, cornell.settings.spp) = (32, 32, 1);
     cornell.settings.light_samples = Some(13);
-    for (name, s) in [("showcase-area", &area), ("cornell-box", &cornell)] {
+    let mut showcase = snell::scene::builtin::showcase();
+    (showcase.settings.width, showcase.settings.height, showcase.settings.spp) = (40, 30, 16);
+    let mut spheres = scene("scenes/lecture-spheres.toml");
+    (spheres.settings.width, spheres.settings.height, spheres.settings.spp) = (40, 40, 16);
+    for (name, s) in
+        [("showcase-area", &area), ("cornell-box", &cornell), ("showcase", &showcase), ("spheres", &spheres)]
+    {
         for backend in Backend::available().iter().copied().filter(|b| b.name() != "bvh") {
             let film = |width: Option<usize>| {
                 let options = snell::accel::AccelOptions {
@@ -201,12 +209,15 @@ fn batched_shadow_rays_give_the_bits_of_single_rays() {
                 // Camera rays one by one in both, so that only the shadow rays differ.
                 let single_camera = snell::integrator::RenderOptions { camera_packets: false, ..Default::default() };
                 let r = snell::integrator::render_with(s, accel.as_ref(), &single_camera).unwrap();
-                (r.film, r.stats.shadow_rays)
+                (r.film, r.stats)
             };
-            let (batched, rays) = film(None);
-            let (single, single_rays) = film(Some(1));
+            let (batched, stats) = film(None);
+            let (single, single_stats) = film(Some(1));
             assert!(batched.pixels() == single.pixels(), "{name} on {backend}");
-            assert_eq!(rays, single_rays, "{name} on {backend}");
+            assert_eq!(stats.shadow_rays, single_stats.shadow_rays, "{name} on {backend}");
+            // Most rays went in batches, none without packets.
+            assert!(stats.batched_shadow_rays * 2 > stats.shadow_rays, "{name}: {stats:?}");
+            assert_eq!(single_stats.batched_shadow_rays, 0, "{name}");
         }
     }
 }

@@ -24,6 +24,9 @@ pub struct RenderStats {
     pub camera_rays: u64,
     /// Shadow ray queries.
     pub shadow_rays: u64,
+    /// Of the shadow rays, those answered in batches ([`crate::accel::Accel::occluded_batch`],
+    /// Embree's packets): a light's samples at one point, or a pixel's rays toward one light.
+    pub batched_shadow_rays: u64,
     /// Reflected rays traced.
     pub reflection_rays: u64,
     /// Refracted rays traced.
@@ -95,6 +98,7 @@ impl RenderStats {
     pub fn merge(&mut self, other: &RenderStats) {
         self.camera_rays += other.camera_rays;
         self.shadow_rays += other.shadow_rays;
+        self.batched_shadow_rays += other.batched_shadow_rays;
         self.reflection_rays += other.reflection_rays;
         self.refraction_rays += other.refraction_rays;
         self.cut_branches += other.cut_branches;

@@ -25,7 +25,7 @@ use super::RenderOptions;
 use super::camera::CameraRays;
 use super::sampler::{SpectralStrata, pixel_samples, strata};
 use super::stats::RenderStats;
-use super::whitted::{Primary, Stacks, Whitted};
+use super::whitted::{Deferred, Primary, Stacks, Whitted};
 use crate::accel::{Accel, Hit};
 use crate::color::Rgb;
 use crate::film::Film;
@@ -47,6 +47,8 @@ struct Scratch<const C: usize> {
     rays: Vec<Ray>,
     hits: Vec<Option<Hit>>,
     rgb: Stacks<Rgb>,
+    /// The current pixel's record, when its shadow rays are answered together.
+    deferred: Deferred<Rgb>,
     spectral: Stacks<Spectrum<C>>,
     /// The current camera sample's wavelengths (spectral transport).
     wavelengths: Option<Box<Wavelengths<C>>>,
@@ -61,6 +63,7 @@ impl<const C: usize> Default for Scratch<C> {
             rays: Vec::new(),
             hits: Vec::new(),
             rgb: Stacks::default(),
+            deferred: Deferred::default(),
             spectral: Stacks::default(),
             wavelengths: None,
             strata: SpectralStrata::default(),
@@ -77,6 +80,8 @@ struct Job<'a> {
     width: u32,
     strata: u32,
     packets: bool,
+    /// A pixel's shadow rays are answered together (RGB transport only).
+    defer: bool,
     /// Wavelengths per camera sample; 0 for RGB transport.
     wavelengths: usize,
 }
@@ -108,10 +113,24 @@ impl Job<'_> {
         let pixels = (tile.y0..tile.y1).flat_map(|y| (tile.x0..tile.x1).map(move |x| (x, y)));
         for ((rays, hits), (x, y)) in scratch.rays.chunks(n2).zip(scratch.hits.chunks(n2)).zip(pixels) {
             let mut sum = Rgb::ZERO;
+            if self.defer {
+                let d = &mut scratch.deferred;
+                d.clear();
+                for (k, (ray, hit)) in rays.iter().zip(hits).enumerate() {
+                    let camera = Primary { ray, hit: *hit, cone, seed: sample_seed(x, y, self.width, k) };
+                    self.whitted.radiance(camera, &(), &mut scratch.rgb, Some(d), stats);
+                }
+                self.whitted.answer(d, stats);
+                for l in d.radiances(&()) {
+                    sum += l;
+                }
+                scratch.pixels.push(sum * inv);
+                continue;
+            }
             if self.wavelengths == 0 {
                 for (k, (ray, hit)) in rays.iter().zip(hits).enumerate() {
                     let camera = Primary { ray, hit: *hit, cone, seed: sample_seed(x, y, self.width, k) };
-                    sum += self.whitted.radiance(camera, &(), &mut scratch.rgb, stats);
+                    sum += self.whitted.radiance(camera, &(), &mut scratch.rgb, None, stats);
                 }
                 scratch.pixels.push(sum * inv);
                 continue;
@@ -124,7 +143,7 @@ impl Job<'_> {
                 let wl = scratch.wavelengths.get_or_insert_with(|| Box::new(Wavelengths::sample(n, u)));
                 wl.resample(n, u);
                 let camera = Primary { ray, hit: *hit, cone, seed: sample_seed(x, y, self.width, k) };
-                let l = self.whitted.radiance(camera, &**wl, &mut scratch.spectral, stats);
+                let l = self.whitted.radiance(camera, &**wl, &mut scratch.spectral, None, stats);
                 sum += wl.to_rgb(&l);
             }
             scratch.pixels.push(sum * inv);
@@ -160,6 +179,7 @@ pub(super) fn render_tiles(
         width: film.width(),
         strata: strata(spp),
         packets: options.camera_packets,
+        defer: wavelengths == 0 && whitted.defers_shadows((strata(spp) * strata(spp)) as usize),
         wavelengths,
     };
     match capacity(wavelengths) {

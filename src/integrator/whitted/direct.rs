@@ -22,7 +22,7 @@
 //! (which follows each through the glass it meets), go one by one.
 
 use super::shadow_batch::ShadowBatch;
-use super::{Branch, Shading, Whitted};
+use super::{Branch, Deferred, Out, Shading, Whitted};
 use crate::accel::Hit;
 use crate::color::Rgb;
 use crate::geom::{Ray, SpawnPoint, SplitMix64};
@@ -49,6 +49,13 @@ enum Visibility<R> {
     Filtered(R),
 }
 
+/// Where a light sample's term goes: to the sum at once (`later` is `None`), or to the
+/// pixel's record, behind its shadow ray, as light `light`'s.
+struct Sink<'d, R> {
+    later: Option<&'d mut Deferred<R>>,
+    light: u32,
+}
+
 /// The rotation of light `index`'s stratified samples at a shading point seeded `seed`.
 #[inline]
 fn shift(seed: u64, index: usize) -> (f32, f32) {
@@ -57,31 +64,80 @@ fn shift(seed: u64, index: usize) -> (f32, f32) {
 }
 
 impl Whitted<'_> {
+    /// Adds to `l` what the hit `s` of a branch at `depth`, seeded `seed`, gives its
+    /// sample before its children: throughput·(Lₑ + Σ over lights f_r·E⊥·cosθ·V), or in
+    /// deferred mode records it with its direct terms, waiting for their shadow rays.
+    pub(super) fn add_local<R: Radiance>(
+        &self,
+        s: &Shading,
+        throughput: R,
+        (depth, seed): (u32, u64),
+        wl: &R::Wavelengths,
+        l: &mut Out<R>,
+        stats: &mut RenderStats,
+    ) {
+        let emitted = R::emitted(s.emission, wl);
+        let reflects = s.model.reflects_light();
+        match l {
+            Out::Now(l) => {
+                let local = if reflects {
+                    let direct = self.direct(s, seed, wl, None, stats);
+                    Some(match emitted {
+                        Some(mut e) => {
+                            e += direct;
+                            e
+                        }
+                        None => direct,
+                    })
+                } else {
+                    emitted
+                };
+                if let Some(e) = local {
+                    **l += throughput * e;
+                }
+            }
+            Out::Later(d) => {
+                let terms = d.start_hit(depth);
+                if reflects {
+                    self.direct(s, seed, wl, Some(d), stats);
+                }
+                d.hit(throughput, emitted, terms, reflects);
+            }
+        }
+    }
+
     /// Σ over lights of f_r·E⊥·cosθ·V at the hit `s`, seen along `-s.d`; `seed` rotates
-    /// the area lights' samples.
+    /// the area lights' samples. With `later`, each term f_r·E⊥·cosθ is recorded there
+    /// behind its shadow ray instead, and the sum returned is meaningless.
     pub(super) fn direct<R: Radiance>(
         &self,
         s: &Shading,
         seed: u64,
         wl: &R::Wavelengths,
+        mut later: Option<&mut Deferred<R>>,
         stats: &mut RenderStats,
     ) -> R {
         let mut l = R::zero(wl);
         let mut albedo = None;
         for (index, (light, color)) in self.scene.lights.iter().zip(&self.light_colors).enumerate() {
+            let mut to = Sink { later: later.as_deref_mut(), light: index as u32 };
             match light {
-                Light::Area(area) => self.area(s, area, (color, shift(seed, index)), &mut albedo, &mut l, wl, stats),
+                Light::Area(area) => {
+                    self.area(s, area, (color, shift(seed, index)), &mut albedo, (&mut l, &mut to), wl, stats);
+                }
                 _ => {
                     if let Some(sample) = light.sample(s.sp.p) {
-                        self.add_light(s, &sample, color, &mut albedo, &mut l, wl, stats);
+                        self.add_light(s, &sample, color, &mut albedo, (&mut l, &mut to), wl, stats);
                     }
                 }
             }
         }
+        let lights = self.scene.lights.len();
         if let (Some(map), Some((light, color))) = (&self.environment, &self.environment_light) {
-            let shift = shift(seed, self.scene.lights.len());
+            let shift = shift(seed, lights);
             let n = self.light_samples.unwrap_or(light.samples).max(1);
-            let mut batch = self.batch(n, l);
+            let mut to = Sink { later: later.as_deref_mut(), light: lights as u32 };
+            let mut batch = self.batch(n, l, &to);
             for i in 0..n {
                 let Some(x) = light.sample(s.normals.ns, stratified(i, n, shift)) else { continue };
                 let radiance = map.radiance(x.wi, 0.0);
@@ -89,16 +145,17 @@ impl Whitted<'_> {
                     continue;
                 }
                 let sample = LightSample { wi: x.wi, position: None, irradiance: radiance * (x.weight / n as f32) };
-                self.add_sample(s, &sample, color, &mut albedo, (&mut l, &mut batch), wl, stats);
+                self.add_sample(s, &sample, color, &mut albedo, (&mut l, &mut batch, &mut to), wl, stats);
             }
             if let Some(b) = batch {
                 l = b.finish(self.accel, stats);
             }
         }
         if let Some((light, color)) = &self.mesh_light {
-            let shift = shift(seed, self.scene.lights.len() + 1);
+            let shift = shift(seed, lights + 1);
             let n = self.light_samples.unwrap_or(light.samples).max(1);
-            let mut batch = self.batch(n, l);
+            let mut to = Sink { later, light: lights as u32 + 1 };
+            let mut batch = self.batch(n, l, &to);
             for i in 0..n {
                 let Some(x) = light.sample(s.sp.p, stratified(i, n, shift)) else { continue };
                 // Behind the surface: no texture lookup (add_light would refuse it too).
@@ -111,7 +168,7 @@ impl Whitted<'_> {
                 }
                 let irradiance = radiance * (x.weight / n as f32);
                 let sample = LightSample { wi: x.wi, position: Some(x.target), irradiance };
-                self.add_sample(s, &sample, color, &mut albedo, (&mut l, &mut batch), wl, stats);
+                self.add_sample(s, &sample, color, &mut albedo, (&mut l, &mut batch, &mut to), wl, stats);
             }
             if let Some(b) = batch {
                 l = b.finish(self.accel, stats);
@@ -129,17 +186,17 @@ impl Whitted<'_> {
         area: &AreaLight,
         (color, shift): (&LightColor, (f32, f32)),
         albedo: &mut Option<R::Albedo>,
-        l: &mut R,
+        (l, to): (&mut R, &mut Sink<R>),
         wl: &R::Wavelengths,
         stats: &mut RenderStats,
     ) {
         let n = self.light_samples.unwrap_or(area.samples).max(1);
         let per_sample = area.radiance / n as f32;
-        let mut batch = self.batch(n, *l);
+        let mut batch = self.batch(n, *l, to);
         for i in 0..n {
             let Some(x) = area.shape.sample(s.sp.p, stratified(i, n, shift)) else { continue };
             let sample = LightSample { wi: x.wi, position: Some(x.point), irradiance: per_sample * x.weight };
-            self.add_sample(s, &sample, color, albedo, (l, &mut batch), wl, stats);
+            self.add_sample(s, &sample, color, albedo, (l, &mut batch, to), wl, stats);
         }
         if let Some(b) = batch {
             *l = b.finish(self.accel, stats);
@@ -158,11 +215,16 @@ impl Whitted<'_> {
         sample: &LightSample,
         color: &LightColor,
         albedo: &mut Option<R::Albedo>,
-        l: &mut R,
+        (l, to): (&mut R, &mut Sink<R>),
         wl: &R::Wavelengths,
         stats: &mut RenderStats,
     ) {
         let Some(f) = self.reflected(s, sample, color, albedo, wl) else { return };
+        if let Some(d) = to.later.as_deref_mut() {
+            // Counted when the pixel's rays are answered.
+            d.term(f, Self::shadow_ray(&s.from, sample), to.light);
+            return;
+        }
         match self.visibility(&s.from, sample, wl, stats) {
             Visibility::Blocked => {}
             Visibility::Clear => *l += f,
@@ -171,10 +233,11 @@ impl Whitted<'_> {
     }
 
     /// A batch for a light's `n` samples, adding to `sum`, where batches pay
-    /// ([`Whitted::batch_from`]); `None` sends them one by one.
+    /// ([`Whitted::batch_from`]) and the terms are not deferred to the pixel's; `None`
+    /// sends them one by one (or to the pixel's record).
     #[inline]
-    fn batch<R: Radiance>(&self, n: u32, sum: R) -> Option<ShadowBatch<R>> {
-        (n as usize >= self.batch_from).then(|| ShadowBatch::new(sum))
+    fn batch<R: Radiance>(&self, n: u32, sum: R, to: &Sink<R>) -> Option<ShadowBatch<R>> {
+        (to.later.is_none() && n as usize >= self.batch_from).then(|| ShadowBatch::new(sum))
     }
 
     /// [`Self::add_light`] to `l`, or through `batch` when there is one (the sum is then
@@ -188,11 +251,11 @@ impl Whitted<'_> {
         sample: &LightSample,
         color: &LightColor,
         albedo: &mut Option<R::Albedo>,
-        (l, batch): (&mut R, &mut Option<ShadowBatch<R>>),
+        (l, batch, to): (&mut R, &mut Option<ShadowBatch<R>>, &mut Sink<R>),
         wl: &R::Wavelengths,
         stats: &mut RenderStats,
     ) {
-        let Some(batch) = batch else { return self.add_light(s, sample, color, albedo, l, wl, stats) };
+        let Some(batch) = batch else { return self.add_light(s, sample, color, albedo, (l, to), wl, stats) };
         if let Some(f) = self.reflected(s, sample, color, albedo, wl) {
             batch.push(f, Self::shadow_ray(&s.from, sample), self.accel, stats);
         }

@@ -48,7 +48,7 @@ use glam::Vec3;
 use super::camera::Cone;
 use super::stats::{RayKind, RenderStats};
 use crate::accel::{Accel, Hit};
-use crate::geom::{Ray, SpawnPoint, offset::AcneMethod, shape::SurfacePoint};
+use crate::geom::{SpawnPoint, offset::AcneMethod, shape::SurfacePoint};
 use crate::scene::Scene;
 use crate::shading::area_light::DEFAULT_LIGHT_SAMPLES;
 use crate::shading::environment::EnvironmentMap;
@@ -62,111 +62,15 @@ use crate::shading::texture::{MaterialTextures, TexPoint, TextureSet};
 use crate::shading::{IorStack, LightColor, Normals};
 use crate::{Error, Result};
 
+mod branch;
+mod deferred;
 mod direct;
 mod emitters;
 mod shadow_batch;
 
-/// A branch of the ray tree waiting to be traced.
-#[derive(Clone, Copy, Debug)]
-pub(super) struct Branch<R> {
-    ray: Ray,
-    /// The surface point the ray leaves (the camera for camera rays): the segment to the
-    /// next hit is measured from here, not from the offset origin.
-    from: Vec3,
-    throughput: R,
-    media: IorStack,
-    depth: u32,
-    /// One wavelength alone is alive (a dispersive interface has refracted the path).
-    hero: bool,
-    /// Which: the slot of the sample's spectrum its radiance goes to (0, the hero, unless
-    /// the refraction was split per wavelength).
-    slot: u8,
-    /// The ray's cone (texture footprints).
-    cone: Cone,
-    /// Seeds the random numbers of this branch's light samples and, mixed with the
-    /// child's index, its children's: a camera sample's tree is the same whatever the
-    /// order it is traced in.
-    seed: u64,
-}
-
-/// The seed of child `k` of a branch seeded `seed`.
-#[inline]
-fn child_seed(seed: u64, k: u64) -> u64 {
-    crate::geom::SplitMix64(seed ^ k.wrapping_mul(0xA076_1D64_78BD_642F)).next_u64()
-}
-
-/// A camera sample: its ray, the ray's closest hit (traced by the caller, in packets
-/// where the backend has them), its cone and the seed of its random numbers.
-#[derive(Clone, Copy, Debug)]
-pub(super) struct Primary<'r> {
-    pub ray: &'r Ray,
-    pub hit: Option<Hit>,
-    pub cone: Cone,
-    pub seed: u64,
-}
-
-impl<R: Radiance> Branch<R> {
-    /// This one-wavelength branch with its throughput cut down to its slot.
-    fn to_single(self) -> Branch<R::Hero> {
-        let Branch { ray, from, throughput, media, depth, hero, slot, cone, seed } = self;
-        Branch { ray, from, throughput: throughput.to_slot(usize::from(slot)), media, depth, hero, slot, cone, seed }
-    }
-}
-
-/// Where [`Whitted::shade`] sends the branches it spawns: those that carry every
-/// wavelength of the branch shaded, and those of one wavelength split off.
-trait Queue<R: Radiance> {
-    fn full(&mut self, b: Branch<R>);
-    fn single(&mut self, b: Branch<R::Hero>);
-}
-
-/// The queue of branches that carry every wavelength: one-wavelength branches go to
-/// the stack of their own.
-struct Route<'s, R: Radiance> {
-    full: &'s mut Vec<Branch<R>>,
-    single: &'s mut Vec<Branch<R::Hero>>,
-}
-
-impl<R: Radiance> Queue<R> for Route<'_, R> {
-    #[inline]
-    fn full(&mut self, b: Branch<R>) {
-        if b.hero { self.single.push(b.to_single()) } else { self.full.push(b) }
-    }
-
-    #[inline]
-    fn single(&mut self, b: Branch<R::Hero>) {
-        self.single.push(b);
-    }
-}
-
-/// The queue of one-wavelength branches, whose children carry that wavelength too.
-struct Single<'s, H: Radiance<Hero = H>>(&'s mut Vec<Branch<H>>);
-
-impl<H: Radiance<Hero = H>> Queue<H> for Single<'_, H> {
-    #[inline]
-    fn full(&mut self, b: Branch<H>) {
-        self.0.push(b);
-    }
-
-    #[inline]
-    fn single(&mut self, b: Branch<H>) {
-        self.0.push(b);
-    }
-}
-
-/// The branches waiting to be traced, per render thread: those that carry every
-/// wavelength, and those left with one (always empty in RGB).
-#[derive(Debug)]
-pub(super) struct Stacks<R: Radiance> {
-    full: Vec<Branch<R>>,
-    hero: Vec<Branch<R::Hero>>,
-}
-
-impl<R: Radiance> Default for Stacks<R> {
-    fn default() -> Self {
-        Stacks { full: Vec::new(), hero: Vec::new() }
-    }
-}
+use branch::{Branch, Out, Queue, Route, Single, child_seed};
+pub(super) use branch::{Primary, Stacks};
+pub(super) use deferred::Deferred;
 
 /// The integrator over one scene and its accelerator.
 pub(super) struct Whitted<'a> {
@@ -278,6 +182,27 @@ impl<'a> Whitted<'a> {
         })
     }
 
+    /// Whether the camera samples of pixels of `samples` samples are recorded for the
+    /// pixel's shadow rays to be answered together ([`Deferred`]): where the backend
+    /// answers batches faster and a pixel's first hits give one light a full batch
+    /// (fewer samples paid for the record and gained nothing: the showcase at 4 spp
+    /// took 2.5% longer, and 3.5% less at 16), and not with transmissive shadows, whose
+    /// shadow rays follow the glass they meet.
+    pub(super) fn defers_shadows(&self, samples: usize) -> bool {
+        let s = |n: u32| self.light_samples.unwrap_or(n).max(1) as usize;
+        let area = self.scene.lights.iter().filter_map(|l| l.as_area()).map(|a| s(a.samples));
+        let env = self.environment_light.iter().map(|(l, _)| s(l.samples));
+        let mesh = self.mesh_light.iter().map(|(l, _)| s(l.samples));
+        let per_light = area.chain(env).chain(mesh).fold(1, usize::max);
+        !self.transmissive_shadows && samples.saturating_mul(per_light) >= self.accel.occlusion_batch_size()
+    }
+
+    /// Answers the shadow rays of the pixel recorded in `d`, in batches where the
+    /// backend answers them faster.
+    pub(super) fn answer<R: Radiance>(&self, d: &mut Deferred<R>, stats: &mut RenderStats) {
+        d.answer(self.accel, self.accel.occlusion_batch_size(), stats);
+    }
+
     /// Splits dispersive refractions into one ray per wavelength (`true`) or keeps the
     /// hero alone (`false`, the default).
     pub(super) fn set_split(&mut self, split: bool) {
@@ -320,7 +245,9 @@ impl<'a> Whitted<'a> {
     }
 
     /// The radiance arriving along the camera sample `camera` at the wavelengths `wl`.
-    /// `stacks` is scratch space, reused across calls.
+    /// `stacks` is scratch space, reused across calls. With `later`, the sample is
+    /// recorded there instead, for its pixel's shadow rays to be answered together
+    /// (RGB only: see [`Deferred`]), and the value returned is meaningless.
     ///
     /// Branches left with one wavelength are traced first, on a stack of their own with
     /// spectra of one slot; their radiance goes to their slot of the sample's.
@@ -329,8 +256,10 @@ impl<'a> Whitted<'a> {
         camera: Primary,
         wl: &R::Wavelengths,
         stacks: &mut Stacks<R>,
+        mut later: Option<&mut Deferred<R>>,
         stats: &mut RenderStats,
     ) -> R {
+        debug_assert!(later.is_none() || (!R::SPLITS && !R::starts_hero(wl)), "deferred only in RGB");
         let Stacks { full, hero } = stacks;
         full.clear();
         hero.clear();
@@ -347,7 +276,7 @@ impl<'a> Whitted<'a> {
             cone: camera.cone,
             seed: camera.seed,
         };
-        self.shade(&root, camera.hit, wl, &mut l, &mut Route { full, single: hero }, stats);
+        self.shade(&root, camera.hit, wl, &mut Out::new(&mut l, &mut later), &mut Route { full, single: hero }, stats);
         stats.single_wavelength_rays += hero.len() as u64;
         // The wavelengths of the last slot traced alone.
         let mut single_wl: Option<(u8, _)> = None;
@@ -364,17 +293,21 @@ impl<'a> Whitted<'a> {
                 };
                 let hit = self.accel.intersect(&branch.ray);
                 let mut l0 = l.to_slot(usize::from(slot));
-                self.shade(&branch, hit, wl, &mut l0, &mut Single(hero), stats);
+                self.shade(&branch, hit, wl, &mut Out::Now(&mut l0), &mut Single(hero), stats);
                 l.set_slot(usize::from(slot), l0);
                 stats.single_wavelength_rays += stats.total_rays() - rays;
             } else if let Some(branch) = full.pop() {
                 let hit = self.accel.intersect(&branch.ray);
-                self.shade(&branch, hit, wl, &mut l, &mut Route { full, single: hero }, stats);
+                let mut out = Out::new(&mut l, &mut later);
+                self.shade(&branch, hit, wl, &mut out, &mut Route { full, single: hero }, stats);
                 // The rays of branches that went to the one-wavelength stack (it was
                 // empty).
                 stats.single_wavelength_rays += hero.len() as u64;
             } else {
                 stats.dispersed_samples += u64::from(stats.hero_splits > splits);
+                if let Some(d) = later {
+                    d.end_sample();
+                }
                 return l;
             }
         }
@@ -388,7 +321,7 @@ impl<'a> Whitted<'a> {
         b: &Branch<R>,
         hit: Option<Hit>,
         wl: &R::Wavelengths,
-        l: &mut R,
+        l: &mut Out<R>,
         queue: &mut impl Queue<R>,
         stats: &mut RenderStats,
     ) {
@@ -396,7 +329,7 @@ impl<'a> Whitted<'a> {
         if !self.area_lights.is_empty()
             && let Some(e) = self.light_seen(b, hit.as_ref(), wl)
         {
-            *l += e;
+            l.add(e);
             return;
         }
         let Some(hit) = hit else {
@@ -404,7 +337,7 @@ impl<'a> Whitted<'a> {
             if let Some(env) = self.environment.as_ref().filter(|_| self.medium(&b.media).is_none())
                 && let Some(e) = env.seen::<R>(b.ray.d.normalize(), b.cone.spread, wl)
             {
-                *l += b.throughput * e;
+                l.add(b.throughput * e);
             }
             return;
         };
@@ -420,17 +353,6 @@ impl<'a> Whitted<'a> {
         }
         let mut textured = None;
         let s = self.shading(&mut sp, &hit, b.ray.d.normalize(), b.cone.width_at(dist), &mut textured);
-        let mut local = R::emitted(s.emission, wl);
-        if s.model.reflects_light() {
-            let direct = self.direct(&s, b.seed, wl, stats);
-            local = Some(match local {
-                Some(mut e) => {
-                    e += direct;
-                    e
-                }
-                None => direct,
-            });
-        }
         let at = Incident {
             d: s.d,
             normals: s.normals,
@@ -451,9 +373,7 @@ impl<'a> Whitted<'a> {
         };
         stats.tir_events += u64::from(scattered.tir);
         stats.hero_splits += u64::from(scattered.hero_split);
-        if let Some(e) = local {
-            *l += throughput * e;
-        }
+        self.add_local(&s, throughput, (b.depth, b.seed), wl, l, stats);
         // By reference: moving the lobes into an iterator copies them (two IorStacks).
         for (k, lobe) in scattered.lobes.iter().flatten().enumerate() {
             let m = lobe.throughput.max_value();

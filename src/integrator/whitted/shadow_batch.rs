@@ -60,7 +60,10 @@ impl<R: Radiance> ShadowBatch<R> {
         match self.traced {
             0 => {}
             1 => blocked[0] = accel.occluded(&self.rays[0]),
-            n => accel.occluded_batch(&self.rays[..n], &mut blocked[..n]),
+            n => {
+                accel.occluded_batch(&self.rays[..n], &mut blocked[..n]);
+                stats.batched_shadow_rays += n as u64;
+            }
         }
         stats.shadow_rays += self.traced as u64;
         for (term, ray) in self.terms[..self.len].iter().zip(&self.ray_of[..self.len]) {
