@@ -75,6 +75,24 @@ pub struct BenchArgs {
     /// Write the records as a JSON array here.
     #[arg(long)]
     json: Option<PathBuf>,
+    /// Time whole renders (build + render) instead: the positional arguments are scene
+    /// files or built-in scenes (`showcase`), see `bench_render.rs`.
+    #[arg(long)]
+    render: bool,
+    /// With --render: samples per pixel over the scenes'.
+    #[arg(long)]
+    spp: Option<u32>,
+    /// With --render: image size WxH over the scenes'.
+    #[arg(long, value_parser = crate::bench_render::parse_image_size)]
+    size: Option<(u32, u32)>,
+    /// With --render: backends to compare, comma-separated; ratios are to the first.
+    /// Default: those of this build.
+    #[arg(long, value_delimiter = ',')]
+    backends: Vec<Backend>,
+    /// With --render: most memory the recorded ray queries may take, all backends of
+    /// a scene together (MiB, or a size with a unit: `4GiB`).
+    #[arg(long, default_value = "2GiB", value_parser = snell::memory::parse_size)]
+    record_limit: u64,
 }
 
 /// One measured configuration (a row of the table, a record of `--json`).
@@ -227,6 +245,9 @@ fn configs(
 }
 
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
+    if args.render {
+        return run_render(args);
+    }
     let qualities: Vec<BuildQuality> =
         args.quality.iter().map(|q| q.parse()).collect::<snell::Result<_>>().context("--quality")?;
     let bvh = BvhOptions {
@@ -256,6 +277,28 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     fill_ratios(&mut records);
     print_notes();
     crate::print_stdout(&table(&records))?;
+    if let Some(path) = &args.json {
+        write_json(path, &records)?;
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+/// `--render`: whole renders of the scenes given ([`crate::bench_render`]).
+fn run_render(args: &BenchArgs) -> anyhow::Result<()> {
+    if args.meshes.is_empty() {
+        bail!("--render: name the scenes to render (files, or built-in names such as showcase)");
+    }
+    let bench = crate::bench_render::RenderBench {
+        scenes: args.meshes.clone(),
+        threads: args.threads.clone(),
+        reps: args.reps,
+        spp: args.spp,
+        size: args.size,
+        backends: if args.backends.is_empty() { Backend::available().to_vec() } else { args.backends.clone() },
+        record_limit: usize::try_from(args.record_limit).unwrap_or(usize::MAX),
+    };
+    let records = crate::bench_render::run(&bench)?;
     if let Some(path) = &args.json {
         write_json(path, &records)?;
         eprintln!("wrote {}", path.display());
@@ -468,7 +511,7 @@ fn table(records: &[Record]) -> String {
     out
 }
 
-fn write_json(path: &Path, records: &[Record]) -> anyhow::Result<()> {
+fn write_json<R: serde::Serialize>(path: &Path, records: &[R]) -> anyhow::Result<()> {
     if records.is_empty() {
         bail!("no records to write");
     }
@@ -499,6 +542,11 @@ mod tests {
             area_samples: 5,
             packet_width: Vec::new(),
             json: Some(json.clone()),
+            render: false,
+            spp: None,
+            size: None,
+            backends: Vec::new(),
+            record_limit: 1 << 30,
         };
         run(&args).expect("bench run");
         let records: Vec<serde_json::Value> =

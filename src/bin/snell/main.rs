@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod bench;
+mod bench_render;
 mod compare;
 mod farm;
 mod info;
@@ -36,7 +37,8 @@ enum Command {
     /// Put the parts of an image (snell render --part) together, bit for bit the image
     /// one render would give, after checking they are all there and of one render.
     Merge(merge::MergeArgs),
-    /// Measure both backends side by side: build time and Mrays/s per workload.
+    /// Measure both backends side by side: build time and Mrays/s per workload; with
+    /// --render, whole renders of scenes and the share of their time in ray queries.
     Bench(bench::BenchArgs),
     /// Sweep each quality knob alone against a reference render: time against error
     /// (RMSE, relative MSE, ꟻLIP), as CSV, SVG plots and a markdown summary.
