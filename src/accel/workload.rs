@@ -188,13 +188,15 @@ pub fn incoherent_rays(points: &[(Vec3, Vec3)], seed: u64) -> Vec<Ray> {
         .collect()
 }
 
-/// Traces `rays` as workload `kind` on the current rayon pool, in chunks of 256 rays;
+/// Rays per rayon task in [`trace`] (and in Embree's raw baseline loops).
+pub const CHUNK: usize = 256;
+
+/// Traces `rays` as workload `kind` on the current rayon pool, in chunks of [`CHUNK`] rays;
 /// returns how many hit (or, for shadow rays, were occluded). Camera rays go through
 /// [`Accel::intersect_batch`] (packets, where the backend has them), the others one
 /// by one.
 pub fn trace(accel: &dyn Accel, kind: Workload, rays: &[Ray]) -> usize {
     use rayon::prelude::*;
-    const CHUNK: usize = 256;
     rays.par_chunks(CHUNK)
         .map(|chunk| match kind {
             Workload::Primary => {

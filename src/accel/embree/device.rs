@@ -248,3 +248,22 @@ impl DeviceInfo {
 pub fn library_info() -> Result<DeviceInfo> {
     Ok(Device::configured()?.info())
 }
+
+/// Sets flush-to-zero and denormals-are-zero in this thread's MXCSR, as Embree
+/// recommends for every thread that traces rays (denormals slow its SIMD kernels).
+/// Call it from a rayon pool's start handler; see [`crate::accel::thread_pool`].
+pub fn set_flush_denormals() {
+    #[cfg(target_arch = "x86_64")]
+    {
+        const FTZ: u32 = 1 << 15;
+        const DAZ: u32 = 1 << 6;
+        let mut csr: u32 = 0;
+        // SAFETY: stmxcsr/ldmxcsr read and write this thread's SSE control register only;
+        // setting FTZ/DAZ changes denormal handling and nothing else.
+        unsafe {
+            std::arch::asm!("stmxcsr [{}]", in(reg) &mut csr, options(nostack));
+            csr |= FTZ | DAZ;
+            std::arch::asm!("ldmxcsr [{}]", in(reg) &csr, options(nostack, readonly));
+        }
+    }
+}

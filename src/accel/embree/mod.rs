@@ -47,7 +47,7 @@ mod config;
 mod device;
 
 pub use config::{CONFIG_VAR, Config, Isa};
-pub use device::{Device, DeviceInfo, library_info};
+pub use device::{Device, DeviceInfo, library_info, set_flush_denormals};
 
 /// A committed Embree scene.
 struct Scene {
@@ -84,6 +84,8 @@ pub struct EmbreeAccel {
     object_range: Option<ObjectRange>,
     first_instance: u32,
     info: AccelInfo,
+    /// Bytes Embree held before the top scene's commit (see [`Self::geometry_bytes`]).
+    geometry_bytes: usize,
 }
 
 // SAFETY: a committed Embree scene may be queried from many threads at once (Embree
@@ -126,6 +128,7 @@ impl EmbreeAccel {
         let (children, instanced) =
             attach_instances(&device, &scene, settings, shapes, instances.iter().zip(first_instance..))?;
         primitives += instanced;
+        let geometry_bytes = device.memory_bytes();
         // SAFETY: `scene.raw` is live; all attached geometries are committed.
         unsafe { sys::rtcCommitScene(scene.raw) };
         device.check("rtcCommitScene")?;
@@ -149,6 +152,7 @@ impl EmbreeAccel {
             object_range: ObjectRange::of(instances),
             first_instance,
             info,
+            geometry_bytes,
         })
     }
 
@@ -156,6 +160,16 @@ impl EmbreeAccel {
     #[must_use]
     pub fn device(&self) -> &Device {
         &self.device
+    }
+
+    /// The bytes of [`AccelInfo::memory_bytes`] Embree held before building the top
+    /// scene's BVH: its own copies of the vertices and indices (`rtcSetNewGeometryBuffer`,
+    /// counted by the device's memory monitor) and, with instances, the child scenes. A
+    /// program that hands Embree its own arrays (`rtcSetSharedGeometryBuffer`) sees
+    /// only the rest counted, though it holds these bytes too.
+    #[must_use]
+    pub fn geometry_bytes(&self) -> usize {
+        self.geometry_bytes
     }
 
     /// The packet width [`Accel::intersect_batch`] and [`Accel::occluded_batch`] use
@@ -502,6 +516,8 @@ impl EmbreeAccel {
 }
 
 mod packet;
+#[cfg(any(test, feature = "testing"))]
+pub mod raw;
 
 impl EmbreeAccel {
     /// Whether `ray` may be passed to Embree: valid ([`Ray::is_valid`]) and, with
@@ -558,25 +574,6 @@ impl Accel for EmbreeAccel {
 
     fn info(&self) -> AccelInfo {
         self.info.clone()
-    }
-}
-
-/// Sets flush-to-zero and denormals-are-zero in this thread's MXCSR, as Embree
-/// recommends for every thread that traces rays (denormals slow its SIMD kernels).
-/// Call it from a rayon pool's start handler; see [`super::thread_pool`].
-pub fn set_flush_denormals() {
-    #[cfg(target_arch = "x86_64")]
-    {
-        const FTZ: u32 = 1 << 15;
-        const DAZ: u32 = 1 << 6;
-        let mut csr: u32 = 0;
-        // SAFETY: stmxcsr/ldmxcsr read and write this thread's SSE control register only;
-        // setting FTZ/DAZ changes denormal handling and nothing else.
-        unsafe {
-            std::arch::asm!("stmxcsr [{}]", in(reg) &mut csr, options(nostack));
-            csr |= FTZ | DAZ;
-            std::arch::asm!("ldmxcsr [{}]", in(reg) &csr, options(nostack, readonly));
-        }
     }
 }
 

@@ -35,6 +35,8 @@ use snell::geom::{Ray, Shape, TriangleMesh};
 use snell::scene::load::gltf;
 use snell::shading::{reflect, refract};
 
+use crate::bench_raw::{self, Structure};
+
 #[derive(clap::Args)]
 pub struct BenchArgs {
     /// Meshes (.glb/.gltf/.obj), or generated ones: `soup:N` (N random triangles),
@@ -79,16 +81,16 @@ pub struct BenchArgs {
 
 /// One measured configuration (a row of the table, a record of `--json`).
 #[derive(serde::Serialize)]
-struct Record {
-    backend: String,
-    workload: &'static str,
-    threads: usize,
-    triangles: usize,
+pub(crate) struct Record {
+    pub(crate) backend: String,
+    pub(crate) workload: &'static str,
+    pub(crate) threads: usize,
+    pub(crate) triangles: usize,
     build_s: f64,
-    mrays_per_s: f64,
+    pub(crate) mrays_per_s: f64,
     /// Rays per CPU second of the whole process (all threads), in millions: steadier
     /// than wall-clock rates on a shared machine.
-    mrays_per_cpu_s: f64,
+    pub(crate) mrays_per_cpu_s: f64,
     bytes_per_triangle: f64,
     /// Rays traced per repetition.
     rays: usize,
@@ -96,11 +98,15 @@ struct Record {
     vs_bvh: Option<f64>,
     /// The same ratio per CPU second.
     vs_bvh_cpu: Option<f64>,
+    /// This configuration's Mrays/s over its raw Embree loop's (`bench_raw`).
+    pub(crate) vs_raw: Option<f64>,
+    /// The same ratio per CPU second.
+    pub(crate) vs_raw_cpu: Option<f64>,
 }
 
 /// The workloads, with the secondary rays `workload.rs` does not have.
 #[derive(Clone, Copy, PartialEq, Eq)]
-enum Kind {
+pub(crate) enum Kind {
     Base(Workload),
     /// Reflection and refraction rays at the camera hits (intersected one by one).
     Secondary,
@@ -184,7 +190,11 @@ fn secondary_rays(accel: &dyn Accel, camera: &[Ray]) -> Vec<Ray> {
     rays
 }
 
-fn trace(accel: &dyn Accel, kind: Kind, rays: &Rays) -> usize {
+fn trace(structure: &Structure, kind: Kind, rays: &Rays) -> usize {
+    let accel = match structure {
+        Structure::Wrapped(accel) => accel.as_ref(),
+        Structure::Raw(scene) => return bench_raw::trace(scene, kind, rays.raw.as_ref().expect("raw rays")),
+    };
     match kind {
         Kind::Base(w) => workload::trace(accel, w, rays.of(kind)),
         Kind::Secondary => workload::trace(accel, Workload::Incoherent, rays.of(kind)),
@@ -216,6 +226,7 @@ fn configs(
             }
         }
     }
+    configs.extend(bench_raw::configs(qualities, robust));
     configs.push(("bvh".into(), AccelOptions { backend: Backend::Bvh, bvh: bvh.clone(), ..Default::default() }));
     if qualities.contains(&BuildQuality::High) {
         // Spatial splits, the BVH's counterpart of Embree's high quality.
@@ -246,7 +257,8 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         let triangles = mesh.len();
         eprintln!("{spec}: {triangles} triangles, loaded in {:.2} s", t.elapsed().as_secs_f64());
         let shapes = vec![Shape::Triangles(Arc::new(mesh))];
-        let rays = Rays::new(&shapes, &configs[0].1, args.width, args.area_samples)?;
+        let with_raw = configs.iter().any(|c| bench_raw::is_raw(&c.0));
+        let rays = Rays::new(&shapes, &configs[0].1, args.width, args.area_samples, with_raw)?;
         for &threads in &args.threads {
             let pool = accel::thread_pool(threads)?;
             let built = build_all(&pool, &shapes, triangles, &configs, args.reps)?;
@@ -254,6 +266,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         }
     }
     fill_ratios(&mut records);
+    bench_raw::fill_ratios(&mut records);
     print_notes();
     crate::print_stdout(&table(&records))?;
     if let Some(path) = &args.json {
@@ -281,10 +294,18 @@ struct Rays {
     incoherent: Vec<Ray>,
     secondary: Vec<Ray>,
     area: workload::AreaShadow,
+    /// The rays again as the raw Embree loops take them, when measured.
+    raw: Option<bench_raw::RawSet>,
 }
 
 impl Rays {
-    fn new(shapes: &[Shape], options: &AccelOptions, width: usize, area_samples: usize) -> anyhow::Result<Rays> {
+    fn new(
+        shapes: &[Shape],
+        options: &AccelOptions,
+        width: usize,
+        area_samples: usize,
+        with_raw: bool,
+    ) -> anyhow::Result<Rays> {
         let probe = accel::build(shapes, options)?;
         let bounds = shapes_bounds(shapes);
         let primary = workload::primary_rays(&bounds, width, width);
@@ -293,7 +314,8 @@ impl Rays {
         let shadow = workload::shadow_rays(&bounds, &points);
         let incoherent = workload::incoherent_rays(&points, 7);
         let area = workload::area_shadow_rays(&bounds, &points, area_samples, 11);
-        Ok(Rays { primary, shadow, incoherent, secondary, area })
+        let raw = with_raw.then(|| bench_raw::RawSet::new(&primary, &shadow, &incoherent, &secondary)).transpose()?;
+        Ok(Rays { primary, shadow, incoherent, secondary, area, raw })
     }
 
     fn of(&self, kind: Kind) -> &[Ray] {
@@ -311,7 +333,7 @@ impl Rays {
 /// and the structure's bytes per input triangle.
 struct Built<'a> {
     name: &'a str,
-    accel: Box<dyn Accel>,
+    structure: Structure,
     build_s: f64,
     bytes_per_triangle: f64,
 }
@@ -328,18 +350,19 @@ fn build_all<'a>(
 ) -> anyhow::Result<Vec<Built<'a>>> {
     let mut built = Vec::with_capacity(configs.len());
     for (name, options) in configs {
-        let (accel, build_s) = pool.install(|| -> anyhow::Result<_> {
+        let (structure, build_s, memory) = pool.install(|| -> anyhow::Result<_> {
             let mut times = Vec::new();
             let mut last = None;
             for _ in 0..reps.clamp(1, 3) {
-                let a = accel::build(shapes, options)?;
-                times.push(a.info().build_seconds);
-                last = Some(a);
+                let (structure, seconds, memory) = Structure::build(name, shapes, options, last.is_none())?;
+                times.push(seconds);
+                last = Some((structure, memory));
             }
-            Ok((last.expect("at least one build"), median(&mut times)))
+            let (structure, memory) = last.expect("at least one build");
+            Ok((structure, median(&mut times), memory))
         })?;
-        let bytes_per_triangle = accel.info().memory_bytes as f64 / triangles.max(1) as f64;
-        built.push(Built { name, accel, build_s, bytes_per_triangle });
+        let bytes_per_triangle = memory as f64 / triangles.max(1) as f64;
+        built.push(Built { name, structure, build_s, bytes_per_triangle });
     }
     Ok(built)
 }
@@ -354,12 +377,13 @@ fn measure(pool: &rayon::ThreadPool, built: &[Built], rays: &Rays, triangles: us
     let jobs: Vec<(usize, Kind)> = (0..built.len())
         .flat_map(|b| Kind::ALL.map(|kind| (b, kind)))
         .filter(|&(b, kind)| !built[b].name.contains("-packets") || kind.uses_packets())
+        .filter(|&(b, kind)| !bench_raw::is_raw(built[b].name) || bench_raw::measures(kind))
         .collect();
     let mut times = vec![(Vec::new(), Vec::new()); jobs.len()];
     for _ in 0..reps.max(1) {
         for (&(b, kind), (secs, cpu)) in jobs.iter().zip(&mut times) {
             let (t, c) = (Instant::now(), cpu_seconds());
-            std::hint::black_box(pool.install(|| trace(built[b].accel.as_ref(), kind, rays)));
+            std::hint::black_box(pool.install(|| trace(&built[b].structure, kind, rays)));
             secs.push(t.elapsed().as_secs_f64());
             cpu.push(cpu_seconds() - c);
         }
@@ -381,6 +405,8 @@ fn measure(pool: &rayon::ThreadPool, built: &[Built], rays: &Rays, triangles: us
                 rays: n,
                 vs_bvh: None,
                 vs_bvh_cpu: None,
+                vs_raw: None,
+                vs_raw_cpu: None,
             }
         })
         .collect()
@@ -444,15 +470,25 @@ fn table(records: &[Record]) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "{:<30} {:<17} {:>7} {:>10} {:>8} {:>9} {:>9} {:>8} {:>9} {:>8}",
-        "backend", "workload", "threads", "triangles", "build s", "Mrays/s", "B/tri", "vs bvh", "Mr/cpu-s", "vs (cpu)"
+        "{:<30} {:<17} {:>7} {:>10} {:>8} {:>9} {:>9} {:>8} {:>9} {:>8} {:>8} {:>8}",
+        "backend",
+        "workload",
+        "threads",
+        "triangles",
+        "build s",
+        "Mrays/s",
+        "B/tri",
+        "vs bvh",
+        "Mr/cpu-s",
+        "vs (cpu)",
+        "vs raw",
+        "raw(cpu)"
     );
+    let times = |x: Option<f64>| x.map(|x| format!("{x:.2}×")).unwrap_or_default();
     for r in records {
-        let ratio = r.vs_bvh.map(|x| format!("{x:.2}×")).unwrap_or_default();
-        let cpu_ratio = r.vs_bvh_cpu.map(|x| format!("{x:.2}×")).unwrap_or_default();
         let _ = writeln!(
             out,
-            "{:<30} {:<17} {:>7} {:>10} {:>8.3} {:>9.2} {:>9.1} {:>8} {:>9.2} {:>8}",
+            "{:<30} {:<17} {:>7} {:>10} {:>8.3} {:>9.2} {:>9.1} {:>8} {:>9.2} {:>8} {:>8} {:>8}",
             r.backend,
             r.workload,
             r.threads,
@@ -460,9 +496,11 @@ fn table(records: &[Record]) -> String {
             r.build_s,
             r.mrays_per_s,
             r.bytes_per_triangle,
-            ratio,
+            times(r.vs_bvh),
             r.mrays_per_cpu_s,
-            cpu_ratio
+            times(r.vs_bvh_cpu),
+            times(r.vs_raw),
+            times(r.vs_raw_cpu)
         );
     }
     out
@@ -492,7 +530,7 @@ mod tests {
             reps: 2,
             width: 24,
             quality: vec!["medium".into()],
-            robust: vec![true],
+            robust: vec![true, false],
             bvh_bins: BvhOptions::default().bins,
             bvh_leaf: BvhOptions::default().max_leaf_size,
             bvh_traversal_cost: BvhOptions::default().traversal_cost,
@@ -507,8 +545,12 @@ mod tests {
         let mut expected: Vec<(&str, &str)> = all.iter().map(|&w| ("bvh", w)).collect();
         if Backend::available().contains(&Backend::Embree) {
             expected.extend(all.iter().map(|&w| ("embree-medium-robust", w)));
+            expected.extend(all.iter().map(|&w| ("embree-medium", w)));
             expected.push(("embree-medium-robust-packets", "primary"));
             expected.push(("embree-medium-robust-packets", "area-shadow-batch"));
+            for raw in ["embree-raw", "embree-raw-robust"] {
+                expected.extend(all[..4].iter().map(|&w| (raw, w)));
+            }
         }
         let mut got: Vec<(&str, &str)> =
             records.iter().map(|r| (r["backend"].as_str().unwrap(), r["workload"].as_str().unwrap())).collect();
@@ -523,6 +565,21 @@ mod tests {
             assert_eq!(r["rays"], same["rays"], "{r}");
             if r["backend"] == "bvh" {
                 assert_eq!(r["vs_bvh"], 1.0);
+            }
+            let backend = r["backend"].as_str().unwrap();
+            if backend.starts_with("embree-raw") {
+                assert_eq!(r["vs_raw"], 1.0, "{r}");
+            } else if backend == "embree-medium" || backend == "embree-medium-robust" {
+                let raw = if backend == "embree-medium" { "embree-raw" } else { "embree-raw-robust" };
+                let base = records.iter().find(|b| b["backend"] == raw && b["workload"] == r["workload"]);
+                let rate = |r: &serde_json::Value| r["mrays_per_s"].as_f64().unwrap();
+                match (r["vs_raw"].as_f64(), base.map(|b| rate(r) / rate(b))) {
+                    // Within the rounding of the rates' trip through JSON.
+                    (Some(got), Some(expected)) => assert!((got / expected - 1.0).abs() < 1e-12, "{r}"),
+                    (got, expected) => assert_eq!(got, expected, "{r}"),
+                }
+            } else {
+                assert!(r["vs_raw"].is_null(), "{r}");
             }
         }
         let primary = records.iter().find(|r| r["workload"] == "primary").unwrap();
