@@ -389,21 +389,25 @@ fn new_buffer<'g, T: Copy>(
 }
 
 /// An `RTCRay` for `ray` over `[t_min, t_max]`, with every mask bit set.
+///
+/// Built as three 16-byte vectors (origin and `tnear`, direction and `time`, `tfar`
+/// and the rest), so that it is stored as such: Embree loads the origin and the
+/// direction as 16-byte vectors, and a load that spans several smaller stores still in
+/// flight cannot be forwarded from them and waits for them to retire. Field by field,
+/// those stalls cost the single-ray wrapper about 13 ns a camera ray on the dragon
+/// (`snell bench`'s `vs raw` per CPU second, primary rays: 0.72 field by field, 0.85
+/// this way).
+#[inline]
 fn rtc_ray(ray: &Ray, t_max: f32) -> sys::RTCRay {
-    sys::RTCRay {
-        org_x: ray.o.x,
-        org_y: ray.o.y,
-        org_z: ray.o.z,
-        tnear: ray.t_min,
-        dir_x: ray.d.x,
-        dir_y: ray.d.y,
-        dir_z: ray.d.z,
-        time: 0.0,
-        tfar: t_max,
-        mask: u32::MAX,
-        id: 0,
-        flags: 0,
-    }
+    let org = glam::Vec4::new(ray.o.x, ray.o.y, ray.o.z, ray.t_min);
+    let dir = glam::Vec4::new(ray.d.x, ray.d.y, ray.d.z, 0.0);
+    // tfar, mask (every bit), id 0, flags 0.
+    let rest = glam::Vec4::new(t_max, f32::from_bits(u32::MAX), 0.0, 0.0);
+    // SAFETY: `RTCRay` is `repr(C)`, 48 bytes (bindgen asserts its layout): org_x, org_y,
+    // org_z, tnear, dir_x, dir_y, dir_z, time, tfar, then the u32s mask, id and flags,
+    // no padding; `[Vec4; 3]` is 12 f32s in that order, and every bit pattern is a
+    // valid f32 or u32.
+    unsafe { std::mem::transmute::<[glam::Vec4; 3], sys::RTCRay>([org, dir, rest]) }
 }
 
 fn empty_hit() -> sys::RTCHit {
