@@ -47,7 +47,7 @@ mod config;
 mod device;
 
 pub use config::{CONFIG_VAR, Config, Isa};
-pub use device::{Device, DeviceInfo, library_info};
+pub use device::{Device, DeviceInfo, library_info, set_flush_denormals};
 
 /// A committed Embree scene.
 struct Scene {
@@ -84,6 +84,8 @@ pub struct EmbreeAccel {
     object_range: Option<ObjectRange>,
     first_instance: u32,
     info: AccelInfo,
+    /// Bytes Embree held before the top scene's commit (see [`Self::geometry_bytes`]).
+    geometry_bytes: usize,
 }
 
 // SAFETY: a committed Embree scene may be queried from many threads at once (Embree
@@ -126,6 +128,7 @@ impl EmbreeAccel {
         let (children, instanced) =
             attach_instances(&device, &scene, settings, shapes, instances.iter().zip(first_instance..))?;
         primitives += instanced;
+        let geometry_bytes = device.memory_bytes();
         // SAFETY: `scene.raw` is live; all attached geometries are committed.
         unsafe { sys::rtcCommitScene(scene.raw) };
         device.check("rtcCommitScene")?;
@@ -149,6 +152,7 @@ impl EmbreeAccel {
             object_range: ObjectRange::of(instances),
             first_instance,
             info,
+            geometry_bytes,
         })
     }
 
@@ -156,6 +160,16 @@ impl EmbreeAccel {
     #[must_use]
     pub fn device(&self) -> &Device {
         &self.device
+    }
+
+    /// The bytes of [`AccelInfo::memory_bytes`] Embree held before building the top
+    /// scene's BVH: its own copies of the vertices and indices (`rtcSetNewGeometryBuffer`,
+    /// counted by the device's memory monitor) and, with instances, the child scenes. A
+    /// program that hands Embree its own arrays (`rtcSetSharedGeometryBuffer`) sees
+    /// only the rest counted, though it holds these bytes too.
+    #[must_use]
+    pub fn geometry_bytes(&self) -> usize {
+        self.geometry_bytes
     }
 
     /// The packet width [`Accel::intersect_batch`] and [`Accel::occluded_batch`] use
@@ -375,21 +389,25 @@ fn new_buffer<'g, T: Copy>(
 }
 
 /// An `RTCRay` for `ray` over `[t_min, t_max]`, with every mask bit set.
+///
+/// Built as three 16-byte vectors (origin and `tnear`, direction and `time`, `tfar`
+/// and the rest), so that it is stored as such: Embree loads the origin and the
+/// direction as 16-byte vectors, and a load that spans several smaller stores still in
+/// flight cannot be forwarded from them and waits for them to retire. Field by field,
+/// those stalls cost the single-ray wrapper about 13 ns a camera ray on the dragon
+/// (`snell bench`'s `vs raw` per CPU second, primary rays: 0.72 field by field, 0.85
+/// this way).
+#[inline]
 fn rtc_ray(ray: &Ray, t_max: f32) -> sys::RTCRay {
-    sys::RTCRay {
-        org_x: ray.o.x,
-        org_y: ray.o.y,
-        org_z: ray.o.z,
-        tnear: ray.t_min,
-        dir_x: ray.d.x,
-        dir_y: ray.d.y,
-        dir_z: ray.d.z,
-        time: 0.0,
-        tfar: t_max,
-        mask: u32::MAX,
-        id: 0,
-        flags: 0,
-    }
+    let org = glam::Vec4::new(ray.o.x, ray.o.y, ray.o.z, ray.t_min);
+    let dir = glam::Vec4::new(ray.d.x, ray.d.y, ray.d.z, 0.0);
+    // tfar, mask (every bit), id 0, flags 0.
+    let rest = glam::Vec4::new(t_max, f32::from_bits(u32::MAX), 0.0, 0.0);
+    // SAFETY: `RTCRay` is `repr(C)`, 48 bytes (bindgen asserts its layout): org_x, org_y,
+    // org_z, tnear, dir_x, dir_y, dir_z, time, tfar, then the u32s mask, id and flags,
+    // no padding; `[Vec4; 3]` is 12 f32s in that order, and every bit pattern is a
+    // valid f32 or u32.
+    unsafe { std::mem::transmute::<[glam::Vec4; 3], sys::RTCRay>([org, dir, rest]) }
 }
 
 fn empty_hit() -> sys::RTCHit {
@@ -502,6 +520,8 @@ impl EmbreeAccel {
 }
 
 mod packet;
+#[cfg(any(test, feature = "testing"))]
+pub mod raw;
 
 impl EmbreeAccel {
     /// Whether `ray` may be passed to Embree: valid ([`Ray::is_valid`]) and, with
@@ -558,25 +578,6 @@ impl Accel for EmbreeAccel {
 
     fn info(&self) -> AccelInfo {
         self.info.clone()
-    }
-}
-
-/// Sets flush-to-zero and denormals-are-zero in this thread's MXCSR, as Embree
-/// recommends for every thread that traces rays (denormals slow its SIMD kernels).
-/// Call it from a rayon pool's start handler; see [`super::thread_pool`].
-pub fn set_flush_denormals() {
-    #[cfg(target_arch = "x86_64")]
-    {
-        const FTZ: u32 = 1 << 15;
-        const DAZ: u32 = 1 << 6;
-        let mut csr: u32 = 0;
-        // SAFETY: stmxcsr/ldmxcsr read and write this thread's SSE control register only;
-        // setting FTZ/DAZ changes denormal handling and nothing else.
-        unsafe {
-            std::arch::asm!("stmxcsr [{}]", in(reg) &mut csr, options(nostack));
-            csr |= FTZ | DAZ;
-            std::arch::asm!("ldmxcsr [{}]", in(reg) &csr, options(nostack, readonly));
-        }
     }
 }
 
