@@ -14,12 +14,14 @@
 //! `samples` points on their triangles, each of irradiance Lₑ(x)·weight/N toward a
 //! point just off the triangle, so that the emitter does not shadow its own light.
 //!
-//! The shadow rays of one light's samples at one point leave together ([`ShadowBatch`],
-//! Embree's occlusion packets) when they are enough for the backend to answer them
-//! faster ([`crate::accel::Accel::occlusion_batch_size`]: a full packet of 8 on
-//! Embree, never on our BVH, whose batch traversal gains too little), the same bits as
-//! one at a time; point lights' single rays, and every ray with transmissive shadows
-//! (which follows each through the glass it meets), go one by one.
+//! In RGB, where batches pay, a whole pixel's shadow rays wait to be answered together
+//! ([`Deferred`], see there); otherwise the shadow rays of one light's samples at one
+//! point leave together ([`ShadowBatch`], Embree's occlusion packets) when they are
+//! enough for the backend to answer them faster
+//! ([`crate::accel::Accel::occlusion_batch_size`]: a full packet of 8 on Embree, never
+//! on our BVH, whose batch traversal gains too little), the same bits as one at a time;
+//! point lights' single rays, and every ray with transmissive shadows (which follows
+//! each through the glass it meets), go one by one.
 
 use super::shadow_batch::ShadowBatch;
 use super::{Branch, Deferred, Out, Shading, Whitted};
