@@ -449,7 +449,9 @@ mod tests {
             assert!(r.replay_agrees, "{r:?}");
             assert_eq!((r.queries, r.recorded), (r.rays as usize, r.rays as usize), "{r:?}");
             assert_eq!((r.width, r.height, r.spp), (16, 16, 1));
-            assert!(r.own_ns_per_ray > 0.0 && r.in_queries > 0.0, "{r:?}");
+            // Timings of a 16×16 render are noise (the replay may even take longer than the
+            // render): only that they are numbers.
+            assert!(r.own_ns_per_ray.is_finite() && r.in_queries.is_finite() && r.in_queries >= 0.0, "{r:?}");
         }
         assert_eq!(records[0].vs_first, 1.0);
         assert_eq!(table(&records).lines().count(), 1 + records.len());
