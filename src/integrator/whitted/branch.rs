@@ -52,13 +52,19 @@ pub(super) struct Branch<R> {
     /// Which: the slot of the sample's spectrum its radiance goes to (0, the hero, unless
     /// the refraction was split per wavelength).
     pub(super) slot: u8,
-    /// The ray's cone (texture footprints).
-    pub(super) cone: Cone,
+    /// The width of the ray's cone (texture footprints) at its origin. Its spread is
+    /// the camera sample's, the same for every branch (children keep it), so it is not
+    /// stored: a branch of 128 bytes is copied inline, one of 136 through `memcpy`.
+    pub(super) width: f32,
     /// Seeds the random numbers of this branch's light samples and, mixed with the
     /// child's index, its children's: a camera sample's tree is the same whatever the
     /// order it is traced in.
     pub(super) seed: u64,
 }
+
+// An RGB branch is copied inline (eight 16-byte moves) only up to 128 bytes: at 136 each
+// push and pop went through `memcpy`.
+const _: () = assert!(size_of::<Branch<Vec3>>() <= 128);
 
 /// The seed of child `k` of a branch seeded `seed`.
 #[inline]
@@ -77,10 +83,16 @@ pub(crate) struct Primary<'r> {
 }
 
 impl<R: Radiance> Branch<R> {
+    /// The ray's cone, whose spread is the camera sample's `spread`.
+    #[inline]
+    pub(super) fn cone(&self, spread: f32) -> Cone {
+        Cone { width: self.width, spread }
+    }
+
     /// This one-wavelength branch with its throughput cut down to its slot.
     fn to_single(self) -> Branch<R::Hero> {
-        let Branch { ray, from, throughput, media, depth, hero, slot, cone, seed } = self;
-        Branch { ray, from, throughput: throughput.to_slot(usize::from(slot)), media, depth, hero, slot, cone, seed }
+        let Branch { ray, from, throughput, media, depth, hero, slot, width, seed } = self;
+        Branch { ray, from, throughput: throughput.to_slot(usize::from(slot)), media, depth, hero, slot, width, seed }
     }
 }
 

@@ -264,6 +264,8 @@ impl<'a> Whitted<'a> {
         full.clear();
         hero.clear();
         let splits = stats.hero_splits;
+        // Every branch's cone has the camera's spread.
+        let spread = camera.cone.spread;
         let mut l = R::zero(wl);
         let root = Branch {
             ray: *camera.ray,
@@ -273,10 +275,17 @@ impl<'a> Whitted<'a> {
             depth: 0,
             hero: R::starts_hero(wl),
             slot: 0,
-            cone: camera.cone,
+            width: camera.cone.width,
             seed: camera.seed,
         };
-        self.shade(&root, camera.hit, wl, &mut Out::new(&mut l, &mut later), &mut Route { full, single: hero }, stats);
+        self.shade(
+            (&root, spread),
+            camera.hit,
+            wl,
+            &mut Out::new(&mut l, &mut later),
+            &mut Route { full, single: hero },
+            stats,
+        );
         stats.single_wavelength_rays += hero.len() as u64;
         // The wavelengths of the last slot traced alone.
         let mut single_wl: Option<(u8, _)> = None;
@@ -293,13 +302,13 @@ impl<'a> Whitted<'a> {
                 };
                 let hit = self.accel.intersect(&branch.ray);
                 let mut l0 = l.to_slot(usize::from(slot));
-                self.shade(&branch, hit, wl, &mut Out::Now(&mut l0), &mut Single(hero), stats);
+                self.shade((&branch, spread), hit, wl, &mut Out::Now(&mut l0), &mut Single(hero), stats);
                 l.set_slot(usize::from(slot), l0);
                 stats.single_wavelength_rays += stats.total_rays() - rays;
             } else if let Some(branch) = full.pop() {
                 let hit = self.accel.intersect(&branch.ray);
                 let mut out = Out::new(&mut l, &mut later);
-                self.shade(&branch, hit, wl, &mut out, &mut Route { full, single: hero }, stats);
+                self.shade((&branch, spread), hit, wl, &mut out, &mut Route { full, single: hero }, stats);
                 // The rays of branches that went to the one-wavelength stack (it was
                 // empty).
                 stats.single_wavelength_rays += hero.len() as u64;
@@ -313,12 +322,13 @@ impl<'a> Whitted<'a> {
         }
     }
 
-    /// Shades the hit of branch `b` (none: nothing): adds what it emits and reflects
-    /// from the lights to `l`, and passes its children to `queue`.
+    /// Shades the hit of branch `b` (none: nothing), whose cone spreads by `spread`:
+    /// adds what it emits and reflects from the lights to `l`, and passes its children
+    /// to `queue`.
     #[inline(always)]
     fn shade<R: Radiance>(
         &self,
-        b: &Branch<R>,
+        (b, spread): (&Branch<R>, f32),
         hit: Option<Hit>,
         wl: &R::Wavelengths,
         l: &mut Out<R>,
@@ -335,7 +345,7 @@ impl<'a> Whitted<'a> {
         let Some(hit) = hit else {
             // Leaving the scene: the environment, unless an absorbing medium takes all.
             if let Some(env) = self.environment.as_ref().filter(|_| self.medium(&b.media).is_none())
-                && let Some(e) = env.seen::<R>(b.ray.d.normalize(), b.cone.spread, wl)
+                && let Some(e) = env.seen::<R>(b.ray.d.normalize(), spread, wl)
             {
                 l.add(b.throughput * e);
             }
@@ -352,7 +362,7 @@ impl<'a> Whitted<'a> {
             return;
         }
         let mut textured = None;
-        let s = self.shading(&mut sp, &hit, b.ray.d.normalize(), b.cone.width_at(dist), &mut textured);
+        let s = self.shading(&mut sp, &hit, b.ray.d.normalize(), b.cone(spread).width_at(dist), &mut textured);
         let at = Incident {
             d: s.d,
             normals: s.normals,
@@ -361,7 +371,7 @@ impl<'a> Whitted<'a> {
             fresnel: self.fresnel,
             hero: b.hero,
         };
-        let cone = b.cone.continued(dist);
+        let cone = b.cone(spread).continued(dist);
         let scattered = if R::SPLITS
             && self.split
             && !b.hero
@@ -475,7 +485,7 @@ impl<'a> Whitted<'a> {
             depth: depth + 1,
             hero: lobe.hero,
             slot: 0,
-            cone,
+            width: cone.width,
             seed: 0,
         })
     }
