@@ -239,8 +239,9 @@ impl SpawnPoint {
         self.p
     }
 
-    /// The origin and `t_min` of a ray leaving toward `w`'s side.
-    #[inline]
+    /// The origin and `t_min` of a ray leaving toward `w`'s side. Inlined: out of line,
+    /// `w` goes through memory and is read back while its stores are in flight.
+    #[inline(always)]
     fn origin(&self, w: Vec3) -> (Vec3, f32) {
         match self.acne {
             AcneMethod::Robust => {

@@ -151,6 +151,7 @@ impl Light {
     /// * Directional: ωᵢ = −direction, E⊥ = E.
     /// * Area: `None`; an area light gives many directions ([`AreaLight`]'s shape
     ///   samples them).
+    #[inline(always)]
     #[must_use]
     pub fn sample(&self, p: Vec3) -> Option<LightSample> {
         let point = |position: Vec3, intensity: Rgb, range: Option<f32>| -> Option<(Vec3, f32, Rgb)> {

@@ -308,8 +308,10 @@ impl Whitted<'_> {
     }
 
     /// The shadow ray toward `light` from `from`: `None` when the light is no farther
-    /// than the acne method's start.
-    #[inline]
+    /// than the acne method's start. Inlined, as [`Light::sample`] is: out of line, the
+    /// light sample went through memory and was read back in wider loads than its
+    /// stores, which cannot be forwarded.
+    #[inline(always)]
     fn shadow_ray(from: &SpawnPoint, light: &LightSample) -> Option<Ray> {
         match light.position {
             Some(x) => from.ray_to(x),
