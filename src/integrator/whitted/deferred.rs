@@ -58,7 +58,11 @@ pub(crate) struct Deferred<R> {
     lights: Vec<u32>,
     /// The depth of the branch being shaded.
     depth: u32,
-    /// The rays in the order they are answered (sorted by light, stable), and the answers.
+    /// The distinct groups of the pixel's rays (and, while sorting, their counts, then
+    /// where each goes next), each ray's group among them, the rays in the order they
+    /// are answered, the rays of one batch, and its answers.
+    groups: Vec<(u32, u32)>,
+    group_of: Vec<u32>,
     order: Vec<u32>,
     packed: Vec<Ray>,
     answers: Vec<bool>,
@@ -74,6 +78,8 @@ impl<R> Default for Deferred<R> {
             rays: Vec::new(),
             lights: Vec::new(),
             depth: 0,
+            groups: Vec::new(),
+            group_of: Vec::new(),
             order: Vec::new(),
             packed: Vec::new(),
             answers: Vec::new(),
@@ -146,29 +152,50 @@ impl<R: Radiance> Deferred<R> {
             }
             return;
         }
+        // The rays by group, each group in recorded order: a counting sort over the few
+        // groups a pixel has (a stable sort by group took a third of the instructions
+        // the batches saved, an unstable one a sixth).
+        self.groups.clear();
+        self.group_of.clear();
+        for &g in &self.lights {
+            let k = self.groups.iter().position(|&(key, _)| key == g).unwrap_or_else(|| {
+                self.groups.push((g, 0));
+                self.groups.len() - 1
+            });
+            self.groups[k].1 += 1;
+            self.group_of.push(k as u32);
+        }
+        let mut next = 0;
+        for (_, count) in &mut self.groups {
+            (*count, next) = (next, next + *count);
+        }
         self.order.clear();
-        self.order.extend(0..n as u32);
-        let lights = &self.lights;
-        self.order.sort_by_key(|&i| lights[i as usize]);
+        self.order.resize(n, 0);
+        for (i, &k) in self.group_of.iter().enumerate() {
+            let at = &mut self.groups[k as usize].1;
+            self.order[*at as usize] = i as u32;
+            *at += 1;
+        }
+        let index = |k: u32| k as usize;
         let mut start = 0;
         while start < n {
-            let light = self.lights[self.order[start] as usize];
+            let group = self.group_of[self.order[start] as usize];
             let end =
-                self.order[start..].iter().position(|&i| self.lights[i as usize] != light).map_or(n, |k| start + k);
-            let group = &self.order[start..end];
-            if group.len() < batch_from {
-                for &i in group {
-                    self.blocked[i as usize] = accel.occluded(&self.rays[i as usize]);
+                self.order[start..].iter().position(|&i| self.group_of[i as usize] != group).map_or(n, |k| start + k);
+            let members = &self.order[start..end];
+            if members.len() < batch_from {
+                for &k in members {
+                    self.blocked[index(k)] = accel.occluded(&self.rays[index(k)]);
                 }
             } else {
                 self.packed.clear();
-                self.packed.extend(group.iter().map(|&i| self.rays[i as usize]));
+                self.packed.extend(members.iter().map(|&k| self.rays[index(k)]));
                 self.answers.clear();
-                self.answers.resize(group.len(), false);
+                self.answers.resize(members.len(), false);
                 accel.occluded_batch(&self.packed, &mut self.answers);
-                stats.batched_shadow_rays += group.len() as u64;
-                for (&i, &a) in group.iter().zip(&self.answers) {
-                    self.blocked[i as usize] = a;
+                stats.batched_shadow_rays += members.len() as u64;
+                for (&k, &a) in members.iter().zip(&self.answers) {
+                    self.blocked[index(k)] = a;
                 }
             }
             start = end;
