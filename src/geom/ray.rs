@@ -1,6 +1,6 @@
 //! Rays with a parametric range.
 
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 
 /// The largest coordinate, in absolute value, a ray's origin or direction may have:
 /// Embree's `FLT_LARGE` (1.844·10¹⁸, "we consider floating point numbers in that range
@@ -57,15 +57,22 @@ impl Ray {
     /// other rays without traversing: Embree must never see a ray it asserts on.
     #[inline]
     #[must_use]
+    ///
+    /// Branch-free: the eight floats are checked as two 4-lane vectors, each lane
+    /// against its own bounds `lo ≤ x ≤ hi` (false for NaN), and the masks combined.
     pub fn is_valid(&self) -> bool {
-        // `abs() ≤ bound` is false for NaN, so this also rules out NaN and ±∞.
-        self.o.abs().cmple(Vec3::splat(MAX_COORDINATE)).all()
-            && self.d.abs().cmple(Vec3::splat(MAX_COORDINATE)).all()
-            && self.d != Vec3::ZERO
-            && self.t_min.is_finite()
-            && self.t_min >= 0.0
-            && !self.t_max.is_nan()
-            && self.t_max >= self.t_min
+        const M: f32 = MAX_COORDINATE;
+        let a = Vec4::new(self.o.x, self.o.y, self.o.z, self.d.x);
+        let b = Vec4::new(self.d.y, self.d.z, self.t_min, self.t_max);
+        // a: |o.x|, |o.y|, |o.z|, |d.x| ≤ M.
+        let a_in = a.abs().cmple(Vec4::splat(M)).bitmask();
+        // b: |d.y|, |d.z| ≤ M; 0 ≤ t_min ≤ f32::MAX (finite, ≥ 0); t_min ≤ t_max ≤ ∞.
+        let lo = Vec4::new(-M, -M, 0.0, self.t_min);
+        let hi = Vec4::new(M, M, f32::MAX, f32::INFINITY);
+        let b_in = (b.cmpge(lo) & b.cmple(hi)).bitmask();
+        // d ≠ 0: some lane of d.x (a's last), d.y, d.z (b's first two) is non-zero.
+        let d_nonzero = (a.cmpne(Vec4::ZERO).bitmask() & 0b1000) | (b.cmpne(Vec4::ZERO).bitmask() & 0b0011);
+        (a_in == 0b1111) & (b_in == 0b1111) & (d_nonzero != 0)
     }
 }
 
@@ -83,6 +90,86 @@ pub fn shadow_t_max(t_max: f32) -> f32 {
 mod tests {
     use super::*;
     use crate::geom::float::{next_float_down, next_float_up};
+    use crate::geom::rng::SplitMix64;
+
+    /// The check as it was written first, branch by branch: the reference.
+    fn is_valid_reference(r: &Ray) -> bool {
+        r.o.abs().cmple(Vec3::splat(MAX_COORDINATE)).all()
+            && r.d.abs().cmple(Vec3::splat(MAX_COORDINATE)).all()
+            && r.d != Vec3::ZERO
+            && r.t_min.is_finite()
+            && r.t_min >= 0.0
+            && !r.t_max.is_nan()
+            && r.t_max >= r.t_min
+    }
+
+    /// Floats at and around every boundary the check has, of both signs.
+    fn edge_values() -> Vec<f32> {
+        let m = MAX_COORDINATE;
+        let mut v = vec![
+            0.0,
+            f32::from_bits(1),
+            f32::MIN_POSITIVE,
+            1.0,
+            2.0,
+            next_float_down(m),
+            m,
+            next_float_up(m),
+            f32::MAX,
+            f32::INFINITY,
+            f32::NAN,
+            f32::from_bits(0x7fc0_0001),
+        ];
+        v.extend(v.clone().iter().map(|x| -x));
+        v
+    }
+
+    #[test]
+    fn the_branch_free_check_agrees_with_the_reference() {
+        let edges = edge_values();
+        let mut rng = SplitMix64(0x5eed);
+        let pick = |rng: &mut SplitMix64| -> f32 {
+            let r = rng.next_u64();
+            match r % 4 {
+                0 => edges[(r >> 8) as usize % edges.len()],
+                1 => f32::from_bits((r >> 32) as u32),
+                2 => ((r >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0) as f32,
+                _ => 0.0,
+            }
+        };
+        let (mut valid, mut invalid) = (0, 0);
+        for _ in 0..400_000 {
+            let mut f = [0.0f32; 8];
+            for x in &mut f {
+                *x = pick(&mut rng);
+            }
+            let ray = Ray::with_range(Vec3::new(f[0], f[1], f[2]), Vec3::new(f[3], f[4], f[5]), f[6], f[7]);
+            let expected = is_valid_reference(&ray);
+            assert_eq!(ray.is_valid(), expected, "{ray:?}");
+            if expected { valid += 1 } else { invalid += 1 }
+        }
+        // Each single field at each edge value, the rest a valid ray.
+        let base = Ray::with_range(Vec3::new(1.0, -2.0, 3.0), Vec3::new(0.0, 0.0, -1.0), 0.5, 10.0);
+        for field in 0..8 {
+            for &e in &edges {
+                let mut f = [base.o.x, base.o.y, base.o.z, base.d.x, base.d.y, base.d.z, base.t_min, base.t_max];
+                f[field] = e;
+                let ray = Ray::with_range(Vec3::new(f[0], f[1], f[2]), Vec3::new(f[3], f[4], f[5]), f[6], f[7]);
+                assert_eq!(ray.is_valid(), is_valid_reference(&ray), "field {field} = {e:?}: {ray:?}");
+            }
+        }
+        // Directions with only one non-zero component, of either sign, and ±0.
+        for axis in 0..3 {
+            for x in [1.0, -1.0, 0.0, -0.0, f32::from_bits(1)] {
+                let mut d = Vec3::splat(-0.0);
+                d[axis] = x;
+                let ray = Ray::new(Vec3::ZERO, d);
+                assert_eq!(ray.is_valid(), is_valid_reference(&ray), "{d:?}");
+                assert_eq!(ray.is_valid(), x != 0.0, "{d:?}");
+            }
+        }
+        assert!(valid > 10_000 && invalid > 10_000, "{valid} valid, {invalid} invalid");
+    }
 
     #[test]
     fn the_bound_is_embrees_flt_large() {

@@ -9,7 +9,23 @@ use glam::Vec3;
 /// component. Vectors of ordinary length take `normalize_or_zero`'s path unchanged.
 #[inline]
 #[must_use]
+///
+/// The usual case is tested first: a squared length within `[f32::MIN_POSITIVE,
+/// f32::MAX]` has a finite, positive `1 / √(v·v)`, so `normalize_or_zero` would
+/// return `v · (1 / √(v·v))`, non-zero: the same operations, with two comparisons in
+/// place of its checks of the reciprocal and of the result.
 pub fn normalize_robust(v: Vec3) -> Vec3 {
+    let squared = v.dot(v);
+    if (f32::MIN_POSITIVE..=f32::MAX).contains(&squared) {
+        return v * (1.0 / squared.sqrt());
+    }
+    normalize_rare(v)
+}
+
+/// [`normalize_robust`] outside its usual case.
+#[cold]
+#[inline(never)]
+fn normalize_rare(v: Vec3) -> Vec3 {
     let n = v.normalize_or_zero();
     if n != Vec3::ZERO || !v.is_finite() {
         return n;
@@ -41,5 +57,65 @@ mod tests {
         // An ordinary vector takes glam's path, bit for bit.
         let v = Vec3::new(0.3, 0.1, -2.0);
         assert_eq!(normalize_robust(v), v.normalize_or_zero());
+    }
+
+    /// The function before its fast path: the reference, bit for bit.
+    fn normalize_reference(v: Vec3) -> Vec3 {
+        let n = v.normalize_or_zero();
+        if n != Vec3::ZERO || !v.is_finite() {
+            return n;
+        }
+        let largest = v.abs().max_element();
+        if largest == 0.0 {
+            return Vec3::ZERO;
+        }
+        (v / largest).normalize_or_zero()
+    }
+
+    fn same_bits(a: Vec3, b: Vec3) -> bool {
+        a.to_array().map(f32::to_bits) == b.to_array().map(f32::to_bits)
+    }
+
+    #[test]
+    fn the_fast_path_gives_the_references_bits() {
+        use crate::geom::rng::SplitMix64;
+        let mut rng = SplitMix64(0xab5);
+        // Random bit patterns (every exponent, NaN, ∞, subnormals), random vectors at
+        // random scales, and vectors whose squared length is near the fast path's ends.
+        for i in 0..600_000u32 {
+            let r = [rng.next_u64(), rng.next_u64()];
+            let v = match i % 3 {
+                0 => Vec3::new(
+                    f32::from_bits(r[0] as u32),
+                    f32::from_bits((r[0] >> 32) as u32),
+                    f32::from_bits(r[1] as u32),
+                ),
+                1 => rng.unit_vector() * f32::from_bits(((r[0] >> 40) as u32 % 254 + 1) << 23 | (r[1] as u32 >> 9)),
+                _ => {
+                    let edge = [f32::MIN_POSITIVE, f32::MAX][(r[0] & 1) as usize].sqrt();
+                    let ulps = (r[1] % 64) as i32 - 32;
+                    let s = f32::from_bits((edge.to_bits() as i32 + ulps) as u32);
+                    let mut v = Vec3::ZERO;
+                    v[(r[0] >> 1) as usize % 3] = if r[0] & 16 == 0 { s } else { -s };
+                    v + rng.unit_vector() * s * [0.0, 1e-4, 0.5][(r[0] >> 8) as usize % 3]
+                }
+            };
+            assert!(same_bits(normalize_robust(v), normalize_reference(v)), "{v:?}");
+        }
+        let m = f32::MAX;
+        for v in [
+            Vec3::ZERO,
+            Vec3::splat(-0.0),
+            Vec3::new(m, m, m),
+            Vec3::new(-m, 0.0, 0.0),
+            Vec3::new(f32::from_bits(1), 0.0, -f32::from_bits(1)),
+            Vec3::new(f32::MIN_POSITIVE, 0.0, 0.0),
+            Vec3::new(f32::INFINITY, f32::NAN, 0.0),
+            Vec3::new(1.0, f32::NEG_INFINITY, 0.0),
+            Vec3::new(1.844e19, 1.0, 0.0),
+            Vec3::new(1e-20, -1e-20, 1e-20),
+        ] {
+            assert!(same_bits(normalize_robust(v), normalize_reference(v)), "{v:?}");
+        }
     }
 }
