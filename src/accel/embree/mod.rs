@@ -45,9 +45,11 @@ pub const API_MAJOR: u32 = if cfg!(embree4) { 4 } else { 3 };
 
 mod config;
 mod device;
+mod hit;
 
 pub use config::{CONFIG_VAR, Config, Isa};
 pub use device::{Device, DeviceInfo, library_info, set_flush_denormals};
+use hit::{empty_hit, read_stored, to_hit};
 
 /// A committed Embree scene.
 struct Scene {
@@ -410,25 +412,8 @@ fn rtc_ray(ray: &Ray, t_max: f32) -> sys::RTCRay {
     unsafe { std::mem::transmute::<[glam::Vec4; 3], sys::RTCRay>([org, dir, rest]) }
 }
 
-fn empty_hit() -> sys::RTCHit {
-    let mut hit = sys::RTCHit {
-        geomID: sys::RTC_INVALID_GEOMETRY_ID,
-        primID: sys::RTC_INVALID_GEOMETRY_ID,
-        ..Default::default()
-    };
-    hit.instID = [sys::RTC_INVALID_GEOMETRY_ID; sys::RTC_MAX_INSTANCE_LEVEL_COUNT as usize];
-    hit
-}
-
-/// Our [`Hit`] from Embree's. Embree's unnormalized triangle `Ng` already points along
-/// `(p1 − p0) × (p2 − p0)` (pinned by a unit test below); it is normalized here, as
-/// [`super::triangle_normal`] does, without overflow for huge triangles.
-fn to_hit(t: f32, u: f32, v: f32, ng: Vec3, geom_id: u32, prim_id: u32) -> Hit {
-    Hit { t, u, v, ng: crate::geom::normalize_robust(ng), geom_id, prim_id }
-}
-
 impl EmbreeAccel {
-    /// `hit` (from [`to_hit`]) placed by `instID[0]` = `inst_id`: on an instance, the
+    /// `hit` (from [`hit::to_hit`]) placed by `instID[0]` = `inst_id`: on an instance, the
     /// instance's geometry id and the object-space normal brought to world space.
     #[inline]
     fn placed(&self, hit: Hit, inst_id: u32) -> Hit {
@@ -513,8 +498,9 @@ impl EmbreeAccel {
         }
         let h = &rayhit.hit;
         (h.geomID != sys::RTC_INVALID_GEOMETRY_ID).then(|| {
-            let ng = Vec3::new(h.Ng_x, h.Ng_y, h.Ng_z);
-            self.placed(to_hit(rayhit.ray.tfar, h.u, h.v, ng, h.geomID, h.primID), h.instID[0])
+            let [ng_x, ng_y, ng_z, u, v] = [&h.Ng_x, &h.Ng_y, &h.Ng_z, &h.u, &h.v].map(read_stored);
+            let ng = Vec3::new(ng_x, ng_y, ng_z);
+            self.placed(to_hit(rayhit.ray.tfar, u, v, ng, h.geomID, h.primID), h.instID[0])
         })
     }
 }
