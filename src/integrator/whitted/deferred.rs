@@ -59,7 +59,7 @@ pub(crate) struct Deferred<R> {
     /// The depth of the branch being shaded.
     depth: u32,
     /// The distinct groups of the pixel's rays (and, while sorting, their counts, then
-    /// where each goes next), each ray's group among them, the rays in the order they
+    /// where each goes next, and at last where each ends), each ray's group among them, the rays in the order they
     /// are answered, the rays of one batch, and its answers.
     groups: Vec<(u32, u32)>,
     group_of: Vec<u32>,
@@ -176,29 +176,26 @@ impl<R: Radiance> Deferred<R> {
             self.order[*at as usize] = i as u32;
             *at += 1;
         }
-        let index = |k: u32| k as usize;
+        // Each group's count has become where its members end.
         let mut start = 0;
-        while start < n {
-            let group = self.group_of[self.order[start] as usize];
-            let end =
-                self.order[start..].iter().position(|&i| self.group_of[i as usize] != group).map_or(n, |k| start + k);
-            let members = &self.order[start..end];
+        for &(_, end) in &self.groups {
+            let members = &self.order[start..end as usize];
             if members.len() < batch_from {
-                for &k in members {
-                    self.blocked[index(k)] = accel.occluded(&self.rays[index(k)]);
+                for &i in members {
+                    self.blocked[i as usize] = accel.occluded(&self.rays[i as usize]);
                 }
             } else {
                 self.packed.clear();
-                self.packed.extend(members.iter().map(|&k| self.rays[index(k)]));
+                self.packed.extend(members.iter().map(|&i| self.rays[i as usize]));
                 self.answers.clear();
                 self.answers.resize(members.len(), false);
                 accel.occluded_batch(&self.packed, &mut self.answers);
                 stats.batched_shadow_rays += members.len() as u64;
-                for (&k, &a) in members.iter().zip(&self.answers) {
-                    self.blocked[index(k)] = a;
+                for (&i, &a) in members.iter().zip(&self.answers) {
+                    self.blocked[i as usize] = a;
                 }
             }
-            start = end;
+            start = end as usize;
         }
     }
 
