@@ -475,7 +475,7 @@ fn shapes_bounds(shapes: &[Shape]) -> snell::geom::Aabb {
     })
 }
 
-fn median(v: &mut [f64]) -> f64 {
+pub(crate) fn median(v: &mut [f64]) -> f64 {
     if v.is_empty() {
         return f64::NAN;
     }
@@ -496,16 +496,17 @@ fn fill_ratios(records: &mut [Record]) {
     }
 }
 
-/// CPU seconds used so far by all threads of this process: the sum of the
-/// per-thread run times the Linux scheduler reports (NaN elsewhere).
-fn cpu_seconds() -> f64 {
-    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else { return f64::NAN };
-    tasks
-        .flatten()
-        .filter_map(|t| std::fs::read_to_string(t.path().join("schedstat")).ok())
-        .filter_map(|s| s.split_whitespace().next()?.parse::<f64>().ok())
-        .sum::<f64>()
-        * 1e-9
+/// CPU seconds (user + system) of this process so far, all its threads, ended ones
+/// included (NaN where `getrusage` is missing).
+pub(crate) fn cpu_seconds() -> f64 {
+    #[cfg(unix)]
+    {
+        use nix::sys::resource::{UsageWho, getrusage};
+        let seconds = |t: nix::sys::time::TimeVal| t.tv_sec() as f64 + t.tv_usec() as f64 * 1e-6;
+        getrusage(UsageWho::RUSAGE_SELF).map_or(f64::NAN, |u| seconds(u.user_time()) + seconds(u.system_time()))
+    }
+    #[cfg(not(unix))]
+    f64::NAN
 }
 
 fn table(records: &[Record]) -> String {

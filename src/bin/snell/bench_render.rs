@@ -98,26 +98,13 @@ struct Clock {
 
 impl Clock {
     fn now() -> Clock {
-        Clock { wall: Instant::now(), cpu: cpu_seconds() }
+        Clock { wall: Instant::now(), cpu: crate::bench::cpu_seconds() }
     }
 
     /// (wall, CPU) seconds since `self`.
     fn since(self) -> (f64, f64) {
-        (self.wall.elapsed().as_secs_f64(), cpu_seconds() - self.cpu)
+        (self.wall.elapsed().as_secs_f64(), crate::bench::cpu_seconds() - self.cpu)
     }
-}
-
-/// CPU seconds (user + system) of this process so far, all its threads, ended ones
-/// included (NaN where `getrusage` is missing).
-fn cpu_seconds() -> f64 {
-    #[cfg(unix)]
-    {
-        use nix::sys::resource::{UsageWho, getrusage};
-        let seconds = |t: nix::sys::time::TimeVal| t.tv_sec() as f64 + t.tv_usec() as f64 * 1e-6;
-        getrusage(UsageWho::RUSAGE_SELF).map_or(f64::NAN, |u| seconds(u.user_time()) + seconds(u.system_time()))
-    }
-    #[cfg(not(unix))]
-    f64::NAN
 }
 
 /// `--size WxH`.
@@ -251,11 +238,7 @@ fn time_once(pool: &rayon::ThreadPool, scene: &Scene, subject: &Subject) -> anyh
 
 /// The record of one subject from its samples: medians of each figure.
 fn record_of(spec: &str, scene: &Scene, threads: usize, subject: &Subject, samples: &[Sample]) -> Record {
-    let median = |f: &dyn Fn(&Sample) -> f64| {
-        let mut v: Vec<f64> = samples.iter().map(f).collect();
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
+    let median = |f: &dyn Fn(&Sample) -> f64| crate::bench::median(&mut samples.iter().map(f).collect::<Vec<_>>());
     let recorded = subject.recording.rays();
     let queries = recorded + subject.recording.dropped;
     let scale = if recorded == 0 { f64::NAN } else { queries as f64 / recorded as f64 };
