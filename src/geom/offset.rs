@@ -178,10 +178,7 @@ pub fn sphere_point_error(center: Vec3, radius: f32, n: Vec3) -> Vec3 {
 #[inline]
 #[must_use]
 pub fn spawn_ray(p: Vec3, p_error: Vec3, ng: Vec3, d: Vec3, acne: AcneMethod) -> Ray {
-    match acne {
-        AcneMethod::Robust => Ray::new(robust_origin(p, p_error, face_toward(ng, d)), d),
-        AcneMethod::Epsilon(eps) => Ray::with_range(p, d, eps, f32::INFINITY),
-    }
+    SpawnPoint::new(p, p_error, ng, acne).ray(d)
 }
 
 /// A shadow ray from the surface point `p` (error bound `p_error`, unit geometric
@@ -191,28 +188,13 @@ pub fn spawn_ray(p: Vec3, p_error: Vec3, ng: Vec3, d: Vec3, acne: AcneMethod) ->
 #[inline]
 #[must_use]
 pub fn spawn_ray_to(p: Vec3, p_error: Vec3, ng: Vec3, target: Vec3, acne: AcneMethod) -> Option<Ray> {
-    let (o, t_min) = match acne {
-        AcneMethod::Robust => (robust_origin(p, p_error, face_toward(ng, target - p)), 0.0),
-        AcneMethod::Epsilon(eps) => (p, eps),
-    };
-    ray_between(o, t_min, target)
-}
-
-/// The ray from `o` to `target` of [`spawn_ray_to`], starting at `t_min`.
-#[inline]
-fn ray_between(o: Vec3, t_min: f32, target: Vec3) -> Option<Ray> {
-    let to = target - o;
-    let distance = to.length();
-    if distance.is_nan() || distance <= t_min || distance.is_infinite() {
-        return None;
-    }
-    Some(Ray::with_range(o, to / distance, t_min, shadow_t_max(distance)))
+    SpawnPoint::new(p, p_error, ng, acne).ray_to(target)
 }
 
 /// One surface point that rays leave: [`spawn_ray`] and [`spawn_ray_to`] with each
 /// side's robust origin computed once, on first use, and shared by every ray that
 /// leaves on that side (a shading point's shadow rays and its reflected ray, say).
-/// The rays are the same bits as those functions give.
+/// Those functions are this, for one ray.
 #[derive(Clone, Debug)]
 pub struct SpawnPoint {
     p: Vec3,
@@ -245,12 +227,13 @@ impl SpawnPoint {
     fn origin(&self, w: Vec3) -> (Vec3, f32) {
         match self.acne {
             AcneMethod::Robust => {
-                // `face_toward`'s test: the side of `ng` when ng·w ≥ 0.
-                let side = usize::from(self.ng.dot(w) < 0.0);
+                // `face_toward`'s side: that of `ng` when ng·w ≥ 0, the other otherwise
+                // (NaN included).
+                #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                let side = usize::from(!(self.ng.dot(w) >= 0.0));
                 let cached = &self.origins[side];
                 let o = cached.get().unwrap_or_else(|| {
-                    let n = if side == 0 { self.ng } else { -self.ng };
-                    let o = robust_origin(self.p, self.p_error, n);
+                    let o = robust_origin(self.p, self.p_error, face_toward(self.ng, w));
                     cached.set(Some(o));
                     o
                 });
@@ -273,7 +256,12 @@ impl SpawnPoint {
     #[must_use]
     pub fn ray_to(&self, target: Vec3) -> Option<Ray> {
         let (o, t_min) = self.origin(target - self.p);
-        ray_between(o, t_min, target)
+        let to = target - o;
+        let distance = to.length();
+        if distance.is_nan() || distance <= t_min || distance.is_infinite() {
+            return None;
+        }
+        Some(Ray::with_range(o, to / distance, t_min, shadow_t_max(distance)))
     }
 }
 
@@ -331,7 +319,7 @@ mod tests {
     }
 
     #[test]
-    fn a_spawn_point_gives_the_bits_of_spawn_ray() {
+    fn a_reused_spawn_point_gives_the_bits_of_a_fresh_one() {
         let mut rng = crate::geom::SplitMix64(7);
         for k in 0..2000 {
             let scale = 10f32.powi(k % 13 - 6);
