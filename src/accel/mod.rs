@@ -152,9 +152,11 @@ pub struct AccelOptions {
     pub quality: BuildQuality,
     /// Embree's `RTC_SCENE_FLAG_ROBUST`: slower, but no hits lost on edges and vertices.
     pub robust: bool,
-    /// Embree's packet width for [`Accel::intersect_batch`] and
+    /// Packets in [`Accel::intersect_batch`]. Embree's packet width for it and for
     /// [`Accel::occluded_batch`]: 1 (single rays), 4, 8 or 16; `None` takes the widest
-    /// the library runs natively.
+    /// the library runs natively. Our BVH: `Some(1)` traces single rays, anything else
+    /// its packets of closest hits ([`bvh::Bvh::set_packets`]; its occlusion batches
+    /// and the instanced [`bvh::TwoLevel`] stay as they are).
     pub packet_width: Option<usize>,
     /// Our BVH's build parameters.
     pub bvh: bvh::BvhOptions,
@@ -208,7 +210,11 @@ pub fn build(shapes: &[Shape], options: &AccelOptions) -> Result<Box<dyn Accel>>
 /// As [`build`].
 pub fn build_instanced(shapes: &[Shape], instances: &[Instance], options: &AccelOptions) -> Result<Box<dyn Accel>> {
     match options.backend {
-        Backend::Bvh if instances.is_empty() => Ok(Box::new(bvh::Bvh::build(shapes, &options.bvh_options()))),
+        Backend::Bvh if instances.is_empty() => {
+            let mut bvh = bvh::Bvh::build(shapes, &options.bvh_options());
+            bvh.set_packets(options.packet_width != Some(1));
+            Ok(Box::new(bvh))
+        }
         Backend::Bvh => Ok(Box::new(bvh::TwoLevel::build(shapes, instances, &options.bvh_options()))),
         #[cfg(feature = "embree")]
         Backend::Embree => Ok(Box::new(embree::EmbreeAccel::build_instanced(shapes, instances, options)?)),

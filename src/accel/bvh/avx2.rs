@@ -17,8 +17,9 @@
 
 use std::arch::x86_64::{
     __m128, __m256, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LE_OQ, _CMP_LT_OQ, _CMP_NEQ_UQ, _mm256_and_ps,
-    _mm256_andnot_ps, _mm256_cmp_ps, _mm256_div_ps, _mm256_loadu_ps, _mm256_max_ps, _mm256_min_ps, _mm256_movemask_ps,
-    _mm256_mul_ps, _mm256_or_ps, _mm256_set_m128, _mm256_set1_ps, _mm256_setzero_ps, _mm256_storeu_ps, _mm256_sub_ps,
+    _mm256_andnot_ps, _mm256_blendv_ps, _mm256_cmp_ps, _mm256_div_ps, _mm256_loadu_ps, _mm256_max_ps, _mm256_min_ps,
+    _mm256_movemask_ps, _mm256_mul_ps, _mm256_or_ps, _mm256_set_m128, _mm256_set1_ps, _mm256_setzero_ps,
+    _mm256_storeu_ps, _mm256_sub_ps,
 };
 
 use glam::Vec4;
@@ -65,7 +66,7 @@ pub(super) fn lanes(x: __m256) -> [f32; 8] {
 /// The eight floats of `x`, as a vector.
 #[inline]
 #[target_feature(enable = "avx2,fma")]
-fn from_lanes(x: &[f32; 8]) -> __m256 {
+pub(super) fn from_lanes(x: &[f32; 8]) -> __m256 {
     // SAFETY: `x` is eight readable `f32`s, the 32 bytes `_mm256_loadu_ps` reads (no
     // alignment needed); the function runs with AVX enabled.
     unsafe { _mm256_loadu_ps(x.as_ptr()) }
@@ -112,6 +113,67 @@ impl Slab8 {
         }
         let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(lo, hi)) as u32;
         (mask, lanes(lo))
+    }
+}
+
+/// The per-ray constants of the slab test for a packet of eight rays, one per lane
+/// (see `packet.rs`): each lane computes what [`Slab8::enter`] computes for its ray
+/// and one child, in the same order of operations.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct SlabPacket8 {
+    o: [__m256; 3],
+    inv_near: [__m256; 3],
+    inv_far: [__m256; 3],
+    /// Per axis, the lanes whose direction is negative (all bits set), where the
+    /// near plane is the box's max.
+    neg: [__m256; 3],
+    /// Per axis, bit `i` set when lane `i`'s direction is negative.
+    pub(super) signs: [u32; 3],
+    t_min: __m256,
+}
+
+impl SlabPacket8 {
+    /// The constants of `ray(0)`, …, `ray(7)`.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn new<'a>(ray: impl Fn(usize) -> &'a Ray) -> Self {
+        let inv: [[f32; 3]; 8] = std::array::from_fn(|i| ray(i).d.recip().to_array());
+        let (sn, sf) = (1.0 - 2.0 * gamma(4), 1.0 + 2.0 * gamma(4));
+        let axis = |f: &dyn Fn(usize) -> f32| from_lanes(&std::array::from_fn(f));
+        let neg: [__m256; 3] =
+            std::array::from_fn(|a| _mm256_cmp_ps::<_CMP_LT_OQ>(axis(&|i| inv[i][a]), _mm256_setzero_ps()));
+        SlabPacket8 {
+            o: std::array::from_fn(|a| axis(&|i| ray(i).o[a])),
+            inv_near: std::array::from_fn(|a| axis(&|i| inv[i][a] * sn)),
+            inv_far: std::array::from_fn(|a| axis(&|i| inv[i][a] * sf)),
+            neg,
+            signs: neg.map(|n| _mm256_movemask_ps(n) as u32),
+            t_min: axis(&|i| ray(i).t_min),
+        }
+    }
+
+    /// Child `slot` of `node` against the eight rays, each within `[t_min, t_best]`:
+    /// the lanes that hit its box, and their entry distances. With `shared` (the
+    /// direction signs of the lanes that matter, bit `a` set: axis `a` negative) the
+    /// planes are chosen once for all lanes, else a blend picks each lane's.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    pub(super) fn enter(&self, node: &WideNode, slot: usize, t_best: __m256, shared: Option<u32>) -> (u32, __m256) {
+        let mut lo = self.t_min;
+        let mut hi = t_best;
+        for a in 0..3 {
+            let plane = |p: &[Vec4; 2]| _mm256_set1_ps(bytemuck::cast_ref::<[Vec4; 2], [f32; 8]>(p)[slot & 7]);
+            let (min, max) = (plane(&node.min[a]), plane(&node.max[a]));
+            let (near, far) = match shared {
+                None => (_mm256_blendv_ps(min, max, self.neg[a]), _mm256_blendv_ps(max, min, self.neg[a])),
+                Some(signs) if signs & (1 << a) != 0 => (max, min),
+                Some(_) => (min, max),
+            };
+            let tn = _mm256_mul_ps(_mm256_sub_ps(near, self.o[a]), self.inv_near[a]);
+            let tf = _mm256_mul_ps(_mm256_sub_ps(far, self.o[a]), self.inv_far[a]);
+            lo = _mm256_max_ps(tn, lo);
+            hi = _mm256_min_ps(tf, hi);
+        }
+        (_mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(lo, hi)) as u32, lo)
     }
 }
 

@@ -28,6 +28,12 @@
 //!   one that any tree fits), all children's boxes tested at their parent (and
 //!   prefetched when hit), nearest child first for closest hits, the conservative slab test of pbrt-v4 (M. Pharr, W. Jakob,
 //!   G. Humphreys, "Physically Based Rendering", 4th ed., §6.8 and §7.3).
+//! * Packets (`packet.rs`): [`Accel::intersect_batch`] traces [`PACKET`] consecutive
+//!   rays (a tile's camera rays) through the tree together, one ray per SIMD lane:
+//!   each child box is tested against the whole packet, children are visited in the
+//!   order of the packet's nearest entry and carry the mask of the rays that entered
+//!   them, and each ray runs the single-ray leaf tests; the hits are
+//!   [`Accel::intersect`]'s. Off with [`Bvh::set_packets`] (`packet_width: Some(1)`).
 //! * Primitives: the watertight ray/triangle test (S. Woop, C. Benthin, I. Wald,
 //!   "Watertight Ray/Triangle Intersection", JCGT 2(1), 2013) and the
 //!   cancellation-free ray/sphere test (E. Haines, J. Günther, T. Akenine-Möller,
@@ -49,6 +55,7 @@ mod builder;
 mod intersect;
 mod leaf;
 mod node;
+mod packet;
 mod pages;
 mod spatial;
 mod traverse;
@@ -58,6 +65,7 @@ mod wide;
 
 pub use builder::MAX_BINS;
 pub(crate) use node::{Block, LANES, WIDTH, WideNode};
+pub use packet::PACKET;
 pub use spatial::SpatialSplits;
 pub use two_level::TwoLevel;
 
@@ -67,6 +75,8 @@ mod tests;
 mod tests_batch;
 #[cfg(test)]
 mod tests_offset;
+#[cfg(test)]
+mod tests_packet;
 #[cfg(test)]
 mod tests_random;
 #[cfg(test)]
@@ -158,6 +168,8 @@ pub struct Bvh {
     kernel: Kernel,
     /// Built with spatial splits: a primitive may be in several leaves (never twice in one).
     spatial: bool,
+    /// [`Accel::intersect_batch`] traces packets of rays (`packet.rs`), not single rays.
+    packets: bool,
 }
 
 impl Bvh {
@@ -206,6 +218,7 @@ impl Bvh {
             build_seconds: start.elapsed().as_secs_f64(),
             kernel: Kernel::detect(),
             spatial,
+            packets: true,
         }
     }
 
@@ -223,6 +236,19 @@ impl Bvh {
             self.kernel = kernel;
         }
         supported
+    }
+
+    /// True when [`Accel::intersect_batch`] traces packets of [`PACKET`] consecutive
+    /// rays (the default), false when it traces each ray alone.
+    #[must_use]
+    pub fn packets(&self) -> bool {
+        self.packets
+    }
+
+    /// Makes [`Accel::intersect_batch`] trace packets (`true`) or single rays; the
+    /// hits are the same either way (see `packet.rs` for ties).
+    pub fn set_packets(&mut self, on: bool) {
+        self.packets = on;
     }
 
     /// True when nodes and blocks live in memory marked for transparent huge pages,
@@ -279,6 +305,19 @@ impl Accel for Bvh {
 
     fn occluded(&self, ray: &Ray) -> bool {
         self.any_hit(ray)
+    }
+
+    fn intersect_batch(&self, rays: &[Ray], hits: &mut [Option<Hit>]) {
+        assert_eq!(rays.len(), hits.len(), "one hit slot per ray");
+        if self.packets {
+            for (rays, hits) in rays.chunks(PACKET).zip(hits.chunks_mut(PACKET)) {
+                self.closest_hit_packet(rays, hits);
+            }
+        } else {
+            for (ray, hit) in rays.iter().zip(hits) {
+                *hit = self.closest_hit(ray);
+            }
+        }
     }
 
     fn occluded_batch(&self, rays: &[Ray], occluded: &mut [bool]) {

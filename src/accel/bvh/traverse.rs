@@ -108,7 +108,7 @@ fn prefetch(p: *const u8, bytes: usize) {
 /// child's node, a leaf's first two blocks). Worth it when several are: the nearest is
 /// needed next, the others overlap their cache misses with its subtree.
 #[inline(always)]
-fn prefetch_children(node: &WideNode, mask: u32, nodes: &[WideNode], blocks: &[Block]) {
+pub(super) fn prefetch_children(node: &WideNode, mask: u32, nodes: &[WideNode], blocks: &[Block]) {
     let mut bits = mask;
     while bits != 0 {
         let i = bits.trailing_zeros() as usize & (WIDTH - 1);
@@ -173,7 +173,102 @@ fn nearest(mask: u32, t: &[f32]) -> usize {
 /// A leaf's nearest triangle hit: the lane's index in the leaf's triangle blocks
 /// (`LANES·block + lane`) and its barycentrics `(u, v)`; the hit distance is in
 /// the `t_best` that found it.
-type TriangleHit = (usize, f32, f32);
+pub(super) type TriangleHit = (usize, f32, f32);
+
+/// The closest hit found so far: its block, lane, barycentrics `(u, v)` and whether
+/// it is a sphere; the distance is in the search's `t_best`.
+pub(super) type Found = (usize, usize, f32, f32, bool);
+
+/// A leaf's nearest triangle hit within `[t_min, *t_best]` with the portable kernel,
+/// one block at a time; shortens `t_best` to it.
+#[inline(always)]
+pub(super) fn nearest_triangle(
+    wt4: &Watertight4,
+    triangles: &[Block],
+    t_min: f32,
+    t_best: &mut f32,
+) -> Option<TriangleHit> {
+    let mut best = None;
+    for (i, block) in triangles.iter().enumerate() {
+        let hits = wt4.block(block, t_min, *t_best);
+        if hits.mask != 0 {
+            let t = hits.t.to_array();
+            let lane = nearest(hits.mask, &t);
+            *t_best = t[lane];
+            let det = hits.det.to_array()[lane];
+            best = Some((LANES * i + lane, hits.v.to_array()[lane] / det, hits.w.to_array()[lane] / det));
+        }
+    }
+    best
+}
+
+/// [`nearest_triangle`] with the AVX2 kernel, two blocks at a time, giving the same
+/// hit. `CALLER` makes one instance per call site (see [`Watertight8::blocks`]), so
+/// that each is inlined.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+pub(super) fn nearest_triangle_avx2<const CALLER: u8>(
+    wt8: &Watertight8,
+    triangles: &[Block],
+    t_min: f32,
+    t_best: &mut f32,
+) -> Option<TriangleHit> {
+    let mut best = None;
+    for (i, pair) in triangles.chunks(2).enumerate() {
+        let (lo, hi) = (&pair[0], &pair[pair.len() - 1]);
+        let hits = wt8.blocks::<CALLER>(lo, hi, t_min, *t_best);
+        let mask = if pair.len() == 2 { hits.mask } else { hits.mask & 0xf };
+        if mask != 0 {
+            let t = avx2::lanes(hits.t);
+            // The one-block-at-a-time loop tests the second block up to the
+            // first one's hit, inclusive: in a tie the second block wins.
+            let lane = match (mask & 0xf, mask & 0xf0) {
+                (0, hi) => nearest(hi, &t),
+                (lo, 0) => nearest(lo, &t),
+                (lo, hi) => {
+                    let (first, second) = (nearest(lo, &t), nearest(hi, &t));
+                    if t[second] <= t[first] { second } else { first }
+                }
+            };
+            *t_best = t[lane];
+            let det = avx2::lanes(hits.det)[lane];
+            best = Some((8 * i + lane, avx2::lanes(hits.v)[lane] / det, avx2::lanes(hits.w)[lane] / det));
+        }
+    }
+    best
+}
+
+/// A leaf's nearest sphere hit within `[ray.t_min, *t_best]` (`dd = d·d`): its block
+/// among `spheres` and its lane; shortens `t_best` to it.
+#[inline(always)]
+pub(super) fn nearest_sphere(ray: &Ray, dd: f32, spheres: &[Block], t_best: &mut f32) -> Option<(usize, usize)> {
+    let mut best = None;
+    for (i, block) in spheres.iter().enumerate() {
+        for lane in 0..LANES {
+            let (center, radius) = block.sphere(lane);
+            if let Some(t) = sphere(ray.o, ray.d, dd, center, radius, ray.t_min, *t_best) {
+                *t_best = t;
+                best = Some((i, lane));
+            }
+        }
+    }
+    best
+}
+
+/// The [`Hit`] of a closest-hit search that ended with `t_best` and `best`, or none.
+#[inline(always)]
+pub(super) fn make_hit(ray: &Ray, blocks: &[Block], t_best: f32, best: Option<Found>) -> Option<Hit> {
+    let (b, lane, u, v, is_sphere) = best?;
+    let block = &blocks[b];
+    let ng = if is_sphere {
+        sphere_normal(ray.o, ray.d, t_best, block.sphere(lane).0)
+    } else {
+        let [p0, p1, p2] = block.triangle(lane);
+        triangle_normal(p0.into(), p1.into(), p2.into())
+    };
+    Some(Hit { t: t_best, u, v, ng, geom_id: block.geom_id[lane], prim_id: block.prim_id[lane] })
+}
 
 impl Bvh {
     /// The closest hit along `ray` (see [`crate::accel::Accel::intersect`]).
@@ -213,20 +308,7 @@ impl Bvh {
             #[inline(always)]
             |node, t_max| slab.enter(node, t_max),
             #[inline(always)]
-            |triangles, t_min, t_best| {
-                let mut best = None;
-                for (i, block) in triangles.iter().enumerate() {
-                    let hits = wt4.block(block, t_min, *t_best);
-                    if hits.mask != 0 {
-                        let t = hits.t.to_array();
-                        let lane = nearest(hits.mask, &t);
-                        *t_best = t[lane];
-                        let det = hits.det.to_array()[lane];
-                        best = Some((LANES * i + lane, hits.v.to_array()[lane] / det, hits.w.to_array()[lane] / det));
-                    }
-                }
-                best
-            },
+            |triangles, t_min, t_best| nearest_triangle(&wt4, triangles, t_min, t_best),
         )
     }
 
@@ -253,31 +335,7 @@ impl Bvh {
             #[inline(always)]
             |node, t_max| slab.enter(node, t_max),
             #[inline(always)]
-            |triangles, t_min, t_best| {
-                let mut best = None;
-                for (i, pair) in triangles.chunks(2).enumerate() {
-                    let (lo, hi) = (&pair[0], &pair[pair.len() - 1]);
-                    let hits = wt8.blocks::<0>(lo, hi, t_min, *t_best);
-                    let mask = if pair.len() == 2 { hits.mask } else { hits.mask & 0xf };
-                    if mask != 0 {
-                        let t = avx2::lanes(hits.t);
-                        // The one-block-at-a-time loop tests the second block up to the
-                        // first one's hit, inclusive: in a tie the second block wins.
-                        let lane = match (mask & 0xf, mask & 0xf0) {
-                            (0, hi) => nearest(hi, &t),
-                            (lo, 0) => nearest(lo, &t),
-                            (lo, hi) => {
-                                let (first, second) = (nearest(lo, &t), nearest(hi, &t));
-                                if t[second] <= t[first] { second } else { first }
-                            }
-                        };
-                        *t_best = t[lane];
-                        let det = avx2::lanes(hits.det)[lane];
-                        best = Some((8 * i + lane, avx2::lanes(hits.v)[lane] / det, avx2::lanes(hits.w)[lane] / det));
-                    }
-                }
-                best
-            },
+            |triangles, t_min, t_best| nearest_triangle_avx2::<0>(&wt8, triangles, t_min, t_best),
         )
     }
 
@@ -314,8 +372,7 @@ impl Bvh {
         let dd = ray.d.dot(ray.d);
         let t_min = ray.t_min;
         let mut t_best = ray.t_max.min(f32::MAX);
-        // (block, lane, u, v, sphere)
-        let mut best: Option<(usize, usize, f32, f32, bool)> = None;
+        let mut best: Option<Found> = None;
         let blocks: &[Block] = &self.blocks;
         self.walk::<true>(
             blocks,
@@ -326,27 +383,13 @@ impl Bvh {
                 if let Some((i, u, v)) = triangles(tris, t_min, t_best) {
                     best = Some((first + i / LANES, i % LANES, u, v, false));
                 }
-                for (i, block) in spheres.iter().enumerate() {
-                    for lane in 0..LANES {
-                        let (center, radius) = block.sphere(lane);
-                        if let Some(t) = sphere(ray.o, ray.d, dd, center, radius, t_min, *t_best) {
-                            *t_best = t;
-                            best = Some((first + tris.len() + i, lane, 0.0, 0.0, true));
-                        }
-                    }
+                if let Some((i, lane)) = nearest_sphere(ray, dd, spheres, t_best) {
+                    best = Some((first + tris.len() + i, lane, 0.0, 0.0, true));
                 }
                 false
             },
         );
-        let (b, lane, u, v, is_sphere) = best?;
-        let block = &blocks[b];
-        let ng = if is_sphere {
-            sphere_normal(ray.o, ray.d, t_best, block.sphere(lane).0)
-        } else {
-            let [p0, p1, p2] = block.triangle(lane);
-            triangle_normal(p0.into(), p1.into(), p2.into())
-        };
-        Some(Hit { t: t_best, u, v, ng, geom_id: block.geom_id[lane], prim_id: block.prim_id[lane] })
+        make_hit(ray, blocks, t_best, best)
     }
 
     /// Occlusion of a valid ray in a non-empty tree, with `enter` as the node test

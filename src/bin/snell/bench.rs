@@ -2,9 +2,9 @@
 //!
 //! Configurations: Embree at each build quality (low, medium, high), with and without
 //! `RTC_SCENE_FLAG_ROBUST`, single rays (and packets for camera rays and batched shadow rays, robust
-//! only);
-//! our BVH. Workloads: `primary` (camera rays), `shadow` (toward a point light),
-//! `incoherent` (random directions from the camera hits), `secondary` (the
+//! only); our BVH with single rays (`bvh`) and with packets for camera rays
+//! (`bvh-packets`). Workloads (all unless `--workloads` names some): `primary`
+//! (camera rays), `shadow` (toward a point light), `incoherent` (random directions from the camera hits), `secondary` (the
 //! reflected and refracted rays of a glass render at the camera hits, η = 1.5: one
 //! reflection and, unless totally reflected, one refraction per hit), and
 //! `area-shadow` (`--area-samples` stratified rays from each camera hit toward a quad
@@ -52,6 +52,10 @@ pub struct BenchArgs {
     /// Camera resolution (rays per workload = width²).
     #[arg(long, default_value_t = 1024)]
     width: usize,
+    /// Workloads to measure, comma-separated (default: all of them: primary, shadow,
+    /// incoherent, secondary, area-shadow, area-shadow-batch).
+    #[arg(long, value_delimiter = ',', value_parser = parse_kind)]
+    workloads: Vec<Kind>,
     /// Embree build qualities to measure, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "low,medium,high")]
     quality: Vec<String>,
@@ -112,7 +116,9 @@ pub(crate) struct Record {
     bytes_per_triangle: f64,
     /// Rays traced per repetition.
     rays: usize,
-    /// This configuration's Mrays/s over the BVH's on the same workload, mesh and threads.
+    /// This configuration's Mrays/s over the BVH's on the same workload, mesh and
+    /// threads: `bvh-packets`' for Embree's packets where it ran, else `bvh`'s (see
+    /// [`fill_ratios`]).
     vs_bvh: Option<f64>,
     /// The same ratio per CPU second.
     vs_bvh_cpu: Option<f64>,
@@ -144,7 +150,7 @@ impl Kind {
         Kind::AreaShadow { batch: true },
     ];
 
-    fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             Kind::Base(w) => w.name(),
             Kind::Secondary => "secondary",
@@ -157,6 +163,14 @@ impl Kind {
     fn uses_packets(self) -> bool {
         matches!(self, Kind::Base(Workload::Primary) | Kind::AreaShadow { batch: true })
     }
+}
+
+/// A `--workloads` name.
+fn parse_kind(name: &str) -> Result<Kind, String> {
+    Kind::ALL.into_iter().find(|k| k.name() == name).ok_or_else(|| {
+        let names: Vec<&str> = Kind::ALL.iter().map(|k| k.name()).collect();
+        format!("unknown workload `{name}` (expected one of {})", names.join(", "))
+    })
 }
 
 fn assets_dir() -> PathBuf {
@@ -220,6 +234,9 @@ fn trace(structure: &Structure, kind: Kind, rays: &Rays) -> usize {
     }
 }
 
+/// The configuration of our BVH with packets for camera rays (`bvh` has single rays).
+const BVH_PACKETS: &str = "bvh-packets";
+
 fn configs(
     qualities: &[BuildQuality],
     robust: &[bool],
@@ -245,11 +262,14 @@ fn configs(
         }
     }
     configs.extend(bench_raw::configs(qualities, robust));
-    configs.push(("bvh".into(), AccelOptions { backend: Backend::Bvh, bvh: bvh.clone(), ..Default::default() }));
+    let ours = AccelOptions { backend: Backend::Bvh, bvh: bvh.clone(), ..Default::default() };
+    configs.push(("bvh".into(), AccelOptions { packet_width: Some(1), ..ours.clone() }));
+    configs.push((BVH_PACKETS.into(), ours));
     if qualities.contains(&BuildQuality::High) {
         // Spatial splits, the BVH's counterpart of Embree's high quality.
         let options =
             AccelOptions { backend: Backend::Bvh, quality: BuildQuality::High, bvh: bvh.clone(), ..Default::default() };
+        let options = AccelOptions { packet_width: Some(1), ..options };
         configs.push(("bvh-spatial".into(), options));
     }
     configs
@@ -271,6 +291,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         bail!("--packet-width {w}: expected 4, 8 or 16");
     }
     let configs = configs(&qualities, &args.robust, &args.packet_width, &bvh);
+    let kinds = if args.workloads.is_empty() { Kind::ALL.to_vec() } else { args.workloads.clone() };
     let mut records = Vec::new();
     for spec in &mesh_specs(args) {
         let t = Instant::now();
@@ -283,13 +304,13 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         for &threads in &args.threads {
             let pool = accel::thread_pool(threads)?;
             let built = build_all(&pool, &shapes, triangles, &configs, args.reps)?;
-            records.extend(measure(&pool, &built, &rays, triangles, args.reps));
+            records.extend(measure(&pool, &built, &rays, triangles, (&kinds, args.reps)));
         }
     }
     fill_ratios(&mut records);
     bench_raw::fill_ratios(&mut records);
     print_notes();
-    crate::print_stdout(&table(&records))?;
+    crate::print_stdout(&table::table(&records))?;
     if let Some(path) = &args.json {
         write_json(path, &records)?;
         eprintln!("wrote {}", path.display());
@@ -414,13 +435,17 @@ fn build_all<'a>(
 ///
 /// The measurements go round robin, one run of each (backend, workload) in turn per
 /// repetition, so that a shared machine's changing load falls on all of them alike.
-/// Packets only change camera rays and batched shadow rays; single-ray configs cover
-/// the rest.
-fn measure(pool: &rayon::ThreadPool, built: &[Built], rays: &Rays, triangles: usize, reps: usize) -> Vec<Record> {
+/// Only the workloads of `kinds` that each configuration changes ([`runs`]).
+fn measure(
+    pool: &rayon::ThreadPool,
+    built: &[Built],
+    rays: &Rays,
+    triangles: usize,
+    (kinds, reps): (&[Kind], usize),
+) -> Vec<Record> {
     let jobs: Vec<(usize, Kind)> = (0..built.len())
-        .flat_map(|b| Kind::ALL.map(|kind| (b, kind)))
-        .filter(|&(b, kind)| !built[b].name.contains("-packets") || kind.uses_packets())
-        .filter(|&(b, kind)| !bench_raw::is_raw(built[b].name) || bench_raw::measures(kind))
+        .flat_map(|b| kinds.iter().map(move |&kind| (b, kind)))
+        .filter(|&(b, kind)| runs(built[b].name, kind))
         .collect();
     let mut times = vec![(Vec::new(), Vec::new()); jobs.len()];
     for _ in 0..reps.max(1) {
@@ -455,6 +480,20 @@ fn measure(pool: &rayon::ThreadPool, built: &[Built], rays: &Rays, triangles: us
         .collect()
 }
 
+/// Whether configuration `name` measures workload `kind`. Packets only change camera
+/// rays and batched shadow rays, and the BVH's packets (`bvh-packets`) only camera
+/// rays: its occlusion batches are `bvh`'s; single-ray configurations cover the rest.
+/// The raw Embree loops run what `bench_raw` has.
+fn runs(name: &str, kind: Kind) -> bool {
+    if bench_raw::is_raw(name) {
+        bench_raw::measures(kind)
+    } else if name == BVH_PACKETS {
+        kind == Kind::Base(Workload::Primary)
+    } else {
+        !name.contains("-packets") || kind.uses_packets()
+    }
+}
+
 /// What the numbers depend on: where Embree builds, and the ISA it runs.
 fn print_notes() {
     eprintln!(
@@ -483,16 +522,26 @@ pub(crate) fn median(v: &mut [f64]) -> f64 {
     v[v.len() / 2]
 }
 
+/// Each record's rates over our BVH's on the same workload, mesh and threads: a
+/// packet configuration's (Embree's `-packets`) over `bvh-packets`' where it ran the
+/// workload, like for like, all others' (`bvh-packets` too) over single-ray `bvh`'s.
 fn fill_ratios(records: &mut [Record]) {
-    let bvh: Vec<(&'static str, usize, usize, f64, f64)> = records
-        .iter()
-        .filter(|r| r.backend == "bvh")
-        .map(|r| (r.workload, r.threads, r.triangles, r.mrays_per_s, r.mrays_per_cpu_s))
-        .collect();
+    let rates = |name: &str| -> Vec<(&'static str, usize, usize, f64, f64)> {
+        records
+            .iter()
+            .filter(|r| r.backend == name)
+            .map(|r| (r.workload, r.threads, r.triangles, r.mrays_per_s, r.mrays_per_cpu_s))
+            .collect()
+    };
+    let (single, packets) = (rates("bvh"), rates(BVH_PACKETS));
     for r in records.iter_mut() {
-        let b = bvh.iter().find(|b| b.0 == r.workload && b.1 == r.threads && b.2 == r.triangles);
-        r.vs_bvh = b.map(|b| r.mrays_per_s / b.3);
-        r.vs_bvh_cpu = b.map(|b| r.mrays_per_cpu_s / b.4);
+        let find = |set: &[(&'static str, usize, usize, f64, f64)]| {
+            set.iter().find(|b| b.0 == r.workload && b.1 == r.threads && b.2 == r.triangles).map(|b| (b.3, b.4))
+        };
+        let packet = r.backend.contains("-packets") && r.backend != BVH_PACKETS;
+        let b = if packet { find(&packets).or_else(|| find(&single)) } else { find(&single) };
+        r.vs_bvh = b.map(|b| r.mrays_per_s / b.0);
+        r.vs_bvh_cpu = b.map(|b| r.mrays_per_cpu_s / b.1);
     }
 }
 
@@ -509,47 +558,6 @@ pub(crate) fn cpu_seconds() -> f64 {
     f64::NAN
 }
 
-fn table(records: &[Record]) -> String {
-    use std::fmt::Write as _;
-    let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "{:<30} {:<17} {:>7} {:>10} {:>8} {:>9} {:>9} {:>8} {:>9} {:>8} {:>8} {:>8}",
-        "backend",
-        "workload",
-        "threads",
-        "triangles",
-        "build s",
-        "Mrays/s",
-        "B/tri",
-        "vs bvh",
-        "Mr/cpu-s",
-        "vs (cpu)",
-        "vs raw",
-        "raw(cpu)"
-    );
-    let times = |x: Option<f64>| x.map(|x| format!("{x:.2}×")).unwrap_or_default();
-    for r in records {
-        let _ = writeln!(
-            out,
-            "{:<30} {:<17} {:>7} {:>10} {:>8.3} {:>9.2} {:>9.1} {:>8} {:>9.2} {:>8} {:>8} {:>8}",
-            r.backend,
-            r.workload,
-            r.threads,
-            r.triangles,
-            r.build_s,
-            r.mrays_per_s,
-            r.bytes_per_triangle,
-            times(r.vs_bvh),
-            r.mrays_per_cpu_s,
-            times(r.vs_bvh_cpu),
-            times(r.vs_raw),
-            times(r.vs_raw_cpu)
-        );
-    }
-    out
-}
-
 fn write_json<R: serde::Serialize>(path: &Path, records: &[R]) -> anyhow::Result<()> {
     if records.is_empty() {
         bail!("no records to write");
@@ -558,5 +566,6 @@ fn write_json<R: serde::Serialize>(path: &Path, records: &[R]) -> anyhow::Result
     std::fs::write(path, json + "\n").with_context(|| format!("{}: cannot write", path.display()))
 }
 
+mod table;
 #[cfg(test)]
 mod tests;

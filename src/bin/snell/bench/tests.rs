@@ -13,6 +13,7 @@ fn a_run_measures_every_backend_on_the_same_rays() {
         threads: vec![1],
         reps: 2,
         width: 24,
+        workloads: Vec::new(),
         quality: vec!["medium".into()],
         robust: vec![true, false],
         bvh_bins: BvhOptions::default().bins,
@@ -32,6 +33,7 @@ fn a_run_measures_every_backend_on_the_same_rays() {
         serde_json::from_str(&std::fs::read_to_string(&json).expect("json written")).expect("valid json");
     let all = ["primary", "shadow", "incoherent", "secondary", "area-shadow", "area-shadow-batch"];
     let mut expected: Vec<(&str, &str)> = all.iter().map(|&w| ("bvh", w)).collect();
+    expected.push(("bvh-packets", "primary"));
     if Backend::available().contains(&Backend::Embree) {
         expected.extend(all.iter().map(|&w| ("embree-medium-robust", w)));
         expected.extend(all.iter().map(|&w| ("embree-medium", w)));
@@ -55,6 +57,12 @@ fn a_run_measures_every_backend_on_the_same_rays() {
         if r["backend"] == "bvh" {
             assert_eq!(r["vs_bvh"], 1.0);
         }
+        // Packets over our packets where they ran, all else over single rays.
+        let rate = |r: &serde_json::Value| r["mrays_per_s"].as_f64().unwrap();
+        let packets = r["backend"].as_str().unwrap().contains("-packets") && r["backend"] != "bvh-packets";
+        let ours = records.iter().find(|b| b["backend"] == "bvh-packets" && b["workload"] == r["workload"]);
+        let base = if packets { ours.unwrap_or(same) } else { same };
+        assert!((r["vs_bvh"].as_f64().unwrap() / (rate(r) / rate(base)) - 1.0).abs() < 1e-12, "{r}");
         let backend = r["backend"].as_str().unwrap();
         if backend.starts_with("embree-raw") {
             assert_eq!(r["vs_raw"], 1.0, "{r}");
@@ -76,4 +84,13 @@ fn a_run_measures_every_backend_on_the_same_rays() {
     let hits = records.iter().find(|r| r["workload"] == "incoherent").unwrap()["rays"].as_u64().unwrap();
     let area = records.iter().find(|r| r["workload"] == "area-shadow").unwrap();
     assert_eq!(area["rays"].as_u64().unwrap(), 5 * hits, "five shadow rays per camera hit");
+}
+
+#[test]
+fn workloads_are_named_as_in_the_table() {
+    for kind in Kind::ALL {
+        assert!(parse_kind(kind.name()).is_ok_and(|k| k == kind), "{}", kind.name());
+    }
+    let err = parse_kind("primaries").err().expect("an unknown name");
+    assert!(err.starts_with("unknown workload `primaries` (expected one of primary, shadow,"), "{err}");
 }

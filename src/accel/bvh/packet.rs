@@ -1,0 +1,349 @@
+//! Closest hits of a packet of rays in one traversal: a tile's camera rays start at one
+//! point and fan out a little, so they visit nearly the same nodes (Embree's
+//! `rtcIntersect8` is its counterpart).
+//!
+//! Up to [`PACKET`] rays walk the tree together, one per SIMD lane. At a wide node each
+//! used child's box is tested against every ray still in the entry at once, lane by
+//! lane exactly the single-ray slab test of that child (`traverse::Slab`, `Slab8`:
+//! same planes, same operations in the same order, the ray's own `[t_min, t_best]`);
+//! when the rays' direction signs differ, a blend picks each lane's near and far
+//! planes. The hit children are visited nearest first by the smallest entry distance
+//! among their rays, the others pushed with the mask of the rays that entered them and
+//! each ray's entry distance, so that a popped entry drops the rays whose closest hit
+//! is already nearer than its box. At a leaf each ray of the mask runs the single-ray
+//! leaf tests (`traverse::nearest_triangle`, `nearest_sphere`) with its own `t_best`.
+//!
+//! A ray thus finds every hit its own traversal finds, with the same bits (t, u, v,
+//! normal), and keeps the nearest: the hits are [`Bvh::closest_hit`]'s, except that
+//! of two primitives hit at exactly the same distance the one tested last wins, and
+//! the packet may test leaves in another order than the ray alone. A packet that
+//! would overflow the short stack starts over with a long one, keeping what its rays
+//! found, as single rays do.
+
+use std::array;
+
+#[cfg(target_arch = "x86_64")]
+use super::Kernel;
+#[cfg(target_arch = "x86_64")]
+use super::avx2::{self, SlabPacket8, Watertight8};
+use super::intersect::{Watertight, Watertight4};
+use super::node::{Block, LANES, WIDTH, WideNode};
+#[cfg(target_arch = "x86_64")]
+use super::traverse::nearest_triangle_avx2;
+use super::traverse::{Found, TriangleHit, make_hit, nearest_sphere, nearest_triangle, prefetch_children};
+use super::{Bvh, MAX_DEPTH, leaf};
+use crate::geom::float::gamma;
+use crate::geom::{Hit, Ray};
+
+/// Rays per packet: one per lane of an AVX2 register.
+pub const PACKET: usize = 8;
+
+/// A stack entry: a child (node index, or first block of a leaf), its leaf code (0
+/// for interior nodes), the rays that entered its box, the smallest of their entry
+/// distances, and each one's.
+#[derive(Clone, Copy, Debug)]
+struct Entry {
+    child: u32,
+    count: u32,
+    mask: u32,
+    near: f32,
+    lo: [f32; PACKET],
+}
+
+impl Entry {
+    const ROOT: Entry = Entry { child: 0, count: 0, mask: 0, near: 0.0, lo: [0.0; PACKET] };
+}
+
+/// Entries any tree fits: at most `WIDTH − 1` per wide level, as in `traverse.rs`.
+const STACK: usize = (WIDTH - 1) * MAX_DEPTH + WIDTH;
+
+/// The stack kept on the thread's stack per packet, as long as a single ray's; a
+/// packet that would overflow it starts over with a [`STACK`]-long one.
+const SHORT_STACK: usize = 32;
+
+#[cfg(test)]
+thread_local! {
+    /// Packets on this thread that overflowed the short stack and started over.
+    pub(super) static PACKET_RESTARTS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+/// A wide node's hit children: at most [`WIDTH`] entries, and the slots they come from.
+type Children = ([Entry; WIDTH], usize, u32);
+
+impl Bvh {
+    /// [`Bvh::closest_hit`] for each of `rays` (at most [`PACKET`]) into `hits`, in one
+    /// traversal.
+    #[allow(unsafe_code)] // calling the AVX2 kernel, on a CPU that has it
+    pub(super) fn closest_hit_packet(&self, rays: &[Ray], hits: &mut [Option<Hit>]) {
+        assert!(rays.len() <= PACKET && rays.len() == hits.len(), "one hit slot per ray, at most {PACKET}");
+        hits.fill(None);
+        let active = rays.iter().enumerate().filter(|(_, r)| r.is_valid()).fold(0, |m, (i, _)| m | 1 << i);
+        if active == 0 || self.primitives == 0 || self.nodes.is_empty() {
+            return;
+        }
+        #[cfg(target_arch = "x86_64")]
+        if self.kernel == Kernel::Avx2 {
+            // SAFETY: `kernel` is only ever a supported one (`Kernel::detect`,
+            // `Bvh::set_kernel`), and `Avx2` is supported when the CPU has AVX2 and FMA.
+            return unsafe { self.closest_packet_avx2(rays, active, hits) };
+        }
+        self.closest_packet_portable(rays, active, hits);
+    }
+
+    /// [`Self::closest_hit_packet`] with the portable kernels.
+    fn closest_packet_portable(&self, rays: &[Ray], active: u32, hits: &mut [Option<Hit>]) {
+        let ray = |i: usize| &rays[i.min(rays.len() - 1)];
+        let slab = PacketSlab::new(ray);
+        let wt4: [Watertight4; PACKET] = array::from_fn(|i| Watertight4::new(&Watertight::new(ray(i).o, ray(i).d)));
+        self.packet_with(
+            rays,
+            active,
+            #[inline(always)]
+            |node, lanes, t_best| slab.children(node, lanes, t_best),
+            #[inline(always)]
+            |lo, t_best| (0..PACKET).filter(|&r| lo[r] <= t_best[r]).fold(0, |m, r| m | 1 << r),
+            #[inline(always)]
+            |r, triangles, t_min, t_best| nearest_triangle(&wt4[r], triangles, t_min, t_best),
+            hits,
+        );
+    }
+
+    /// [`Self::closest_hit_packet`] with the AVX2 kernels: a child against all eight
+    /// rays in one test, a ray's leaf triangles two blocks at a time.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn closest_packet_avx2(&self, rays: &[Ray], active: u32, hits: &mut [Option<Hit>]) {
+        use std::arch::x86_64::{_CMP_LE_OQ, _mm256_cmp_ps, _mm256_movemask_ps};
+        let ray = |i: usize| &rays[i.min(rays.len() - 1)];
+        let slab = SlabPacket8::new(ray);
+        let shared = slab.signs.iter().all(|s| s & active == 0 || s & active == active);
+        let shared = shared.then(|| (0..3).fold(0, |m, a| m | u32::from(slab.signs[a] & active != 0) << a));
+        let wt8: [Watertight8; PACKET] = array::from_fn(|i| Watertight8::new(&Watertight::new(ray(i).o, ray(i).d)));
+        self.packet_with(
+            rays,
+            active,
+            #[inline(always)]
+            |node, lanes, t_best| {
+                let tb = avx2::from_lanes(t_best);
+                let mut out: Children = ([Entry::ROOT; WIDTH], 0, 0);
+                for slot in 0..used_slots(node) {
+                    let (mask, lo) = slab.enter(node, slot, tb, shared);
+                    let mask = mask & lanes;
+                    if mask != 0 {
+                        push_child(&mut out, node, slot, mask, avx2::lanes(lo));
+                    }
+                }
+                out
+            },
+            #[inline(always)]
+            |lo, t_best| {
+                let le = _mm256_cmp_ps::<_CMP_LE_OQ>(avx2::from_lanes(lo), avx2::from_lanes(t_best));
+                _mm256_movemask_ps(le) as u32
+            },
+            #[inline(always)]
+            |r, triangles, t_min, t_best| nearest_triangle_avx2::<3>(&wt8[r], triangles, t_min, t_best),
+            hits,
+        );
+    }
+
+    /// The traversal of the rays of `active` (valid ones) in a non-empty tree:
+    /// `children(node, lanes, t_best)` tests a node's children against the rays of
+    /// `lanes`, `cull(lo, t_best)` gives the lanes whose entry distance is within
+    /// their `t_best`, `triangles(ray, blocks, t_min, t_best)` is a ray's leaf
+    /// triangle test. Writes each active ray's hit into `hits`.
+    #[inline(always)]
+    fn packet_with(
+        &self,
+        rays: &[Ray],
+        active: u32,
+        children: impl Fn(&WideNode, u32, &[f32; PACKET]) -> Children,
+        cull: impl Fn(&[f32; PACKET], &[f32; PACKET]) -> u32,
+        triangles: impl Fn(usize, &[Block], f32, &mut f32) -> Option<TriangleHit>,
+        hits: &mut [Option<Hit>],
+    ) {
+        let (nodes, blocks): (&[WideNode], &[Block]) = (&self.nodes, &self.blocks);
+        let mut t_best: [f32; PACKET] = array::from_fn(|i| rays.get(i).map_or(0.0, |r| r.t_max.min(f32::MAX)));
+        let mut best: [Option<Found>; PACKET] = [None; PACKET];
+        let mut short = [Entry::ROOT; SHORT_STACK];
+        let mut long: Vec<Entry> = Vec::new();
+        loop {
+            let stack: &mut [Entry] = if long.is_empty() { &mut short } else { &mut long };
+            let kernels = (&children, &cull, &triangles);
+            if Self::packet_in(nodes, blocks, rays, active, kernels, stack, (&mut t_best, &mut best)) {
+                break;
+            }
+            debug_assert!(long.is_empty(), "a tree deeper than MAX_DEPTH");
+            #[cfg(test)]
+            PACKET_RESTARTS.with(|r| r.set(r.get() + 1));
+            long = vec![Entry::ROOT; STACK];
+        }
+        for r in bits(active) {
+            hits[r] = make_hit(&rays[r], blocks, t_best[r], best[r]);
+        }
+    }
+
+    /// [`Self::packet_with`] with `stack`: returns false, having stopped, when a node's
+    /// hit children might not fit in it (what the rays found so far is kept).
+    #[inline(always)]
+    fn packet_in<C, K, T>(
+        nodes: &[WideNode],
+        blocks: &[Block],
+        rays: &[Ray],
+        active: u32,
+        (children, cull, triangles): (&C, &K, &T),
+        stack: &mut [Entry],
+        (t_best, best): (&mut [f32; PACKET], &mut [Option<Found>; PACKET]),
+    ) -> bool
+    where
+        C: Fn(&WideNode, u32, &[f32; PACKET]) -> Children,
+        K: Fn(&[f32; PACKET], &[f32; PACKET]) -> u32,
+        T: Fn(usize, &[Block], f32, &mut f32) -> Option<TriangleHit>,
+    {
+        let mut sp = 0;
+        let mut cur = Entry::ROOT;
+        let mut lanes = active;
+        loop {
+            if cur.count > 0 {
+                let (tn, sn) = leaf::parts(cur.count);
+                let first = cur.child as usize;
+                let (tris, spheres) = blocks[first..first + tn + sn].split_at(tn);
+                for r in bits(lanes) {
+                    let ray = &rays[r];
+                    if let Some((i, u, v)) = triangles(r, tris, ray.t_min, &mut t_best[r]) {
+                        best[r] = Some((first + i / LANES, i % LANES, u, v, false));
+                    }
+                    if !spheres.is_empty() {
+                        if let Some((i, lane)) = nearest_sphere(ray, ray.d.dot(ray.d), spheres, &mut t_best[r]) {
+                            best[r] = Some((first + tn + i, lane, 0.0, 0.0, true));
+                        }
+                    }
+                }
+            } else {
+                let node = &nodes[cur.child as usize];
+                let (mut hit, k, slots) = children(node, lanes, t_best);
+                if k > 0 {
+                    if k > 1 {
+                        prefetch_children(node, slots, nodes, blocks);
+                        if sp + k > stack.len() {
+                            return false;
+                        }
+                        farthest_first(&mut hit[..k]);
+                        stack[sp..sp + k - 1].copy_from_slice(&hit[..k - 1]);
+                        sp += k - 1;
+                    }
+                    cur = hit[k - 1];
+                    lanes = cur.mask;
+                    continue;
+                }
+            }
+            // Pop the next entry that some ray may still hit nearer than its closest hit.
+            loop {
+                if sp == 0 {
+                    return true;
+                }
+                sp -= 1;
+                cur = stack[sp];
+                lanes = cur.mask & cull(&cur.lo, t_best);
+                if lanes != 0 {
+                    break;
+                }
+            }
+        }
+    }
+}
+
+/// The used child slots of `node`: they come first, and an unused one has an empty box
+/// (min = +∞).
+#[inline(always)]
+fn used_slots(node: &WideNode) -> usize {
+    let min_x: &[f32; WIDTH] = bytemuck::cast_ref(&node.min[0]);
+    min_x.iter().take_while(|&&x| x != f32::INFINITY).count()
+}
+
+/// Adds child `slot` of `node`, entered by the rays of `mask` at distances `lo`, to `out`.
+#[inline(always)]
+fn push_child(out: &mut Children, node: &WideNode, slot: usize, mask: u32, lo: [f32; PACKET]) {
+    let near = bits(mask).fold(f32::INFINITY, |n, r| if lo[r] < n { lo[r] } else { n });
+    out.0[out.1] = Entry { child: node.child[slot], count: node.count[slot], mask, near, lo };
+    out.1 += 1;
+    out.2 |= 1 << slot;
+}
+
+/// Sorts a node's hit children by their nearest entry, farthest first, so that the
+/// nearest is the last (an insertion sort of at most [`WIDTH`] entries).
+#[inline(always)]
+fn farthest_first(hits: &mut [Entry]) {
+    for i in 1..hits.len() {
+        let mut j = i;
+        while j > 0 && hits[j - 1].near < hits[j].near {
+            hits.swap(j - 1, j);
+            j -= 1;
+        }
+    }
+}
+
+/// The set bits of `mask`, lowest first.
+#[inline(always)]
+fn bits(mut mask: u32) -> impl Iterator<Item = usize> {
+    std::iter::from_fn(move || {
+        (mask != 0).then(|| {
+            let i = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            i
+        })
+    })
+}
+
+/// The portable kernel's per-ray constants of the slab test, lane by lane
+/// (`traverse::Slab`'s for each ray).
+struct PacketSlab {
+    o: [[f32; PACKET]; 3],
+    inv_near: [[f32; PACKET]; 3],
+    inv_far: [[f32; PACKET]; 3],
+    neg: [[bool; PACKET]; 3],
+    t_min: [f32; PACKET],
+}
+
+impl PacketSlab {
+    fn new<'a>(ray: impl Fn(usize) -> &'a Ray) -> Self {
+        let inv: [[f32; 3]; PACKET] = array::from_fn(|i| ray(i).d.recip().to_array());
+        let (sn, sf) = (1.0 - 2.0 * gamma(4), 1.0 + 2.0 * gamma(4));
+        PacketSlab {
+            o: array::from_fn(|a| array::from_fn(|i| ray(i).o[a])),
+            inv_near: array::from_fn(|a| array::from_fn(|i| inv[i][a] * sn)),
+            inv_far: array::from_fn(|a| array::from_fn(|i| inv[i][a] * sf)),
+            neg: array::from_fn(|a| array::from_fn(|i| inv[i][a] < 0.0)),
+            t_min: array::from_fn(|i| ray(i).t_min),
+        }
+    }
+
+    /// The children of `node` that the rays of `lanes` hit within `[t_min, t_best]`:
+    /// `Slab::enter`'s arithmetic for each ray and child, `max`/`min` as SSE's
+    /// `maxps`/`minps` (the bound when the distance is NaN).
+    #[inline(always)]
+    fn children(&self, node: &WideNode, lanes: u32, t_best: &[f32; PACKET]) -> Children {
+        let mut out: Children = ([Entry::ROOT; WIDTH], 0, 0);
+        let min: [&[f32; WIDTH]; 3] = array::from_fn(|a| bytemuck::cast_ref(&node.min[a]));
+        let max: [&[f32; WIDTH]; 3] = array::from_fn(|a| bytemuck::cast_ref(&node.max[a]));
+        for slot in 0..used_slots(node) {
+            let (mut mask, mut lo) = (0, [0.0; PACKET]);
+            for r in bits(lanes) {
+                let (mut l, mut h) = (self.t_min[r], t_best[r]);
+                for a in 0..3 {
+                    let (near, far) =
+                        if self.neg[a][r] { (max[a][slot], min[a][slot]) } else { (min[a][slot], max[a][slot]) };
+                    let tn = (near - self.o[a][r]) * self.inv_near[a][r];
+                    let tf = (far - self.o[a][r]) * self.inv_far[a][r];
+                    l = if tn > l { tn } else { l };
+                    h = if tf < h { tf } else { h };
+                }
+                lo[r] = l;
+                mask |= u32::from(l <= h) << r;
+            }
+            if mask != 0 {
+                push_child(&mut out, node, slot, mask, lo);
+            }
+        }
+        out
+    }
+}
