@@ -10,7 +10,11 @@
 //! planes. The hit children are visited nearest first by the smallest entry distance
 //! among their rays, the others pushed with the mask of the rays that entered them and
 //! each ray's entry distance, so that a popped entry drops the rays whose closest hit
-//! is already nearer than its box. At a leaf each ray of the mask runs the single-ray
+//! is already nearer than its box. A lone ray left in an entry tests all the node's
+//! children at once with its own single-ray test instead (on the dragon's camera
+//! rays, one thread, packets took 1.04–1.13× the rate of single rays this way, 1.00×
+//! without it, and 0.86–0.97× testing every ray alone at every node, as `batch.rs`
+//! does; the leaf tests, still one ray at a time, are what is left). At a leaf each ray of the mask runs the single-ray
 //! leaf tests (`traverse::nearest_triangle`, `nearest_sphere`) with its own `t_best`.
 //!
 //! A ray thus finds every hit its own traversal finds, with the same bits (t, u, v,
@@ -25,12 +29,12 @@ use std::array;
 #[cfg(target_arch = "x86_64")]
 use super::Kernel;
 #[cfg(target_arch = "x86_64")]
-use super::avx2::{self, SlabPacket8, Watertight8};
+use super::avx2::{self, Slab8, SlabPacket8, Watertight8};
 use super::intersect::{Watertight, Watertight4};
 use super::node::{Block, LANES, WIDTH, WideNode};
 #[cfg(target_arch = "x86_64")]
 use super::traverse::nearest_triangle_avx2;
-use super::traverse::{Found, TriangleHit, make_hit, nearest_sphere, nearest_triangle, prefetch_children};
+use super::traverse::{Found, Slab, TriangleHit, make_hit, nearest_sphere, nearest_triangle, prefetch_children};
 use super::{Bvh, MAX_DEPTH, leaf};
 use crate::geom::float::gamma;
 use crate::geom::{Hit, Ray};
@@ -94,12 +98,18 @@ impl Bvh {
     fn closest_packet_portable(&self, rays: &[Ray], active: u32, hits: &mut [Option<Hit>]) {
         let ray = |i: usize| &rays[i.min(rays.len() - 1)];
         let slab = PacketSlab::new(ray);
+        let single: [Slab; PACKET] = array::from_fn(|i| Slab::new(ray(i)));
         let wt4: [Watertight4; PACKET] = array::from_fn(|i| Watertight4::new(&Watertight::new(ray(i).o, ray(i).d)));
         self.packet_with(
             rays,
             active,
             #[inline(always)]
-            |node, lanes, t_best| slab.children(node, lanes, t_best),
+            |node, lanes, t_best| {
+                if lanes & (lanes - 1) == 0 {
+                    return per_ray(lanes, |r| single[r].enter(node, t_best[r]), node);
+                }
+                slab.children(node, lanes, t_best)
+            },
             #[inline(always)]
             |lo, t_best| (0..PACKET).filter(|&r| lo[r] <= t_best[r]).fold(0, |m, r| m | 1 << r),
             #[inline(always)]
@@ -119,11 +129,15 @@ impl Bvh {
         let shared = slab.signs.iter().all(|s| s & active == 0 || s & active == active);
         let shared = shared.then(|| (0..3).fold(0, |m, a| m | u32::from(slab.signs[a] & active != 0) << a));
         let wt8: [Watertight8; PACKET] = array::from_fn(|i| Watertight8::new(&Watertight::new(ray(i).o, ray(i).d)));
+        let single: [Slab8; PACKET] = array::from_fn(|i| Slab8::new(ray(i)));
         self.packet_with(
             rays,
             active,
             #[inline(always)]
             |node, lanes, t_best| {
+                if lanes & (lanes - 1) == 0 {
+                    return per_ray(lanes, |r| single[r].enter(node, t_best[r]), node);
+                }
                 let tb = avx2::from_lanes(t_best);
                 let mut out: Children = ([Entry::ROOT; WIDTH], 0, 0);
                 for slot in 0..used_slots(node) {
@@ -250,6 +264,28 @@ impl Bvh {
             }
         }
     }
+}
+
+/// The children of `node` that the rays of `lanes` hit, each ray testing all of them
+/// at once with `enter(ray)` (its hit mask and entry distances, `Slab8::enter`).
+#[inline(always)]
+fn per_ray(lanes: u32, enter: impl Fn(usize) -> (u32, [f32; WIDTH]), node: &WideNode) -> Children {
+    let mut masks = [0u32; WIDTH];
+    let mut lo = [[0.0f32; PACKET]; WIDTH];
+    for r in bits(lanes) {
+        let (m, entry) = enter(r);
+        for slot in bits(m) {
+            masks[slot & (WIDTH - 1)] |= 1 << r;
+            lo[slot & (WIDTH - 1)][r] = entry[slot & (WIDTH - 1)];
+        }
+    }
+    let mut out: Children = ([Entry::ROOT; WIDTH], 0, 0);
+    for slot in 0..WIDTH {
+        if masks[slot] != 0 {
+            push_child(&mut out, node, slot, masks[slot], lo[slot]);
+        }
+    }
+    out
 }
 
 /// The used child slots of `node`: they come first, and an unused one has an empty box

@@ -13,7 +13,9 @@
 //!
 //! The top-level tree is binary, split by the surface area heuristic over the
 //! instances' sorted centroids, leaves of up to [`TOP_LEAF_SIZE`] instances,
-//! traversed nearest child first.
+//! traversed nearest child first. It traces single rays only: its
+//! [`crate::accel::Accel::intersect_batch`] is the trait's, one ray at a time (the
+//! packets of `packet.rs` are the single-level [`Bvh`]'s).
 
 use std::time::Instant;
 
