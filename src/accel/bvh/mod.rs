@@ -315,7 +315,7 @@ impl Accel for Bvh {
             }
         } else {
             for (ray, hit) in rays.iter().zip(hits) {
-                *hit = self.closest_hit(ray);
+                self.closest_hit_into(ray, hit);
             }
         }
     }

@@ -272,18 +272,31 @@ pub(super) fn make_hit(ray: &Ray, blocks: &[Block], t_best: f32, best: Option<Fo
 
 impl Bvh {
     /// The closest hit along `ray` (see [`crate::accel::Accel::intersect`]).
-    #[allow(unsafe_code)] // calling the AVX2 kernel, on a CPU that has it
+    #[inline]
     pub(super) fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
+        let mut hit = None;
+        self.closest_hit_into(ray, &mut hit);
+        hit
+    }
+
+    /// [`Bvh::closest_hit`] written into `out`. A batch passes its slots: the kernels
+    /// store the hit there field by field, where returning it had the caller copy it
+    /// on by 16-byte loads that cannot be forwarded from those stores and wait for
+    /// them (55% of the single-ray `intersect_batch`'s own samples on the dragon's
+    /// camera rays).
+    #[allow(unsafe_code)] // calling the AVX2 kernel, on a CPU that has it
+    pub(super) fn closest_hit_into(&self, ray: &Ray, out: &mut Option<Hit>) {
         if !ray.is_valid() || self.primitives == 0 {
-            return None;
+            *out = None;
+            return;
         }
         #[cfg(target_arch = "x86_64")]
         if self.kernel == Kernel::Avx2 {
             // SAFETY: `kernel` is only ever a supported one (`Kernel::detect`,
             // `Bvh::set_kernel`), and `Avx2` is supported when the CPU has AVX2 and FMA.
-            return unsafe { self.closest_hit_avx2(ray) };
+            return unsafe { self.closest_hit_avx2(ray, out) };
         }
-        self.closest_hit_portable(ray)
+        self.closest_hit_portable(ray, out);
     }
 
     /// True when anything lies along `ray` (see [`crate::accel::Accel::occluded`]).
@@ -300,16 +313,16 @@ impl Bvh {
         self.any_hit_portable(ray)
     }
 
-    fn closest_hit_portable(&self, ray: &Ray) -> Option<Hit> {
+    fn closest_hit_portable(&self, ray: &Ray, out: &mut Option<Hit>) {
         let slab = Slab::new(ray);
         let wt4 = Watertight4::new(&Watertight::new(ray.o, ray.d));
-        self.closest_with(
+        *out = self.closest_with(
             ray,
             #[inline(always)]
             |node, t_max| slab.enter(node, t_max),
             #[inline(always)]
             |triangles, t_min, t_best| nearest_triangle(&wt4, triangles, t_min, t_best),
-        )
+        );
     }
 
     fn any_hit_portable(&self, ray: &Ray) -> bool {
@@ -327,16 +340,16 @@ impl Bvh {
     /// test, a leaf's triangle blocks two at a time.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn closest_hit_avx2(&self, ray: &Ray) -> Option<Hit> {
+    fn closest_hit_avx2(&self, ray: &Ray, out: &mut Option<Hit>) {
         let slab = Slab8::new(ray);
         let wt8 = Watertight8::new(&Watertight::new(ray.o, ray.d));
-        self.closest_with(
+        *out = self.closest_with(
             ray,
             #[inline(always)]
             |node, t_max| slab.enter(node, t_max),
             #[inline(always)]
             |triangles, t_min, t_best| nearest_triangle_avx2::<0>(&wt8, triangles, t_min, t_best),
-        )
+        );
     }
 
     /// [`Bvh::any_hit`] with the AVX2 kernels.

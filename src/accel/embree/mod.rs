@@ -482,6 +482,12 @@ impl EmbreeAccel {
     }
 
     /// `rtcIntersect1` for `ray`, unchecked: callers make sure it is valid.
+    ///
+    /// Inlined, so that a batch writes each hit straight into its slot: returned out
+    /// of line, the hit was stored field by field and copied on by 16-byte loads, which
+    /// cannot be forwarded from those stores and waited for them (81% of
+    /// `intersect_batch`'s samples on the dragon's camera rays).
+    #[inline(always)]
     fn intersect1(&self, ray: &Ray) -> Option<Hit> {
         let mut rayhit = sys::RTCRayHit { ray: rtc_ray(ray, ray.t_max), hit: empty_hit() };
         #[cfg(embree3)]
@@ -538,7 +544,7 @@ impl Accel for EmbreeAccel {
             16 => chunks.for_each(|(r, h)| self.intersect16(r, h)),
             8 => chunks.for_each(|(r, h)| self.intersect8(r, h)),
             4 => chunks.for_each(|(r, h)| self.intersect4(r, h)),
-            _ => rays.iter().zip(hits).for_each(|(r, h)| *h = self.intersect(r)),
+            _ => rays.iter().zip(hits).for_each(|(r, h)| *h = if self.answers(r) { self.intersect1(r) } else { None }),
         }
     }
 
