@@ -154,9 +154,10 @@ pub struct AccelOptions {
     pub robust: bool,
     /// Packets in [`Accel::intersect_batch`]. Embree's packet width for it and for
     /// [`Accel::occluded_batch`]: 1 (single rays), 4, 8 or 16; `None` takes the widest
-    /// the library runs natively. Our BVH: `Some(1)` traces single rays, anything else
-    /// its packets of closest hits ([`bvh::Bvh::set_packets`]; its occlusion batches
-    /// and the instanced [`bvh::TwoLevel`] stay as they are).
+    /// the library runs natively. Our BVH: `Some(w)` with w > 1 traces its packets of
+    /// closest hits ([`bvh::Bvh::set_packets`]; its occlusion batches and the
+    /// instanced [`bvh::TwoLevel`] stay as they are), `None` and `Some(1)` single rays,
+    /// which are as fast.
     pub packet_width: Option<usize>,
     /// Our BVH's build parameters.
     pub bvh: bvh::BvhOptions,
@@ -212,7 +213,7 @@ pub fn build_instanced(shapes: &[Shape], instances: &[Instance], options: &Accel
     match options.backend {
         Backend::Bvh if instances.is_empty() => {
             let mut bvh = bvh::Bvh::build(shapes, &options.bvh_options());
-            bvh.set_packets(options.packet_width != Some(1));
+            bvh.set_packets(options.packet_width.is_some_and(|w| w > 1));
             Ok(Box::new(bvh))
         }
         Backend::Bvh => Ok(Box::new(bvh::TwoLevel::build(shapes, instances, &options.bvh_options()))),

@@ -33,7 +33,9 @@
 //!   each child box is tested against the whole packet, children are visited in the
 //!   order of the packet's nearest entry and carry the mask of the rays that entered
 //!   them, and each ray runs the single-ray leaf tests; the hits are
-//!   [`Accel::intersect`]'s. Off with [`Bvh::set_packets`] (`packet_width: Some(1)`).
+//!   [`Accel::intersect`]'s. On with [`Bvh::set_packets`] (`packet_width: Some(w)`,
+//!   w > 1); off by default, as on the dragon's camera rays they trace at 0.97–0.99
+//!   the rate of single rays (`snell bench`: `bvh-packets` against `bvh`).
 //! * Primitives: the watertight ray/triangle test (S. Woop, C. Benthin, I. Wald,
 //!   "Watertight Ray/Triangle Intersection", JCGT 2(1), 2013) and the
 //!   cancellation-free ray/sphere test (E. Haines, J. Günther, T. Akenine-Möller,
@@ -218,7 +220,7 @@ impl Bvh {
             build_seconds: start.elapsed().as_secs_f64(),
             kernel: Kernel::detect(),
             spatial,
-            packets: true,
+            packets: false,
         }
     }
 
@@ -239,7 +241,7 @@ impl Bvh {
     }
 
     /// True when [`Accel::intersect_batch`] traces packets of [`PACKET`] consecutive
-    /// rays (the default), false when it traces each ray alone.
+    /// rays, false (the default) when it traces each ray alone.
     #[must_use]
     pub fn packets(&self) -> bool {
         self.packets

@@ -14,8 +14,11 @@
 //! children at once with its own single-ray test instead (on the dragon's camera
 //! rays, one thread, packets took 1.04–1.13× the rate of single rays this way, 1.00×
 //! without it, and 0.86–0.97× testing every ray alone at every node, as `batch.rs`
-//! does; the leaf tests, still one ray at a time, are what is left). At a leaf each ray of the mask runs the single-ray
-//! leaf tests (`traverse::nearest_triangle`, `nearest_sphere`) with its own `t_best`.
+//! does). Once single rays wrote their hits straight into a batch's slots (as packets
+//! do), that lead went: packets trace at 0.97–0.99 their rate, so renders keep single
+//! rays. What is left is the leaf: each ray of the mask runs the single-ray leaf tests
+//! (`traverse::nearest_triangle`, `nearest_sphere`) with its own `t_best`; one
+//! triangle against the whole packet is the next step.
 //!
 //! A ray thus finds every hit its own traversal finds, with the same bits (t, u, v,
 //! normal), and keeps the nearest: the hits are [`Bvh::closest_hit`]'s, except that

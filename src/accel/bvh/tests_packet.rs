@@ -61,6 +61,7 @@ fn alone(shapes: &[Shape], ray: &Ray, geom_id: u32, prim_id: u32) -> Option<Hit>
 /// `intersect`'s hits, bit for bit; where the ids differ, the packet's primitive is
 /// hit at exactly the same t (a tie). Returns (hits, ties).
 fn assert_batches_agree(bvh: &Bvh, shapes: &[Shape], rays: &[Ray], what: &str) -> (usize, usize) {
+    assert!(bvh.packets(), "{what}: the batches would be single rays");
     let single: Vec<Option<Hit>> = rays.iter().map(|r| bvh.intersect(r)).collect();
     let mut out = vec![None; rays.len()];
     let mut start = 0;
@@ -99,7 +100,8 @@ fn packet_closest_hits_equal_single_rays() {
     let bounds = Aabb { min: Vec3::ZERO, max: Vec3::ONE };
     for options in [BvhOptions::default(), BvhOptions { max_leaf_size: 2, ..BvhOptions::default() }] {
         let mut bvh = Bvh::build(&shapes, &options);
-        assert!(bvh.packets(), "packets are the default");
+        assert!(!bvh.packets(), "single rays are the default");
+        bvh.set_packets(true);
         let rays = rays(&bvh, &bounds);
         for kernel in [Kernel::Portable, Kernel::Avx2] {
             if !bvh.set_kernel(kernel) {
@@ -118,8 +120,7 @@ fn packet_closest_hits_equal_single_rays() {
 #[test]
 fn batches_without_packets_are_single_rays() {
     let shapes = vec![Shape::Triangles(Arc::new(generate::icosphere(Vec3::splat(0.5), 0.4, 4)))];
-    let mut bvh = Bvh::build(&shapes, &BvhOptions::default());
-    bvh.set_packets(false);
+    let bvh = Bvh::build(&shapes, &BvhOptions::default());
     assert!(!bvh.packets());
     let rays = workload::primary_rays(&Aabb { min: Vec3::splat(0.1), max: Vec3::splat(0.9) }, 24, 24);
     let mut out = vec![None; rays.len()];
@@ -133,11 +134,13 @@ fn batches_without_packets_are_single_rays() {
 fn packets_on_an_empty_tree_and_of_invalid_rays_miss() {
     let fill = Some(Hit { t: 1.0, u: 0.0, v: 0.0, ng: Vec3::X, geom_id: 0, prim_id: 0 });
     let ray = Ray::new(Vec3::ZERO, Vec3::X);
-    let empty = Bvh::build(&[], &BvhOptions::default());
+    let mut empty = Bvh::build(&[], &BvhOptions::default());
+    empty.set_packets(true);
     let mut out = [fill; 3];
     empty.intersect_batch(&[ray; 3], &mut out);
     assert_eq!(out, [None; 3]);
-    let one = Bvh::build(&[spheres(&[(Vec3::new(2.0, 0.0, 0.0), 0.5)])], &BvhOptions::default());
+    let mut one = Bvh::build(&[spheres(&[(Vec3::new(2.0, 0.0, 0.0), 0.5)])], &BvhOptions::default());
+    one.set_packets(true);
     let nan = Ray::new(Vec3::ZERO, Vec3::new(f32::NAN, 0.0, 0.0));
     let rays = [ray, nan, Ray::with_range(Vec3::ZERO, Vec3::X, 0.0, 1.0), Ray { t_max: f32::INFINITY, ..ray }];
     let mut out = [fill; 4];
@@ -163,6 +166,7 @@ fn packets_that_overflow_the_short_stack_start_over_and_agree() {
     }
     let shapes = vec![mesh(positions, indices)];
     let mut bvh = Bvh::build(&shapes, &BvhOptions { max_leaf_size: 1, ..BvhOptions::default() });
+    bvh.set_packets(true);
     let mut rng = crate::geom::SplitMix64(11);
     let mut rays = Vec::new();
     for _ in 0..100 {

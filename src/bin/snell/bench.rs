@@ -264,7 +264,7 @@ fn configs(
     configs.extend(bench_raw::configs(qualities, robust));
     let ours = AccelOptions { backend: Backend::Bvh, bvh: bvh.clone(), ..Default::default() };
     configs.push(("bvh".into(), AccelOptions { packet_width: Some(1), ..ours.clone() }));
-    configs.push((BVH_PACKETS.into(), ours));
+    configs.push((BVH_PACKETS.into(), AccelOptions { packet_width: Some(snell::accel::bvh::PACKET), ..ours }));
     if qualities.contains(&BuildQuality::High) {
         // Spatial splits, the BVH's counterpart of Embree's high quality.
         let options =
