@@ -26,8 +26,8 @@ use glam::Vec4;
 
 use super::intersect::{Axis, Watertight};
 use super::node::{Block, WIDTH, WideNode};
+use super::traverse::SLAB_SCALE;
 use crate::geom::Ray;
-use crate::geom::float::gamma;
 
 // One plane of a wide node's boxes is eight contiguous `f32`s.
 const _: () = assert!(size_of::<[Vec4; 2]>() == 8 * size_of::<f32>());
@@ -86,7 +86,7 @@ impl Slab8 {
     #[target_feature(enable = "avx2,fma")]
     pub(super) fn new(ray: &Ray) -> Self {
         let inv = ray.d.recip();
-        let (near, far) = (inv * (1.0 - 2.0 * gamma(4)), inv * (1.0 + 2.0 * gamma(4)));
+        let (near, far) = (inv * SLAB_SCALE.0, inv * SLAB_SCALE.1);
         Slab8 {
             o: ray.o.to_array().map(|x| _mm256_set1_ps(x)),
             inv_near: near.to_array().map(|x| _mm256_set1_ps(x)),
@@ -137,7 +137,7 @@ impl SlabPacket8 {
     #[target_feature(enable = "avx2,fma")]
     pub(super) fn new<'a>(ray: impl Fn(usize) -> &'a Ray) -> Self {
         let inv: [[f32; 3]; 8] = std::array::from_fn(|i| ray(i).d.recip().to_array());
-        let (sn, sf) = (1.0 - 2.0 * gamma(4), 1.0 + 2.0 * gamma(4));
+        let (sn, sf) = SLAB_SCALE;
         let axis = |f: &dyn Fn(usize) -> f32| from_lanes(&std::array::from_fn(f));
         let neg: [__m256; 3] =
             std::array::from_fn(|a| _mm256_cmp_ps::<_CMP_LT_OQ>(axis(&|i| inv[i][a]), _mm256_setzero_ps()));

@@ -18,8 +18,8 @@ use super::Kernel;
 use super::avx2::{Slab8, Watertight8};
 use super::intersect::{Watertight, Watertight4, sphere};
 use super::node::{Block, LANES, WIDTH, WideNode};
-use super::traverse::Slab;
-use super::{Bvh, MAX_DEPTH, leaf};
+use super::traverse::{STACK, Slab};
+use super::{Bvh, leaf};
 use crate::geom::Ray;
 
 /// Rays per traversal: the bits of an entry's ray mask.
@@ -28,9 +28,6 @@ pub(super) const BATCH: usize = 16;
 /// Stack entries: the child's index or first block, its primitive count (0 for
 /// interior nodes), and the rays that entered it.
 type Entry = (u32, u32, u32);
-
-/// Entries any tree fits: at most `WIDTH − 1` per wide level, as in `traverse.rs`.
-const STACK: usize = (WIDTH - 1) * MAX_DEPTH + WIDTH;
 
 /// The stack kept on the thread's stack and zeroed per batch, as `traverse.rs` does
 /// per ray; a batch that would overflow it starts over, its occluded rays kept, with
@@ -42,7 +39,7 @@ impl Bvh {
     pub(super) fn any_hit_batch(&self, rays: &[Ray], occluded: &mut [bool]) {
         assert_eq!(rays.len(), occluded.len(), "one answer slot per ray");
         for (rays, out) in rays.chunks(BATCH).zip(occluded.chunks_mut(BATCH)) {
-            let valid = rays.iter().enumerate().filter(|(_, r)| r.is_valid()).fold(0, |m, (i, _)| m | 1 << i);
+            let valid = valid_mask(rays);
             let hit = if valid == 0 || self.primitives == 0 { 0 } else { self.any_hit_mask(rays, valid) };
             for (i, o) in out.iter_mut().enumerate() {
                 *o = hit & (1 << i) != 0;
@@ -199,7 +196,7 @@ impl Bvh {
 
 /// The set bits of `mask`, lowest first.
 #[inline(always)]
-fn bits(mut mask: u32) -> impl Iterator<Item = usize> {
+pub(super) fn bits(mut mask: u32) -> impl Iterator<Item = usize> {
     std::iter::from_fn(move || {
         (mask != 0).then(|| {
             let i = mask.trailing_zeros() as usize;
@@ -207,6 +204,12 @@ fn bits(mut mask: u32) -> impl Iterator<Item = usize> {
             i
         })
     })
+}
+
+/// The valid rays of up to 32 `rays` (see [`Ray::is_valid`]), as a mask.
+#[inline]
+pub(super) fn valid_mask(rays: &[Ray]) -> u32 {
+    rays.iter().enumerate().filter(|(_, r)| r.is_valid()).fold(0, |m, (i, _)| m | 1 << i)
 }
 
 /// `any_with`'s sphere test: whether `ray` hits any sphere of `spheres` within

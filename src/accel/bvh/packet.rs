@@ -33,13 +33,16 @@ use std::array;
 use super::Kernel;
 #[cfg(target_arch = "x86_64")]
 use super::avx2::{self, Slab8, SlabPacket8, Watertight8};
+use super::batch::{bits, valid_mask};
 use super::intersect::{Watertight, Watertight4};
 use super::node::{Block, LANES, WIDTH, WideNode};
 #[cfg(target_arch = "x86_64")]
 use super::traverse::nearest_triangle_avx2;
-use super::traverse::{Found, Slab, TriangleHit, make_hit, nearest_sphere, nearest_triangle, prefetch_children};
-use super::{Bvh, MAX_DEPTH, leaf};
-use crate::geom::float::gamma;
+use super::traverse::{
+    Found, SLAB_SCALE, STACK, Slab, TriangleHit, make_hit, nearest_last, nearest_sphere, nearest_triangle,
+    prefetch_children,
+};
+use super::{Bvh, leaf};
 use crate::geom::{Hit, Ray};
 
 /// Rays per packet: one per lane of an AVX2 register.
@@ -61,9 +64,6 @@ impl Entry {
     const ROOT: Entry = Entry { child: 0, count: 0, mask: 0, near: 0.0, lo: [0.0; PACKET] };
 }
 
-/// Entries any tree fits: at most `WIDTH − 1` per wide level, as in `traverse.rs`.
-const STACK: usize = (WIDTH - 1) * MAX_DEPTH + WIDTH;
-
 /// The stack kept on the thread's stack per packet, as long as a single ray's; a
 /// packet that would overflow it starts over with a [`STACK`]-long one.
 const SHORT_STACK: usize = 32;
@@ -84,7 +84,7 @@ impl Bvh {
     pub(super) fn closest_hit_packet(&self, rays: &[Ray], hits: &mut [Option<Hit>]) {
         assert!(rays.len() <= PACKET && rays.len() == hits.len(), "one hit slot per ray, at most {PACKET}");
         hits.fill(None);
-        let active = rays.iter().enumerate().filter(|(_, r)| r.is_valid()).fold(0, |m, (i, _)| m | 1 << i);
+        let active = valid_mask(rays);
         if active == 0 || self.primitives == 0 || self.nodes.is_empty() {
             return;
         }
@@ -244,7 +244,7 @@ impl Bvh {
                         if sp + k > stack.len() {
                             return false;
                         }
-                        farthest_first(&mut hit[..k]);
+                        nearest_last(&mut hit[..k], |e| e.near);
                         stack[sp..sp + k - 1].copy_from_slice(&hit[..k - 1]);
                         sp += k - 1;
                     }
@@ -308,31 +308,6 @@ fn push_child(out: &mut Children, node: &WideNode, slot: usize, mask: u32, lo: [
     out.2 |= 1 << slot;
 }
 
-/// Sorts a node's hit children by their nearest entry, farthest first, so that the
-/// nearest is the last (an insertion sort of at most [`WIDTH`] entries).
-#[inline(always)]
-fn farthest_first(hits: &mut [Entry]) {
-    for i in 1..hits.len() {
-        let mut j = i;
-        while j > 0 && hits[j - 1].near < hits[j].near {
-            hits.swap(j - 1, j);
-            j -= 1;
-        }
-    }
-}
-
-/// The set bits of `mask`, lowest first.
-#[inline(always)]
-fn bits(mut mask: u32) -> impl Iterator<Item = usize> {
-    std::iter::from_fn(move || {
-        (mask != 0).then(|| {
-            let i = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
-            i
-        })
-    })
-}
-
 /// The portable kernel's per-ray constants of the slab test, lane by lane
 /// (`traverse::Slab`'s for each ray).
 struct PacketSlab {
@@ -346,7 +321,7 @@ struct PacketSlab {
 impl PacketSlab {
     fn new<'a>(ray: impl Fn(usize) -> &'a Ray) -> Self {
         let inv: [[f32; 3]; PACKET] = array::from_fn(|i| ray(i).d.recip().to_array());
-        let (sn, sf) = (1.0 - 2.0 * gamma(4), 1.0 + 2.0 * gamma(4));
+        let (sn, sf) = SLAB_SCALE;
         PacketSlab {
             o: array::from_fn(|a| array::from_fn(|i| ray(i).o[a])),
             inv_near: array::from_fn(|a| array::from_fn(|i| inv[i][a] * sn)),

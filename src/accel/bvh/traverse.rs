@@ -44,7 +44,7 @@ pub(super) struct Slab {
 impl Slab {
     pub(super) fn new(ray: &Ray) -> Self {
         let inv = ray.d.recip();
-        let (near, far) = (inv * (1.0 - 2.0 * gamma(4)), inv * (1.0 + 2.0 * gamma(4)));
+        let (near, far) = (inv * SLAB_SCALE.0, inv * SLAB_SCALE.1);
         Slab {
             o: ray.o.to_array().map(Vec4::splat),
             inv_near: near.to_array().map(Vec4::splat),
@@ -124,13 +124,13 @@ pub(super) fn prefetch_children(node: &WideNode, mask: u32, nodes: &[WideNode], 
     }
 }
 
-/// Sorts a node's hit children on the stack by distance, farthest first, so that the
+/// Sorts a node's hit children on the stack by `distance`, farthest first, so that the
 /// nearest comes off next (an insertion sort: at most [`WIDTH`] entries, mostly few).
 #[inline(always)]
-fn nearest_last(hits: &mut [Entry]) {
+pub(super) fn nearest_last<E>(hits: &mut [E], distance: impl Fn(&E) -> f32) {
     for i in 1..hits.len() {
         let mut j = i;
-        while j > 0 && hits[j - 1].2 < hits[j].2 {
+        while j > 0 && distance(&hits[j - 1]) < distance(&hits[j]) {
             hits.swap(j - 1, j);
             j -= 1;
         }
@@ -138,8 +138,13 @@ fn nearest_last(hits: &mut [Entry]) {
 }
 
 /// Traversal stack size that any tree fits: at most `WIDTH − 1` entries per wide
-/// level, and the wide tree is no deeper than the binary one.
-const STACK: usize = (WIDTH - 1) * MAX_DEPTH + WIDTH;
+/// level, and the wide tree is no deeper than the binary one (the batch and packet
+/// traversals push at most as many per level).
+pub(super) const STACK: usize = (WIDTH - 1) * MAX_DEPTH + WIDTH;
+
+/// The slab test's reciprocal direction scaled down (entry distances) and up (exit
+/// distances) by `2·γ₄` (see the module docs); every slab kernel takes them from here.
+pub(super) const SLAB_SCALE: (f32, f32) = (1.0 - 2.0 * gamma(4), 1.0 + 2.0 * gamma(4));
 
 /// Traversal stack kept on the thread's stack and zeroed per ray. Rays need far
 /// fewer entries than their tree's worst case (`(WIDTH − 1)·depth + 1`, 92 for the
@@ -536,7 +541,7 @@ impl Bvh {
                         sp += 1;
                     }
                     if ORDERED {
-                        nearest_last(&mut stack[base..sp]);
+                        nearest_last(&mut stack[base..sp], |e| e.2);
                     }
                     sp -= 1;
                     cur = stack[sp];
