@@ -50,14 +50,20 @@ fn assert_batches_agree(bvh: &Bvh, rays: &[Ray], what: &str) -> usize {
     single.iter().filter(|&&o| o).count()
 }
 
-#[test]
-fn batch_any_hit_equals_single_rays() {
+/// A sphere mesh, a soup of small triangles and three spheres in the unit box, and
+/// that box: the scene of the batch and packet agreement tests.
+pub(super) fn mixed_scene() -> (Vec<Shape>, Aabb) {
     let shapes = vec![
         Shape::Triangles(Arc::new(generate::icosphere(Vec3::new(0.3, 0.4, 0.5), 0.3, 5))),
         Shape::Triangles(Arc::new(generate::triangle_soup(30_000, 0.02, 3))),
         spheres(&[(Vec3::new(0.8, 0.5, 0.5), 0.15), (Vec3::new(0.5, 1.2, 0.7), 0.1), (Vec3::new(0.2, 0.9, 0.2), 0.05)]),
     ];
-    let bounds = Aabb { min: Vec3::ZERO, max: Vec3::ONE };
+    (shapes, Aabb { min: Vec3::ZERO, max: Vec3::ONE })
+}
+
+#[test]
+fn batch_any_hit_equals_single_rays() {
+    let (shapes, bounds) = mixed_scene();
     for options in [BvhOptions::default(), BvhOptions { max_leaf_size: 2, ..BvhOptions::default() }] {
         let mut bvh = Bvh::build(&shapes, &options);
         let rays = rays(&bvh, &bounds);

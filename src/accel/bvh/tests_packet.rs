@@ -9,6 +9,8 @@ use std::sync::Arc;
 use glam::Vec3;
 
 use super::tests::{mesh, spheres};
+use super::tests_batch::mixed_scene;
+use super::tests_random::{rays_along_stack, triangle_stack};
 use super::{Bvh, BvhOptions, Kernel, PACKET};
 use crate::accel::{Accel, workload};
 use crate::geom::shape::generate;
@@ -92,12 +94,7 @@ fn assert_batches_agree(bvh: &Bvh, shapes: &[Shape], rays: &[Ray], what: &str) -
 
 #[test]
 fn packet_closest_hits_equal_single_rays() {
-    let shapes = vec![
-        Shape::Triangles(Arc::new(generate::icosphere(Vec3::new(0.3, 0.4, 0.5), 0.3, 5))),
-        Shape::Triangles(Arc::new(generate::triangle_soup(30_000, 0.02, 3))),
-        spheres(&[(Vec3::new(0.8, 0.5, 0.5), 0.15), (Vec3::new(0.5, 1.2, 0.7), 0.1), (Vec3::new(0.2, 0.9, 0.2), 0.05)]),
-    ];
-    let bounds = Aabb { min: Vec3::ZERO, max: Vec3::ONE };
+    let (shapes, bounds) = mixed_scene();
     for options in [BvhOptions::default(), BvhOptions { max_leaf_size: 2, ..BvhOptions::default() }] {
         let mut bvh = Bvh::build(&shapes, &options);
         assert!(!bvh.packets(), "single rays are the default");
@@ -155,25 +152,11 @@ fn packets_on_an_empty_tree_and_of_invalid_rays_miss() {
 /// of the tree: they overflow the short stack, start over and agree.
 #[test]
 fn packets_that_overflow_the_short_stack_start_over_and_agree() {
-    let n = 20_000;
-    let mut positions = Vec::with_capacity(3 * n);
-    let mut indices = Vec::with_capacity(n);
-    for i in 0..n {
-        let z = i as f32 / n as f32;
-        let s = 1.0 + (i % 7) as f32 * 0.1;
-        positions.extend([Vec3::new(-s, -s, z), Vec3::new(s, -s, z), Vec3::new(0.0, s, z)]);
-        indices.push([3 * i as u32, 3 * i as u32 + 1, 3 * i as u32 + 2]);
-    }
-    let shapes = vec![mesh(positions, indices)];
+    let shapes = vec![triangle_stack(20_000)];
     let mut bvh = Bvh::build(&shapes, &BvhOptions { max_leaf_size: 1, ..BvhOptions::default() });
     bvh.set_packets(true);
     let mut rng = crate::geom::SplitMix64(11);
-    let mut rays = Vec::new();
-    for _ in 0..100 {
-        let (x, y) = (0.6 * rng.next_f32() - 0.3, 0.6 * rng.next_f32() - 0.3);
-        rays.push(Ray::new(Vec3::new(x, y, -1.0), Vec3::new(0.01 * x, 0.01 * y, 1.0)));
-        rays.push(Ray::new(Vec3::new(x, y, 2.0), Vec3::new(-0.01 * y, 0.01 * x, -1.0)));
-    }
+    let rays = rays_along_stack((0..100).map(|_| (0.6 * rng.next_f32() - 0.3, 0.6 * rng.next_f32() - 0.3)));
     for kernel in [Kernel::Portable, Kernel::Avx2] {
         if !bvh.set_kernel(kernel) {
             continue;

@@ -241,12 +241,10 @@ fn portable_kernels_match_brute_force() {
     assert!(compare(&bvh, &shapes, &rays) > 1500);
 }
 
-#[test]
-fn rays_that_overflow_the_short_stack_start_over_and_agree() {
-    // A stack of triangles all crossing the z axis: a ray along it hits every box of
-    // the tree, so each node pushes all its other children and the short stack
-    // overflows; the traversal starts over with the long one.
-    let n = 20_000;
+/// A stack of `n` triangles all crossing the z axis, at z in [0, 1): a ray along it
+/// hits every box of the tree, so each node pushes all its other children and a short
+/// traversal stack overflows.
+pub(super) fn triangle_stack(n: usize) -> Shape {
     let mut positions = Vec::with_capacity(3 * n);
     let mut indices = Vec::with_capacity(n);
     for i in 0..n {
@@ -255,15 +253,29 @@ fn rays_that_overflow_the_short_stack_start_over_and_agree() {
         positions.extend([Vec3::new(-s, -s, z), Vec3::new(s, -s, z), Vec3::new(0.0, s, z)]);
         indices.push([3 * i as u32, 3 * i as u32 + 1, 3 * i as u32 + 2]);
     }
-    let shapes = vec![super::tests::mesh(positions, indices)];
+    super::tests::mesh(positions, indices)
+}
+
+/// Two rays along [`triangle_stack`] from each `(x, y)`: up the z axis from below and
+/// down it from above, nearly parallel to it.
+pub(super) fn rays_along_stack(xy: impl IntoIterator<Item = (f32, f32)>) -> Vec<Ray> {
+    xy.into_iter()
+        .flat_map(|(x, y)| {
+            [
+                Ray::new(Vec3::new(x, y, -1.0), Vec3::new(0.01 * x, 0.01 * y, 1.0)),
+                Ray::new(Vec3::new(x, y, 2.0), Vec3::new(-0.01 * y, 0.01 * x, -1.0)),
+            ]
+        })
+        .collect()
+}
+
+#[test]
+fn rays_that_overflow_the_short_stack_start_over_and_agree() {
+    // The traversal starts over with the long stack.
+    let shapes = vec![triangle_stack(20_000)];
     let bvh = build_with(&shapes, &BvhOptions { max_leaf_size: 1, ..BvhOptions::default() });
     let mut rng = Pcg64Mcg::seed_from_u64(0x57ac);
-    let mut rays = Vec::new();
-    for _ in 0..200 {
-        let (x, y) = (rng.random_range(-0.3..0.3), rng.random_range(-0.3..0.3));
-        rays.push(Ray::new(Vec3::new(x, y, -1.0), Vec3::new(0.01 * x, 0.01 * y, 1.0)));
-        rays.push(Ray::new(Vec3::new(x, y, 2.0), Vec3::new(-0.01 * y, 0.01 * x, -1.0)));
-    }
+    let rays = rays_along_stack((0..200).map(|_| (rng.random_range(-0.3..0.3), rng.random_range(-0.3..0.3))));
     let before = super::traverse::RESTARTS.with(std::cell::Cell::get);
     assert_eq!(compare(&bvh, &shapes, &rays), rays.len());
     let restarts = super::traverse::RESTARTS.with(std::cell::Cell::get) - before;
