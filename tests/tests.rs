@@ -7,6 +7,7 @@ mod area_lights;
 mod bad_input;
 mod bad_scene_file;
 mod budget;
+mod by_level;
 mod cameras;
 mod conductor;
 mod dispersion;

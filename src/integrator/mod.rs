@@ -63,6 +63,12 @@ pub struct RenderOptions {
     /// Intersect each tile's camera rays with [`Accel::intersect_batch`] (Embree
     /// packets) rather than one by one.
     pub camera_packets: bool,
+    /// Trace each pixel's ray trees level by level (its camera samples' hits, then all
+    /// the rays they reflect and refract, and so on) and answer its shadow rays at the
+    /// end, together (Embree's packets), rather than each camera sample depth first
+    /// with every shadow ray answered at once: the same image, bit for bit. RGB
+    /// transport without transmissive shadows only; the rest is always depth first.
+    pub by_level: bool,
     /// Tile edge in pixels.
     pub tile_size: u32,
     /// Which tiles of the image to render, by index in scanline order
@@ -94,6 +100,7 @@ impl Default for RenderOptions {
             progress: None,
             cancel: None,
             camera_packets: true,
+            by_level: true,
             tile_size: 16,
             tiles: None,
             checkpoint: None,
@@ -107,6 +114,7 @@ impl std::fmt::Debug for RenderOptions {
             .field("progress", &self.progress.as_ref().map(|_| "callback"))
             .field("cancel", &self.cancel)
             .field("camera_packets", &self.camera_packets)
+            .field("by_level", &self.by_level)
             .field("tile_size", &self.tile_size)
             .field("tiles", &self.tiles.as_ref().map(|t| t.iter().filter(|b| **b).count()))
             .field("checkpoint", &self.checkpoint.as_ref().map(|c| c.every))

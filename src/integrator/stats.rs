@@ -27,6 +27,9 @@ pub struct RenderStats {
     /// Of the shadow rays, those answered in batches ([`crate::accel::Accel::occluded_batch`],
     /// Embree's packets): a light's samples at one point, or a pixel's rays toward one light.
     pub batched_shadow_rays: u64,
+    /// Pixels whose ray trees were traced level by level, their shadow rays answered
+    /// at the end ([`crate::integrator::RenderOptions::by_level`]).
+    pub pixels_by_level: u64,
     /// Reflected rays traced.
     pub reflection_rays: u64,
     /// Refracted rays traced.
@@ -99,6 +102,7 @@ impl RenderStats {
         self.camera_rays += other.camera_rays;
         self.shadow_rays += other.shadow_rays;
         self.batched_shadow_rays += other.batched_shadow_rays;
+        self.pixels_by_level += other.pixels_by_level;
         self.reflection_rays += other.reflection_rays;
         self.refraction_rays += other.refraction_rays;
         self.cut_branches += other.cut_branches;

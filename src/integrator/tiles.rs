@@ -6,7 +6,9 @@
 //!
 //! Per tile, the camera rays of all its samples are generated first and intersected
 //! together ([`Accel::intersect_batch`]: Embree traces them as ray packets), then each
-//! sample is shaded; a pixel is the mean of its samples (box filter).
+//! pixel's samples are shaded: in RGB level by level, their shadow rays answered at the
+//! end ([`Whitted::pixel`]), otherwise sample by sample, depth first; a pixel is the
+//! mean of its samples (box filter).
 //!
 //! In spectral transport each camera sample k of a pixel's n² gets its own N
 //! [`Wavelengths`], taken from the pixel's [`SpectralStrata`]: together they are a
@@ -25,7 +27,7 @@ use super::RenderOptions;
 use super::camera::CameraRays;
 use super::sampler::{SpectralStrata, pixel_samples, strata};
 use super::stats::RenderStats;
-use super::whitted::{Deferred, Primary, Stacks, Whitted};
+use super::whitted::{Deferred, Primary, Stacks, Wavefront, Whitted};
 use crate::accel::{Accel, Hit};
 use crate::color::Rgb;
 use crate::film::Film;
@@ -49,6 +51,8 @@ struct Scratch<const C: usize> {
     rgb: Stacks<Rgb>,
     /// The current pixel's record, when its shadow rays are answered together.
     deferred: Deferred<Rgb>,
+    /// The current pixel's trees, traced level by level.
+    wavefront: Wavefront,
     spectral: Stacks<Spectrum<C>>,
     /// The current camera sample's wavelengths (spectral transport).
     wavelengths: Option<Box<Wavelengths<C>>>,
@@ -64,6 +68,7 @@ impl<const C: usize> Default for Scratch<C> {
             hits: Vec::new(),
             rgb: Stacks::default(),
             deferred: Deferred::default(),
+            wavefront: Wavefront::default(),
             spectral: Stacks::default(),
             wavelengths: None,
             strata: SpectralStrata::default(),
@@ -80,8 +85,9 @@ struct Job<'a> {
     width: u32,
     strata: u32,
     packets: bool,
-    /// A pixel's shadow rays are answered together (RGB transport only).
-    defer: bool,
+    /// Pixels are traced level by level, their shadow rays answered together
+    /// ([`Whitted::pixel`]; RGB transport only).
+    by_level: bool,
     /// Wavelengths per camera sample; 0 for RGB transport.
     wavelengths: usize,
 }
@@ -113,14 +119,13 @@ impl Job<'_> {
         let pixels = (tile.y0..tile.y1).flat_map(|y| (tile.x0..tile.x1).map(move |x| (x, y)));
         for ((rays, hits), (x, y)) in scratch.rays.chunks(n2).zip(scratch.hits.chunks(n2)).zip(pixels) {
             let mut sum = Rgb::ZERO;
-            if self.defer {
+            if self.by_level {
                 let d = &mut scratch.deferred;
                 d.clear();
-                for (k, (ray, hit)) in rays.iter().zip(hits).enumerate() {
-                    let camera = Primary { ray, hit: *hit, cone, seed: sample_seed(x, y, self.width, k) };
-                    self.whitted.radiance(camera, &(), &mut scratch.rgb, Some(d), stats);
-                }
+                let seed = |k| sample_seed(x, y, self.width, k);
+                self.whitted.pixel((rays, hits), cone, seed, (d, &mut scratch.wavefront), stats);
                 self.whitted.answer(d, stats);
+                stats.pixels_by_level += 1;
                 for l in d.radiances(&()) {
                     sum += l;
                 }
@@ -130,7 +135,7 @@ impl Job<'_> {
             if self.wavelengths == 0 {
                 for (k, (ray, hit)) in rays.iter().zip(hits).enumerate() {
                     let camera = Primary { ray, hit: *hit, cone, seed: sample_seed(x, y, self.width, k) };
-                    sum += self.whitted.radiance(camera, &(), &mut scratch.rgb, None, stats);
+                    sum += self.whitted.radiance(camera, &(), &mut scratch.rgb, stats);
                 }
                 scratch.pixels.push(sum * inv);
                 continue;
@@ -143,7 +148,7 @@ impl Job<'_> {
                 let wl = scratch.wavelengths.get_or_insert_with(|| Box::new(Wavelengths::sample(n, u)));
                 wl.resample(n, u);
                 let camera = Primary { ray, hit: *hit, cone, seed: sample_seed(x, y, self.width, k) };
-                let l = self.whitted.radiance(camera, &**wl, &mut scratch.spectral, None, stats);
+                let l = self.whitted.radiance(camera, &**wl, &mut scratch.spectral, stats);
                 sum += wl.to_rgb(&l);
             }
             scratch.pixels.push(sum * inv);
@@ -179,7 +184,7 @@ pub(super) fn render_tiles(
         width: film.width(),
         strata: strata(spp),
         packets: options.camera_packets,
-        defer: wavelengths == 0 && whitted.defers_shadows((strata(spp) * strata(spp)) as usize),
+        by_level: wavelengths == 0 && options.by_level && whitted.traces_by_level(),
         wavelengths,
     };
     match capacity(wavelengths) {

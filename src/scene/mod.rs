@@ -189,6 +189,25 @@ impl Scene {
         }
     }
 
+    /// Reads what [`Scene::surface_point`] will read of `hit`'s triangle (its
+    /// indices, then its vertices' positions and normals), returning a sum of them that
+    /// means nothing. Done for many hits ahead of shading them, their cache misses
+    /// overlap.
+    #[inline]
+    #[must_use]
+    pub fn touch(&self, hit: &Hit) -> f32 {
+        let g = hit.geom_id as usize;
+        let Some(Shape::Triangles(mesh)) = self.shapes.get(g) else { return 0.0 };
+        let Some(idx) = mesh.indices.get(hit.prim_id as usize) else { return 0.0 };
+        let normals = self.surfaces.get(g).and_then(|s| s.normals.as_deref()).unwrap_or_default();
+        idx.iter()
+            .map(|&k| {
+                let p = mesh.positions.get(k as usize).map_or(0.0, |p| p.x);
+                p + normals.get(k as usize).map_or(0.0, |n| n.x)
+            })
+            .sum()
+    }
+
     /// The texture-space data of `hit` at `sp` (its [`Scene::surface_point`]) for a ray
     /// of unit direction `d` whose cone is `width` wide there.
     #[must_use]

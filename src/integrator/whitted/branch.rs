@@ -18,15 +18,6 @@ pub(super) enum Out<'o, R> {
 }
 
 impl<'o, R: Radiance> Out<'o, R> {
-    /// To `later` when there is one, else to `l`.
-    #[inline]
-    pub(super) fn new(l: &'o mut R, later: &'o mut Option<&mut Deferred<R>>) -> Self {
-        match later {
-            Some(d) => Out::Later(d),
-            None => Out::Now(l),
-        }
-    }
-
     /// Adds radiance known without a shadow ray.
     #[inline]
     pub(super) fn add(&mut self, x: R) {

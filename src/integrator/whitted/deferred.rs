@@ -2,20 +2,21 @@
 //!
 //! Point lights give each shading point one shadow ray per light, too few to batch at
 //! the point. But the n² camera samples of a pixel hit nearly the same points, so their
-//! shadow rays toward one light are nearly the same rays: a coherent packet. In deferred
-//! mode a pixel's branch trees are traced and shaded as usual, except that what each
-//! hit adds to its sample is recorded ([`Deferred`]) instead of summed: the radiance
-//! known at once ([`Entry::Add`]: an emitter seen, the environment) and, per shaded
-//! hit, its throughput, emission and direct-lighting terms, each f_r·E⊥·cosθ behind
-//! its shadow ray. Once the pixel's trees are done, the shadow rays are answered
+//! shadow rays toward one light are nearly the same rays: a coherent packet. A pixel
+//! traced level by level ([`super::wavefront`]) has its branches shaded as usual,
+//! except that what each hit adds to its sample is recorded ([`Deferred`]) instead of
+//! summed: the radiance known at once ([`Entry::Add`]: an emitter seen, the
+//! environment) and, per shaded hit, its throughput, emission and direct-lighting
+//! terms, each f_r·E⊥·cosθ behind its shadow ray. Once the pixel's trees are done and
+//! the record is in sample order ([`Deferred::reorder`]), the shadow rays are answered
 //! together, grouped by light ([`Accel::occluded_batch`]: Embree's packets) or one by
-//! one where batches do not pay, and each sample's radiance is summed from its record
-//! in the order the one-at-a-time path adds it: the same bits.
+//! one where batches do not pay (our BVH's), and each sample's radiance is summed from
+//! its record in the order the depth-first path adds it: the same bits.
 //!
 //! Only what the tree's shape does not depend on is deferred: which branches exist
 //! never depends on a shadow ray. Transmissive shadows (a shadow ray that follows the
 //! glass it meets) and spectral transport (whose one-wavelength branches read the
-//! sum) take the one-at-a-time path.
+//! sum) take the depth-first path.
 
 use crate::accel::Accel;
 use crate::geom::Ray;
@@ -67,6 +68,8 @@ pub(crate) struct Deferred<R> {
     packed: Vec<Ray>,
     answers: Vec<bool>,
     blocked: Vec<bool>,
+    /// The entries being put in order ([`Self::reorder`]).
+    reordered: Vec<Entry<R>>,
 }
 
 impl<R> Default for Deferred<R> {
@@ -84,6 +87,7 @@ impl<R> Default for Deferred<R> {
             packed: Vec::new(),
             answers: Vec::new(),
             blocked: Vec::new(),
+            reordered: Vec::new(),
         }
     }
 }
@@ -133,10 +137,21 @@ impl<R: Radiance> Deferred<R> {
         self.entries.push(Entry::Hit { throughput, emission, terms, direct });
     }
 
-    /// Ends the current camera sample.
+    /// How many entries the record holds.
     #[inline]
-    pub(super) fn end_sample(&mut self) {
-        self.samples.push(self.entries.len() as u32);
+    pub(super) fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    /// Puts the entries, recorded in another order than their samples', in sample order:
+    /// `order` lists them sample after sample, each sample's ending at its `ends`.
+    pub(super) fn reorder(&mut self, order: &[u32], ends: &[u32]) {
+        debug_assert!(self.samples.is_empty() && order.len() == self.entries.len());
+        self.reordered.clear();
+        self.reordered.extend(order.iter().map(|&i| self.entries[i as usize]));
+        std::mem::swap(&mut self.entries, &mut self.reordered);
+        self.samples.clear();
+        self.samples.extend_from_slice(ends);
     }
 
     /// Answers the recorded shadow rays, light by light: through `occluded_batch` when

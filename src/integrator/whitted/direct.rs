@@ -14,8 +14,8 @@
 //! `samples` points on their triangles, each of irradiance Lₑ(x)·weight/N toward a
 //! point just off the triangle, so that the emitter does not shadow its own light.
 //!
-//! In RGB, where batches pay, a whole pixel's shadow rays wait to be answered together
-//! ([`Deferred`], see there); otherwise the shadow rays of one light's samples at one
+//! In RGB, a whole pixel's shadow rays wait to be answered together ([`Deferred`], see
+//! there; not with transmissive shadows); otherwise the shadow rays of one light's samples at one
 //! point leave together ([`ShadowBatch`], Embree's occlusion packets) when they are
 //! enough for the backend to answer them faster
 //! ([`crate::accel::Accel::occlusion_batch_size`]: a full packet of 8 on Embree, never

@@ -67,10 +67,12 @@ mod deferred;
 mod direct;
 mod emitters;
 mod shadow_batch;
+mod wavefront;
 
 use branch::{Branch, Out, Queue, Route, Single, child_seed};
 pub(super) use branch::{Primary, Stacks};
 pub(super) use deferred::Deferred;
+pub(super) use wavefront::Wavefront;
 
 /// The integrator over one scene and its accelerator.
 pub(super) struct Whitted<'a> {
@@ -182,25 +184,24 @@ impl<'a> Whitted<'a> {
         })
     }
 
-    /// Whether the camera samples of pixels of `samples` samples are recorded for the
-    /// pixel's shadow rays to be answered together ([`Deferred`]): where the backend
-    /// answers batches faster and a pixel's first hits give one light a full batch
-    /// (fewer samples paid for the record and gained nothing: the showcase at 4 spp
-    /// took 2.5% longer, and 3.5% less at 16), and not with transmissive shadows, whose
+    /// Whether pixels are traced level by level, their shadow rays answered at the end
+    /// ([`Whitted::pixel`], RGB transport only): not with transmissive shadows, whose
     /// shadow rays follow the glass they meet.
-    pub(super) fn defers_shadows(&self, samples: usize) -> bool {
-        let s = |n: u32| self.light_samples.unwrap_or(n).max(1) as usize;
-        let area = self.scene.lights.iter().filter_map(|l| l.as_area()).map(|a| s(a.samples));
-        let env = self.environment_light.iter().map(|(l, _)| s(l.samples));
-        let mesh = self.mesh_light.iter().map(|(l, _)| s(l.samples));
-        let per_light = area.chain(env).chain(mesh).fold(1, usize::max);
-        !self.transmissive_shadows && samples.saturating_mul(per_light) >= self.accel.occlusion_batch_size()
+    pub(super) fn traces_by_level(&self) -> bool {
+        !self.transmissive_shadows
     }
 
     /// Answers the shadow rays of the pixel recorded in `d`, in batches where the
     /// backend answers them faster.
     pub(super) fn answer<R: Radiance>(&self, d: &mut Deferred<R>, stats: &mut RenderStats) {
         d.answer(self.accel, self.accel.occlusion_batch_size(), stats);
+    }
+
+    /// Reads the triangles of `hits` (see [`Scene::touch`]) before any of them is
+    /// shaded, so that their cache misses overlap instead of waiting one by one.
+    pub(super) fn touch(&self, hits: &[Option<Hit>]) {
+        let touched: f32 = hits.iter().flatten().map(|h| self.scene.touch(h)).sum();
+        std::hint::black_box(touched);
     }
 
     /// Splits dispersive refractions into one ray per wavelength (`true`) or keeps the
@@ -244,10 +245,9 @@ impl<'a> Whitted<'a> {
         Some((t, q))
     }
 
-    /// The radiance arriving along the camera sample `camera` at the wavelengths `wl`.
-    /// `stacks` is scratch space, reused across calls. With `later`, the sample is
-    /// recorded there instead, for its pixel's shadow rays to be answered together
-    /// (RGB only: see [`Deferred`]), and the value returned is meaningless.
+    /// The radiance arriving along the camera sample `camera` at the wavelengths `wl`,
+    /// its tree traced depth first, each shadow ray answered at once. `stacks` is
+    /// scratch space, reused across calls.
     ///
     /// Branches left with one wavelength are traced first, on a stack of their own with
     /// spectra of one slot; their radiance goes to their slot of the sample's.
@@ -256,10 +256,8 @@ impl<'a> Whitted<'a> {
         camera: Primary,
         wl: &R::Wavelengths,
         stacks: &mut Stacks<R>,
-        mut later: Option<&mut Deferred<R>>,
         stats: &mut RenderStats,
     ) -> R {
-        debug_assert!(later.is_none() || (!R::SPLITS && !R::starts_hero(wl)), "deferred only in RGB");
         let Stacks { full, hero } = stacks;
         full.clear();
         hero.clear();
@@ -278,14 +276,7 @@ impl<'a> Whitted<'a> {
             width: camera.cone.width,
             seed: camera.seed,
         };
-        self.shade(
-            (&root, spread),
-            camera.hit,
-            wl,
-            &mut Out::new(&mut l, &mut later),
-            &mut Route { full, single: hero },
-            stats,
-        );
+        self.shade((&root, spread), camera.hit, wl, &mut Out::Now(&mut l), &mut Route { full, single: hero }, stats);
         stats.single_wavelength_rays += hero.len() as u64;
         // The wavelengths of the last slot traced alone.
         let mut single_wl: Option<(u8, _)> = None;
@@ -307,16 +298,12 @@ impl<'a> Whitted<'a> {
                 stats.single_wavelength_rays += stats.total_rays() - rays;
             } else if let Some(branch) = full.pop() {
                 let hit = self.accel.intersect(&branch.ray);
-                let mut out = Out::new(&mut l, &mut later);
-                self.shade((&branch, spread), hit, wl, &mut out, &mut Route { full, single: hero }, stats);
+                self.shade((&branch, spread), hit, wl, &mut Out::Now(&mut l), &mut Route { full, single: hero }, stats);
                 // The rays of branches that went to the one-wavelength stack (it was
                 // empty).
                 stats.single_wavelength_rays += hero.len() as u64;
             } else {
                 stats.dispersed_samples += u64::from(stats.hero_splits > splits);
-                if let Some(d) = later {
-                    d.end_sample();
-                }
                 return l;
             }
         }
