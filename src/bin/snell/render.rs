@@ -31,6 +31,11 @@ pub struct RenderArgs {
     /// Intersect camera rays one by one instead of as Embree packets.
     #[arg(long)]
     no_packets: bool,
+    /// Trace each camera sample's ray tree depth first, every shadow ray on its own,
+    /// instead of a pixel's trees level by level with their shadow rays answered
+    /// together: the same image, bit for bit (to compare the two).
+    #[arg(long)]
+    depth_first: bool,
     /// A bare model's up axis (y, -y, z, -z, x, -x), turned to +Y before it is framed;
     /// default +Y, glTF's convention. Scene files set `up` on each include instead.
     #[arg(long)]
@@ -190,6 +195,7 @@ impl RenderArgs {
             scene: PathBuf::from("showcase"),
             output: PathBuf::from("showcase.png"),
             no_packets: false,
+            depth_first: false,
             up: None,
             environment: None,
             environment_light: None,
@@ -392,6 +398,7 @@ fn render_missing(
         progress: bar.as_ref().map(|(_, p)| Arc::clone(p)),
         cancel: Some(cancel),
         camera_packets: !args.no_packets,
+        by_level: !args.depth_first,
         tiles: Some(todo.into()),
         checkpoint,
         ..RenderOptions::default()
