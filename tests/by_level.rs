@@ -86,3 +86,18 @@ fn transmissive_shadows_and_spectral_transport_stay_depth_first() {
     same_bits("prism", &prism, false);
     assert!(render(&prism, Backend::Bvh, true).stats.wavelengths > 0, "the prism renders spectrally");
 }
+
+#[test]
+fn mesh_bytes_count_indices_positions_and_normals() {
+    // The lecture's checkerboard: 400 quads of 4 corners and 2 triangles, no normals;
+    // its spheres hold no mesh.
+    let spheres = scene_file("lecture-spheres.toml");
+    assert_eq!(spheres.mesh_bytes(), 400 * 2 * 12 + 400 * 4 * 12);
+    // One triangle with shading normals: its indices and three positions and normals.
+    let mut one = spheres.clone();
+    let mesh = snell::geom::TriangleMesh::new(vec![glam::Vec3::X, glam::Vec3::Y, glam::Vec3::Z], vec![[0, 1, 2]]);
+    one.shapes = vec![snell::geom::Shape::Triangles(std::sync::Arc::new(mesh))];
+    one.surfaces =
+        vec![snell::scene::Surface { normals: Some(vec![glam::Vec3::Z; 3]), ..snell::scene::Surface::default() }];
+    assert_eq!(one.mesh_bytes(), 12 + 3 * 12 + 3 * 12);
+}

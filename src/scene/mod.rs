@@ -189,6 +189,24 @@ impl Scene {
         }
     }
 
+    /// The bytes of the triangle meshes' indices, positions and shading normals: what
+    /// [`Scene::surface_point`] reads of them.
+    #[must_use]
+    pub fn mesh_bytes(&self) -> usize {
+        let vec3 = size_of::<Vec3>();
+        let normals = |g: usize| self.surfaces.get(g).and_then(|s| s.normals.as_ref()).map_or(0, Vec::len);
+        self.shapes
+            .iter()
+            .enumerate()
+            .map(|(g, shape)| match shape {
+                Shape::Triangles(m) => {
+                    (m.indices.len() * size_of::<[u32; 3]>()) + (m.positions.len() + normals(g)) * vec3
+                }
+                _ => 0,
+            })
+            .sum()
+    }
+
     /// Reads what [`Scene::surface_point`] will read of `hit`'s triangle (its
     /// indices, then its vertices' positions and normals), returning a sum of them that
     /// means nothing. Done for many hits ahead of shading them, their cache misses

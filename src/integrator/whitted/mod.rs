@@ -108,7 +108,16 @@ pub(super) struct Whitted<'a> {
     /// are at least this many (the backend's [`Accel::occlusion_batch_size`]) and
     /// shadows are not transmissive.
     batch_from: usize,
+    /// The triangles a level of hits lands on are read ahead of shading them
+    /// ([`Whitted::touch`]): only where the meshes outgrow the caches.
+    touch: bool,
 }
+
+/// Mesh data (indices, positions, normals) past which a level's triangles are read
+/// ahead of shading ([`Whitted::touch`]): about a core's L2 cache. Below it they stay
+/// in cache, and reading them ahead only costs instructions (+0.5% on the lecture's
+/// spheres, whose floor is 800 triangles).
+const TOUCH_FROM_BYTES: usize = 1 << 20;
 
 /// A hit being shaded: where it is, how the ray meets it, and the material's model
 /// there (with its textures applied).
@@ -170,6 +179,7 @@ impl<'a> Whitted<'a> {
             textures,
             mesh_light,
             batch_from: if s.transmissive_shadows { usize::MAX } else { accel.occlusion_batch_size() },
+            touch: scene.mesh_bytes() >= TOUCH_FROM_BYTES,
             light_colors: scene.lights.iter().map(|l| LightColor::new(l.illuminant())).collect(),
             environment,
             environment_light,
@@ -200,6 +210,9 @@ impl<'a> Whitted<'a> {
     /// Reads the triangles of `hits` (see [`Scene::touch`]) before any of them is
     /// shaded, so that their cache misses overlap instead of waiting one by one.
     pub(super) fn touch(&self, hits: &[Option<Hit>]) {
+        if !self.touch {
+            return;
+        }
         let touched: f32 = hits.iter().flatten().map(|h| self.scene.touch(h)).sum();
         std::hint::black_box(touched);
     }
