@@ -4,10 +4,11 @@
 //! every level wait in the pixel's record ([`Deferred`]) and are answered at the end.
 //!
 //! What it buys: the hits of a whole level are known before any of them is shaded, so
-//! their triangles are read first, in one pass ([`crate::scene::Scene::touch`]), and
-//! their cache misses overlap instead of stalling the shading one by one. On the
-//! 871k-triangle glass dragon that is 8% of the render (Embree and our BVH alike);
-//! on small scenes, whose meshes stay in cache, it is within ±2% either way.
+//! where the meshes outgrow the caches their triangles are read first, in one pass
+//! ([`Whitted::touch`]), and their cache misses overlap instead of stalling the
+//! shading one by one. On the 871k-triangle glass dragon that is 8% of the render
+//! (Embree and our BVH alike); small scenes, whose meshes stay in cache, gain or lose
+//! 1–3%.
 //!
 //! The images are the same bits as depth first. A branch gives the same hit, children,
 //! seeds and record whatever the order it is shaded in; only the order of the record's
