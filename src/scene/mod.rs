@@ -214,10 +214,10 @@ impl Scene {
     #[inline]
     #[must_use]
     pub fn touch(&self, hit: &Hit) -> f32 {
-        let g = hit.geom_id as usize;
-        let Some(Shape::Triangles(mesh)) = self.shapes.get(g) else { return 0.0 };
+        let Some((g, _)) = self.placement(hit.geom_id) else { return 0.0 };
+        let Some(Shape::Triangles(mesh)) = self.shapes.get(g as usize) else { return 0.0 };
         let Some(idx) = mesh.indices.get(hit.prim_id as usize) else { return 0.0 };
-        let normals = self.surfaces.get(g).and_then(|s| s.normals.as_deref()).unwrap_or_default();
+        let normals = self.surfaces.get(g as usize).and_then(|s| s.normals.as_deref()).unwrap_or_default();
         idx.iter()
             .map(|&k| {
                 let p = mesh.positions.get(k as usize).map_or(0.0, |p| p.x);

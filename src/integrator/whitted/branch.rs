@@ -74,6 +74,23 @@ pub(crate) struct Primary<'r> {
 }
 
 impl<R: Radiance> Branch<R> {
+    /// The root of the camera sample `camera`'s tree: its ray, from the camera, carrying
+    /// every wavelength of `wl` at full weight.
+    #[inline]
+    pub(super) fn root(camera: &Primary, wl: &R::Wavelengths) -> Self {
+        Branch {
+            ray: *camera.ray,
+            from: camera.ray.o,
+            throughput: R::one(wl),
+            media: IorStack::VACUUM,
+            depth: 0,
+            hero: R::starts_hero(wl),
+            slot: 0,
+            width: camera.cone.width,
+            seed: camera.seed,
+        }
+    }
+
     /// The ray's cone, whose spread is the camera sample's `spread`.
     #[inline]
     pub(super) fn cone(&self, spread: f32) -> Cone {

@@ -278,17 +278,7 @@ impl<'a> Whitted<'a> {
         // Every branch's cone has the camera's spread.
         let spread = camera.cone.spread;
         let mut l = R::zero(wl);
-        let root = Branch {
-            ray: *camera.ray,
-            from: camera.ray.o,
-            throughput: R::one(wl),
-            media: IorStack::VACUUM,
-            depth: 0,
-            hero: R::starts_hero(wl),
-            slot: 0,
-            width: camera.cone.width,
-            seed: camera.seed,
-        };
+        let root = Branch::root(&camera, wl);
         self.shade((&root, spread), camera.hit, wl, &mut Out::Now(&mut l), &mut Route { full, single: hero }, stats);
         stats.single_wavelength_rays += hero.len() as u64;
         // The wavelengths of the last slot traced alone.

@@ -17,14 +17,13 @@
 //! once the pixel is done its entries are put back in the order the depth-first stack
 //! visits them: a branch, then its children, the last spawned first.
 
-use super::branch::{Branch, Out, Queue};
+use super::branch::{Branch, Out, Primary, Queue};
 use super::{Deferred, Whitted};
 use crate::accel::Hit;
 use crate::color::Rgb;
 use crate::geom::Ray;
 use crate::integrator::camera::Cone;
 use crate::integrator::stats::RenderStats;
-use crate::shading::IorStack;
 
 /// No entry: the branch added nothing to its sample.
 const NONE: u32 = u32::MAX;
@@ -110,17 +109,7 @@ impl Whitted<'_> {
         w.tree.nodes.resize(rays.len(), Node { entry: NONE, kids: (0, 0) });
         w.next.clear();
         for (k, (ray, hit)) in rays.iter().zip(hits).enumerate() {
-            let root = Branch {
-                ray: *ray,
-                from: ray.o,
-                throughput: Rgb::ONE,
-                media: IorStack::VACUUM,
-                depth: 0,
-                hero: false,
-                slot: 0,
-                width: cone.width,
-                seed: seed(k),
-            };
+            let root = Branch::root(&Primary { ray, hit: *hit, cone, seed: seed(k) }, &());
             self.shade_node((&root, k as u32, spread), *hit, d, (&mut w.tree, &mut w.next), stats);
         }
         while !w.next.is_empty() {
