@@ -320,40 +320,56 @@ impl Bvh {
 
     fn closest_hit_portable(&self, ray: &Ray, out: &mut Option<Hit>) {
         let slab = Slab::new(ray);
-        let wt4 = Watertight4::new(&Watertight::new(ray.o, ray.d));
+        let mut wt4 = None;
         *out = self.closest_with(
             ray,
             #[inline(always)]
             |node, t_max| slab.enter(node, t_max),
             #[inline(always)]
-            |triangles, t_min, t_best| nearest_triangle(&wt4, triangles, t_min, t_best),
+            |triangles, t_min, t_best| {
+                let wt4 = wt4.get_or_insert_with(|| Watertight4::new(&Watertight::new(ray.o, ray.d)));
+                nearest_triangle(wt4, triangles, t_min, t_best)
+            },
         );
     }
 
     fn any_hit_portable(&self, ray: &Ray) -> bool {
         let slab = Slab::new(ray);
-        let wt4 = Watertight4::new(&Watertight::new(ray.o, ray.d));
+        let mut wt4 = None;
         self.any_with(
             ray,
             #[inline(always)]
             |node, t_max| slab.enter(node, t_max),
-            |triangles, t_min, t_max| triangles.iter().any(|b| wt4.block(b, t_min, t_max).mask != 0),
+            |triangles, t_min, t_max| {
+                let wt4 = wt4.get_or_insert_with(|| Watertight4::new(&Watertight::new(ray.o, ray.d)));
+                triangles.iter().any(|b| wt4.block(b, t_min, t_max).mask != 0)
+            },
         )
     }
 
     /// [`Bvh::closest_hit`] with the AVX2 kernels: each node's eight children in one
     /// test, a leaf's triangle blocks two at a time.
+    ///
+    /// The triangle test's per-ray constants (the watertight test's axes, shear and
+    /// origin) are made at the first leaf with triangles, not before the walk: a ray
+    /// that misses every triangle box, or meets only spheres, never pays for them, and
+    /// the walk has eight fewer vectors to keep live. The constants are the same, so are
+    /// the hits. On the lecture's spheres (BVH, 128² at 16 spp) this took the render
+    /// from 1206.7M to 1165.7M instructions (closest hit −14%, any hit −31%).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     fn closest_hit_avx2(&self, ray: &Ray, out: &mut Option<Hit>) {
         let slab = Slab8::new(ray);
-        let wt8 = Watertight8::new(&Watertight::new(ray.o, ray.d));
+        let mut wt8 = None;
         *out = self.closest_with(
             ray,
             #[inline(always)]
             |node, t_max| slab.enter(node, t_max),
             #[inline(always)]
-            |triangles, t_min, t_best| nearest_triangle_avx2::<0>(&wt8, triangles, t_min, t_best),
+            |triangles, t_min, t_best| {
+                let wt8 = wt8.get_or_insert_with(|| Watertight8::new(&Watertight::new(ray.o, ray.d)));
+                nearest_triangle_avx2::<0>(wt8, triangles, t_min, t_best)
+            },
         );
     }
 
@@ -362,13 +378,14 @@ impl Bvh {
     #[target_feature(enable = "avx2,fma")]
     fn any_hit_avx2(&self, ray: &Ray) -> bool {
         let slab = Slab8::new(ray);
-        let wt8 = Watertight8::new(&Watertight::new(ray.o, ray.d));
+        let mut wt8 = None;
         self.any_with(
             ray,
             #[inline(always)]
             |node, t_max| slab.enter(node, t_max),
             #[inline(always)]
             |triangles, t_min, t_max| {
+                let wt8 = wt8.get_or_insert_with(|| Watertight8::new(&Watertight::new(ray.o, ray.d)));
                 triangles.chunks(2).any(|pair| {
                     let hits = wt8.blocks::<1>(&pair[0], &pair[pair.len() - 1], t_min, t_max);
                     hits.mask != 0
@@ -385,7 +402,7 @@ impl Bvh {
         &self,
         ray: &Ray,
         enter: impl Fn(&WideNode, f32) -> (u32, [f32; WIDTH]),
-        triangles: impl Fn(&[Block], f32, &mut f32) -> Option<TriangleHit>,
+        mut triangles: impl FnMut(&[Block], f32, &mut f32) -> Option<TriangleHit>,
     ) -> Option<Hit> {
         let dd = ray.d.dot(ray.d);
         let t_min = ray.t_min;
@@ -398,7 +415,8 @@ impl Bvh {
             &mut t_best,
             #[inline(always)]
             |first, tris, spheres, t_best| {
-                if let Some((i, u, v)) = triangles(tris, t_min, t_best) {
+                // A leaf of spheres only leaves the triangle test unmade.
+                if let Some((i, u, v)) = if tris.is_empty() { None } else { triangles(tris, t_min, t_best) } {
                     best = Some((first + i / LANES, i % LANES, u, v, false));
                 }
                 if let Some((i, lane)) = nearest_sphere(ray, dd, spheres, t_best) {
@@ -417,7 +435,7 @@ impl Bvh {
         &self,
         ray: &Ray,
         enter: impl Fn(&WideNode, f32) -> (u32, [f32; WIDTH]),
-        triangles: impl Fn(&[Block], f32, f32) -> bool,
+        mut triangles: impl FnMut(&[Block], f32, f32) -> bool,
     ) -> bool {
         let dd = ray.d.dot(ray.d);
         let (t_min, t_max) = (ray.t_min, ray.t_max.min(f32::MAX));
@@ -429,7 +447,7 @@ impl Bvh {
             &mut t,
             #[inline(always)]
             |_, tris, spheres, _| {
-                occluded = triangles(tris, t_min, t_max)
+                occluded = (!tris.is_empty() && triangles(tris, t_min, t_max))
                     || spheres.iter().any(|b| {
                         (0..LANES).any(|lane| {
                             let (center, radius) = b.sphere(lane);
