@@ -217,7 +217,7 @@ impl Watertight4 {
 /// `dd = d·d`. Returns the first root with `t_min ≤ t ≤ t_max`: the entry point
 /// from outside, the exit point from inside.
 #[inline]
-pub(super) fn sphere(o: Vec3, d: Vec3, dd: f32, center: Vec3, radius: f32, t_min: f32, t_max: f32) -> Option<f32> {
+pub(crate) fn sphere(o: Vec3, d: Vec3, dd: f32, center: Vec3, radius: f32, t_min: f32, t_max: f32) -> Option<f32> {
     // |f + t·d|² = r² with f = o − center: dd·t² − 2·b·t + c = 0.
     let f = o - center;
     let b = -f.dot(d);

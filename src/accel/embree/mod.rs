@@ -14,13 +14,14 @@
 //! Every device gets `verbose=0` and then `SNELL_EMBREE_CONFIG` ([`Config`]), e.g.
 //! `isa=sse4.2` to run Embree's SSE4.2 kernels on an AVX2 machine.
 
+use std::sync::Arc;
 use std::time::Instant;
 
 use glam::Vec3;
 
 use super::object_range::ObjectRange;
 use super::{Accel, AccelInfo, AccelOptions, Backend, BuildQuality, Hit};
-use crate::geom::{Instance, Ray, Shape, shadow_t_max};
+use crate::geom::{Instance, Ray, Shape, Sphere, shadow_t_max};
 use crate::{Error, Result};
 
 #[allow(
@@ -79,6 +80,8 @@ pub struct EmbreeAccel {
     /// The prototypes' scenes, held for as long as the instances that use them.
     _children: Vec<Scene>,
     device: Device,
+    /// The spheres Embree's user geometries point to: dropped after the scenes.
+    _spheres: Vec<Arc<Vec<Sphere>>>,
     packet_width: usize,
     /// The instances, indexed by `instID[0] − first_instance`.
     instances: Vec<Instance>,
@@ -149,6 +152,13 @@ impl EmbreeAccel {
             scene,
             _children: children,
             device,
+            _spheres: shapes
+                .iter()
+                .filter_map(|s| match s {
+                    Shape::Spheres(s) => Some(Arc::clone(s)),
+                    Shape::Triangles(_) => None,
+                })
+                .collect(),
             packet_width,
             instances: instances.to_vec(),
             object_range: ObjectRange::of(instances),
@@ -265,9 +275,7 @@ fn attach(device: &Device, scene: &Scene, id: u32, shape: &Shape, quality: sys::
             let valid = (0..mesh.len()).filter(|&i| mesh.is_valid_triangle(i)).count();
             (sys::RTC_GEOMETRY_TYPE_TRIANGLE, valid)
         }
-        Shape::Spheres(spheres) => {
-            (sys::RTC_GEOMETRY_TYPE_SPHERE_POINT, spheres.iter().filter(|s| s.is_valid()).count())
-        }
+        Shape::Spheres(spheres) => (sys::RTC_GEOMETRY_TYPE_USER, spheres.iter().filter(|s| s.is_valid()).count()),
     };
     if valid == 0 {
         return Ok(0);
@@ -303,18 +311,7 @@ fn attach(device: &Device, scene: &Scene, id: u32, shape: &Shape, quality: sys::
                     *dst = if mesh.is_valid_triangle(i) { *tri } else { [collapsed; 3] };
                 }
             }
-            Shape::Spheres(spheres) => {
-                let verts = new_buffer::<[f32; 4]>(
-                    device,
-                    geom,
-                    sys::RTC_BUFFER_TYPE_VERTEX,
-                    sys::RTC_FORMAT_FLOAT4,
-                    spheres.len(),
-                )?;
-                for (dst, s) in verts.iter_mut().zip(spheres.iter()) {
-                    *dst = if s.is_valid() { [s.center.x, s.center.y, s.center.z, s.radius] } else { [f32::NAN; 4] };
-                }
-            }
+            Shape::Spheres(spheres) => user_spheres::set_up(geom, spheres),
         }
         Ok(())
     };
@@ -514,6 +511,7 @@ impl EmbreeAccel {
 mod packet;
 #[cfg(any(test, feature = "testing"))]
 pub mod raw;
+mod user_spheres;
 
 impl EmbreeAccel {
     /// Whether `ray` may be passed to Embree: valid ([`Ray::is_valid`]) and, with

@@ -184,3 +184,67 @@ fn errors_become_rust_errors() {
     }
     assert!(device.check("after").is_ok(), "an error is reported once");
 }
+
+/// Spheres (some invalid) among which random rays start outside, inside and on them.
+fn sphere_field() -> (Vec<Shape>, Vec<Ray>) {
+    let mut rng = crate::geom::SplitMix64(5);
+    let mut spheres: Vec<Sphere> = (0..300)
+        .map(|_| Sphere {
+            center: Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 8.0,
+            radius: 0.05 + 0.5 * rng.next_f32(),
+        })
+        .collect();
+    // Invalid ones keep their places (and the valid ones their ids).
+    spheres[3].center.x = f32::NAN;
+    spheres[10].radius = 0.0;
+    spheres[11].radius = -1.0;
+    spheres[12].radius = f32::INFINITY;
+    let rays = (0..20_000)
+        .map(|k| {
+            let d = rng.unit_vector();
+            let o = match k % 3 {
+                // Inside or on a sphere: refracted and exiting rays.
+                0 => {
+                    let s = spheres[(k / 3) % spheres.len()];
+                    s.center + d * (s.radius * rng.next_f32())
+                }
+                _ => Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 12.0 - 2.0,
+            };
+            let t_max = if k % 5 == 0 { 3.0 * rng.next_f32() } else { f32::INFINITY };
+            Ray::with_range(o, d * (0.5 + rng.next_f32()), 0.0, t_max)
+        })
+        .collect();
+    (vec![Shape::Spheres(Arc::new(spheres))], rays)
+}
+
+#[test]
+fn user_geometry_spheres_hit_as_our_bvh_does_bit_for_bit() {
+    // Embree's spheres run our BVH's sphere test in its callbacks, so both backends
+    // give the same t, normal and ids, to the bit, through single rays, every packet
+    // width and occlusion.
+    let (shapes, rays) = sphere_field();
+    let bvh = crate::accel::bvh::Bvh::build(&shapes, &Default::default());
+    let bits = |h: &Option<Hit>| h.map(|h| (h.t.to_bits(), h.ng.to_array().map(f32::to_bits), h.geom_id, h.prim_id));
+    let mut hits = 0;
+    for width in [1, 4, 8, 16] {
+        let options = AccelOptions { packet_width: Some(width), ..AccelOptions::default() };
+        let Ok(embree) = EmbreeAccel::build(&shapes, &options) else { continue };
+        assert_eq!(embree.info().primitives, 296, "the four invalid spheres are left out");
+        let mut batch = vec![None; rays.len()];
+        embree.intersect_batch(&rays, &mut batch);
+        let mut occluded = vec![false; rays.len()];
+        embree.occluded_batch(&rays, &mut occluded);
+        for (i, ray) in rays.iter().enumerate() {
+            let want = bvh.intersect(ray);
+            assert_eq!(bits(&embree.intersect(ray)), bits(&want), "width {width}, ray {i}: {ray:?}");
+            assert_eq!(bits(&batch[i]), bits(&want), "batch of width {width}, ray {i}: {ray:?}");
+            assert_eq!(embree.occluded(ray), bvh.occluded(ray), "width {width}, ray {i}: {ray:?}");
+            assert_eq!(occluded[i], bvh.occluded(ray), "batch of width {width}, ray {i}: {ray:?}");
+            if let Some(h) = want {
+                hits += 1;
+                assert!(![3, 10, 11, 12].contains(&h.prim_id), "an invalid sphere hit: {h:?}");
+            }
+        }
+    }
+    assert!(hits > 4 * 8000, "{hits} hits over the four widths");
+}
