@@ -246,5 +246,13 @@ pub(crate) fn sphere(o: Vec3, d: Vec3, dd: f32, center: Vec3, radius: f32, t_min
 /// the center (`o − center + t·d`) to keep precision for small, distant spheres.
 #[inline]
 pub(super) fn sphere_normal(o: Vec3, d: Vec3, t: f32, center: Vec3) -> Vec3 {
-    ((o - center) + t * d).normalize_or_zero()
+    sphere_offset(o, d, t, center).normalize_or_zero()
+}
+
+/// The hit `o + t·d` relative to the sphere's center, `(o − center) + t·d`: the
+/// unnormalized normal of [`sphere_normal`], which Embree's user-geometry spheres
+/// report (and the wrapper normalizes), so that both backends give the same bits.
+#[inline]
+pub(crate) fn sphere_offset(o: Vec3, d: Vec3, t: f32, center: Vec3) -> Vec3 {
+    (o - center) + t * d
 }

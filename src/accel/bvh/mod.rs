@@ -66,9 +66,10 @@ mod validate;
 mod wide;
 
 pub use builder::MAX_BINS;
-/// The sphere test of our BVH's leaves, which Embree's user-geometry spheres call too.
+/// The sphere test of our BVH's leaves and its hit's unnormalized normal, which
+/// Embree's user-geometry spheres call too.
 #[cfg(feature = "embree")]
-pub(crate) use intersect::sphere as sphere_hit;
+pub(crate) use intersect::{sphere as sphere_hit, sphere_offset};
 pub(crate) use node::{Block, LANES, WIDTH, WideNode};
 pub use packet::PACKET;
 pub use spatial::SpatialSplits;

@@ -20,7 +20,7 @@ use std::sync::Arc;
 use glam::Vec3;
 
 use super::sys;
-use crate::accel::bvh::sphere_hit;
+use crate::accel::bvh::{sphere_hit, sphere_offset};
 use crate::geom::Sphere;
 
 /// Float index of each field in an `RTCRayHitN` (times `N`, plus the lane).
@@ -90,20 +90,34 @@ unsafe extern "C" fn bounds(args: *const sys::RTCBoundsFunctionArguments) {
     unsafe { args.bounds_o.write(out) };
 }
 
-/// Lane `lane`'s origin, direction and range `[tnear, tfar]` in the ray fields at `f`.
+/// Calls `hit(lane, o, d, t)` for each active lane of the `n`-lane ray fields at `f`
+/// whose range `[tnear, tfar]` meets sphere `s`, with its origin, direction and the
+/// sphere test's root: the loop both callbacks share.
 ///
 /// # Safety
-/// `f` must point to an `RTCRayN` of `n` lanes, `lane < n`.
+/// `valid` must hold `n` ints and `f` point to an `RTCRayN` of `n` lanes (the ray
+/// part of an `RTCRayHitN` too).
 #[inline(always)]
-unsafe fn lane_ray(f: *const f32, n: usize, lane: usize) -> (Vec3, Vec3, f32, f32) {
-    // SAFETY: by the caller, every field index below is within the `12·n` floats.
-    let get = |k: usize| unsafe { f.add(k * n + lane).read() };
-    (
-        Vec3::new(get(ORG), get(ORG + 1), get(ORG + 2)),
-        Vec3::new(get(DIR), get(DIR + 1), get(DIR + 2)),
-        get(TNEAR),
-        get(TFAR),
-    )
+unsafe fn each_hit(
+    valid: *const i32,
+    f: *const f32,
+    n: usize,
+    s: &Sphere,
+    mut hit: impl FnMut(usize, Vec3, Vec3, f32),
+) {
+    for lane in 0..n {
+        // SAFETY: by the caller, `valid` has `n` entries; −1 marks an active lane.
+        if unsafe { valid.add(lane).read() } != -1 {
+            continue;
+        }
+        // SAFETY: by the caller, every field index below is within the `12·n` floats.
+        let get = |k: usize| unsafe { f.add(k * n + lane).read() };
+        let o = Vec3::new(get(ORG), get(ORG + 1), get(ORG + 2));
+        let d = Vec3::new(get(DIR), get(DIR + 1), get(DIR + 2));
+        if let Some(t) = sphere_hit(o, d, d.dot(d), s.center, s.radius, get(TNEAR), get(TFAR)) {
+            hit(lane, o, d, t);
+        }
+    }
 }
 
 /// Embree's intersect callback: the sphere's first root within each active lane's
@@ -119,15 +133,8 @@ unsafe extern "C" fn intersect(args: *const sys::RTCIntersectFunctionNArguments)
     let f = args.rayhit.cast::<f32>();
     // SAFETY: `context` is live for the call.
     let inst = unsafe { (*args.context).instID[0] };
-    for lane in 0..n {
-        // SAFETY: `valid` has `n` entries; −1 marks an active lane.
-        if unsafe { args.valid.add(lane).read() } != -1 {
-            continue;
-        }
-        // SAFETY: `f` is the `RTCRayHitN` of `n` lanes (its ray part first).
-        let (o, d, t_min, t_max) = unsafe { lane_ray(f, n, lane) };
-        let Some(t) = sphere_hit(o, d, d.dot(d), s.center, s.radius, t_min, t_max) else { continue };
-        let ng = (o - s.center) + t * d;
+    let write = |lane: usize, o: Vec3, d: Vec3, t: f32| {
+        let ng = sphere_offset(o, d, t, s.center);
         let put = |k: usize, x: f32| {
             // SAFETY: every index is within the `20·n` floats of the `RTCRayHitN`.
             unsafe { f.add(k * n + lane).write(x) }
@@ -141,7 +148,9 @@ unsafe extern "C" fn intersect(args: *const sys::RTCIntersectFunctionNArguments)
         put(PRIM_ID, f32::from_bits(args.primID));
         put(GEOM_ID, f32::from_bits(args.geomID));
         put(INST_ID, f32::from_bits(inst));
-    }
+    };
+    // SAFETY: `valid` and `rayhit` are as `each_hit` needs (the ray part comes first).
+    unsafe { each_hit(args.valid, f, n, &s, write) };
 }
 
 /// Embree's occluded callback: an active lane whose range meets the sphere is marked
@@ -153,16 +162,10 @@ unsafe extern "C" fn occluded(args: *const sys::RTCOccludedFunctionNArguments) {
     let Some(s) = (unsafe { sphere(args.geometryUserPtr, args.primID) }) else { return };
     let n = args.N as usize;
     let f = args.ray.cast::<f32>();
-    for lane in 0..n {
-        // SAFETY: `valid` has `n` entries.
-        if unsafe { args.valid.add(lane).read() } != -1 {
-            continue;
-        }
-        // SAFETY: `f` is the `RTCRayN` of `n` lanes.
-        let (o, d, t_min, t_max) = unsafe { lane_ray(f, n, lane) };
-        if sphere_hit(o, d, d.dot(d), s.center, s.radius, t_min, t_max).is_some() {
-            // SAFETY: `tfar` of lane `lane` is within the ray's floats.
-            unsafe { f.add(TFAR * n + lane).write(f32::NEG_INFINITY) };
-        }
-    }
+    let block = |lane: usize, _: Vec3, _: Vec3, _: f32| {
+        // SAFETY: `tfar` of lane `lane` is within the ray's floats.
+        unsafe { f.add(TFAR * n + lane).write(f32::NEG_INFINITY) };
+    };
+    // SAFETY: `valid` and `ray` are as `each_hit` needs.
+    unsafe { each_hit(args.valid, f, n, &s, block) };
 }
