@@ -90,9 +90,12 @@ unsafe extern "C" fn bounds(args: *const sys::RTCBoundsFunctionArguments) {
     unsafe { args.bounds_o.write(out) };
 }
 
-/// Calls `hit(lane, o, d, t)` for each active lane of the `n`-lane ray fields at `f`
+/// Calls `hit(lane, n, o, d, t)` for each active lane of the `n`-lane ray fields at `f`
 /// whose range `[tnear, tfar]` meets sphere `s`, with its origin, direction and the
-/// sphere test's root: the loop both callbacks share.
+/// sphere test's root: the loop both callbacks share. Each packet width Embree uses
+/// (1, 4, 8, 16) gets its own copy of the loop, with `n` a constant: with `n` known
+/// only at run time, a single ray's callback ran 230 instructions, most of them
+/// indexing and the loop (lecture spheres, 128² at 16 spp).
 ///
 /// # Safety
 /// `valid` must hold `n` ints and `f` point to an `RTCRayN` of `n` lanes (the ray
@@ -103,7 +106,31 @@ unsafe fn each_hit(
     f: *const f32,
     n: usize,
     s: &Sphere,
-    mut hit: impl FnMut(usize, Vec3, Vec3, f32),
+    mut hit: impl FnMut(usize, usize, Vec3, Vec3, f32),
+) {
+    // SAFETY: passed on from the caller, each arm with the same `n`.
+    unsafe {
+        match n {
+            1 => lanes(valid, f, 1, s, &mut hit),
+            4 => lanes(valid, f, 4, s, &mut hit),
+            8 => lanes(valid, f, 8, s, &mut hit),
+            16 => lanes(valid, f, 16, s, &mut hit),
+            _ => lanes(valid, f, n, s, &mut hit),
+        }
+    }
+}
+
+/// [`each_hit`]'s loop, inlined into each of its arms.
+///
+/// # Safety
+/// As for [`each_hit`].
+#[inline(always)]
+unsafe fn lanes(
+    valid: *const i32,
+    f: *const f32,
+    n: usize,
+    s: &Sphere,
+    hit: &mut impl FnMut(usize, usize, Vec3, Vec3, f32),
 ) {
     for lane in 0..n {
         // SAFETY: by the caller, `valid` has `n` entries; −1 marks an active lane.
@@ -115,7 +142,7 @@ unsafe fn each_hit(
         let o = Vec3::new(get(ORG), get(ORG + 1), get(ORG + 2));
         let d = Vec3::new(get(DIR), get(DIR + 1), get(DIR + 2));
         if let Some(t) = sphere_hit(o, d, d.dot(d), s.center, s.radius, get(TNEAR), get(TFAR)) {
-            hit(lane, o, d, t);
+            hit(lane, n, o, d, t);
         }
     }
 }
@@ -133,7 +160,7 @@ unsafe extern "C" fn intersect(args: *const sys::RTCIntersectFunctionNArguments)
     let f = args.rayhit.cast::<f32>();
     // SAFETY: `context` is live for the call.
     let inst = unsafe { (*args.context).instID[0] };
-    let write = |lane: usize, o: Vec3, d: Vec3, t: f32| {
+    let write = |lane: usize, n: usize, o: Vec3, d: Vec3, t: f32| {
         let ng = sphere_offset(o, d, t, s.center);
         let put = |k: usize, x: f32| {
             // SAFETY: every index is within the `20·n` floats of the `RTCRayHitN`.
@@ -162,7 +189,7 @@ unsafe extern "C" fn occluded(args: *const sys::RTCOccludedFunctionNArguments) {
     let Some(s) = (unsafe { sphere(args.geometryUserPtr, args.primID) }) else { return };
     let n = args.N as usize;
     let f = args.ray.cast::<f32>();
-    let block = |lane: usize, _: Vec3, _: Vec3, _: f32| {
+    let block = |lane: usize, n: usize, _: Vec3, _: Vec3, _: f32| {
         // SAFETY: `tfar` of lane `lane` is within the ray's floats.
         unsafe { f.add(TFAR * n + lane).write(f32::NEG_INFINITY) };
     };
