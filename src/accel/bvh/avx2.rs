@@ -134,20 +134,34 @@ pub(super) struct SlabPacket8 {
 
 impl SlabPacket8 {
     /// The constants of `ray(0)`, …, `ray(7)`.
+    ///
+    /// Gathered into plain arrays first, then loaded: built through `&dyn Fn` per
+    /// lane, this took 2,250 instructions a packet whenever it was not inlined.
     #[target_feature(enable = "avx2,fma")]
+    #[inline]
     pub(super) fn new<'a>(ray: impl Fn(usize) -> &'a Ray) -> Self {
-        let inv: [[f32; 3]; 8] = std::array::from_fn(|i| ray(i).d.recip().to_array());
         let (sn, sf) = SLAB_SCALE;
-        let axis = |f: &dyn Fn(usize) -> f32| from_lanes(&std::array::from_fn(f));
-        let neg: [__m256; 3] =
-            std::array::from_fn(|a| _mm256_cmp_ps::<_CMP_LT_OQ>(axis(&|i| inv[i][a]), _mm256_setzero_ps()));
+        let (mut o, mut inv, mut near, mut far) = ([[0.0; 8]; 3], [[0.0; 8]; 3], [[0.0; 8]; 3], [[0.0; 8]; 3]);
+        let mut t_min = [0.0; 8];
+        for i in 0..8 {
+            let r = ray(i);
+            let d = r.d.recip();
+            for a in 0..3 {
+                o[a][i] = r.o[a];
+                inv[a][i] = d[a];
+                near[a][i] = d[a] * sn;
+                far[a][i] = d[a] * sf;
+            }
+            t_min[i] = r.t_min;
+        }
+        let neg: [__m256; 3] = inv.map(|x| _mm256_cmp_ps::<_CMP_LT_OQ>(from_lanes(&x), _mm256_setzero_ps()));
         SlabPacket8 {
-            o: std::array::from_fn(|a| axis(&|i| ray(i).o[a])),
-            inv_near: std::array::from_fn(|a| axis(&|i| inv[i][a] * sn)),
-            inv_far: std::array::from_fn(|a| axis(&|i| inv[i][a] * sf)),
+            o: o.map(|x| from_lanes(&x)),
+            inv_near: near.map(|x| from_lanes(&x)),
+            inv_far: far.map(|x| from_lanes(&x)),
             neg,
             signs: neg.map(|n| _mm256_movemask_ps(n) as u32),
-            t_min: axis(&|i| ray(i).t_min),
+            t_min: from_lanes(&t_min),
         }
     }
 

@@ -320,9 +320,7 @@ impl Accel for Bvh {
                 self.closest_hit_packet(rays, hits);
             }
         } else {
-            for (ray, hit) in rays.iter().zip(hits) {
-                self.closest_hit_into(ray, hit);
-            }
+            self.closest_hit_each(rays, hits);
         }
     }
 

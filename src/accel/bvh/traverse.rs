@@ -153,6 +153,30 @@ pub(super) const SLAB_SCALE: (f32, f32) = (1.0 - 2.0 * gamma(4), 1.0 + 2.0 * gam
 /// would overflow it starts over with a [`STACK`]-long one.
 const SHORT_STACK: usize = 32;
 
+/// The short stack of a single ray's walk.
+pub(super) type ShortStack = [Entry; SHORT_STACK];
+
+/// An empty short stack, to be zeroed into place (a stack kept inside [`Walker`] was
+/// zeroed by a call to `memset`, 20 instructions more per ray).
+pub(super) const SHORT: ShortStack = [(0, 0, 0.0); SHORT_STACK];
+
+/// What a single ray's walk needs besides the ray: the tree's arrays, viewed once (each
+/// view of the huge-page arrays checks their layout), and a short stack, zeroed once.
+/// A batch of rays shares one.
+pub(super) struct Walker<'a> {
+    nodes: &'a [WideNode],
+    blocks: &'a [Block],
+    short: &'a mut ShortStack,
+}
+
+impl Bvh {
+    /// A walker over this tree's arrays with the stack `short`.
+    #[inline]
+    pub(super) fn walker<'a>(&'a self, short: &'a mut ShortStack) -> Walker<'a> {
+        Walker { nodes: &self.nodes, blocks: &self.blocks, short }
+    }
+}
+
 #[cfg(test)]
 thread_local! {
     /// Traversals on this thread that overflowed the short stack and started over.
@@ -301,7 +325,29 @@ impl Bvh {
             // `Bvh::set_kernel`), and `Avx2` is supported when the CPU has AVX2 and FMA.
             return unsafe { self.closest_hit_avx2(ray, out) };
         }
-        self.closest_hit_portable(ray, out);
+        let mut short = SHORT;
+        self.closest_hit_portable(&mut self.walker(&mut short), ray, out);
+    }
+
+    /// [`Bvh::closest_hit_into`] for each of `rays` into `hits`, one ray after the
+    /// other with one [`Walker`]: the arrays viewed and the short stack zeroed once for
+    /// all of them, and the kernel chosen once. The same hits.
+    #[allow(unsafe_code)] // calling the AVX2 kernel, on a CPU that has it
+    pub(super) fn closest_hit_each(&self, rays: &[Ray], hits: &mut [Option<Hit>]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.kernel == Kernel::Avx2 {
+            // SAFETY: as in `closest_hit_into`: the CPU has AVX2 and FMA.
+            return unsafe { self.closest_each_avx2(rays, hits) };
+        }
+        let mut short = SHORT;
+        let mut walker = self.walker(&mut short);
+        for (ray, hit) in rays.iter().zip(hits) {
+            if !ray.is_valid() || self.primitives == 0 {
+                *hit = None;
+            } else {
+                self.closest_hit_portable(&mut walker, ray, hit);
+            }
+        }
     }
 
     /// True when anything lies along `ray` (see [`crate::accel::Accel::occluded`]).
@@ -315,13 +361,18 @@ impl Bvh {
             // SAFETY: as in `closest_hit`: the CPU has AVX2 and FMA.
             return unsafe { self.any_hit_avx2(ray) };
         }
-        self.any_hit_portable(ray)
+        let mut short = SHORT;
+        self.any_hit_portable(&mut self.walker(&mut short), ray)
     }
 
-    fn closest_hit_portable(&self, ray: &Ray, out: &mut Option<Hit>) {
+    // Out of line: inlined, its stack frame made every ray's dispatch save and restore
+    // six registers, the AVX2 kernel's rays too.
+    #[inline(never)]
+    fn closest_hit_portable(&self, walker: &mut Walker<'_>, ray: &Ray, out: &mut Option<Hit>) {
         let slab = Slab::new(ray);
         let mut wt4 = None;
-        *out = self.closest_with(
+        *out = Self::closest_with(
+            walker,
             ray,
             #[inline(always)]
             |node, t_max| slab.enter(node, t_max),
@@ -333,10 +384,14 @@ impl Bvh {
         );
     }
 
-    fn any_hit_portable(&self, ray: &Ray) -> bool {
+    // Out of line: inlined, its stack frame made every ray's dispatch save and restore
+    // six registers, the AVX2 kernel's rays too.
+    #[inline(never)]
+    fn any_hit_portable(&self, walker: &mut Walker<'_>, ray: &Ray) -> bool {
         let slab = Slab::new(ray);
         let mut wt4 = None;
-        self.any_with(
+        Self::any_with(
+            walker,
             ray,
             #[inline(always)]
             |node, t_max| slab.enter(node, t_max),
@@ -356,19 +411,46 @@ impl Bvh {
     /// the walk has eight fewer vectors to keep live. The constants are the same, so are
     /// the hits. On the lecture's spheres (BVH, 128² at 16 spp) this took the render
     /// from 1206.7M to 1165.7M instructions (closest hit −14%, any hit −31%).
+    /// The short stack is zeroed here, with AVX2's stores: zeroed by the caller, which
+    /// has no AVX2, it took a call to `memset`.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     fn closest_hit_avx2(&self, ray: &Ray, out: &mut Option<Hit>) {
+        let mut short = SHORT;
+        self.closest_avx2_with::<0>(&mut self.walker(&mut short), ray, out);
+    }
+
+    /// [`Bvh::closest_hit_each`] with the AVX2 kernels, the ray's kernel inlined.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn closest_each_avx2(&self, rays: &[Ray], hits: &mut [Option<Hit>]) {
+        let mut short = SHORT;
+        let mut walker = self.walker(&mut short);
+        for (ray, hit) in rays.iter().zip(hits) {
+            if !ray.is_valid() || self.primitives == 0 {
+                *hit = None;
+            } else {
+                self.closest_avx2_with::<4>(&mut walker, ray, hit);
+            }
+        }
+    }
+
+    /// [`Bvh::closest_hit_avx2`] with `walker` (`CALLER` as in [`Watertight8::blocks`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn closest_avx2_with<const CALLER: u8>(&self, walker: &mut Walker<'_>, ray: &Ray, out: &mut Option<Hit>) {
         let slab = Slab8::new(ray);
         let mut wt8 = None;
-        *out = self.closest_with(
+        *out = Self::closest_with(
+            walker,
             ray,
             #[inline(always)]
             |node, t_max| slab.enter(node, t_max),
             #[inline(always)]
             |triangles, t_min, t_best| {
                 let wt8 = wt8.get_or_insert_with(|| Watertight8::new(&Watertight::new(ray.o, ray.d)));
-                nearest_triangle_avx2::<0>(wt8, triangles, t_min, t_best)
+                nearest_triangle_avx2::<CALLER>(wt8, triangles, t_min, t_best)
             },
         );
     }
@@ -377,9 +459,11 @@ impl Bvh {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     fn any_hit_avx2(&self, ray: &Ray) -> bool {
+        let mut short = SHORT;
         let slab = Slab8::new(ray);
         let mut wt8 = None;
-        self.any_with(
+        Self::any_with(
+            &mut self.walker(&mut short),
             ray,
             #[inline(always)]
             |node, t_max| slab.enter(node, t_max),
@@ -399,7 +483,7 @@ impl Bvh {
     /// (which shortens `t_best` to its nearest hit).
     #[inline(always)]
     fn closest_with(
-        &self,
+        walker: &mut Walker<'_>,
         ray: &Ray,
         enter: impl Fn(&WideNode, f32) -> (u32, [f32; WIDTH]),
         mut triangles: impl FnMut(&[Block], f32, &mut f32) -> Option<TriangleHit>,
@@ -408,9 +492,9 @@ impl Bvh {
         let t_min = ray.t_min;
         let mut t_best = ray.t_max.min(f32::MAX);
         let mut best: Option<Found> = None;
-        let blocks: &[Block] = &self.blocks;
-        self.walk::<true>(
-            blocks,
+        let blocks = walker.blocks;
+        Self::walk::<true>(
+            walker,
             enter,
             &mut t_best,
             #[inline(always)]
@@ -432,7 +516,7 @@ impl Bvh {
     /// and `triangles(blocks, t_min, t_max)` as a leaf's triangle test.
     #[inline(always)]
     fn any_with(
-        &self,
+        walker: &mut Walker<'_>,
         ray: &Ray,
         enter: impl Fn(&WideNode, f32) -> (u32, [f32; WIDTH]),
         mut triangles: impl FnMut(&[Block], f32, f32) -> bool,
@@ -441,8 +525,8 @@ impl Bvh {
         let (t_min, t_max) = (ray.t_min, ray.t_max.min(f32::MAX));
         let mut occluded = false;
         let mut t = t_max;
-        self.walk::<false>(
-            &self.blocks,
+        Self::walk::<false>(
+            walker,
             enter,
             &mut t,
             #[inline(always)]
@@ -462,33 +546,30 @@ impl Bvh {
 
     /// Visits the leaves that the ray may hit within `[t_min, *t_max]`, calling
     /// `leaf(first, triangles, spheres, t_max)` with the leaf's first block index and
-    /// its triangle and sphere blocks (from `blocks`, the tree's, which the caller
-    /// views once per ray); the callback shortens `*t_max` as it finds
-    /// hits and returns true to stop. `ORDERED` visits nearer children first.
+    /// its triangle and sphere blocks (from the walker's blocks); the callback shortens
+    /// `*t_max` as it finds hits and returns true to stop. `ORDERED` visits nearer
+    /// children first.
     #[inline(always)]
     fn walk<const ORDERED: bool>(
-        &self,
-        blocks: &[Block],
+        walker: &mut Walker<'_>,
         enter: impl Fn(&WideNode, f32) -> (u32, [f32; WIDTH]),
         t_max: &mut f32,
         mut leaf: impl FnMut(usize, &[Block], &[Block], &mut f32) -> bool,
     ) {
-        // The arrays once per ray: each view of them checks its layout.
-        let nodes: &[WideNode] = &self.nodes;
+        let (nodes, blocks) = (walker.nodes, walker.blocks);
         if nodes.is_empty() {
             return;
         }
-        // A short stack on the thread's stack, zeroed per ray (which costs as much as
-        // a good part of a coherent ray's traversal), enough for nearly every ray. A
-        // ray that would overflow it starts over with one that any tree fits,
-        // keeping what it found: a closest hit's range stays shortened (its leaves
-        // test again, finding the same hits, none nearer), and an occlusion ray that
-        // starts over has found nothing. One call of `walk_in`, so that the traversal
-        // and its leaf test are compiled once (and inline).
-        let mut short = [(0, 0, 0.0); SHORT_STACK];
+        // The walker's short stack, enough for nearly every ray (whatever a previous
+        // ray left in it is written over before it is read). A ray that would overflow
+        // it starts over with one that any tree fits, keeping what it found: a closest
+        // hit's range stays shortened (its leaves test again, finding the same hits,
+        // none nearer), and an occlusion ray that starts over has found nothing. One
+        // call of `walk_in`, so that the traversal and its leaf test are compiled once
+        // (and inline).
         let mut long: Vec<Entry> = Vec::new();
         loop {
-            let stack: &mut [Entry] = if long.is_empty() { &mut short } else { &mut long };
+            let stack: &mut [Entry] = if long.is_empty() { walker.short } else { &mut long };
             if Self::walk_in::<ORDERED>(nodes, blocks, stack, &enter, t_max, &mut leaf) {
                 return;
             }
