@@ -120,3 +120,70 @@ fn incoherent_batches_that_overflow_the_short_stack_agree() {
     let occluded = single.iter().filter(|&&o| o).count();
     assert!(occluded > rays.len() / 10 && occluded < rays.len() - rays.len() / 10, "{occluded} of {}", rays.len());
 }
+
+/// `a` and `b` the same hit to the bit, or both misses.
+fn same_bits(a: &Option<crate::geom::Hit>, b: &Option<crate::geom::Hit>) -> bool {
+    match (a, b) {
+        (None, None) => true,
+        (Some(a), Some(b)) => {
+            let bits = |h: &crate::geom::Hit| {
+                ([h.t, h.u, h.v, h.ng.x, h.ng.y, h.ng.z].map(f32::to_bits), h.geom_id, h.prim_id)
+            };
+            bits(a) == bits(b)
+        }
+        _ => false,
+    }
+}
+
+/// A batch of single rays (`intersect_batch` without packets: one walker for all the
+/// rays) gives `intersect`'s hits to the bit, with both kernels: with invalid rays among
+/// valid ones, after rays that overflowed the short stack and started over (the next
+/// ray reuses the stack), and on an empty tree.
+#[test]
+fn single_ray_batches_give_the_bits_of_intersect() {
+    let (shapes, bounds) = mixed_scene();
+    // Rays along a stack of triangles overflow the short stack; between them, rays
+    // beside the stack that do not.
+    let overflow = vec![super::tests_random::triangle_stack(5_000)];
+    let mut rng = crate::geom::SplitMix64(7);
+    let along = super::tests_random::rays_along_stack((0..100).map(|_| (rng.next_f32() - 0.5, rng.next_f32() - 0.5)));
+    let dense: Vec<Ray> = along
+        .iter()
+        .flat_map(|r| [*r, Ray::new(Vec3::new(3.0, 0.0, 0.5), Vec3::new(-1.0, 0.1 * rng.next_f32(), 0.0))])
+        .collect();
+    let cases = [
+        (Bvh::build(&shapes, &BvhOptions::default()), None),
+        (Bvh::build(&overflow, &BvhOptions { max_leaf_size: 1, ..BvhOptions::default() }), Some(dense)),
+        (Bvh::build(&[], &BvhOptions::default()), None),
+    ];
+    for (mut bvh, given) in cases {
+        bvh.set_packets(false);
+        let rays = given.unwrap_or_else(|| {
+            let mut rays = rays(&bvh, &bounds);
+            rays.extend(workload::primary_rays(&bounds, 32, 32));
+            rays
+        });
+        for kernel in [Kernel::Portable, Kernel::Avx2] {
+            if !bvh.set_kernel(kernel) {
+                eprintln!("NOTICE: no {kernel:?} on this CPU");
+                continue;
+            }
+            super::traverse::RESTARTS.with(|r| r.set(0));
+            let single: Vec<_> = rays.iter().map(|r| bvh.intersect(r)).collect();
+            let restarts = super::traverse::RESTARTS.with(std::cell::Cell::get);
+            let mut batch = vec![None; rays.len()];
+            bvh.intersect_batch(&rays, &mut batch);
+            for (k, s) in single.iter().enumerate() {
+                assert!(same_bits(&batch[k], s), "{kernel:?}, ray {k} {:?}: {:?} vs {s:?}", rays[k], batch[k]);
+            }
+            let hits = single.iter().filter(|h| h.is_some()).count();
+            eprintln!("{kernel:?}: {hits} of {} rays hit, {restarts} restarts", rays.len());
+            if bvh.primitives > 0 {
+                assert!(hits > rays.len() / 10, "{hits} of {}", rays.len());
+            }
+            if rays.len() == 400 {
+                assert!(restarts > 0, "{kernel:?}: no ray overflowed the short stack");
+            }
+        }
+    }
+}
