@@ -34,7 +34,7 @@
 //!   order of the packet's nearest entry and carry the mask of the rays that entered
 //!   them, and each ray runs the single-ray leaf tests; the hits are
 //!   [`Accel::intersect`]'s. On with [`Bvh::set_packets`] (`packet_width: Some(w)`,
-//!   w > 1); off by default, as on the dragon's camera rays they trace at 0.97–0.99
+//!   w > 1); off by default, as on the dragon's camera rays they trace at 0.71–0.95
 //!   the rate of single rays (`snell bench`: `bvh-packets` against `bvh`).
 //! * Primitives: the watertight ray/triangle test (S. Woop, C. Benthin, I. Wald,
 //!   "Watertight Ray/Triangle Intersection", JCGT 2(1), 2013) and the

@@ -15,8 +15,9 @@
 //! rays, one thread, packets took 1.04–1.13× the rate of single rays this way, 1.00×
 //! without it, and 0.86–0.97× testing every ray alone at every node, as `batch.rs`
 //! does). Once single rays wrote their hits straight into a batch's slots (as packets
-//! do), that lead went: packets trace at 0.97–0.99 their rate, so renders keep single
-//! rays. What is left is the leaf: each ray of the mask runs the single-ray leaf tests
+//! do), that lead went: packets traced at 0.97–0.99 their rate, and since a batch of
+//! single rays shares its walker (the arrays' views and the short stack), 0.71–0.95
+//! (three runs, 1 and 2 threads), so renders keep single rays. What is left is the leaf: each ray of the mask runs the single-ray leaf tests
 //! (`traverse::nearest_triangle`, `nearest_sphere`) with its own `t_best`; one
 //! triangle against the whole packet is the next step.
 //!

@@ -146,7 +146,8 @@ pub(super) const STACK: usize = (WIDTH - 1) * MAX_DEPTH + WIDTH;
 /// distances) by `2·γ₄` (see the module docs); every slab kernel takes them from here.
 pub(super) const SLAB_SCALE: (f32, f32) = (1.0 - 2.0 * gamma(4), 1.0 + 2.0 * gamma(4));
 
-/// Traversal stack kept on the thread's stack and zeroed per ray. Rays need far
+/// Traversal stack kept on the thread's stack and zeroed per ray, or once for a batch
+/// of single rays ([`Walker`]). Rays need far
 /// fewer entries than their tree's worst case (`(WIDTH − 1)·depth + 1`, 92 for the
 /// dragon): none of the bench's million primary, shadow or incoherent rays on the
 /// dragon overflows 32 (with 16, 46 of 147k incoherent rays did). A ray that
@@ -156,13 +157,16 @@ const SHORT_STACK: usize = 32;
 /// The short stack of a single ray's walk.
 pub(super) type ShortStack = [Entry; SHORT_STACK];
 
-/// An empty short stack, to be zeroed into place (a stack kept inside [`Walker`] was
-/// zeroed by a call to `memset`, 20 instructions more per ray).
+/// An empty short stack. It is zeroed in the AVX2 kernels, with their 32-byte stores:
+/// kept inside [`Walker`], or zeroed by their callers (which have no AVX2), it took a
+/// call to `memset`, 20 more instructions per ray.
 pub(super) const SHORT: ShortStack = [(0, 0, 0.0); SHORT_STACK];
 
 /// What a single ray's walk needs besides the ray: the tree's arrays, viewed once (each
 /// view of the huge-page arrays checks their layout), and a short stack, zeroed once.
-/// A batch of rays shares one.
+/// A batch of single rays shares one ([`Bvh::closest_hit_each`]): on the bench's camera
+/// rays (202k dragon, 256²) that took a ray from 679 to 631 instructions. A stack
+/// entry is written before it is read, so what an earlier ray left is never seen.
 pub(super) struct Walker<'a> {
     nodes: &'a [WideNode],
     blocks: &'a [Block],
