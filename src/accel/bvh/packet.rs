@@ -29,6 +29,7 @@
 //! found, as single rays do.
 
 use std::array;
+use std::cell::OnceCell;
 
 #[cfg(target_arch = "x86_64")]
 use super::Kernel;
@@ -75,8 +76,15 @@ thread_local! {
     pub(super) static PACKET_RESTARTS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
 }
 
-/// A wide node's hit children: at most [`WIDTH`] entries, and the slots they come from.
-type Children = ([Entry; WIDTH], usize, u32);
+/// Where a node's hit children go: the [`WIDTH`] stack entries from the top, how many
+/// are written, and the slots they come from. They are written straight onto the stack
+/// and sorted there; built in an array of their own, then copied, they took 12
+/// stores a node to clear it and a copy of each child.
+struct Children<'s> {
+    out: &'s mut [Entry],
+    k: usize,
+    slots: u32,
+}
 
 impl Bvh {
     /// [`Bvh::closest_hit`] for each of `rays` (at most [`PACKET`]) into `hits`, in one
@@ -102,22 +110,27 @@ impl Bvh {
     fn closest_packet_portable(&self, rays: &[Ray], active: u32, hits: &mut [Option<Hit>]) {
         let ray = |i: usize| &rays[i.min(rays.len() - 1)];
         let slab = PacketSlab::new(ray);
-        let single: [Slab; PACKET] = array::from_fn(|i| Slab::new(ray(i)));
-        let wt4: [Watertight4; PACKET] = array::from_fn(|i| Watertight4::new(&Watertight::new(ray(i).o, ray(i).d)));
+        // Each ray's own slab and triangle constants, made when first needed.
+        let single: [OnceCell<Slab>; PACKET] = array::from_fn(|_| OnceCell::new());
+        let wt4: [OnceCell<Watertight4>; PACKET] = array::from_fn(|_| OnceCell::new());
         self.packet_with(
             rays,
             active,
             #[inline(always)]
-            |node, lanes, t_best| {
+            |node, lanes, t_best, out| {
                 if lanes & (lanes - 1) == 0 {
-                    return per_ray(lanes, |r| single[r].enter(node, t_best[r]), node);
+                    let slab = |r: usize| single[r].get_or_init(|| Slab::new(ray(r)));
+                    return per_ray(lanes, |r| slab(r).enter(node, t_best[r]), node, out);
                 }
-                slab.children(node, lanes, t_best)
+                slab.children(node, lanes, t_best, out);
             },
             #[inline(always)]
             |lo, t_best| (0..PACKET).filter(|&r| lo[r] <= t_best[r]).fold(0, |m, r| m | 1 << r),
             #[inline(always)]
-            |r, triangles, t_min, t_best| nearest_triangle(&wt4[r], triangles, t_min, t_best),
+            |r, triangles, t_min, t_best| {
+                let wt4 = wt4[r].get_or_init(|| Watertight4::new(&Watertight::new(ray(r).o, ray(r).d)));
+                nearest_triangle(wt4, triangles, t_min, t_best)
+            },
             hits,
         );
     }
@@ -132,26 +145,27 @@ impl Bvh {
         let slab = SlabPacket8::new(ray);
         let shared = slab.signs.iter().all(|s| s & active == 0 || s & active == active);
         let shared = shared.then(|| (0..3).fold(0, |m, a| m | u32::from(slab.signs[a] & active != 0) << a));
-        let wt8: [Watertight8; PACKET] = array::from_fn(|i| Watertight8::new(&Watertight::new(ray(i).o, ray(i).d)));
-        let single: [Slab8; PACKET] = array::from_fn(|i| Slab8::new(ray(i)));
+        // Each ray's own slab and triangle constants, made when first needed: a ray
+        // that reaches no leaf, or never walks alone, never makes them.
+        let wt8: [OnceCell<Watertight8>; PACKET] = array::from_fn(|_| OnceCell::new());
+        let single: [OnceCell<Slab8>; PACKET] = array::from_fn(|_| OnceCell::new());
         self.packet_with(
             rays,
             active,
             #[inline(always)]
-            |node, lanes, t_best| {
+            |node, lanes, t_best, out| {
                 if lanes & (lanes - 1) == 0 {
-                    return per_ray(lanes, |r| single[r].enter(node, t_best[r]), node);
+                    let slab = |r: usize| single[r].get_or_init(|| Slab8::new(ray(r)));
+                    return per_ray(lanes, |r| slab(r).enter(node, t_best[r]), node, out);
                 }
                 let tb = avx2::from_lanes(t_best);
-                let mut out: Children = ([Entry::ROOT; WIDTH], 0, 0);
                 for slot in 0..used_slots(node) {
                     let (mask, lo) = slab.enter(node, slot, tb, shared);
                     let mask = mask & lanes;
                     if mask != 0 {
-                        push_child(&mut out, node, slot, mask, avx2::lanes(lo));
+                        push_child(out, node, slot, mask, avx2::lanes(lo));
                     }
                 }
-                out
             },
             #[inline(always)]
             |lo, t_best| {
@@ -159,7 +173,10 @@ impl Bvh {
                 _mm256_movemask_ps(le) as u32
             },
             #[inline(always)]
-            |r, triangles, t_min, t_best| nearest_triangle_avx2::<3>(&wt8[r], triangles, t_min, t_best),
+            |r, triangles, t_min, t_best| {
+                let wt8 = wt8[r].get_or_init(|| Watertight8::new(&Watertight::new(ray(r).o, ray(r).d)));
+                nearest_triangle_avx2::<3>(wt8, triangles, t_min, t_best)
+            },
             hits,
         );
     }
@@ -174,7 +191,7 @@ impl Bvh {
         &self,
         rays: &[Ray],
         active: u32,
-        children: impl Fn(&WideNode, u32, &[f32; PACKET]) -> Children,
+        children: impl Fn(&WideNode, u32, &[f32; PACKET], &mut Children<'_>),
         cull: impl Fn(&[f32; PACKET], &[f32; PACKET]) -> u32,
         triangles: impl Fn(usize, &[Block], f32, &mut f32) -> Option<TriangleHit>,
         hits: &mut [Option<Hit>],
@@ -213,7 +230,7 @@ impl Bvh {
         (t_best, best): (&mut [f32; PACKET], &mut [Option<Found>; PACKET]),
     ) -> bool
     where
-        C: Fn(&WideNode, u32, &[f32; PACKET]) -> Children,
+        C: Fn(&WideNode, u32, &[f32; PACKET], &mut Children<'_>),
         K: Fn(&[f32; PACKET], &[f32; PACKET]) -> u32,
         T: Fn(usize, &[Block], f32, &mut f32) -> Option<TriangleHit>,
     {
@@ -238,18 +255,21 @@ impl Bvh {
                 }
             } else {
                 let node = &nodes[cur.child as usize];
-                let (mut hit, k, slots) = children(node, lanes, t_best);
+                // Room for every child the node may have hit.
+                if sp + WIDTH > stack.len() {
+                    return false;
+                }
+                let mut hit = Children { out: &mut stack[sp..sp + WIDTH], k: 0, slots: 0 };
+                children(node, lanes, t_best, &mut hit);
+                let (k, slots) = (hit.k, hit.slots);
                 if k > 0 {
                     if k > 1 {
                         prefetch_children(node, slots, nodes, blocks);
-                        if sp + k > stack.len() {
-                            return false;
-                        }
-                        nearest_last(&mut hit[..k], |e| e.near);
-                        stack[sp..sp + k - 1].copy_from_slice(&hit[..k - 1]);
-                        sp += k - 1;
+                        nearest_last(&mut stack[sp..sp + k], |e| e.near);
                     }
-                    cur = hit[k - 1];
+                    // The nearest comes off; the others stay, farthest deepest.
+                    sp += k - 1;
+                    cur = stack[sp];
                     lanes = cur.mask;
                     continue;
                 }
@@ -273,7 +293,7 @@ impl Bvh {
 /// The children of `node` that the rays of `lanes` hit, each ray testing all of them
 /// at once with `enter(ray)` (its hit mask and entry distances, `Slab8::enter`).
 #[inline(always)]
-fn per_ray(lanes: u32, enter: impl Fn(usize) -> (u32, [f32; WIDTH]), node: &WideNode) -> Children {
+fn per_ray(lanes: u32, enter: impl Fn(usize) -> (u32, [f32; WIDTH]), node: &WideNode, out: &mut Children<'_>) {
     let mut masks = [0u32; WIDTH];
     let mut lo = [[0.0f32; PACKET]; WIDTH];
     for r in bits(lanes) {
@@ -283,13 +303,11 @@ fn per_ray(lanes: u32, enter: impl Fn(usize) -> (u32, [f32; WIDTH]), node: &Wide
             lo[slot & (WIDTH - 1)][r] = entry[slot & (WIDTH - 1)];
         }
     }
-    let mut out: Children = ([Entry::ROOT; WIDTH], 0, 0);
     for slot in 0..WIDTH {
         if masks[slot] != 0 {
-            push_child(&mut out, node, slot, masks[slot], lo[slot]);
+            push_child(out, node, slot, masks[slot], lo[slot]);
         }
     }
-    out
 }
 
 /// The used child slots of `node`: they come first, and an unused one has an empty box
@@ -302,11 +320,11 @@ fn used_slots(node: &WideNode) -> usize {
 
 /// Adds child `slot` of `node`, entered by the rays of `mask` at distances `lo`, to `out`.
 #[inline(always)]
-fn push_child(out: &mut Children, node: &WideNode, slot: usize, mask: u32, lo: [f32; PACKET]) {
+fn push_child(out: &mut Children<'_>, node: &WideNode, slot: usize, mask: u32, lo: [f32; PACKET]) {
     let near = bits(mask).fold(f32::INFINITY, |n, r| if lo[r] < n { lo[r] } else { n });
-    out.0[out.1] = Entry { child: node.child[slot], count: node.count[slot], mask, near, lo };
-    out.1 += 1;
-    out.2 |= 1 << slot;
+    out.out[out.k & (WIDTH - 1)] = Entry { child: node.child[slot], count: node.count[slot], mask, near, lo };
+    out.k += 1;
+    out.slots |= 1 << slot;
 }
 
 /// The portable kernel's per-ray constants of the slab test, lane by lane
@@ -336,8 +354,7 @@ impl PacketSlab {
     /// `Slab::enter`'s arithmetic for each ray and child, `max`/`min` as SSE's
     /// `maxps`/`minps` (the bound when the distance is NaN).
     #[inline(always)]
-    fn children(&self, node: &WideNode, lanes: u32, t_best: &[f32; PACKET]) -> Children {
-        let mut out: Children = ([Entry::ROOT; WIDTH], 0, 0);
+    fn children(&self, node: &WideNode, lanes: u32, t_best: &[f32; PACKET], out: &mut Children<'_>) {
         let min: [&[f32; WIDTH]; 3] = array::from_fn(|a| bytemuck::cast_ref(&node.min[a]));
         let max: [&[f32; WIDTH]; 3] = array::from_fn(|a| bytemuck::cast_ref(&node.max[a]));
         for slot in 0..used_slots(node) {
@@ -356,9 +373,8 @@ impl PacketSlab {
                 mask |= u32::from(l <= h) << r;
             }
             if mask != 0 {
-                push_child(&mut out, node, slot, mask, lo);
+                push_child(out, node, slot, mask, lo);
             }
         }
-        out
     }
 }
