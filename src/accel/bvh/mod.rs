@@ -56,6 +56,7 @@ mod batch;
 mod builder;
 mod intersect;
 mod leaf;
+mod nearest;
 mod node;
 mod packet;
 mod pages;

@@ -37,13 +37,11 @@ use super::Kernel;
 use super::avx2::{self, Slab8, SlabPacket8, Watertight8};
 use super::batch::{bits, valid_mask};
 use super::intersect::{Watertight, Watertight4};
-use super::node::{Block, LANES, WIDTH, WideNode};
 #[cfg(target_arch = "x86_64")]
-use super::traverse::nearest_triangle_avx2;
-use super::traverse::{
-    Found, SLAB_SCALE, STACK, Slab, TriangleHit, make_hit, nearest_last, nearest_sphere, nearest_triangle,
-    prefetch_children,
-};
+use super::nearest::nearest_triangle_avx2;
+use super::nearest::{Found, TriangleHit, make_hit, nearest_sphere, nearest_triangle};
+use super::node::{Block, LANES, WIDTH, WideNode};
+use super::traverse::{SLAB_SCALE, STACK, Slab, nearest_last, prefetch_children};
 use super::{Bvh, leaf};
 use crate::geom::{Hit, Ray};
 
