@@ -317,9 +317,7 @@ impl Accel for Bvh {
     fn intersect_batch(&self, rays: &[Ray], hits: &mut [Option<Hit>]) {
         assert_eq!(rays.len(), hits.len(), "one hit slot per ray");
         if self.packets {
-            for (rays, hits) in rays.chunks(PACKET).zip(hits.chunks_mut(PACKET)) {
-                self.closest_hit_packet(rays, hits);
-            }
+            self.closest_hit_packets(rays, hits);
         } else {
             self.closest_hit_each(rays, hits);
         }

@@ -64,9 +64,12 @@ impl Entry {
     const ROOT: Entry = Entry { child: 0, count: 0, mask: 0, near: 0.0, lo: [0.0; PACKET] };
 }
 
-/// The stack kept on the thread's stack per packet, as long as a single ray's; a
-/// packet that would overflow it starts over with a [`STACK`]-long one.
+/// The stack kept on the thread's stack for a batch's packets, as long as a single
+/// ray's; a packet that would overflow it starts over with a [`STACK`]-long one.
 const SHORT_STACK: usize = 32;
+
+/// A batch's short stack.
+type ShortStack = [Entry; SHORT_STACK];
 
 #[cfg(test)]
 thread_local! {
@@ -85,27 +88,48 @@ struct Children<'s> {
 }
 
 impl Bvh {
-    /// [`Bvh::closest_hit`] for each of `rays` (at most [`PACKET`]) into `hits`, in one
-    /// traversal.
+    /// [`Bvh::closest_hit`] for each of `rays` into `hits`, [`PACKET`] rays per
+    /// traversal, all of them with one short stack (cleared once, not per packet).
     #[allow(unsafe_code)] // calling the AVX2 kernel, on a CPU that has it
-    pub(super) fn closest_hit_packet(&self, rays: &[Ray], hits: &mut [Option<Hit>]) {
-        assert!(rays.len() <= PACKET && rays.len() == hits.len(), "one hit slot per ray, at most {PACKET}");
-        hits.fill(None);
-        let active = valid_mask(rays);
-        if active == 0 || self.primitives == 0 || self.nodes.is_empty() {
-            return;
-        }
+    pub(super) fn closest_hit_packets(&self, rays: &[Ray], hits: &mut [Option<Hit>]) {
+        assert_eq!(rays.len(), hits.len(), "one hit slot per ray");
         #[cfg(target_arch = "x86_64")]
         if self.kernel == Kernel::Avx2 {
             // SAFETY: `kernel` is only ever a supported one (`Kernel::detect`,
             // `Bvh::set_kernel`), and `Avx2` is supported when the CPU has AVX2 and FMA.
-            return unsafe { self.closest_packet_avx2(rays, active, hits) };
+            return unsafe { self.closest_packets_avx2(rays, hits) };
         }
-        self.closest_packet_portable(rays, active, hits);
+        let mut short = [Entry::ROOT; SHORT_STACK];
+        for (rays, hits) in rays.chunks(PACKET).zip(hits.chunks_mut(PACKET)) {
+            if let Some(active) = self.packet_active(rays, hits) {
+                self.closest_packet_portable(rays, active, hits, &mut short);
+            }
+        }
     }
 
-    /// [`Self::closest_hit_packet`] with the portable kernels.
-    fn closest_packet_portable(&self, rays: &[Ray], active: u32, hits: &mut [Option<Hit>]) {
+    /// [`Self::closest_hit_packets`] with the AVX2 kernels, each packet's inlined.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn closest_packets_avx2(&self, rays: &[Ray], hits: &mut [Option<Hit>]) {
+        let mut short = [Entry::ROOT; SHORT_STACK];
+        for (rays, hits) in rays.chunks(PACKET).zip(hits.chunks_mut(PACKET)) {
+            if let Some(active) = self.packet_active(rays, hits) {
+                self.closest_packet_avx2(rays, active, hits, &mut short);
+            }
+        }
+    }
+
+    /// Clears the packet's `hits` and gives its valid rays' lanes, or none when nothing
+    /// is to be traced (no valid ray, or an empty tree).
+    #[inline(always)]
+    fn packet_active(&self, rays: &[Ray], hits: &mut [Option<Hit>]) -> Option<u32> {
+        hits.fill(None);
+        let active = valid_mask(rays);
+        (active != 0 && self.primitives != 0 && !self.nodes.is_empty()).then_some(active)
+    }
+
+    /// One packet of [`Self::closest_hit_packets`] with the portable kernels.
+    fn closest_packet_portable(&self, rays: &[Ray], active: u32, hits: &mut [Option<Hit>], short: &mut ShortStack) {
         let ray = |i: usize| &rays[i.min(rays.len() - 1)];
         let slab = PacketSlab::new(ray);
         // Each ray's own slab and triangle constants, made when first needed.
@@ -129,15 +153,16 @@ impl Bvh {
                 let wt4 = wt4[r].get_or_init(|| Watertight4::new(&Watertight::new(ray(r).o, ray(r).d)));
                 nearest_triangle(wt4, triangles, t_min, t_best)
             },
-            hits,
+            (hits, short),
         );
     }
 
-    /// [`Self::closest_hit_packet`] with the AVX2 kernels: a child against all eight
-    /// rays in one test, a ray's leaf triangles two blocks at a time.
+    /// One packet of [`Self::closest_hit_packets`] with the AVX2 kernels: a child
+    /// against all eight rays in one test, a ray's leaf triangles two blocks at a time.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn closest_packet_avx2(&self, rays: &[Ray], active: u32, hits: &mut [Option<Hit>]) {
+    #[inline]
+    fn closest_packet_avx2(&self, rays: &[Ray], active: u32, hits: &mut [Option<Hit>], short: &mut ShortStack) {
         use std::arch::x86_64::{_CMP_LE_OQ, _mm256_cmp_ps, _mm256_movemask_ps};
         let ray = |i: usize| &rays[i.min(rays.len() - 1)];
         let slab = SlabPacket8::new(ray);
@@ -175,7 +200,7 @@ impl Bvh {
                 let wt8 = wt8[r].get_or_init(|| Watertight8::new(&Watertight::new(ray(r).o, ray(r).d)));
                 nearest_triangle_avx2::<3>(wt8, triangles, t_min, t_best)
             },
-            hits,
+            (hits, short),
         );
     }
 
@@ -192,15 +217,15 @@ impl Bvh {
         children: impl Fn(&WideNode, u32, &[f32; PACKET], &mut Children<'_>),
         cull: impl Fn(&[f32; PACKET], &[f32; PACKET]) -> u32,
         triangles: impl Fn(usize, &[Block], f32, &mut f32) -> Option<TriangleHit>,
-        hits: &mut [Option<Hit>],
+        (hits, short): (&mut [Option<Hit>], &mut ShortStack),
     ) {
         let (nodes, blocks): (&[WideNode], &[Block]) = (&self.nodes, &self.blocks);
         let mut t_best: [f32; PACKET] = array::from_fn(|i| rays.get(i).map_or(0.0, |r| r.t_max.min(f32::MAX)));
         let mut best: [Option<Found>; PACKET] = [None; PACKET];
-        let mut short = [Entry::ROOT; SHORT_STACK];
         let mut long: Vec<Entry> = Vec::new();
         loop {
-            let stack: &mut [Entry] = if long.is_empty() { &mut short } else { &mut long };
+            // The batch's short stack: an entry is written before it is read.
+            let stack: &mut [Entry] = if long.is_empty() { short } else { &mut long };
             let kernels = (&children, &cull, &triangles);
             if Self::packet_in(nodes, blocks, rays, active, kernels, stack, (&mut t_best, &mut best)) {
                 break;
