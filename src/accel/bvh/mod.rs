@@ -34,8 +34,9 @@
 //!   order of the packet's nearest entry and carry the mask of the rays that entered
 //!   them, and each ray runs the single-ray leaf tests; the hits are
 //!   [`Accel::intersect`]'s. On with [`Bvh::set_packets`] (`packet_width: Some(w)`,
-//!   w > 1); off by default, as on the dragon's camera rays they trace at 0.71–0.95
-//!   the rate of single rays (`snell bench`: `bvh-packets` against `bvh`).
+//!   w > 1); off by default: they trace the dragon's camera rays at 1.04–1.06 the
+//!   rate of single rays (`snell bench`: `bvh-packets` against `bvh`), but in an
+//!   exact tie between two primitives a packet may keep the other one.
 //! * Primitives: the watertight ray/triangle test (S. Woop, C. Benthin, I. Wald,
 //!   "Watertight Ray/Triangle Intersection", JCGT 2(1), 2013) and the
 //!   cancellation-free ray/sphere test (E. Haines, J. Günther, T. Akenine-Möller,

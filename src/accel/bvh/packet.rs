@@ -15,11 +15,16 @@
 //! rays, one thread, packets took 1.04–1.13× the rate of single rays this way, 1.00×
 //! without it, and 0.86–0.97× testing every ray alone at every node, as `batch.rs`
 //! does). Once single rays wrote their hits straight into a batch's slots (as packets
-//! do), that lead went: packets traced at 0.97–0.99 their rate, and since a batch of
-//! single rays shares its walker (the arrays' views and the short stack), 0.71–0.95
-//! (three runs, 1 and 2 threads), so renders keep single rays. What is left is the leaf: each ray of the mask runs the single-ray leaf tests
-//! (`traverse::nearest_triangle`, `nearest_sphere`) with its own `t_best`; one
-//! triangle against the whole packet is the next step.
+//! do), that lead went: packets traced at 0.97–0.99 their rate, and once a batch of
+//! single rays shared its walker (the arrays' views and the short stack), 0.71–0.95.
+//! Since a node's hit children go straight onto the stack, each ray's constants are
+//! made when first needed and a batch's packets share one stack, packets trace the
+//! dragon's camera rays at 1.04–1.06 the rate of single rays and 0.85–0.87 that of
+//! Embree's 8-wide packets (three runs each at 1 and 2 threads). Renders still take
+//! single rays: in a tie (two primitives at exactly the same distance) a packet may
+//! keep the other one. What is left is the leaf: each ray of the mask runs the
+//! single-ray leaf tests (`nearest::nearest_triangle`, `nearest_sphere`) with its own
+//! `t_best`; one triangle against the whole packet is the next step.
 //!
 //! A ray thus finds every hit its own traversal finds, with the same bits (t, u, v,
 //! normal), and keeps the nearest: the hits are [`Bvh::closest_hit`]'s, except that
