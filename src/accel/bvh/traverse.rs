@@ -199,6 +199,13 @@ impl Bvh {
         hit
     }
 
+    /// True when `ray` is to be walked at all: a valid ray (see [`Ray::is_valid`]) in a
+    /// tree with primitives. Other rays miss.
+    #[inline(always)]
+    fn traces(&self, ray: &Ray) -> bool {
+        ray.is_valid() && self.primitives != 0
+    }
+
     /// [`Bvh::closest_hit`] written into `out`. A batch passes its slots: the kernels
     /// store the hit there field by field, where returning it had the caller copy it
     /// on by 16-byte loads that cannot be forwarded from those stores and wait for
@@ -206,7 +213,7 @@ impl Bvh {
     /// camera rays).
     #[allow(unsafe_code)] // calling the AVX2 kernel, on a CPU that has it
     pub(super) fn closest_hit_into(&self, ray: &Ray, out: &mut Option<Hit>) {
-        if !ray.is_valid() || self.primitives == 0 {
+        if !self.traces(ray) {
             *out = None;
             return;
         }
@@ -233,7 +240,7 @@ impl Bvh {
         let mut short = SHORT;
         let mut walker = self.walker(&mut short);
         for (ray, hit) in rays.iter().zip(hits) {
-            if !ray.is_valid() || self.primitives == 0 {
+            if !self.traces(ray) {
                 *hit = None;
             } else {
                 self.closest_hit_portable(&mut walker, ray, hit);
@@ -244,7 +251,7 @@ impl Bvh {
     /// True when anything lies along `ray` (see [`crate::accel::Accel::occluded`]).
     #[allow(unsafe_code)] // calling the AVX2 kernel, on a CPU that has it
     pub(super) fn any_hit(&self, ray: &Ray) -> bool {
-        if !ray.is_valid() || self.primitives == 0 {
+        if !self.traces(ray) {
             return false;
         }
         #[cfg(target_arch = "x86_64")]
@@ -296,12 +303,6 @@ impl Bvh {
     /// [`Bvh::closest_hit`] with the AVX2 kernels: each node's eight children in one
     /// test, a leaf's triangle blocks two at a time.
     ///
-    /// The triangle test's per-ray constants (the watertight test's axes, shear and
-    /// origin) are made at the first leaf with triangles, not before the walk: a ray
-    /// that misses every triangle box, or meets only spheres, never pays for them, and
-    /// the walk has eight fewer vectors to keep live. The constants are the same, so are
-    /// the hits. On the lecture's spheres (BVH, 128² at 16 spp) this took the render
-    /// from 1206.7M to 1165.7M instructions (closest hit −14%, any hit −31%).
     /// The short stack is zeroed here, with AVX2's stores: zeroed by the caller, which
     /// has no AVX2, it took a call to `memset`.
     #[cfg(target_arch = "x86_64")]
@@ -318,7 +319,7 @@ impl Bvh {
         let mut short = SHORT;
         let mut walker = self.walker(&mut short);
         for (ray, hit) in rays.iter().zip(hits) {
-            if !ray.is_valid() || self.primitives == 0 {
+            if !self.traces(ray) {
                 *hit = None;
             } else {
                 self.closest_avx2_with::<4>(&mut walker, ray, hit);
@@ -327,6 +328,13 @@ impl Bvh {
     }
 
     /// [`Bvh::closest_hit_avx2`] with `walker` (`CALLER` as in [`Watertight8::blocks`]).
+    ///
+    /// The triangle test's per-ray constants (the watertight test's axes, shear and
+    /// origin) are made at the first leaf with triangles, not before the walk: a ray
+    /// that misses every triangle box, or meets only spheres, never pays for them, and
+    /// the walk has eight fewer vectors to keep live. The constants are the same, so are
+    /// the hits. On the lecture's spheres (BVH, 128² at 16 spp) this took the render
+    /// from 1206.7M to 1165.7M instructions (closest hit −14%, any hit −31%).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     #[inline]
