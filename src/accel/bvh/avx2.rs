@@ -29,19 +29,6 @@ use super::node::{Block, WIDTH, WideNode};
 use super::traverse::SLAB_SCALE;
 use crate::geom::Ray;
 
-// One plane of a wide node's boxes is eight contiguous `f32`s.
-const _: () = assert!(size_of::<[Vec4; 2]>() == 8 * size_of::<f32>());
-
-/// The eight floats of one plane of a wide node (`min[axis]` or `max[axis]`).
-#[inline]
-#[target_feature(enable = "avx2,fma")]
-fn load_plane(plane: &[Vec4; 2]) -> __m256 {
-    // SAFETY: `[Vec4; 2]` is 32 bytes holding eight `f32`s in lane order (glam's
-    // `Vec4` is four `f32`s, 16 bytes, asserted above), and `_mm256_loadu_ps` reads
-    // 32 bytes without alignment requirement; the function runs with AVX enabled.
-    unsafe { _mm256_loadu_ps(plane.as_ptr().cast::<f32>()) }
-}
-
 /// Asks for the cache line holding `p` (SSE, part of x86-64's baseline, so any
 /// kernel may call this). A hint only: any address is fine.
 #[inline(always)]
@@ -78,9 +65,28 @@ pub(super) struct Slab8 {
     o: [__m256; 3],
     inv_near: [__m256; 3],
     inv_far: [__m256; 3],
-    neg: [bool; 3],
+    /// Per axis, the plane of [`planes`] holding the near (entry) and the far (exit)
+    /// sides of the children's boxes: `axis` (the minima) or `3 + axis` (the maxima),
+    /// by the direction's sign. An index, not a sign: chosen by a sign, the planes took
+    /// two compares and four conditional moves a node.
+    near: [usize; 3],
+    far: [usize; 3],
     t_min: __m256,
 }
+
+/// A wide node as eight planes of eight floats: the minima (planes 0–2, by axis),
+/// the maxima (3–5), then the children and the leaf codes, whose bits the slab test
+/// never reads. Any index masked to 0–7 is in bounds, so a plane picked by a ray's
+/// index needs no bounds check.
+#[inline]
+fn planes(node: &WideNode) -> &[[f32; 8]; 8] {
+    bytemuck::cast_ref(node)
+}
+
+// `planes` views the minima, then the maxima, at the offsets of those fields.
+const _: () = assert!(size_of::<WideNode>() == size_of::<[[f32; 8]; 8]>());
+const _: () = assert!(std::mem::offset_of!(WideNode, min) == 0);
+const _: () = assert!(std::mem::offset_of!(WideNode, max) == 3 * size_of::<[f32; 8]>());
 
 impl Slab8 {
     #[target_feature(enable = "avx2,fma")]
@@ -91,7 +97,8 @@ impl Slab8 {
             o: ray.o.to_array().map(|x| _mm256_set1_ps(x)),
             inv_near: near.to_array().map(|x| _mm256_set1_ps(x)),
             inv_far: far.to_array().map(|x| _mm256_set1_ps(x)),
-            neg: inv.to_array().map(|i| i < 0.0),
+            near: [0, 1, 2].map(|a| if inv[a] < 0.0 { 3 + a } else { a }),
+            far: [0, 1, 2].map(|a| if inv[a] < 0.0 { a } else { 3 + a }),
             t_min: _mm256_set1_ps(ray.t_min),
         }
     }
@@ -103,10 +110,11 @@ impl Slab8 {
     pub(super) fn enter(&self, node: &WideNode, t_max: f32) -> (u32, [f32; WIDTH]) {
         let mut lo = self.t_min;
         let mut hi = _mm256_set1_ps(t_max);
+        let planes = planes(node);
         for a in 0..3 {
-            let (near, far) = if self.neg[a] { (&node.max[a], &node.min[a]) } else { (&node.min[a], &node.max[a]) };
-            let tn = _mm256_mul_ps(_mm256_sub_ps(load_plane(near), self.o[a]), self.inv_near[a]);
-            let tf = _mm256_mul_ps(_mm256_sub_ps(load_plane(far), self.o[a]), self.inv_far[a]);
+            let (near, far) = (&planes[self.near[a] & 7], &planes[self.far[a] & 7]);
+            let tn = _mm256_mul_ps(_mm256_sub_ps(from_lanes(near), self.o[a]), self.inv_near[a]);
+            let tf = _mm256_mul_ps(_mm256_sub_ps(from_lanes(far), self.o[a]), self.inv_far[a]);
             // NaN in the first operand returns the second: a NaN lane keeps its bound.
             lo = _mm256_max_ps(tn, lo);
             hi = _mm256_min_ps(tf, hi);
