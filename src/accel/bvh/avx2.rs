@@ -17,14 +17,14 @@
 
 use std::arch::x86_64::{
     __m128, __m256, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LE_OQ, _CMP_LT_OQ, _CMP_NEQ_UQ, _mm256_and_ps,
-    _mm256_andnot_ps, _mm256_blendv_ps, _mm256_cmp_ps, _mm256_div_ps, _mm256_loadu_ps, _mm256_max_ps, _mm256_min_ps,
-    _mm256_movemask_ps, _mm256_mul_ps, _mm256_or_ps, _mm256_set_m128, _mm256_set1_ps, _mm256_setzero_ps,
-    _mm256_storeu_ps, _mm256_sub_ps,
+    _mm256_andnot_ps, _mm256_blendv_ps, _mm256_castps256_ps128, _mm256_cmp_ps, _mm256_div_ps, _mm256_loadu_ps,
+    _mm256_max_ps, _mm256_min_ps, _mm256_movemask_ps, _mm256_mul_ps, _mm256_or_ps, _mm256_set_m128, _mm256_set1_ps,
+    _mm256_setzero_ps, _mm256_storeu_ps, _mm256_sub_ps,
 };
 
 use glam::Vec4;
 
-use super::intersect::{Axis, Watertight};
+use super::intersect::{Axis, Hits4, Watertight, Watertight4};
 use super::node::{Block, WIDTH, WideNode};
 use super::traverse::SLAB_SCALE;
 use crate::geom::Ray;
@@ -236,6 +236,28 @@ impl Watertight8 {
             sy: _mm256_set1_ps(sy),
             sz: _mm256_set1_ps(sz),
         }
+    }
+
+    /// Intersects the triangles of one block within `[t_min, t_max]` with 4-lane
+    /// operations: what [`Self::blocks`] gives in lanes 0–3 (it is
+    /// `Watertight4::block`, on the low halves of these constants). For a leaf's odd
+    /// block, which [`Self::blocks`] would test twice over, once in each half: on CPUs
+    /// that run a 256-bit operation as two 128-bit ones (AMD's Zen 1) this is half
+    /// the work.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    pub(super) fn block(&self, block: &Block, t_min: f32, t_max: f32) -> Hits4 {
+        let low = |x: __m256| Vec4::from(_mm256_castps256_ps128(x));
+        let wt4 = Watertight4 {
+            kx: self.kx,
+            ky: self.ky,
+            kz: self.kz,
+            o: self.o.map(low),
+            sx: low(self.sx),
+            sy: low(self.sy),
+            sz: low(self.sz),
+        };
+        wt4.block(block, t_min, t_max)
     }
 
     /// Intersects the triangles of blocks `lo` (lanes 0–3) and `hi` (lanes 4–7)

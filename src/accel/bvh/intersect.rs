@@ -140,13 +140,13 @@ impl Watertight {
 /// one-triangle test's (Rust contracts no multiply-add on its own).
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Watertight4 {
-    kx: Axis,
-    ky: Axis,
-    kz: Axis,
-    o: [Vec4; 3],
-    sx: Vec4,
-    sy: Vec4,
-    sz: Vec4,
+    pub(super) kx: Axis,
+    pub(super) ky: Axis,
+    pub(super) kz: Axis,
+    pub(super) o: [Vec4; 3],
+    pub(super) sx: Vec4,
+    pub(super) sy: Vec4,
+    pub(super) sz: Vec4,
 }
 
 /// The lanes of a block that a ray hits, with what a closest hit needs from them.

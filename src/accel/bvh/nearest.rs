@@ -4,7 +4,7 @@
 
 #[cfg(target_arch = "x86_64")]
 use super::avx2::{self, Watertight8};
-use super::intersect::{Watertight4, sphere, sphere_normal};
+use super::intersect::{Hits4, Watertight4, sphere, sphere_normal};
 use super::node::{Block, LANES};
 use crate::geom::{Hit, Ray, triangle_normal};
 
@@ -44,16 +44,23 @@ pub(super) fn nearest_triangle(
 ) -> Option<TriangleHit> {
     let mut best = None;
     for (i, block) in triangles.iter().enumerate() {
-        let hits = wt4.block(block, t_min, *t_best);
-        if hits.mask != 0 {
-            let t = hits.t.to_array();
-            let lane = nearest(hits.mask, &t);
-            *t_best = t[lane];
-            let det = hits.det.to_array()[lane];
-            best = Some((LANES * i + lane, hits.v.to_array()[lane] / det, hits.w.to_array()[lane] / det));
-        }
+        best = nearest_of_block(&wt4.block(block, t_min, *t_best), LANES * i, t_best).or(best);
     }
     best
+}
+
+/// The nearest of a block's `hits`, if any, as the hit of index `first + lane`;
+/// shortens `t_best` to it.
+#[inline(always)]
+fn nearest_of_block(hits: &Hits4, first: usize, t_best: &mut f32) -> Option<TriangleHit> {
+    if hits.mask == 0 {
+        return None;
+    }
+    let t = hits.t.to_array();
+    let lane = nearest(hits.mask, &t);
+    *t_best = t[lane];
+    let det = hits.det.to_array()[lane];
+    Some((first + lane, hits.v.to_array()[lane] / det, hits.w.to_array()[lane] / det))
 }
 
 /// [`nearest_triangle`] with the AVX2 kernel, two blocks at a time, giving the same
@@ -70,9 +77,13 @@ pub(super) fn nearest_triangle_avx2<const CALLER: u8>(
 ) -> Option<TriangleHit> {
     let mut best = None;
     for (i, pair) in triangles.chunks(2).enumerate() {
-        let (lo, hi) = (&pair[0], &pair[pair.len() - 1]);
+        let [lo, hi] = pair else {
+            // An odd last block, alone: 4-lane operations.
+            best = nearest_of_block(&wt8.block(&pair[0], t_min, *t_best), 8 * i, t_best).or(best);
+            continue;
+        };
         let hits = wt8.blocks::<CALLER>(lo, hi, t_min, *t_best);
-        let mask = if pair.len() == 2 { hits.mask } else { hits.mask & 0xf };
+        let mask = hits.mask;
         if mask != 0 {
             let t = avx2::lanes(hits.t);
             // The one-block-at-a-time loop tests the second block up to the

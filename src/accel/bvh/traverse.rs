@@ -369,9 +369,10 @@ impl Bvh {
             #[inline(always)]
             |triangles, t_min, t_max| {
                 let wt8 = wt8.get_or_insert_with(|| Watertight8::new(&Watertight::new(ray.o, ray.d)));
-                triangles.chunks(2).any(|pair| {
-                    let hits = wt8.blocks::<1>(&pair[0], &pair[pair.len() - 1], t_min, t_max);
-                    hits.mask != 0
+                triangles.chunks(2).any(|pair| match pair {
+                    [lo, hi] => wt8.blocks::<1>(lo, hi, t_min, t_max).mask != 0,
+                    // An odd last block, alone: 4-lane operations.
+                    _ => wt8.block(&pair[0], t_min, t_max).mask != 0,
                 })
             },
         )
