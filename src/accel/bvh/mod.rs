@@ -22,8 +22,9 @@
 //!   as Embree's do.
 //! * Kernels ([`Kernel`]): portable 4-lane code, and on x86-64 CPUs with AVX2
 //!   (detected once at run time) all eight children of a wide node in one 8-lane
-//!   slab test and two blocks in one 8-lane triangle test, bit-identical to the
-//!   portable ones.
+//!   slab test (each axis's near and far planes picked by an index fixed per ray) and
+//!   two blocks in one 8-lane triangle test (a leaf's odd block alone in a 4-lane
+//!   one), bit-identical to the portable ones.
 //! * Traversal: a short stack (a ray that would overflow it starts over with
 //!   one that any tree fits), all children's boxes tested at their parent (and
 //!   prefetched when hit), nearest child first for closest hits, the conservative slab test of pbrt-v4 (M. Pharr, W. Jakob,
