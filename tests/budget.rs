@@ -217,8 +217,8 @@ fn render_settings_take_sizes() {
 
 /// The model's geometry, exactly: sphere 42·12 (positions) + 80·12 (indices) + 42·12
 /// (normals), floor 4·12 + 2·12, 3 instances of 192 B; BVH at medium quality: 82
-/// primitives at 176 B and 3 instances at 512 B. 2616 + 15 968 = 18 584 B = 18.1 KiB.
-const MODEL_NEEDS: &str = "needs about 18.1 KiB (82 triangles in 3 instances, 242 drawn: 18.1 KiB of geometry \
+/// primitives at 220 B and 3 instances at 512 B. 2616 + 19 576 = 22 192 B = 21.7 KiB.
+const MODEL_NEEDS: &str = "needs about 21.7 KiB (82 triangles in 3 instances, 242 drawn: 21.7 KiB of geometry \
                            and acceleration structure)";
 
 #[test]
@@ -247,34 +247,34 @@ fn a_render_over_the_memory_limit_is_refused_before_the_build() {
     let tmp = tempfile::tempdir().unwrap();
     let gltf = instanced_gltf(tmp.path());
     let mut s = small(load(&gltf).unwrap());
-    // With the image: 18 584 + 64·48·24 = 92 312 B (90.1 KiB).
-    s.settings.memory_limit = Some(90_000);
+    // With the image: 22 192 + 64·48·24 = 95 920 B (93.7 KiB).
+    s.settings.memory_limit = Some(93_000);
     let e = integrator::render(&s, &RenderOptions::default()).unwrap_err().to_string();
     assert_eq!(
         e,
         format!(
-            "{}: the scene needs about 90.1 KiB (82 triangles in 3 instances, 242 drawn: 18.1 KiB of geometry and \
-             acceleration structure, 72.0 KiB of image), over the memory limit of 87.9 KiB; raise it with \
+            "{}: the scene needs about 93.7 KiB (82 triangles in 3 instances, 242 drawn: 21.7 KiB of geometry and \
+             acceleration structure, 72.0 KiB of image), over the memory limit of 90.8 KiB; raise it with \
              --memory-limit or [render] memory_limit",
             gltf.display()
         )
     );
-    s.settings.memory_limit = Some(92_312);
-    assert_eq!(integrator::memory::check(&s).unwrap().total(), 92_312);
+    s.settings.memory_limit = Some(95_920);
+    assert_eq!(integrator::memory::check(&s).unwrap().total(), 95_920);
     // Flattening is held to the limit too: 3 copies of the sphere (3·1968 B) and 242
-    // primitives at 176 B, with the originals, are 2616 + 5904 + 42 592 = 51 112 B.
-    s.settings.memory_limit = Some(51_111);
+    // primitives at 220 B, with the originals, are 2616 + 5904 + 53 240 = 61 760 B.
+    s.settings.memory_limit = Some(61_759);
     let e = s.clone().flatten().unwrap_err().to_string();
     assert_eq!(
         e,
         format!(
-            "{}: flattening its 3 instances: the scene then needs about 49.9 KiB (242 triangles: 49.9 KiB of \
-             geometry and acceleration structure), over the memory limit of 49.9 KiB; raise it with \
+            "{}: flattening its 3 instances: the scene then needs about 60.3 KiB (242 triangles: 60.3 KiB of \
+             geometry and acceleration structure), over the memory limit of 60.3 KiB; raise it with \
              --memory-limit or [render] memory_limit",
             gltf.display()
         )
     );
-    s.settings.memory_limit = Some(51_112);
+    s.settings.memory_limit = Some(61_760);
     s.flatten().unwrap();
     assert_eq!(s.instances.len(), 0);
 }
@@ -313,7 +313,7 @@ fn flags_and_settings_set_the_memory_limit() {
     // Or lowers it: the image (64·48·24 B) no longer fits.
     let args = ["render", "m.gltf", "-o", "b.png", "--width", "64", "--height", "48", "--accel", "bvh"];
     let (code, err) = snell(&[&args[..], &["--memory-limit", "90000B"]].concat(), d);
-    let want = "snell: m.gltf: the scene needs about 90.1 KiB (82 triangles in 3 instances, 242 drawn: 18.1 KiB of \
+    let want = "snell: m.gltf: the scene needs about 93.7 KiB (82 triangles in 3 instances, 242 drawn: 21.7 KiB of \
                 geometry and acceleration structure, 72.0 KiB of image), over the memory limit of 87.9 KiB; raise \
                 it with --memory-limit or [render] memory_limit";
     assert_eq!((code, err.as_str()), (Some(2), want));

@@ -88,9 +88,9 @@ mod tests {
         let limits =
             Limits::with_machine(s.settings.memory_limit, s.settings.texture_budget, &MachineMemory::default());
         let e = estimate(&s, &limits).unwrap();
-        // 3·12 + 12 B of mesh, 176 B of BVH, 100·50·24 B of image.
-        assert_eq!((e.geometry, e.accel, e.film, e.textures), (48, 176, 120_000, 0));
-        assert_eq!(e.total(), 120_224);
+        // 3·12 + 12 B of mesh, 220 B of BVH, 100·50·24 B of image.
+        assert_eq!((e.geometry, e.accel, e.film, e.textures), (48, 220, 120_000, 0));
+        assert_eq!(e.total(), 120_268);
     }
 
     #[test]
@@ -99,12 +99,12 @@ mod tests {
         s.settings.memory_limit = Some(100_000);
         assert_eq!(
             check(&s).unwrap_err().to_string(),
-            "tri.toml: the scene needs about 117.4 KiB (1 triangle: 224 B of geometry and acceleration \
+            "tri.toml: the scene needs about 117.4 KiB (1 triangle: 268 B of geometry and acceleration \
              structure, 117.2 KiB of image), over the memory limit of 97.7 KiB; raise it with --memory-limit or \
              [render] memory_limit"
         );
-        s.settings.memory_limit = Some(120_224);
-        assert_eq!(check(&s).unwrap().total(), 120_224);
+        s.settings.memory_limit = Some(120_268);
+        assert_eq!(check(&s).unwrap().total(), 120_268);
         s.source = None;
         s.settings.memory_limit = Some(1000);
         assert!(matches!(check(&s), Err(Error::Invalid(m)) if m.starts_with("the scene needs about")));

@@ -50,15 +50,15 @@ pub const FILM_BYTES_PER_PIXEL: u64 = 24;
 
 /// Bytes a triangle or sphere takes at the peak of the accelerator's build: the most
 /// measured per triangle, plus 20%. Measured peaks, B/triangle (20k–5.2M triangles):
-/// Embree (robust) 116–157 at every quality; BVH 115–147 at low and medium, 147–247
+/// Embree (robust) 116–157 at every quality; BVH 125–182 at low and medium, 155–274
 /// at high (spatial splits). The structures kept afterwards are smaller (Embree 82–146,
-/// BVH 49–53, as `snell bench` reports): the build's temporary memory is the peak.
+/// BVH 54–60, as `snell bench` reports): the build's temporary memory is the peak.
 #[must_use]
 pub fn accel_bytes_per_primitive(backend: Backend, quality: BuildQuality) -> u64 {
     match (backend, quality) {
         (Backend::Embree, _) => 192,
-        (Backend::Bvh, BuildQuality::High) => 296,
-        (Backend::Bvh, _) => 176,
+        (Backend::Bvh, BuildQuality::High) => 330,
+        (Backend::Bvh, _) => 220,
     }
 }
 

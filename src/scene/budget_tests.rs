@@ -113,8 +113,8 @@ fn the_geometry_estimate_counts_every_array() {
     let instance = size_of::<Instance>() as u64;
     // Positions 4·12, indices 2·12, normals 4·12, UVs 4·8, spheres 3·16, instances.
     assert_eq!(e.geometry, 48 + 24 + 48 + 32 + 48 + 2 * instance);
-    // 5 primitives at 176 B (BVH, medium) and 2 instances at 512 B.
-    assert_eq!(e.accel, 5 * 176 + 2 * 512);
+    // 5 primitives at 220 B (BVH, medium) and 2 instances at 512 B.
+    assert_eq!(e.accel, 5 * 220 + 2 * 512);
     assert_eq!((e.triangles, e.spheres, e.instances, e.drawn), (2, 3, 2, 2 * 2 + 3));
     assert_eq!((e.textures, e.film), (0, 0));
     assert_eq!(e.total(), e.geometry + e.accel);
@@ -124,7 +124,7 @@ fn the_geometry_estimate_counts_every_array() {
     (s.settings.accel, s.settings.quality) = (Some(Backend::Embree), BuildQuality::High);
     assert_eq!(Estimate::of_geometry(&s).accel, 5 * 192 + 2 * 1100);
     s.settings.accel = Some(Backend::Bvh);
-    assert_eq!(Estimate::of_geometry(&s).accel, 5 * 296 + 2 * 512);
+    assert_eq!(Estimate::of_geometry(&s).accel, 5 * 330 + 2 * 512);
 }
 
 #[test]

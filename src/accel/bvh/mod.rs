@@ -107,7 +107,10 @@ pub struct BvhOptions {
     /// size become leaves when the SAH says a split does not pay.
     pub max_leaf_size: usize,
     /// Cost of visiting an interior node, in units of one test of a block of four
-    /// primitives (SAH constant; a leaf of n primitives costs ⌈n/4⌉).
+    /// primitives (SAH constant; a leaf of n primitives costs ⌈n/4⌉). The default, 1,
+    /// gives the dragon leaves of 1.0 block tests a visit against 1.8 at 4, and
+    /// incoherent rays 9% fewer instructions and 21% fewer L1 misses (callgrind), for a
+    /// tree of 56 B a triangle instead of 51.
     pub traversal_cost: f32,
     /// Spatial splits (SBVH); [`SpatialSplits::OFF`] by default.
     pub spatial: SpatialSplits,
@@ -115,7 +118,7 @@ pub struct BvhOptions {
 
 impl Default for BvhOptions {
     fn default() -> Self {
-        BvhOptions { bins: 32, max_leaf_size: 16, traversal_cost: 4.0, spatial: SpatialSplits::OFF }
+        BvhOptions { bins: 32, max_leaf_size: 16, traversal_cost: 1.0, spatial: SpatialSplits::OFF }
     }
 }
 
