@@ -83,12 +83,11 @@ pub(super) fn nearest_triangle_avx2<const CALLER: u8>(
             continue;
         };
         let hits = wt8.blocks::<CALLER>(lo, hi, t_min, *t_best);
-        let mask = hits.mask;
-        if mask != 0 {
+        if hits.mask != 0 {
             let t = avx2::lanes(hits.t);
             // The one-block-at-a-time loop tests the second block up to the
             // first one's hit, inclusive: in a tie the second block wins.
-            let lane = match (mask & 0xf, mask & 0xf0) {
+            let lane = match (hits.mask & 0xf, hits.mask & 0xf0) {
                 (0, hi) => nearest(hi, &t),
                 (lo, 0) => nearest(lo, &t),
                 (lo, hi) => {
