@@ -17,14 +17,22 @@ pub const MAX_COORDINATE: f32 = 1.844e18;
 /// A ray `o + t·d` for `t` in `[t_min, t_max]`.
 ///
 /// `d` need not be unit length; `t` is measured in units of `d`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+///
+/// Laid out as two 16-byte halves, (o, t_min) and (d, t_max), as Embree's `RTCRay`
+/// begins, and built as two 4-lane vectors ([`Ray::with_range`]): a ray is written in
+/// two 16-byte stores, so that the copies that follow (into a branch, onto a queue)
+/// read each half, or any field, from one store. Built field by field, a copy that
+/// read 8 bytes across two fields' stores waited for both to reach the cache (no store
+/// forwarding): 5% of the lecture spheres' render time went to such loads.
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C)]
 pub struct Ray {
     /// Origin.
     pub o: Vec3,
-    /// Direction.
-    pub d: Vec3,
     /// Start of the valid range.
     pub t_min: f32,
+    /// Direction.
+    pub d: Vec3,
     /// End of the valid range.
     pub t_max: f32,
 }
@@ -34,14 +42,14 @@ impl Ray {
     #[inline]
     #[must_use]
     pub fn new(o: Vec3, d: Vec3) -> Self {
-        Ray { o, d, t_min: 0.0, t_max: f32::INFINITY }
+        Self::with_range(o, d, 0.0, f32::INFINITY)
     }
 
     /// A ray over `[t_min, t_max]`.
     #[inline]
     #[must_use]
     pub fn with_range(o: Vec3, d: Vec3, t_min: f32, t_max: f32) -> Self {
-        Ray { o, d, t_min, t_max }
+        bytemuck::cast([o.extend(t_min), d.extend(t_max)])
     }
 
     /// The point at parameter `t`.
@@ -58,20 +66,17 @@ impl Ray {
     #[inline]
     #[must_use]
     ///
-    /// Branch-free: the eight floats are checked as two 4-lane vectors, each lane
-    /// against its own bounds `lo ≤ x ≤ hi` (false for NaN), and the masks combined.
+    /// Branch-free: the eight floats are checked as the ray's two 4-lane halves, each
+    /// lane against its own bounds `lo ≤ x ≤ hi` (false for NaN), and the masks combined.
     pub fn is_valid(&self) -> bool {
         const M: f32 = MAX_COORDINATE;
-        let a = Vec4::new(self.o.x, self.o.y, self.o.z, self.d.x);
-        let b = Vec4::new(self.d.y, self.d.z, self.t_min, self.t_max);
-        // a: |o.x|, |o.y|, |o.z|, |d.x| ≤ M.
-        let a_in = a.abs().cmple(Vec4::splat(M)).bitmask();
-        // b: |d.y|, |d.z| ≤ M; 0 ≤ t_min ≤ f32::MAX (finite, ≥ 0); t_min ≤ t_max ≤ ∞.
-        let lo = Vec4::new(-M, -M, 0.0, self.t_min);
-        let hi = Vec4::new(M, M, f32::MAX, f32::INFINITY);
-        let b_in = (b.cmpge(lo) & b.cmple(hi)).bitmask();
-        // d ≠ 0: some lane of d.x (a's last), d.y, d.z (b's first two) is non-zero.
-        let d_nonzero = (a.cmpne(Vec4::ZERO).bitmask() & 0b1000) | (b.cmpne(Vec4::ZERO).bitmask() & 0b0011);
+        let [a, b]: [Vec4; 2] = bytemuck::cast(*self);
+        // a: |o.x|, |o.y|, |o.z| ≤ M; 0 ≤ t_min ≤ f32::MAX (finite, ≥ 0).
+        let a_in = (a.cmpge(Vec4::new(-M, -M, -M, 0.0)) & a.cmple(Vec4::new(M, M, M, f32::MAX))).bitmask();
+        // b: |d.x|, |d.y|, |d.z| ≤ M; t_min ≤ t_max ≤ ∞.
+        let b_in = (b.cmpge(Vec4::new(-M, -M, -M, self.t_min)) & b.cmple(Vec4::new(M, M, M, f32::INFINITY))).bitmask();
+        // d ≠ 0: some lane of d is non-zero.
+        let d_nonzero = b.cmpne(Vec4::ZERO).bitmask() & 0b0111;
         (a_in == 0b1111) & (b_in == 0b1111) & (d_nonzero != 0)
     }
 }
@@ -169,6 +174,19 @@ mod tests {
             }
         }
         assert!(valid > 10_000 && invalid > 10_000, "{valid} valid, {invalid} invalid");
+    }
+
+    #[test]
+    fn a_ray_is_its_two_halves_to_the_bit() {
+        let bits = |v: Vec4| v.to_array().map(f32::to_bits);
+        let (o, d) = (Vec3::new(1.0, -2.0, 3.0), Vec3::new(f32::from_bits(0x7fc0_0001), -0.0, 4.0));
+        let r = Ray::with_range(o, d, 0.25, f32::INFINITY);
+        assert_eq!([r.o, r.d].map(|v| bits(v.extend(0.0))), [o, d].map(|v| bits(v.extend(0.0))));
+        assert_eq!((r.t_min, r.t_max), (0.25, f32::INFINITY));
+        let halves: [Vec4; 2] = bytemuck::cast(r);
+        assert_eq!(halves.map(bits), [bits(o.extend(0.25)), bits(d.extend(f32::INFINITY))]);
+        assert_eq!(size_of::<Ray>(), 32);
+        assert_eq!(Ray::new(o, Vec3::X), Ray::with_range(o, Vec3::X, 0.0, f32::INFINITY));
     }
 
     #[test]
