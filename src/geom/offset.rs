@@ -144,7 +144,7 @@ pub fn offset_by_error(p: Vec3, p_error: Vec3, n: Vec3) -> Vec3 {
 /// recovered from the error bound as |δp|/γ₇): unchanged for anything that reaches
 /// 1/32 from the origin, and shrinking with the scene below that, so the method stays
 /// scale-invariant at every scale.
-#[inline]
+#[inline(always)]
 #[must_use]
 pub fn robust_origin(p: Vec3, p_error: Vec3, n: Vec3) -> Vec3 {
     let magnitude = p.abs().max_element().max(p_error.max_element() / gamma(7));
