@@ -82,17 +82,15 @@ fn matrix(cos1: f64, n1: f64, n2: f64, n3: Complex64, d: f64, lambda: f64) -> f6
 
 /// A ray in vacuum (or inside glass of index `inside`, leaving) meeting a surface of
 /// normal +Y at incidence cosine `cos`.
-fn incident(cos: f32, inside: Option<f32>, media: &IorStack) -> Incident<'_> {
+fn geometry(cos: f32, inside: Option<f32>) -> (Vec3, Normals) {
     let sin = (1.0 - cos * cos).max(0.0).sqrt();
     let d = if inside.is_some() { Vec3::new(sin, cos, 0.0) } else { Vec3::new(sin, -cos, 0.0) };
-    Incident {
-        d,
-        normals: Normals::new(Vec3::Y, Vec3::Y, d),
-        media,
-        material: 1,
-        fresnel: FresnelModel::Exact,
-        hero: false,
-    }
+    (d, Normals::new(Vec3::Y, Vec3::Y, d))
+}
+
+/// The ray of [`geometry`] as a material meets it, in `media`.
+fn incident<'a>((d, normals): &'a (Vec3, Normals), media: &'a IorStack) -> Incident<'a> {
+    Incident { d: *d, normals, media, material: 1, fresnel: FresnelModel::Exact, hero: false }
 }
 
 fn coated(n: f32, film: ThinFilm) -> Dielectric {
@@ -109,7 +107,8 @@ fn iridescence_film_on_glass_is_the_airy_formula_entering_and_leaving() {
             for &cos in &[1.0f32, 0.8, 0.5, 0.2] {
                 for leaving in [false, true] {
                     let stack = if leaving { IorStack::VACUUM.entered(1, 1.5) } else { IorStack::VACUUM };
-                    let at = incident(cos, leaving.then_some(1.5), &stack);
+                    let ray = geometry(cos, leaving.then_some(1.5));
+                    let at = incident(&ray, &stack);
                     let c = f64::from(at.normals.cos_theta(at.d));
                     let (n1, n3) = if leaving { (1.5, 1.0) } else { (1.0, 1.5) };
                     // Leaving past the critical angle (cos < 0.745): everything reflects.
@@ -156,7 +155,8 @@ fn iridescence_quarter_wave_coating_cancels_reflection_at_its_design_wavelength(
     let lambda = 550.0f32;
     let film = ThinFilm::new(lambda / (4.0 * n.sqrt()), n.sqrt());
     let lens = coated(n, film.clone());
-    let at = incident(1.0, None, &IorStack::VACUUM);
+    let ray = geometry(1.0, None);
+    let at = incident(&ray, &IorStack::VACUUM);
     let r = lens.film_reflectance(&film, &at, n, lambda);
     assert!(r < 1e-4, "R(λ₀) = {r}");
     // The bare glass reflects 4.3% there; the coating keeps under 1.6% across the
@@ -174,7 +174,8 @@ fn iridescence_lobes_conserve_energy_and_a_film_of_no_thickness_changes_no_bit()
     let none = coated(1.5, ThinFilm::new(0.0, 1.8));
     let wl = Wavelengths::<16>::sample(16, 0.37);
     for &cos in &[1.0f32, 0.6, 0.1] {
-        let at = incident(cos, None, &IorStack::VACUUM);
+        let ray = geometry(cos, None);
+        let at = incident(&ray, &IorStack::VACUUM);
         // Spectral: R + T = 1 at each wavelength, R the film's at that wavelength.
         let s = glass.scatter(&at, Spectrum::splat(16, 1.0), &wl);
         let (r, t) = (s.lobes[0].unwrap().throughput, s.lobes[1].unwrap().throughput);

@@ -102,7 +102,14 @@ fn prism_deviation_matches_snells_law_per_wavelength() {
             exit_normal = sp.ng.normalize();
             let normals = Normals::new(sp.ng, sp.ns, d);
             assert_eq!(normals.entering, crossing == 0);
-            let at = Incident { d, normals, media: &stack, material: 0, fresnel: FresnelModel::Exact, hero: false };
+            let at = Incident {
+                d,
+                normals: &normals,
+                media: &stack,
+                material: 0,
+                fresnel: FresnelModel::Exact,
+                hero: false,
+            };
             let s = glass.split(&at, n);
             let (t, media) = s.transmitted.unwrap_or_else(|| panic!("λ {lambda}: TIR at crossing {crossing}"));
             (d, stack) = (t, media);
@@ -317,7 +324,7 @@ fn reflectance_plus_transmittance_is_one_per_wavelength() {
             let normals = Normals::new(Vec3::Y, Vec3::Y, d);
             let at = Incident {
                 d,
-                normals,
+                normals: &normals,
                 media: &IorStack::VACUUM,
                 material: 0,
                 fresnel: FresnelModel::Exact,

@@ -355,7 +355,7 @@ impl<'a> Whitted<'a> {
         let s = self.shading(&mut sp, &hit, b.ray.d.normalize(), b.cone(spread).width_at(dist), &mut textured);
         let at = Incident {
             d: s.d,
-            normals: s.normals,
+            normals: &s.normals,
             media: &b.media,
             material: s.material,
             fresnel: self.fresnel,

@@ -531,22 +531,15 @@ mod tests {
         }
     }
 
-    fn incident(d: Vec3, media: &IorStack) -> Incident<'_> {
-        Incident {
-            d,
-            normals: Normals::new(Vec3::Y, Vec3::Y, d),
-            media,
-            material: 0,
-            fresnel: FresnelModel::Exact,
-            hero: false,
-        }
+    fn incident<'a>(d: Vec3, normals: &'a Normals, media: &'a IorStack) -> Incident<'a> {
+        Incident { d, normals, media, material: 0, fresnel: FresnelModel::Exact, hero: false }
     }
 
     #[test]
     fn scatter_reflects_weighted_by_f_per_channel_and_per_wavelength() {
         let d = Vec3::new(0.6, -0.8, 0.0);
         let gold = Conductor { tint: Rgb::new(1.0, 0.5, 1.0), ..Conductor::preset("gold").unwrap() };
-        let s = gold.scatter(&incident(d, &IorStack::VACUUM), Rgb::splat(2.0), &());
+        let s = gold.scatter(&incident(d, &Normals::new(Vec3::Y, Vec3::Y, d), &IorStack::VACUUM), Rgb::splat(2.0), &());
         let lobe = s.lobes[0].unwrap();
         assert!((lobe.dir - Vec3::new(0.6, 0.8, 0.0)).length() < 1e-7);
         assert_eq!(lobe.throughput, 2.0 * gold.reflectance_rgb(0.8, 1.0) * gold.tint);
@@ -554,14 +547,18 @@ mod tests {
         // Spectral: F(λ) at each wavelength, from the table.
         let wl = Wavelengths::<4>::sample(4, 0.3);
         let plain = Conductor::preset("gold").unwrap();
-        let s = plain.scatter(&incident(d, &IorStack::VACUUM), Spectrum::splat(4, 1.0), &wl);
+        let s = plain.scatter(
+            &incident(d, &Normals::new(Vec3::Y, Vec3::Y, d), &IorStack::VACUUM),
+            Spectrum::splat(4, 1.0),
+            &wl,
+        );
         for (i, &l) in wl.lambdas().iter().enumerate() {
             let (eta, k) = nk_at(GOLD, l);
             assert_eq!(s.lobes[0].unwrap().throughput.values()[i], fresnel_conductor(0.8, eta, k), "λ = {l}");
         }
         // Under water the constants are relative to n = 1.33.
         let water = IorStack::VACUUM.entered(3, 1.33);
-        let s = plain.scatter(&incident(-Vec3::Y, &water), Rgb::ONE, &());
+        let s = plain.scatter(&incident(-Vec3::Y, &Normals::new(Vec3::Y, Vec3::Y, -Vec3::Y), &water), Rgb::ONE, &());
         let want = Rgb::new(
             closed_form(plain.eta.x / 1.33, plain.k.x / 1.33),
             closed_form(plain.eta.y / 1.33, plain.k.y / 1.33),

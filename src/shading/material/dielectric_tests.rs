@@ -30,7 +30,7 @@ fn reflectance_at_is_the_fresnel_weight_of_split() {
             let indices = [1.0, 1.2, 1.5, 2.42, f32::INFINITY, 1.0 / 1.33, 1.33, 1.7];
             // Also with n_s = n_g, where `reflectances` takes its shortcut.
             for (normals, flat) in [(normals, false), (Normals { ns: normals.ng, ..normals }, true)] {
-                let at = Incident { d, normals, media: &inside, material: 2, fresnel: model, hero: false };
+                let at = Incident { d, normals: &normals, media: &inside, material: 2, fresnel: model, hero: false };
                 let f = dl.reflectance_at(&at);
                 let all = dl.reflectances(&at, &indices);
                 for (&n, f_all) in indices.iter().zip(all) {
@@ -53,7 +53,7 @@ fn lobes(
     media: &IorStack,
     fresnel: FresnelModel,
 ) -> (Lobe<Rgb>, Option<Lobe<Rgb>>, bool) {
-    let at = Incident { d, normals: Normals::new(Vec3::Y, Vec3::Y, d), media, material: id, fresnel, hero: false };
+    let at = Incident { d, normals: &Normals::new(Vec3::Y, Vec3::Y, d), media, material: id, fresnel, hero: false };
     let s = dl.scatter(&at, Rgb::ONE, &());
     (s.lobes[0].expect("a reflection"), s.lobes[1], s.tir)
 }
@@ -121,7 +121,7 @@ fn a_dispersive_refraction_leaves_the_hero_alone() {
     let d = Vec3::new(0.6, -0.8, 0.0);
     let at = Incident {
         d,
-        normals: Normals::new(Vec3::Y, Vec3::Y, d),
+        normals: &Normals::new(Vec3::Y, Vec3::Y, d),
         media: &IorStack::VACUUM,
         material: 3,
         fresnel: FresnelModel::Exact,
@@ -154,7 +154,14 @@ fn a_split_refraction_sends_every_wavelength_its_own_way() {
     // Entering at 36.9°: every wavelength refracts, by its own n(λ).
     let d = Vec3::new(0.6, -0.8, 0.0);
     let normals = Normals::new(Vec3::Y, Vec3::Y, d);
-    let at = Incident { d, normals, media: &IorStack::VACUUM, material: 3, fresnel: FresnelModel::Exact, hero: false };
+    let at = Incident {
+        d,
+        normals: &normals,
+        media: &IorStack::VACUUM,
+        material: 3,
+        fresnel: FresnelModel::Exact,
+        hero: false,
+    };
     let mut lobes = Vec::new();
     let s = flint.split_each(&at, Spectrum::splat(8, 1.0), &wl, &mut |i, l| lobes.push((i, l)));
     // The reflection is the hero split's, bit for bit; there is no shared refraction.
@@ -177,7 +184,7 @@ fn a_split_refraction_sends_every_wavelength_its_own_way() {
     let d = Vec3::new(theta.sin(), theta.cos(), 0.0);
     let inside = IorStack::VACUUM.entered(3, 1.7);
     let normals = Normals::new(Vec3::Y, Vec3::Y, d);
-    let at = Incident { d, normals, media: &inside, material: 3, fresnel: FresnelModel::Exact, hero: false };
+    let at = Incident { d, normals: &normals, media: &inside, material: 3, fresnel: FresnelModel::Exact, hero: false };
     let mut lobes = Vec::new();
     let s = flint.split_each(&at, Spectrum::splat(8, 1.0), &wl, &mut |i, l| lobes.push((i, l)));
     let total: Vec<usize> = (0..8).filter(|&i| flint.ior.at(wl.lambdas()[i]) * theta.sin() > 1.0).collect();
@@ -218,7 +225,7 @@ fn shadows_through_a_film_keep_what_it_transmits() {
     let d = Vec3::new(0.6, -0.8, 0.0);
     let at = Incident {
         d,
-        normals: Normals::new(Vec3::Y, Vec3::Y, d),
+        normals: &Normals::new(Vec3::Y, Vec3::Y, d),
         media: &IorStack::VACUUM,
         material: 1,
         fresnel: FresnelModel::Exact,

@@ -73,7 +73,7 @@ mod tests {
         let d = Vec3::new(1.0, -1.0, 0.0).normalize();
         let at = Incident {
             d,
-            normals: Normals::new(Vec3::Y, Vec3::Y, d),
+            normals: &Normals::new(Vec3::Y, Vec3::Y, d),
             media: &IorStack::VACUUM,
             material: 0,
             fresnel: FresnelModel::Exact,

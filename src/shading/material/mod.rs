@@ -101,7 +101,7 @@ pub struct Incident<'a> {
     /// Unit direction of the ray.
     pub d: Vec3,
     /// The hit's normals, facing the ray.
-    pub normals: Normals,
+    pub normals: &'a Normals,
     /// The media the ray travels in.
     pub media: &'a IorStack,
     /// The material's index in the scene (what the media stack records).
