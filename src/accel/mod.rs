@@ -40,6 +40,16 @@ pub trait Accel: Send + Sync {
         }
     }
 
+    /// [`Accel::intersect`] for each of many rays on its own, with its hits to the bit
+    /// (not packets, which may round otherwise), each written straight into its slot:
+    /// the caller reads them later, not from a returned value it copies at once.
+    fn intersect_each(&self, rays: &[Ray], hits: &mut [Option<Hit>]) {
+        assert_eq!(rays.len(), hits.len(), "one hit slot per ray");
+        for (ray, hit) in rays.iter().zip(hits) {
+            *hit = self.intersect(ray);
+        }
+    }
+
     /// [`Accel::occluded`] for many rays.
     fn occluded_batch(&self, rays: &[Ray], occluded: &mut [bool]) {
         assert_eq!(rays.len(), occluded.len(), "one answer slot per ray");

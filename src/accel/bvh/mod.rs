@@ -328,6 +328,11 @@ impl Accel for Bvh {
         }
     }
 
+    fn intersect_each(&self, rays: &[Ray], hits: &mut [Option<Hit>]) {
+        assert_eq!(rays.len(), hits.len(), "one hit slot per ray");
+        self.closest_hit_each(rays, hits);
+    }
+
     fn occluded_batch(&self, rays: &[Ray], occluded: &mut [bool]) {
         self.any_hit_batch(rays, occluded);
     }

@@ -135,8 +135,8 @@ fn same_bits(a: &Option<crate::geom::Hit>, b: &Option<crate::geom::Hit>) -> bool
     }
 }
 
-/// A batch of single rays (`intersect_batch` without packets: one walker for all the
-/// rays) gives `intersect`'s hits to the bit, with both kernels: with invalid rays among
+/// A batch of single rays (`intersect_batch` without packets, and `intersect_each`: one
+/// walker for all the rays) gives `intersect`'s hits to the bit, with both kernels: with invalid rays among
 /// valid ones, after rays that overflowed the short stack and started over (the next
 /// ray reuses the stack), and on an empty tree.
 #[test]
@@ -175,6 +175,14 @@ fn single_ray_batches_give_the_bits_of_intersect() {
             bvh.intersect_batch(&rays, &mut batch);
             for (k, s) in single.iter().enumerate() {
                 assert!(same_bits(&batch[k], s), "{kernel:?}, ray {k} {:?}: {:?} vs {s:?}", rays[k], batch[k]);
+            }
+            // `intersect_each` takes the single rays' walker with packets on too.
+            bvh.set_packets(true);
+            let mut each = vec![None; rays.len()];
+            bvh.intersect_each(&rays, &mut each);
+            bvh.set_packets(false);
+            for (k, s) in single.iter().enumerate() {
+                assert!(same_bits(&each[k], s), "{kernel:?}, each, ray {k} {:?}: {:?} vs {s:?}", rays[k], each[k]);
             }
             let hits = single.iter().filter(|h| h.is_some()).count();
             eprintln!("{kernel:?}: {hits} of {} rays hit, {restarts} restarts", rays.len());

@@ -546,6 +546,13 @@ impl Accel for EmbreeAccel {
         }
     }
 
+    fn intersect_each(&self, rays: &[Ray], hits: &mut [Option<Hit>]) {
+        assert_eq!(rays.len(), hits.len(), "one hit slot per ray");
+        for (r, h) in rays.iter().zip(hits) {
+            *h = if self.answers(r) { self.intersect1(r) } else { None };
+        }
+    }
+
     fn occluded_batch(&self, rays: &[Ray], occluded: &mut [bool]) {
         assert_eq!(rays.len(), occluded.len(), "one answer slot per ray");
         let width = self.packet_width;

@@ -116,6 +116,33 @@ fn packets_agree_with_single_rays() {
     }
 }
 
+#[test]
+fn single_rays_in_a_batch_give_the_bits_of_intersect() {
+    // `intersect_each` answers each ray with rtcIntersect1, whatever the packet width:
+    // the hits of `intersect` to the bit, on triangles (where packets round otherwise)
+    // and spheres, with invalid rays among them.
+    let (mut shapes, mut rays) = sphere_field();
+    shapes.push(Shape::Triangles(Arc::new(crate::geom::shape::generate::icosphere(Vec3::splat(5.0), 3.0, 5))));
+    for k in (0..rays.len()).step_by(41) {
+        rays[k].d = [Vec3::new(0.0, f32::NAN, 1.0), Vec3::ZERO][k % 2];
+    }
+    let bits =
+        |h: &Option<Hit>| h.map(|h| ([h.t, h.u, h.v, h.ng.x, h.ng.y, h.ng.z].map(f32::to_bits), h.geom_id, h.prim_id));
+    for width in [1, 4, 8, 16] {
+        let options = AccelOptions { packet_width: Some(width), ..AccelOptions::default() };
+        let Ok(embree) = EmbreeAccel::build(&shapes, &options) else { continue };
+        let mut each = vec![None; rays.len()];
+        embree.intersect_each(&rays, &mut each);
+        let mut triangles = 0;
+        for (i, ray) in rays.iter().enumerate() {
+            let want = embree.intersect(ray);
+            assert_eq!(bits(&each[i]), bits(&want), "width {width}, ray {i}: {ray:?}");
+            triangles += usize::from(want.is_some_and(|h| h.geom_id == 1));
+        }
+        assert!(triangles > 1000, "width {width}: {triangles} triangle hits");
+    }
+}
+
 /// The same hit or miss on the same primitive, bit for bit, and t, u, v and the
 /// normal within [`T_ULPS`]: Embree's packet kernels and its single-ray kernel are
 /// different code, free to round differently.

@@ -279,7 +279,8 @@ impl<'a> Whitted<'a> {
         let spread = camera.cone.spread;
         let mut l = R::zero(wl);
         let root = Branch::root(&camera, wl);
-        self.shade((&root, spread), camera.hit, wl, &mut Out::Now(&mut l), &mut Route { full, single: hero }, stats);
+        let hit = camera.hit.as_ref();
+        self.shade((&root, spread), hit, wl, &mut Out::Now(&mut l), &mut Route { full, single: hero }, stats);
         stats.single_wavelength_rays += hero.len() as u64;
         // The wavelengths of the last slot traced alone.
         let mut single_wl: Option<(u8, _)> = None;
@@ -296,12 +297,19 @@ impl<'a> Whitted<'a> {
                 };
                 let hit = self.accel.intersect(&branch.ray);
                 let mut l0 = l.to_slot(usize::from(slot));
-                self.shade((&branch, spread), hit, wl, &mut Out::Now(&mut l0), &mut Single(hero), stats);
+                self.shade((&branch, spread), hit.as_ref(), wl, &mut Out::Now(&mut l0), &mut Single(hero), stats);
                 l.set_slot(usize::from(slot), l0);
                 stats.single_wavelength_rays += stats.total_rays() - rays;
             } else if let Some(branch) = full.pop() {
                 let hit = self.accel.intersect(&branch.ray);
-                self.shade((&branch, spread), hit, wl, &mut Out::Now(&mut l), &mut Route { full, single: hero }, stats);
+                self.shade(
+                    (&branch, spread),
+                    hit.as_ref(),
+                    wl,
+                    &mut Out::Now(&mut l),
+                    &mut Route { full, single: hero },
+                    stats,
+                );
                 // The rays of branches that went to the one-wavelength stack (it was
                 // empty).
                 stats.single_wavelength_rays += hero.len() as u64;
@@ -319,7 +327,7 @@ impl<'a> Whitted<'a> {
     fn shade<R: Radiance>(
         &self,
         (b, spread): (&Branch<R>, f32),
-        hit: Option<Hit>,
+        hit: Option<&Hit>,
         wl: &R::Wavelengths,
         l: &mut Out<R>,
         queue: &mut impl Queue<R>,
@@ -327,7 +335,7 @@ impl<'a> Whitted<'a> {
     ) {
         stats.max_depth_reached = stats.max_depth_reached.max(b.depth);
         if !self.area_lights.is_empty()
-            && let Some(e) = self.light_seen(b, hit.as_ref(), wl)
+            && let Some(e) = self.light_seen(b, hit, wl)
         {
             l.add(e);
             return;
@@ -341,7 +349,7 @@ impl<'a> Whitted<'a> {
             }
             return;
         };
-        let mut sp = self.scene.surface_point(&b.ray, &hit);
+        let mut sp = self.scene.surface_point(&b.ray, hit);
         // Beer–Lambert over the segment travelled inside the current medium.
         let dist = (sp.p - b.from).length();
         let mut throughput = b.throughput;
@@ -352,7 +360,7 @@ impl<'a> Whitted<'a> {
             return;
         }
         let mut textured = None;
-        let s = self.shading(&mut sp, &hit, b.ray.d.normalize(), b.cone(spread).width_at(dist), &mut textured);
+        let s = self.shading(&mut sp, hit, b.ray.d.normalize(), b.cone(spread).width_at(dist), &mut textured);
         let at = Incident {
             d: s.d,
             normals: &s.normals,

@@ -49,8 +49,10 @@ struct Tree {
 #[derive(Debug, Default)]
 pub(crate) struct Wavefront {
     tree: Tree,
-    /// The branches of the level being shaded, each with its node, and their hits.
+    /// The branches of the level being shaded, each with its node, their rays and
+    /// their hits.
     level: Vec<(Branch<Rgb>, u32)>,
+    rays: Vec<Ray>,
     hits: Vec<Option<Hit>>,
     /// The branches of the next level.
     next: Vec<(Branch<Rgb>, u32)>,
@@ -110,16 +112,19 @@ impl Whitted<'_> {
         w.next.clear();
         for (k, (ray, hit)) in rays.iter().zip(hits).enumerate() {
             let root = Branch::root(&Primary { ray, hit: *hit, cone, seed: seed(k) }, &());
-            self.shade_node((&root, k as u32, spread), *hit, d, (&mut w.tree, &mut w.next), stats);
+            self.shade_node((&root, k as u32, spread), hit.as_ref(), d, (&mut w.tree, &mut w.next), stats);
         }
         while !w.next.is_empty() {
             std::mem::swap(&mut w.level, &mut w.next);
             w.next.clear();
+            w.rays.clear();
+            w.rays.extend(w.level.iter().map(|(b, _)| b.ray));
             w.hits.clear();
-            w.hits.extend(w.level.iter().map(|(b, _)| self.accel.intersect(&b.ray)));
+            w.hits.resize(w.rays.len(), None);
+            self.accel.intersect_each(&w.rays, &mut w.hits);
             self.touch(&w.hits);
             for ((branch, node), hit) in w.level.iter().zip(&w.hits) {
-                self.shade_node((branch, *node, spread), *hit, d, (&mut w.tree, &mut w.next), stats);
+                self.shade_node((branch, *node, spread), hit.as_ref(), d, (&mut w.tree, &mut w.next), stats);
             }
         }
         // The entries in the order the depth-first stack takes them.
@@ -145,7 +150,7 @@ impl Whitted<'_> {
     fn shade_node(
         &self,
         (b, node, spread): (&Branch<Rgb>, u32, f32),
-        hit: Option<Hit>,
+        hit: Option<&Hit>,
         d: &mut Deferred<Rgb>,
         (tree, next): (&mut Tree, &mut Vec<(Branch<Rgb>, u32)>),
         stats: &mut RenderStats,
