@@ -45,6 +45,52 @@ struct Tree {
     kids: Vec<u32>,
 }
 
+impl Tree {
+    /// The entries in the order the depth-first stack takes them (a branch, then its
+    /// children, the last spawned first), sample after sample: `order`, each sample's
+    /// ending at its `ends`, for the `roots` samples. Two passes over the nodes instead of
+    /// a walk, whose every step waited on the last: children come after their parent, so
+    /// a pass from the last node back counts each subtree's entries (`size`), and a pass
+    /// forward puts each node's entry at its subtree's `start` and its children's
+    /// subtrees after it, the last spawned first.
+    fn depth_first(
+        &self,
+        roots: usize,
+        (size, start): (&mut Vec<u32>, &mut Vec<u32>),
+        (order, ends): (&mut Vec<u32>, &mut Vec<u32>),
+    ) {
+        let n = self.nodes.len();
+        size.clear();
+        size.resize(n, 0);
+        for (i, node) in self.nodes.iter().enumerate().rev() {
+            let kids = &self.kids[node.kids.0 as usize..node.kids.1 as usize];
+            size[i] = u32::from(node.entry != NONE) + kids.iter().map(|&c| size[c as usize]).sum::<u32>();
+        }
+        start.clear();
+        start.resize(n, 0);
+        ends.clear();
+        let mut at = 0;
+        for (k, s) in size[..roots].iter().enumerate() {
+            start[k] = at;
+            at += s;
+            ends.push(at);
+        }
+        order.clear();
+        order.resize(at as usize, NONE);
+        for (i, node) in self.nodes.iter().enumerate() {
+            let mut pos = start[i];
+            if node.entry != NONE {
+                order[pos as usize] = node.entry;
+                pos += 1;
+            }
+            for &c in self.kids[node.kids.0 as usize..node.kids.1 as usize].iter().rev() {
+                start[c as usize] = pos;
+                pos += size[c as usize];
+            }
+        }
+    }
+}
+
 /// The scratch space of one pixel's level-by-level trace, reused from pixel to pixel.
 #[derive(Debug, Default)]
 pub(crate) struct Wavefront {
@@ -56,10 +102,12 @@ pub(crate) struct Wavefront {
     hits: Vec<Option<Hit>>,
     /// The branches of the next level.
     next: Vec<(Branch<Rgb>, u32)>,
-    /// The entries in depth-first order, where each sample's end, and the walk's stack.
+    /// The entries in depth-first order and where each sample's end; per node, the
+    /// entries of its subtree and where they start in that order.
     order: Vec<u32>,
     ends: Vec<u32>,
-    stack: Vec<u32>,
+    size: Vec<u32>,
+    start: Vec<u32>,
 }
 
 /// Where a branch being shaded sends its children: each becomes a node of the tree
@@ -127,20 +175,7 @@ impl Whitted<'_> {
                 self.shade_node((branch, *node, spread), hit.as_ref(), d, (&mut w.tree, &mut w.next), stats);
             }
         }
-        // The entries in the order the depth-first stack takes them.
-        w.order.clear();
-        w.ends.clear();
-        for root in 0..rays.len() as u32 {
-            w.stack.push(root);
-            while let Some(n) = w.stack.pop() {
-                let node = w.tree.nodes[n as usize];
-                if node.entry != NONE {
-                    w.order.push(node.entry);
-                }
-                w.stack.extend_from_slice(&w.tree.kids[node.kids.0 as usize..node.kids.1 as usize]);
-            }
-            w.ends.push(w.order.len() as u32);
-        }
+        w.tree.depth_first(rays.len(), (&mut w.size, &mut w.start), (&mut w.order, &mut w.ends));
         d.reorder(&w.order, &w.ends);
     }
 
@@ -164,5 +199,83 @@ impl Whitted<'_> {
             n.entry = before as u32;
         }
         n.kids = (first, tree.kids.len() as u32);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{NONE, Node, Tree};
+
+    /// The order the depth-first stack takes: each root, then a popped node's entry and
+    /// its children pushed in spawn order (so the last spawned comes out first).
+    fn walked(tree: &Tree, roots: usize) -> (Vec<u32>, Vec<u32>) {
+        let (mut order, mut ends, mut stack) = (Vec::new(), Vec::new(), Vec::new());
+        for root in 0..roots as u32 {
+            stack.push(root);
+            while let Some(n) = stack.pop() {
+                let node = tree.nodes[n as usize];
+                if node.entry != NONE {
+                    order.push(node.entry);
+                }
+                stack.extend_from_slice(&tree.kids[node.kids.0 as usize..node.kids.1 as usize]);
+            }
+            ends.push(order.len() as u32);
+        }
+        (order, ends)
+    }
+
+    fn ordered(tree: &Tree, roots: usize) -> (Vec<u32>, Vec<u32>) {
+        let (mut size, mut start, mut order, mut ends) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        tree.depth_first(roots, (&mut size, &mut start), (&mut order, &mut ends));
+        (order, ends)
+    }
+
+    #[test]
+    fn entries_come_in_the_depth_first_stacks_order() {
+        // Roots 0 and 1; 0 spawned 2 and 3, 1 spawned 4, 2 spawned 5; 1 added nothing.
+        let node = |entry, kids| Node { entry, kids };
+        let tree = Tree {
+            nodes: vec![
+                node(0, (0, 2)),
+                node(NONE, (2, 3)),
+                node(1, (3, 4)),
+                node(2, (4, 4)),
+                node(3, (4, 4)),
+                node(4, (4, 4)),
+            ],
+            kids: vec![2, 3, 4, 5],
+        };
+        assert_eq!(ordered(&tree, 2), (vec![0, 2, 1, 4, 3], vec![4, 5]));
+        assert_eq!(ordered(&tree, 2), walked(&tree, 2));
+        // Random trees, spawned level by level as a pixel's are: up to 3 children a
+        // node, a third of the nodes without an entry.
+        let mut rng = crate::geom::SplitMix64(11);
+        for _ in 0..200 {
+            let roots = 1 + (rng.next_u64() % 9) as usize;
+            let mut tree = Tree { nodes: vec![node(NONE, (0, 0)); roots], kids: Vec::new() };
+            let mut entries = 0;
+            let mut level: Vec<u32> = (0..roots as u32).collect();
+            for _depth in 0..6 {
+                let mut next = Vec::new();
+                for &n in &level {
+                    if !rng.next_u64().is_multiple_of(3) {
+                        tree.nodes[n as usize].entry = entries;
+                        entries += 1;
+                    }
+                    let first = tree.kids.len() as u32;
+                    for _ in 0..rng.next_u64() % 4 {
+                        let kid = tree.nodes.len() as u32;
+                        tree.nodes.push(node(NONE, (0, 0)));
+                        tree.kids.push(kid);
+                        next.push(kid);
+                    }
+                    tree.nodes[n as usize].kids = (first, tree.kids.len() as u32);
+                }
+                level = next;
+            }
+            let (order, ends) = ordered(&tree, roots);
+            assert_eq!((order.clone(), ends), walked(&tree, roots));
+            assert_eq!(order.len() as u32, entries);
+        }
     }
 }
