@@ -29,7 +29,7 @@
 use std::cell::Cell;
 use std::fmt;
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 
 use super::float::{gamma, next_float_down, next_float_up};
 use super::{Ray, shadow_t_max};
@@ -195,14 +195,20 @@ pub fn spawn_ray_to(p: Vec3, p_error: Vec3, ng: Vec3, target: Vec3, acne: AcneMe
 /// side's robust origin computed once, on first use, and shared by every ray that
 /// leaves on that side (a shading point's shadow rays and its reflected ray, say).
 /// Those functions are this, for one ray.
+///
+/// Its vectors are kept 16 bytes wide ([`Vec3A`]): written in one store each, they are
+/// read back from one store when the point is copied (into a shading record) and
+/// used. As 12-byte fields, written in an 8- and a 4-byte store, the copy read 8
+/// bytes across two of them and waited for both to reach the cache (no store
+/// forwarding).
 #[derive(Clone, Debug)]
 pub struct SpawnPoint {
-    p: Vec3,
-    p_error: Vec3,
-    ng: Vec3,
+    p: Vec3A,
+    p_error: Vec3A,
+    ng: Vec3A,
     acne: AcneMethod,
     /// The robust origins on the side `ng` points to and on the other, once computed.
-    origins: [Cell<Option<Vec3>>; 2],
+    origins: [Cell<Option<Vec3A>>; 2],
 }
 
 impl SpawnPoint {
@@ -211,14 +217,20 @@ impl SpawnPoint {
     #[inline]
     #[must_use]
     pub fn new(p: Vec3, p_error: Vec3, ng: Vec3, acne: AcneMethod) -> Self {
-        SpawnPoint { p, p_error, ng, acne, origins: [Cell::new(None), Cell::new(None)] }
+        SpawnPoint {
+            p: p.into(),
+            p_error: p_error.into(),
+            ng: ng.into(),
+            acne,
+            origins: [Cell::new(None), Cell::new(None)],
+        }
     }
 
     /// The surface point itself.
     #[inline]
     #[must_use]
     pub fn point(&self) -> Vec3 {
-        self.p
+        self.p.into()
     }
 
     /// The origin and `t_min` of a ray leaving toward `w`'s side. Inlined: out of line,
@@ -229,17 +241,18 @@ impl SpawnPoint {
             AcneMethod::Robust => {
                 // `face_toward`'s side: that of `ng` when ng·w ≥ 0, the other otherwise
                 // (NaN included).
+                let ng = Vec3::from(self.ng);
                 #[allow(clippy::neg_cmp_op_on_partial_ord)]
-                let side = usize::from(!(self.ng.dot(w) >= 0.0));
+                let side = usize::from(!(ng.dot(w) >= 0.0));
                 let cached = &self.origins[side];
                 let o = cached.get().unwrap_or_else(|| {
-                    let o = robust_origin(self.p, self.p_error, face_toward(self.ng, w));
+                    let o = robust_origin(self.p.into(), self.p_error.into(), face_toward(ng, w)).into();
                     cached.set(Some(o));
                     o
                 });
-                (o, 0.0)
+                (o.into(), 0.0)
             }
-            AcneMethod::Epsilon(eps) => (self.p, eps),
+            AcneMethod::Epsilon(eps) => (self.p.into(), eps),
         }
     }
 
@@ -255,7 +268,7 @@ impl SpawnPoint {
     #[inline]
     #[must_use]
     pub fn ray_to(&self, target: Vec3) -> Option<Ray> {
-        let (o, t_min) = self.origin(target - self.p);
+        let (o, t_min) = self.origin(target - Vec3::from(self.p));
         let to = target - o;
         let distance = to.length();
         if distance.is_nan() || distance <= t_min || distance.is_infinite() {
