@@ -542,7 +542,7 @@ impl Accel for EmbreeAccel {
             16 => chunks.for_each(|(r, h)| self.intersect16(r, h)),
             8 => chunks.for_each(|(r, h)| self.intersect8(r, h)),
             4 => chunks.for_each(|(r, h)| self.intersect4(r, h)),
-            _ => rays.iter().zip(hits).for_each(|(r, h)| *h = if self.answers(r) { self.intersect1(r) } else { None }),
+            _ => self.intersect_each(rays, hits),
         }
     }
 

@@ -74,20 +74,20 @@ pub(crate) struct Primary<'r> {
 }
 
 impl<R: Radiance> Branch<R> {
-    /// The root of the camera sample `camera`'s tree: its ray, from the camera, carrying
-    /// every wavelength of `wl` at full weight.
+    /// The root of a camera sample's tree: its camera ray `ray`, of cone width `width`
+    /// and seed `seed`, carrying every wavelength of `wl` at full weight.
     #[inline]
-    pub(super) fn root(camera: &Primary, wl: &R::Wavelengths) -> Self {
+    pub(super) fn root(ray: &Ray, width: f32, seed: u64, wl: &R::Wavelengths) -> Self {
         Branch {
-            ray: *camera.ray,
-            from: camera.ray.o,
+            ray: *ray,
+            from: ray.o,
             throughput: R::one(wl),
             media: IorStack::VACUUM,
             depth: 0,
             hero: R::starts_hero(wl),
             slot: 0,
-            width: camera.cone.width,
-            seed: camera.seed,
+            width,
+            seed,
         }
     }
 

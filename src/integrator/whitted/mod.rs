@@ -278,7 +278,7 @@ impl<'a> Whitted<'a> {
         // Every branch's cone has the camera's spread.
         let spread = camera.cone.spread;
         let mut l = R::zero(wl);
-        let root = Branch::root(&camera, wl);
+        let root = Branch::root(camera.ray, camera.cone.width, camera.seed, wl);
         let hit = camera.hit.as_ref();
         self.shade((&root, spread), hit, wl, &mut Out::Now(&mut l), &mut Route { full, single: hero }, stats);
         stats.single_wavelength_rays += hero.len() as u64;

@@ -17,7 +17,7 @@
 //! once the pixel is done its entries are put back in the order the depth-first stack
 //! visits them: a branch, then its children, the last spawned first.
 
-use super::branch::{Branch, Out, Primary, Queue};
+use super::branch::{Branch, Out, Queue};
 use super::{Deferred, Whitted};
 use crate::accel::Hit;
 use crate::color::Rgb;
@@ -159,7 +159,7 @@ impl Whitted<'_> {
         w.tree.nodes.resize(rays.len(), Node { entry: NONE, kids: (0, 0) });
         w.next.clear();
         for (k, (ray, hit)) in rays.iter().zip(hits).enumerate() {
-            let root = Branch::root(&Primary { ray, hit: *hit, cone, seed: seed(k) }, &());
+            let root = Branch::root(ray, cone.width, seed(k), &());
             self.shade_node((&root, k as u32, spread), hit.as_ref(), d, (&mut w.tree, &mut w.next), stats);
         }
         while !w.next.is_empty() {
