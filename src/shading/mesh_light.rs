@@ -20,6 +20,10 @@
 //! Both maps keep the N stratified samples ([`super::area_light::stratified`]) spread
 //! over the triangle.
 //!
+//! The N samples of one shading point go through one [`SeenFrom`], which sets up each
+//! triangle they draw once (its vertices and normal, and near it the spherical
+//! triangle and its plane), not once per sample.
+//!
 //! The power a triangle is chosen by is its area times the luminance of its mean
 //! emission (the caller estimates it, from the emission texture's mip level covering
 //! the triangle), floored at [`POWER_FLOOR`] of its untextured emission, so that a
@@ -265,10 +269,21 @@ impl MeshLight {
     }
 
     /// A point on the light for the shading point `p`, drawn by `u` ∈ [0, 1)²: `None`
-    /// when it is at `p` or seen exactly edge-on.
+    /// when it is at `p` or seen exactly edge-on. One sample of [`Self::seen_from`].
     #[must_use]
     pub fn sample(&self, p: Vec3, u: (f32, f32)) -> Option<MeshSample> {
-        let (k, u0) = self.table.sample(u.0);
+        self.seen_from(p).sample(u)
+    }
+
+    /// The light as seen from the shading point `p`, for drawing its samples there.
+    #[inline]
+    #[must_use]
+    pub fn seen_from(&self, p: Vec3) -> SeenFrom<'_> {
+        SeenFrom { light: self, p, seen: [None; SEEN], next: 0 }
+    }
+
+    /// Triangle `k` as seen from `p`: `None` when it has no area.
+    fn seen(&self, k: usize, p: Vec3) -> Option<Seen> {
         let (e, prim) = self.triangles[k];
         let emitter = &self.emitters[e as usize];
         // Valid: checked when the light was built.
@@ -286,12 +301,58 @@ impl MeshLight {
         let spherical = near
             .then(|| SphericalTriangle::new(p, [a, b, c]))
             .flatten()
-            .filter(|s| SOLID_ANGLE_RANGE.contains(&s.solid_angle()));
-        // By solid angle, 1/pdf(ω) = Ω/P whatever the direction.
+            .filter(|s| SOLID_ANGLE_RANGE.contains(&s.solid_angle()))
+            // By solid angle, 1/pdf(ω) = Ω/P whatever the direction.
+            .map(|s| (s, Plane::new(p, [a, b, c]), (s.solid_angle() / f64::from(pmf)) as f32));
+        // The transform's rounding of the vertices: a few ulps of their magnitude.
+        let placed_error = emitter.to_world.map(|_| 8.0 * f32::EPSILON * a.abs().max(b.abs()).max(c.abs()));
+        Some(Seen { emitter: e, prim, t: [a, b, c], ng, twice_area, pmf, spherical, placed_error })
+    }
+}
+
+/// Triangles a [`SeenFrom`] remembers: the few a shading point's samples mostly draw
+/// (a lamp's two), each set up once.
+const SEEN: usize = 4;
+
+/// One emitting triangle as seen from a shading point: what its samples there share.
+#[derive(Clone, Copy, Debug)]
+struct Seen {
+    emitter: u32,
+    prim: u32,
+    t: [Vec3; 3],
+    ng: Vec3,
+    twice_area: f32,
+    pmf: f32,
+    /// Drawn by solid angle: its spherical triangle, its plane, and 1/pdf(ω).
+    spherical: Option<(SphericalTriangle, Plane, f32)>,
+    /// For an instanced emitter, the transform's rounding of the vertices.
+    placed_error: Option<Vec3>,
+}
+
+/// A [`MeshLight`] as seen from one shading point ([`MeshLight::seen_from`]): its
+/// samples there share each triangle's setup (vertices, normal, spherical triangle and
+/// plane, which cost most of a sample near a lamp), made on the first sample that
+/// draws it, for the last 4 triangles drawn. The samples are those of
+/// [`MeshLight::sample`], to the bit.
+#[derive(Debug)]
+pub struct SeenFrom<'a> {
+    light: &'a MeshLight,
+    p: Vec3,
+    seen: [Option<(usize, Option<Seen>)>; SEEN],
+    /// The slot the next new triangle takes.
+    next: usize,
+}
+
+impl SeenFrom<'_> {
+    /// A point on the light drawn by `u` ∈ [0, 1)²: `None` when it is at the shading
+    /// point or seen exactly edge-on.
+    #[must_use]
+    pub fn sample(&mut self, u: (f32, f32)) -> Option<MeshSample> {
+        let p = self.p;
+        let (k, u0) = self.light.table.sample(u.0);
+        let &Seen { emitter, prim, t: [a, b, c], ng, twice_area, pmf, ref spherical, placed_error } = self.seen(k)?;
         let (bary, by_solid_angle) = match spherical {
-            Some(s) => {
-                (plane_hit(p, s.sample((u0, u.1))?, [a, b, c])?, Some((s.solid_angle() / f64::from(pmf)) as f32))
-            }
+            Some((s, plane, weight)) => (plane.hit(s.sample((u0, u.1))?)?, Some(*weight)),
             None => (square_to_triangle(u0, u.1), None),
         };
         let point = bary[0] * a + bary[1] * b + bary[2] * c;
@@ -308,33 +369,72 @@ impl MeshLight {
             return None;
         }
         let mut error = triangle_point_error(bary, [a, b, c]);
-        if emitter.to_world.is_some() {
-            // The transform's rounding of the vertices: a few ulps of their magnitude.
-            error += 8.0 * f32::EPSILON * a.abs().max(b.abs()).max(c.abs());
+        if let Some(e) = placed_error {
+            error += e;
         }
         let target = robust_origin(point, error, face_toward(ng, -to));
-        Some(MeshSample { target, point, wi, distance, weight, emitter: e, prim, bary, ng })
+        Some(MeshSample { target, point, wi, distance, weight, emitter, prim, bary, ng })
+    }
+
+    /// Triangle `k` as seen from here, set up on its first draw.
+    #[inline]
+    fn seen(&mut self, k: usize) -> Option<&Seen> {
+        let slot = match self.seen.iter().position(|s| s.as_ref().is_some_and(|(j, _)| *j == k)) {
+            Some(i) => i,
+            None => {
+                let i = self.next;
+                self.next = (i + 1) % SEEN;
+                self.seen[i] = Some((k, self.light.seen(k, self.p)));
+                i
+            }
+        };
+        self.seen[slot].as_ref().and_then(|(_, s)| s.as_ref())
     }
 }
 
-/// The barycentrics (clamped into the triangle) of where the ray from `p` along the
-/// unit `w` meets the plane of `t`, in f64.
-fn plane_hit(p: Vec3, w: DVec3, t: [Vec3; 3]) -> Option<[f32; 3]> {
-    let p = p.as_dvec3();
-    let [a, b, c] = t.map(Vec3::as_dvec3);
-    let (e0, e1) = (b - a, c - a);
-    let n = e0.cross(e1);
-    let x = p + w * ((a - p).dot(n) / w.dot(n));
-    let v = x - a;
-    let (d00, d01, d11) = (e0.dot(e0), e0.dot(e1), e1.dot(e1));
-    let (d20, d21) = (v.dot(e0), v.dot(e1));
-    let denom = d00 * d11 - d01 * d01;
-    let b1 = ((d11 * d20 - d01 * d21) / denom).max(0.0);
-    let b2 = ((d00 * d21 - d01 * d20) / denom).max(0.0);
-    let sum = b1 + b2;
-    let (b1, b2) = if sum > 1.0 { (b1 / sum, b2 / sum) } else { (b1, b2) };
-    let bary = [(1.0 - b1 - b2) as f32, b1 as f32, b2 as f32];
-    bary.iter().all(|x| x.is_finite()).then_some(bary)
+/// A triangle's plane seen from a point, in f64: what finding where the point's rays
+/// meet it shares.
+#[derive(Clone, Copy, Debug)]
+struct Plane {
+    p: DVec3,
+    a: DVec3,
+    e0: DVec3,
+    e1: DVec3,
+    n: DVec3,
+    /// (a − p)·n.
+    height: f64,
+    d00: f64,
+    d01: f64,
+    d11: f64,
+    denom: f64,
+}
+
+impl Plane {
+    /// The plane of `t` seen from `p`.
+    fn new(p: Vec3, t: [Vec3; 3]) -> Self {
+        let p = p.as_dvec3();
+        let [a, b, c] = t.map(Vec3::as_dvec3);
+        let (e0, e1) = (b - a, c - a);
+        let n = e0.cross(e1);
+        let (d00, d01, d11) = (e0.dot(e0), e0.dot(e1), e1.dot(e1));
+        let denom = d00 * d11 - d01 * d01;
+        Plane { p, a, e0, e1, n, height: (a - p).dot(n), d00, d01, d11, denom }
+    }
+
+    /// The barycentrics (clamped into the triangle) of where the ray from the point
+    /// along the unit `w` meets the plane.
+    fn hit(&self, w: DVec3) -> Option<[f32; 3]> {
+        let Plane { p, a, e0, e1, n, height, d00, d01, d11, denom } = *self;
+        let x = p + w * (height / w.dot(n));
+        let v = x - a;
+        let (d20, d21) = (v.dot(e0), v.dot(e1));
+        let b1 = ((d11 * d20 - d01 * d21) / denom).max(0.0);
+        let b2 = ((d00 * d21 - d01 * d20) / denom).max(0.0);
+        let sum = b1 + b2;
+        let (b1, b2) = if sum > 1.0 { (b1 / sum, b2 / sum) } else { (b1, b2) };
+        let bary = [(1.0 - b1 - b2) as f32, b1 as f32, b2 as f32];
+        bary.iter().all(|x| x.is_finite()).then_some(bary)
+    }
 }
 
 #[cfg(test)]

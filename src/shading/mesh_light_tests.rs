@@ -198,3 +198,49 @@ fn solid_angle_sampling_is_used_near_and_area_sampling_far() {
     let ratio = (a.weight / b.weight) / ((a.wi.y.abs() / a.distance.powi(2)) / (b.wi.y.abs() / b.distance.powi(2)));
     assert!((ratio - 1.0).abs() < 1e-4, "{ratio}");
 }
+
+#[test]
+fn samples_seen_from_one_point_are_each_drawn_afresh_to_the_bit() {
+    // Six triangles (more than a SeenFrom remembers), near and far, one instanced, with
+    // a degenerate one among them: a run of samples through one SeenFrom, which sets
+    // each triangle up once and forgets the oldest, gives each sample's bits as drawn
+    // alone from an empty SeenFrom (MeshLight::sample), and its Nones.
+    let placed = Affine3A::from_scale_rotation_translation(
+        Vec3::splat(0.5),
+        glam::Quat::from_rotation_x(0.3),
+        Vec3::new(0.4, 1.5, -0.2),
+    );
+    let degenerate = Arc::new(TriangleMesh::new(vec![Vec3::ZERO, Vec3::X, 2.0 * Vec3::X], vec![[0, 1, 2]]));
+    let emitters = vec![
+        emitter(rectangle(-1.0, 1.0, -1.0, 1.0, 1.0), None),
+        emitter(rectangle(-0.5, 0.5, -0.5, 0.5, 0.0), Some(placed)),
+        emitter(rectangle(30.0, 30.2, 5.0, 5.1, 40.0), None),
+        emitter(degenerate, None),
+    ];
+    let light = MeshLight::new(emitters, 4, |_, _, t| area(t).max(0.05)).unwrap();
+    assert_eq!(light.triangle_count(), 6, "the collinear triangle is left out");
+    let bits = |s: Option<MeshSample>| {
+        s.map(|s| {
+            let v = |v: Vec3| v.to_array().map(f32::to_bits);
+            (v(s.target), v(s.point), v(s.wi), s.distance.to_bits(), s.weight.to_bits(), s.emitter, s.prim, s.ng)
+        })
+    };
+    let mut rng = crate::geom::SplitMix64(7);
+    let (mut somes, mut nones) = (0, 0);
+    for p in [Vec3::new(0.1, 0.2, 0.3), Vec3::new(-0.7, 0.9, 0.4), Vec3::new(0.0, 1.0, 0.0), Vec3::new(5.0, -3.0, 2.0)]
+    {
+        let mut seen = light.seen_from(p);
+        for _ in 0..64 {
+            let u = (rng.next_f32(), rng.next_f32());
+            let (a, b) = (seen.sample(u), light.sample(p, u));
+            if a.is_some() {
+                somes += 1
+            } else {
+                nones += 1
+            }
+            assert_eq!(bits(a), bits(b), "from {p} at {u:?}");
+        }
+    }
+    assert!(somes > 200, "{somes} samples, {nones} without");
+    assert!(nones > 0, "a point on the lamp's plane sees some triangles edge-on");
+}

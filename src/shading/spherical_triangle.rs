@@ -19,7 +19,8 @@ use glam::{DVec3, Vec3};
 /// triangle's plane, Ω near 2π), the map's divisions lose precision.
 pub const SOLID_ANGLE_RANGE: std::ops::Range<f64> = 3e-4..6.22;
 
-/// A triangle as seen from a point.
+/// A triangle as seen from a point, with what every sample of it shares: the sine and
+/// cosine of its angle α at A, A·B, and C's part orthogonal to A.
 #[derive(Clone, Copy, Debug)]
 pub struct SphericalTriangle {
     a: DVec3,
@@ -27,6 +28,11 @@ pub struct SphericalTriangle {
     c: DVec3,
     alpha: f64,
     solid_angle: f64,
+    sin_alpha: f64,
+    cos_alpha: f64,
+    a_dot_b: f64,
+    /// `orthogonal(c, a)`.
+    c_across_a: Option<DVec3>,
 }
 
 /// The angle between unit vectors, accurate near 0 and π alike.
@@ -58,7 +64,12 @@ impl SphericalTriangle {
         let beta = angle_between(n_bc, -n_ab);
         let gamma = angle_between(n_ca, -n_bc);
         let solid_angle = alpha + beta + gamma - std::f64::consts::PI;
-        (solid_angle > 0.0 && solid_angle.is_finite()).then_some(SphericalTriangle { a, b, c, alpha, solid_angle })
+        if !(solid_angle > 0.0 && solid_angle.is_finite()) {
+            return None;
+        }
+        let (sin_alpha, cos_alpha) = alpha.sin_cos();
+        let (a_dot_b, c_across_a) = (a.dot(b), orthogonal(c, a));
+        Some(SphericalTriangle { a, b, c, alpha, solid_angle, sin_alpha, cos_alpha, a_dot_b, c_across_a })
     }
 
     /// Its solid angle Ω (sr).
@@ -70,14 +81,13 @@ impl SphericalTriangle {
     /// The unit direction `u` ∈ [0, 1)² maps to, uniform over the solid angle.
     #[must_use]
     pub fn sample(&self, u: (f32, f32)) -> Option<DVec3> {
-        let Self { a, b, c, alpha, solid_angle } = *self;
+        let Self { a, b, c, alpha, solid_angle, sin_alpha, cos_alpha, a_dot_b, c_across_a } = *self;
         let area = f64::from(u.0) * solid_angle;
         let (s, t) = (area - alpha).sin_cos();
-        let (sin_alpha, cos_alpha) = alpha.sin_cos();
-        let (uu, vv) = (t - cos_alpha, s + sin_alpha * a.dot(b));
+        let (uu, vv) = (t - cos_alpha, s + sin_alpha * a_dot_b);
         let q = ((vv * t - uu * s) * cos_alpha - vv) / ((vv * s + uu * t) * sin_alpha);
         let q = if q.is_finite() { q.clamp(-1.0, 1.0) } else { a.dot(c) };
-        let c_hat = q * a + (1.0 - q * q).max(0.0).sqrt() * orthogonal(c, a)?;
+        let c_hat = q * a + (1.0 - q * q).max(0.0).sqrt() * c_across_a?;
         let z = 1.0 - f64::from(u.1) * (1.0 - c_hat.dot(b));
         let w = z * b + (1.0 - z * z).max(0.0).sqrt() * orthogonal(c_hat, b).unwrap_or(DVec3::ZERO);
         w.try_normalize()

@@ -158,8 +158,9 @@ impl Whitted<'_> {
             let n = self.light_samples.unwrap_or(light.samples).max(1);
             let mut to = Sink { later, light: lights as u32 + 1 };
             let mut batch = self.batch(n, l, &to);
+            let mut seen = light.seen_from(s.sp.p);
             for i in 0..n {
-                let Some(x) = light.sample(s.sp.p, stratified(i, n, shift)) else { continue };
+                let Some(x) = seen.sample(stratified(i, n, shift)) else { continue };
                 // Behind the surface: no texture lookup (add_light would refuse it too).
                 if !s.normals.sees(x.wi) {
                     continue;
