@@ -70,7 +70,13 @@ impl IorStack {
         let mut s = *self;
         if let Some(i) = s.media[..s.depth()].iter().rposition(|m| m.material == material) {
             let len = s.depth();
-            s.media.copy_within(i + 1..len, i);
+            // Every entry above i moves down one, over the whole fixed array (those at
+            // len and above are vacuum): a copy of len − i − 1 entries was a memmove call.
+            for j in 0..Self::CAPACITY - 1 {
+                if j >= i {
+                    s.media[j] = s.media[j + 1];
+                }
+            }
             s.media[len - 1] = Self::VACUUM.media[0];
             s.len -= 1;
         }
@@ -81,7 +87,14 @@ impl IorStack {
     /// of the innermost medium once `material` is left.
     #[must_use]
     pub fn ior_outside(&self, material: u32) -> f32 {
-        self.left(material).ior()
+        // `self.left(material).ior()`, read off without building that stack.
+        let len = self.depth();
+        match self.media[..len].iter().rposition(|m| m.material == material) {
+            None => self.ior(),
+            Some(0) if len == 1 => 1.0,
+            Some(i) if i + 1 == len => self.media[i - 1].ior,
+            Some(_) => self.media[len - 1].ior,
+        }
     }
 }
 
@@ -119,6 +132,40 @@ mod tests {
         let s = s.left(1);
         assert_eq!((s.ior(), s.depth()), (1.6, 1));
         assert_eq!(s.left(2), IorStack::VACUUM);
+    }
+
+    /// `left` as a slice copy of the entries above the one left.
+    fn left_by_copy(s: &IorStack, material: u32) -> IorStack {
+        let mut s = *s;
+        if let Some(i) = s.media[..s.depth()].iter().rposition(|m| m.material == material) {
+            let len = s.depth();
+            s.media.copy_within(i + 1..len, i);
+            s.media[len - 1] = IorStack::VACUUM.media[0];
+            s.len -= 1;
+        }
+        s
+    }
+
+    #[test]
+    fn leaving_and_the_outer_index_agree_with_a_plain_copy_on_random_paths() {
+        // Random walks of entering and leaving four materials (duplicates, overflow and
+        // media left out of order included): `left` gives the slice copy's stack, and
+        // `ior_outside` that stack's index, to the bit.
+        let mut rng = crate::geom::SplitMix64(11);
+        let mut seen_depths = [false; IorStack::CAPACITY + 1];
+        for _ in 0..2000 {
+            let mut s = IorStack::VACUUM;
+            for _ in 0..12 {
+                let m = (rng.next_u64() % 4) as u32;
+                for k in 0..5 {
+                    assert_eq!(s.left(k), left_by_copy(&s, k), "{s:?} leaving {k}");
+                    assert_eq!(s.ior_outside(k).to_bits(), left_by_copy(&s, k).ior().to_bits(), "{s:?} leaving {k}");
+                }
+                s = if rng.next_u64().is_multiple_of(3) { s.left(m) } else { s.entered(m, 1.0 + rng.next_f32()) };
+                seen_depths[s.depth()] = true;
+            }
+        }
+        assert!(seen_depths.iter().all(|&d| d), "every depth reached: {seen_depths:?}");
     }
 
     #[test]
